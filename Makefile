@@ -1,0 +1,32 @@
+# make test  -- set up .venv (once) and run the tests
+# make demo  -- set up .venv (once) and run the whole pipeline on the simulated TurtleBot3
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.powerfit-installed
+DEMO   ?= demo-out
+
+.PHONY: test demo setup cli-doc bench clean
+
+setup: $(STAMP)
+
+$(STAMP): pyproject.toml constraints.txt
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -c constraints.txt -e '.[test]'
+	touch $(STAMP)
+
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+demo: $(STAMP)
+	$(VENV)/bin/powerfit demo -o $(DEMO) --force
+
+cli-doc: $(STAMP)
+	$(PY) -m powerfit._clidoc > cli.md
+
+bench: $(STAMP)
+	for b in benchmarks/*.py; do $(PY) $$b || exit 1; done
+
+clean:
+	rm -rf $(VENV) .pytest_cache .hypothesis

@@ -1,0 +1,5 @@
+"""``python -m powerfit`` runs the CLI."""
+
+from powerfit.cli import main
+
+main()

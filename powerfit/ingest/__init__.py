@@ -1,0 +1,20 @@
+"""Ingest teleoperation logs into one resampled, normalised training table.
+
+``ingest(paths, settings) -> Table``: read ROS 1 bags, ROS 2 bags (sqlite3, MCAP), bare
+``.db3``/``.mcap`` (ros1 or ros2 profile) and per-topic CSV exports; find the battery,
+odometry, joint-state, IMU and command topics; resample onto one even grid (integral-
+preserving, segments at gaps); derive power (discharge positive), SoC, accelerations and
+wheel speeds; split train/validation; record min–max scaling and provenance.
+"""
+
+from __future__ import annotations
+
+from powerfit.ingest._formats import LogFile, TopicInfo, open_log
+from powerfit.ingest.inspect import TopicReport, inspect_log
+from powerfit.ingest.pipeline import IngestSettings, SocMethod, TimeBase, ingest
+from powerfit.ingest.roles import Role, assign_roles, parse_topic_overrides
+from powerfit.ingest.table import Split, Table, read_table
+
+__all__ = ["IngestSettings", "LogFile", "Role", "SocMethod", "Split", "Table", "TimeBase", "TopicInfo",
+           "TopicReport", "assign_roles", "ingest", "inspect_log", "open_log", "parse_topic_overrides",
+           "read_table"]

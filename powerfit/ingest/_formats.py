@@ -1,0 +1,313 @@
+"""Open any supported log and read raw messages of chosen topics.
+
+===============  ==========================================================================
+input            reader
+===============  ==========================================================================
+``x.bag``        ROS 1 bag: ``rosbags.rosbag1.Reader`` (definitions from the bag; legacy
+                 bags whose definitions do not parse use ``--typestore``)
+folder with      ROS 2 bag (sqlite3 or MCAP storage): ``rosbags.rosbag2.Reader``
+``metadata.yaml``
+bare ``x.db3``   ROS 2 sqlite3 storage without metadata: read with :mod:`sqlite3`
+bare ``x.mcap``  MCAP, ros1 or ros2 profile: ``mcap``'s reader (rosbags refuses ros1
+                 MCAP); ``recover=True`` streams the readable prefix of a truncated
+                 file with mcap's non-seeking ``StreamReader``
+CSV file/folder  per-topic CSV exports (:mod:`powerfit.ingest._csv`)
+===============  ==========================================================================
+"""
+
+from __future__ import annotations
+
+import sqlite3
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from powerfit.errors import FormatError
+from powerfit.ingest._decode import RawTopic
+
+__all__ = ["LogFile", "TopicInfo", "open_log", "TYPESTORES"]
+
+TYPESTORES = {"noetic": "ROS1_NOETIC", "humble": "ROS2_HUMBLE", "jazzy": "ROS2_JAZZY"}
+
+
+@dataclass(frozen=True, slots=True)
+class TopicInfo:
+    name: str
+    msgtype: str
+    count: int
+
+
+@dataclass
+class LogFile:
+    """An opened log: its format, its topics, and a way to read raw messages."""
+
+    path: Path
+    format: str
+    topics: dict[str, TopicInfo]
+    _reader: Any = field(repr=False, default=None)
+    warnings: list[str] = field(default_factory=list)
+
+    def read(self, names: Iterable[str]) -> dict[str, RawTopic]:
+        return self._reader(list(names))
+
+
+def _typestore(name: str | None, ros2: bool) -> Any:
+    from rosbags.typesys import Stores, get_typestore
+
+    key = name or ("humble" if ros2 else "noetic")
+    if key not in TYPESTORES:
+        raise FormatError(f"--typestore {key!r}: choose one of {', '.join(TYPESTORES)}")
+    return get_typestore(getattr(Stores, TYPESTORES[key]))
+
+
+def _register(ts: Any, defs: Iterable[tuple[str, str]], path: Path, fallback: str | None) -> list[str]:
+    """Register message definitions carried by the log; report those that do not parse."""
+    from rosbags.typesys import get_types_from_msg
+
+    bad = []
+    for msgtype, msgdef in defs:
+        if not msgdef:
+            if msgtype not in ts.types:
+                bad.append(msgtype)
+            continue
+        try:
+            ts.register(get_types_from_msg(msgdef, msgtype))
+        except Exception:  # noqa: BLE001 - rosbags raises several types on odd definitions
+            if msgtype not in ts.types:
+                bad.append(msgtype)
+    return bad
+
+
+def _open_ros1(path: Path, typestore: str | None) -> LogFile:
+    from rosbags.rosbag1 import Reader, ReaderError
+
+    reader = Reader(path)
+    try:
+        reader.open()
+    except ReaderError as err:
+        hint = "is it truncated or unindexed? run `rosbag reindex` on it, then try again"
+        raise FormatError(f"{path}: cannot read this ROS 1 bag ({err}); {hint}") from err
+    except Exception as err:  # noqa: BLE001
+        raise FormatError(f"{path}: corrupt ROS 1 bag ({err}); try `rosbag reindex`") from err
+    ts = _typestore(typestore, ros2=False)
+    defs = {(c.msgtype, c.msgdef.data if hasattr(c.msgdef, "data") else c.msgdef) for c in reader.connections}
+    warnings = []
+    bad = _register(ts, defs, path, typestore)
+    if bad:
+        warnings.append(f"{path}: definitions of {', '.join(sorted(bad))} do not parse; "
+                        f"those topics need --typestore")
+    topics: dict[str, TopicInfo] = {}
+    for c in reader.connections:
+        prev = topics.get(c.topic)
+        topics[c.topic] = TopicInfo(c.topic, c.msgtype, c.msgcount + (prev.count if prev else 0))
+    reader.close()
+
+    def read(names: list[str]) -> dict[str, RawTopic]:
+        buckets: dict[str, tuple[list[int], list[bytes]]] = {n: ([], []) for n in names}
+        with Reader(path) as r:
+            conns = [c for c in r.connections if c.topic in names]
+            for conn, t, raw in r.messages(connections=conns):
+                b = buckets[conn.topic]
+                b[0].append(t)
+                b[1].append(raw)
+        return {n: RawTopic(n, topics[n].msgtype, np.asarray(b[0], np.int64), b[1], False, ts)
+                for n, b in buckets.items() if n in topics}
+
+    return LogFile(path, "ros1 bag", topics, read, warnings)
+
+
+def _open_ros2(path: Path, typestore: str | None) -> LogFile:
+    from rosbags.rosbag2 import Reader
+
+    reader = Reader(path)
+    try:
+        reader.open()
+    except Exception as err:  # noqa: BLE001
+        raise FormatError(f"{path}: cannot read this ROS 2 bag ({err}); check metadata.yaml and the "
+                          "storage file beside it") from err
+    ts = _typestore(typestore, ros2=True)
+    defs = {(c.msgtype, c.msgdef.data if hasattr(c.msgdef, "data") else c.msgdef) for c in reader.connections}
+    _register(ts, defs, path, typestore)
+    topics = {c.topic: TopicInfo(c.topic, c.msgtype, c.msgcount) for c in reader.connections}
+    storage = "mcap" if any(path.glob("*.mcap")) else "sqlite3"
+    reader.close()
+
+    def read(names: list[str]) -> dict[str, RawTopic]:
+        buckets: dict[str, tuple[list[int], list[bytes]]] = {n: ([], []) for n in names}
+        with Reader(path) as r:
+            conns = [c for c in r.connections if c.topic in names]
+            for conn, t, raw in r.messages(connections=conns):
+                b = buckets[conn.topic]
+                b[0].append(t)
+                b[1].append(bytes(raw))
+        return {n: RawTopic(n, topics[n].msgtype, np.asarray(b[0], np.int64), b[1], True, ts)
+                for n, b in buckets.items() if n in topics}
+
+    return LogFile(path, f"ros2 bag ({storage})", topics, read)
+
+
+def _open_db3(path: Path, typestore: str | None) -> LogFile:
+    def connect() -> sqlite3.Connection:
+        return sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+
+    con = connect()
+    try:
+        rows = con.execute("SELECT id, name, type FROM topics").fetchall()
+        counts = dict(con.execute("SELECT topic_id, COUNT(*) FROM messages GROUP BY topic_id").fetchall())
+        try:
+            defs = con.execute("SELECT type, message_definition FROM message_definitions").fetchall()
+        except sqlite3.DatabaseError:
+            defs = []
+    except sqlite3.DatabaseError as err:
+        raise FormatError(f"{path}: not a readable ROS 2 sqlite3 bag ({err})") from err
+    finally:
+        con.close()
+    ts = _typestore(typestore, ros2=True)
+    _register(ts, [(t, d) for t, d in defs], path, typestore)
+    ids = {name: i for i, name, _ in rows}
+    topics = {name: TopicInfo(name, typ, int(counts.get(i, 0))) for i, name, typ in rows}
+
+    def read(names: list[str]) -> dict[str, RawTopic]:
+        out = {}
+        con = connect()
+        try:
+            for n in names:
+                if n not in ids:
+                    continue
+                q = con.execute("SELECT timestamp, data FROM messages WHERE topic_id = ? ORDER BY timestamp",
+                                (ids[n],))
+                data = q.fetchall()
+                out[n] = RawTopic(n, topics[n].msgtype, np.asarray([d[0] for d in data], np.int64),
+                                  [bytes(d[1]) for d in data], True, ts)
+        finally:
+            con.close()
+        return out
+
+    return LogFile(path, "ros2 sqlite3 (bare .db3)", topics, read)
+
+
+def _open_mcap(path: Path, typestore: str | None, recover: bool) -> LogFile:
+    from mcap.exceptions import McapError
+    from mcap.reader import make_reader
+
+    warnings: list[str] = []
+    try:
+        with path.open("rb") as f:
+            summary = make_reader(f).get_summary()
+    except (McapError, ValueError, EOFError, OSError) as err:
+        summary = None
+        if not recover:
+            raise FormatError(f"{path}: MCAP file is truncated or corrupt ({err}); pass --recover to read "
+                              "the readable prefix") from err
+    if summary is None and not recover:
+        raise FormatError(f"{path}: MCAP file has no summary (truncated?); pass --recover to read the readable prefix")
+
+    def scan(names: list[str] | None) -> tuple[dict[int, Any], dict[int, Any], dict[str, tuple[list[int], list[bytes], list[int]]], int, str]:
+        channels: dict[int, Any] = {}
+        schemas: dict[int, Any] = {}
+        buckets: dict[str, tuple[list[int], list[bytes], list[int]]] = {}
+        n, note = 0, ""
+        from mcap.records import Channel, Message, Schema
+        from mcap.stream_reader import StreamReader
+
+        with path.open("rb") as f:
+            try:
+                for rec in StreamReader(f, validate_crcs=False).records:
+                    if isinstance(rec, Schema):
+                        schemas.setdefault(rec.id, rec)
+                    elif isinstance(rec, Channel):
+                        channels.setdefault(rec.id, rec)
+                    elif isinstance(rec, Message):
+                        ch = channels.get(rec.channel_id)
+                        if ch is None or (names is not None and ch.topic not in names):
+                            continue
+                        b = buckets.setdefault(ch.topic, ([], [], []))
+                        b[0].append(rec.log_time)
+                        b[1].append(rec.data)
+                        b[2].append(rec.publish_time)
+                        n += 1
+            except Exception as err:  # noqa: BLE001 - a truncated stream ends in any of several errors
+                note = str(err).splitlines()[0] if str(err) else type(err).__name__
+        return channels, schemas, buckets, n, note
+
+    if summary is not None:
+        channels, schemas = dict(summary.channels), dict(summary.schemas)
+        stats = summary.statistics
+        counts = dict(stats.channel_message_counts) if stats else {}
+    else:
+        channels, schemas, buckets, kept, note = scan(None)
+        counts = {}
+        for cid, ch in channels.items():
+            counts[cid] = len(buckets.get(ch.topic, ([], [], []))[0])
+        warnings.append(f"{path}: recovered {kept} messages from the readable prefix ({note or 'no footer'})")
+
+    profiles = {s.encoding for s in schemas.values()}
+    ros1 = any(e == "ros1msg" for e in profiles)
+    ts = _typestore(typestore, ros2=not ros1)
+    _register(ts, [(s.name, s.data.decode(errors="replace")) for s in schemas.values()], path, typestore)
+    topics: dict[str, TopicInfo] = {}
+    for cid, ch in channels.items():
+        sch = schemas.get(ch.schema_id)
+        name = sch.name if sch else "unknown"
+        if "/msg/" not in name and "/" in name:
+            name = name.replace("/", "/msg/", 1)
+        prev = topics.get(ch.topic)
+        topics[ch.topic] = TopicInfo(ch.topic, name, int(counts.get(cid, 0)) + (prev.count if prev else 0))
+
+    def read(names: list[str]) -> dict[str, RawTopic]:
+        if summary is not None:
+            buckets: dict[str, tuple[list[int], list[bytes], list[int]]] = {}
+            with path.open("rb") as f:
+                for _, ch, msg in make_reader(f).iter_messages(topics=names):
+                    b = buckets.setdefault(ch.topic, ([], [], []))
+                    b[0].append(msg.log_time)
+                    b[1].append(msg.data)
+        else:
+            _, _, buckets, _, _ = scan(names)
+        return {n: RawTopic(n, topics[n].msgtype, np.asarray(b[0], np.int64), b[1], not ros1, ts)
+                for n, b in buckets.items()}
+
+    return LogFile(path, f"mcap ({'ros1' if ros1 else 'ros2'} profile)", topics, read, warnings)
+
+
+def open_log(path: Path | str, *, typestore: str | None = None, recover: bool = False) -> LogFile:
+    """Open a log of any supported format (see the module docstring)."""
+    from powerfit.ingest._csv import open_csv
+
+    path = Path(path)
+    if not path.exists():
+        raise FormatError(f"{path}: no such file or folder")
+    if path.is_dir():
+        if (path / "metadata.yaml").exists():
+            return _open_ros2(path, typestore)
+        if any(path.glob("*.csv")):
+            return open_csv(path)
+        inner = sorted([*path.glob("*.db3"), *path.glob("*.mcap")])
+        if len(inner) == 1:
+            return open_log(inner[0], typestore=typestore, recover=recover)
+        raise FormatError(f"{path}: folder holds no metadata.yaml, CSV files or single .db3/.mcap; "
+                          "point at a ROS 2 bag folder, a CSV export folder or a log file")
+    if path.stat().st_size == 0:
+        raise FormatError(f"{path}: file is empty")
+    with path.open("rb") as f:
+        magic = f.read(13)
+    if magic.startswith(b"#ROSBAG V2.0"):
+        return _open_ros1(path, typestore)
+    if magic.startswith(b"\x89MCAP"):
+        if (path.parent / "metadata.yaml").exists() and not recover:
+            return _open_ros2(path.parent, typestore)
+        return _open_mcap(path, typestore, recover)
+    if magic.startswith(b"SQLite format"):
+        if (path.parent / "metadata.yaml").exists():
+            return _open_ros2(path.parent, typestore)
+        return _open_db3(path, typestore)
+    if magic.startswith(b"#ROSBAG"):
+        raise FormatError(f"{path}: ROS bag version {magic[8:12].decode(errors='replace')!r} is not supported; "
+                          "convert it with `rosbag fix` or `rosbags-convert`")
+    if path.suffix.lower() in (".csv", ".txt"):
+        return open_csv(path)
+    raise FormatError(f"{path}: unknown format (starts with {magic[:8]!r}); expected a ROS 1 .bag, a ROS 2 "
+                      "bag folder, .db3, .mcap or CSV exports")

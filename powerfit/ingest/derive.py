@@ -1,0 +1,99 @@
+"""Derived columns: power with discharge positive, state of charge, accelerations, wheel speeds."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.signal import savgol_filter
+
+__all__ = ["power_with_sign", "soc_from_percentage", "soc_coulomb", "soc_from_voltage",
+           "derivative", "wheel_speed_unit", "wheels_from_twist", "acs712_current",
+           "SOC_VOLTAGE_RANGES"]
+
+#: Linear voltage→SoC maps: the thesis's runs (12.3 V full, 11.2 V end) and the ROS 2 node.
+SOC_VOLTAGE_RANGES = {"thesis": (11.2, 12.3), "ros2": (10.5, 12.3)}
+
+
+def power_with_sign(voltage_v: np.ndarray, current_a: np.ndarray) -> tuple[np.ndarray, np.ndarray, str]:
+    """``P = V·I`` with discharge positive, whatever the source's sign convention.
+
+    A robot always draws power while logging (electronics never sleep), so the sign of the
+    median current tells the convention: ROS's ``BatteryState`` is negative while discharging.
+    Returns power, current (discharge positive) and a description of the convention found.
+    """
+    med = float(np.nanmedian(current_a)) if current_a.size else 0.0
+    if med < 0:
+        return -voltage_v * current_a, -current_a, "discharge negative (ROS BatteryState convention); flipped"
+    return voltage_v * current_a, current_a, "discharge positive; kept"
+
+
+def acs712_current(counts: np.ndarray, vcc_v: float = 5.0, bits: int = 10,
+                   sensitivity_v_per_a: float = 0.1) -> np.ndarray:
+    """Thesis eq. 2.1–2.3: I = (VCC/1023·raw − VCC/2) / sensitivity."""
+    full = 2**bits - 1
+    return (vcc_v / full * np.asarray(counts, float) - vcc_v / 2) / sensitivity_v_per_a
+
+
+def soc_from_percentage(pct: np.ndarray, voltage_v: np.ndarray) -> tuple[np.ndarray | None, str]:
+    """Use ``BatteryState.percentage`` when it is a real SoC; detect the ROS 1 firmware's V/11.1.
+
+    Returns (soc in 0..1 or None, explanation).
+    """
+    p = pct[np.isfinite(pct)]
+    if p.size == 0:
+        return None, "percentage is empty or NaN"
+    n = min(pct.size, voltage_v.size)
+    ratio = pct[:n] / np.where(voltage_v[:n] != 0, voltage_v[:n], np.nan)
+    if np.nanmax(p) > 1.0 and np.nanmax(p) < 1.3 and np.nanstd(ratio) < 1e-3 * np.nanmean(np.abs(ratio)):
+        return None, "percentage is voltage/11.1 (ROS 1 firmware), not a state of charge"
+    if np.nanmin(p) >= 0 and np.nanmax(p) <= 1.0 and np.nanstd(p) > 0:
+        return np.clip(pct, 0, 1), "percentage (0-1 scale)"
+    if np.nanmin(p) >= 0 and np.nanmax(p) <= 100.0 and np.nanmax(p) > 1.0:
+        return np.clip(pct / 100.0, 0, 1), "percentage (0-100 scale)"
+    return None, f"percentage values {np.nanmin(p):.3g}..{np.nanmax(p):.3g} are not a state of charge"
+
+
+def soc_from_voltage(voltage_v: np.ndarray, rate_hz: float, vrange: tuple[float, float]) -> np.ndarray:
+    """Linear map of the (median-smoothed, 5 s) voltage from ``vrange`` onto 0..1."""
+    from scipy.ndimage import median_filter
+
+    size = max(1, int(5 * rate_hz) | 1)
+    v = median_filter(voltage_v, size=size, mode="nearest") if voltage_v.size >= size else voltage_v
+    lo, hi = vrange
+    return np.clip((v - lo) / (hi - lo), 0, 1)
+
+
+def soc_coulomb(t_s: np.ndarray, current_a: np.ndarray, soc0: float, capacity_ah: float) -> np.ndarray:
+    """Coulomb counting: SoC falls by ∫I dt / capacity (current discharge positive)."""
+    dq = np.concatenate([[0.0], 0.5 * (current_a[1:] + current_a[:-1]) * np.diff(t_s)])
+    return soc0 - np.cumsum(dq) / 3600.0 / capacity_ah
+
+
+def derivative(y: np.ndarray, rate_hz: float, window_s: float = 0.5) -> np.ndarray:
+    """Smoothed derivative (Savitzky–Golay, quadratic) of an evenly sampled signal."""
+    win = max(5, int(round(window_s * rate_hz)) | 1)
+    if y.size < win:
+        return np.gradient(y, 1.0 / rate_hz) if y.size > 1 else np.zeros_like(y)
+    return savgol_filter(y, win, 2, deriv=1, delta=1.0 / rate_hz, mode="interp")
+
+
+def wheel_speed_unit(wheel_mean: np.ndarray, v_mps: np.ndarray, radius_m: float) -> tuple[float, str]:
+    """Factor that turns joint_states velocities into rad/s, from agreement with odometry.
+
+    ROS 1 firmware reports rad/s (mean wheel speed ≈ v/R); the ROS 2 node reports m/s at the
+    wheel (≈ v). The least-squares slope of wheel mean against v tells which.
+    """
+    moving = np.abs(v_mps) > 0.02
+    if moving.sum() < 10:
+        return 1.0, "rad/s (assumed: too little motion to check against odometry)"
+    k = float(np.dot(wheel_mean[moving], v_mps[moving]) / np.dot(v_mps[moving], v_mps[moving]))
+    if abs(k - 1.0) < abs(k - 1.0 / radius_m):
+        return 1.0 / radius_m, f"m/s at the wheel (slope {k:.3g} against odometry; ROS 2 node); converted to rad/s"
+    return 1.0, f"rad/s (slope {k:.3g} against odometry ≈ 1/R)"
+
+
+def wheels_from_twist(v_mps: np.ndarray, omega_radps: np.ndarray, radius_m: float,
+                      separation_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Thesis eq. 3.5–3.6: wheel speeds (rad/s) from body twist."""
+    left = (2 * v_mps - omega_radps * separation_m) / (2 * radius_m)
+    right = (2 * v_mps + omega_radps * separation_m) / (2 * radius_m)
+    return left, right

@@ -1,0 +1,412 @@
+"""``ingest(paths, settings) -> Table``: logs of one or more runs to one training table."""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from enum import Enum
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from powerfit import __version__, columns as C
+from powerfit._io import sha256_of
+from powerfit.errors import ConfigError, IngestError, RoleError
+from powerfit.ingest import derive
+from powerfit.ingest._formats import LogFile, TopicInfo, open_log
+from powerfit.ingest.resample import Series, clean, find_segments, grid_for, resample_hold, resample_mean
+from powerfit.ingest.roles import REQUIRED, Role, assign_roles
+from powerfit.ingest.table import TABLE_SCHEMA_VERSION, Split, Table, assign_split, minmax_scaler
+
+__all__ = ["IngestSettings", "TimeBase", "SocMethod", "ingest", "CLOCK_OFFSET_S"]
+
+#: A topic whose header stamps differ from log time by more than this uses another clock.
+CLOCK_OFFSET_S = 1.0
+
+
+class TimeBase(str, Enum):
+    log = "log"
+    header = "header"
+
+
+class SocMethod(str, Enum):
+    auto = "auto"
+    percentage = "percentage"
+    voltage = "voltage"
+    coulomb = "coulomb"
+
+
+@dataclass(frozen=True, slots=True)
+class IngestSettings:
+    """Settings of :func:`ingest` (the CLI's options)."""
+
+    rate_hz: float = 10.0
+    time: TimeBase = TimeBase.log
+    topics: dict[Role, str] = field(default_factory=dict)
+    current_topic: str | None = None
+    current_raw: bool = False
+    soc: SocMethod = SocMethod.auto
+    capacity_ah: float = 1.8
+    soc_voltage_range: tuple[float, float] = derive.SOC_VOLTAGE_RANGES["thesis"]
+    split: Split = Split.run
+    val_frac: float = 0.3
+    seed: int = 0
+    max_gap_s: float = 0.5
+    typestore: str | None = None
+    recover: bool = False
+    wheel_radius_m: float = 0.033
+    wheel_separation_m: float = 0.160
+
+    def __post_init__(self) -> None:
+        for name, enum in (("time", TimeBase), ("soc", SocMethod), ("split", Split)):
+            value = getattr(self, name)
+            try:
+                object.__setattr__(self, name, enum(value))
+            except ValueError as err:
+                choices = ", ".join(m.value for m in enum)
+                raise ConfigError(f"{name} = {value!r}: choose one of {choices}") from err
+        if not (np.isfinite(self.rate_hz) and 0 < self.rate_hz <= 1000):
+            raise ConfigError(f"--rate {self.rate_hz}: must be in (0, 1000] Hz")
+        if not 0 < self.val_frac < 1:
+            raise ConfigError(f"--val-frac {self.val_frac}: must be between 0 and 1")
+        if not self.max_gap_s > 0:
+            raise ConfigError(f"--max-gap {self.max_gap_s}: must be > 0 s")
+        if not self.capacity_ah > 0:
+            raise ConfigError(f"--capacity {self.capacity_ah}: must be > 0 Ah")
+        if self.current_raw and not self.current_topic:
+            raise ConfigError("--current-raw needs --current-topic NAME (the topic carrying ADC counts)")
+        lo, hi = self.soc_voltage_range
+        if not hi > lo:
+            raise ConfigError(f"SoC voltage range {lo}..{hi}: the upper voltage must exceed the lower")
+
+
+@dataclass
+class _Run:
+    logs: list[LogFile]
+    span: tuple[int, int]
+
+
+def _span(lf: LogFile, topics: dict[str, Any]) -> tuple[int, int] | None:
+    times = [t.log_ns for t in topics.values() if len(t.log_ns)]
+    if not times:
+        return None
+    return int(min(t.min() for t in times)), int(max(t.max() for t in times))
+
+
+def _fmt_time(ns: int) -> str:
+    return str(pd.Timestamp(ns, unit="ns"))
+
+
+def _times(topic: Any, base: TimeBase, warnings: list[str], clocks: dict[str, float]) -> np.ndarray:
+    """Times (s) of a topic's messages in the chosen base; records the header clock offset."""
+    log_s = topic.log_ns.astype(np.float64) / 1e9
+    hdr = topic.header_ns()
+    if hdr is not None and hdr.size:
+        offset = float(np.median(topic.log_ns - hdr)) / 1e9
+        clocks[topic.name] = offset
+        if abs(offset) > CLOCK_OFFSET_S:
+            warnings.append(f"{topic.name}: header stamps sit in another clock than log time "
+                            f"(offset {offset:.6g} s, e.g. sim time vs epoch)")
+    if base is TimeBase.header:
+        if hdr is None:
+            warnings.append(f"{topic.name}: has no header; its log time is used")
+            return log_s
+        return hdr.astype(np.float64) / 1e9
+    return log_s
+
+
+def _field(topic: Any, paths: Sequence[str], where: str) -> dict[str, np.ndarray]:
+    try:
+        return topic.fields(list(paths))
+    except KeyError as err:
+        raise IngestError(f"{where}: topic {topic.name} has no field {err.args[0]!r}") from err
+
+
+def _wheel_order(topic: Any) -> tuple[int, int]:
+    names: list[str] = []
+    first = topic.first_message()
+    if first is not None:
+        names = list(first.name)
+    elif hasattr(topic, "frame"):
+        names = [str(topic.frame[c].iloc[0]) for c in (f"field.name{k}" for k in range(64)) if c in topic.frame]
+    li = next((i for i, n in enumerate(names) if "left" in n.lower()), 0)
+    ri = next((i for i, n in enumerate(names) if "right" in n.lower()), 1)
+    return li, ri
+
+
+def _read_run(run: _Run, roles: dict[Role, str], s: IngestSettings, warnings: list[str],
+              clocks: dict[str, float]) -> dict[str, Any]:
+    """Gather each role's cleaned series for one run (its logs merged)."""
+    want = {r: n for r, n in roles.items()}
+    if s.current_topic:
+        want[Role.current] = s.current_topic
+    data: dict[Role, list[Any]] = {}
+    for lf in run.logs:
+        got = lf.read([n for n in want.values() if n in lf.topics])
+        for role, name in want.items():
+            if name in got:
+                data.setdefault(role, []).append(got[name])
+    where = ", ".join(str(lf.path) for lf in run.logs)
+    out: dict[str, Any] = {"where": where}
+
+    def series(role: Role, paths: Sequence[str]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        ts, cols = [], {p: [] for p in paths}
+        for topic in data[role]:
+            ts.append(_times(topic, s.time, warnings, clocks))
+            f = _field(topic, paths, where)
+            for p in paths:
+                cols[p].append(f[p])
+        return np.concatenate(ts), {p: np.concatenate(v) for p, v in cols.items()}
+
+    for role in REQUIRED:
+        if role not in data:
+            raise RoleError(f"{where}: no {role.value} topic ({roles[role]}) in this run")
+    t, f = series(Role.battery, ["voltage", "current", "percentage"])
+    out["battery_t"], out["voltage"], out["percentage"] = t, f["voltage"], f["percentage"]
+    current = f["current"]
+    if Role.current in want:
+        if Role.current not in data:
+            raise RoleError(f"{where}: --current-topic {s.current_topic} is not in this run")
+        ct, cf = series(Role.current, ["data"])
+        cur = derive.acs712_current(cf["data"]) if s.current_raw else cf["data"]
+        out["current_src"] = f"{s.current_topic} ({'ACS712 counts, thesis eq. 2.1-2.3' if s.current_raw else 'A'})"
+        cs = clean(ct, cur, s.current_topic or "current", warnings)
+        vs = clean(t, f["voltage"], roles[Role.battery] + ".voltage", warnings)
+        out["power_t"], out["current_samples"] = cs.t, cs.y
+        out["voltage_at_current"] = np.interp(cs.t, vs.t, vs.y)
+    else:
+        usable = np.isfinite(current) & (current != 0)
+        if usable.mean() < 0.5:
+            cands = [n for lf in run.logs for n, ti in lf.topics.items()
+                     if "current" in n.lower() and n != roles[Role.battery]]
+            hint = (f" (candidate: {cands[0]}" + (" — raw ADC counts? add --current-raw)" if "raw" in cands[0] else ")")
+                    if cands else "")
+            raise RoleError(f"{where}: no topic carries battery current: {roles[Role.battery]}.current is "
+                            f"{'NaN' if not np.isfinite(current).any() else 'zero'} in {100 * (1 - usable.mean()):.0f}% "
+                            "of messages; stock TurtleBot3 firmware does not publish it — pass "
+                            f"--current-topic NAME (amperes, or --current-raw for ACS712 ADC counts){hint}")
+        out["current_src"] = f"{roles[Role.battery]}.current"
+        out["power_t"], out["current_samples"], out["voltage_at_current"] = t, current, f["voltage"]
+    t, f = series(Role.odom, ["twist.twist.linear.x", "twist.twist.angular.z"])
+    out["odom_t"], out["v"], out["omega"] = t, f["twist.twist.linear.x"], f["twist.twist.angular.z"]
+    if Role.joint_states in data:
+        t, f = series(Role.joint_states, ["velocity"])
+        vel = f["velocity"]
+        if vel.ndim == 2 and vel.shape[1] >= 2:
+            li, ri = _wheel_order(data[Role.joint_states][0])
+            out["joint_t"], out["wheels"] = t, vel[:, [li, ri]]
+        else:
+            warnings.append(f"{roles[Role.joint_states]}: velocity has fewer than two joints; wheel speeds from v, omega")
+    if Role.imu in data:
+        t, f = series(Role.imu, ["linear_acceleration.x"])
+        out["imu_t"], out["ax"] = t, f["linear_acceleration.x"]
+    if Role.cmd_vel in data:
+        ct = data[Role.cmd_vel][0].msgtype
+        pre = "twist." if ct.endswith("TwistStamped") else ""
+        t, f = series(Role.cmd_vel, [pre + "linear.x", pre + "angular.z"])
+        out["cmd_t"], out["cmd_v"], out["cmd_w"] = t, f[pre + "linear.x"], f[pre + "angular.z"]
+    return out
+
+
+def _group_runs(logs: list[LogFile], spans: list[tuple[int, int] | None]) -> list[_Run]:
+    """Logs whose time spans overlap (within 60 s) form one run."""
+    items = sorted((sp, lf) for sp, lf in zip(spans, logs) if sp is not None)
+    runs: list[_Run] = []
+    for sp, lf in items:
+        if runs and sp[0] <= runs[-1].span[1] + 60 * 10**9:
+            runs[-1].logs.append(lf)
+            runs[-1].span = (runs[-1].span[0], max(runs[-1].span[1], sp[1]))
+        else:
+            runs.append(_Run([lf], sp))
+    return runs
+
+
+def ingest(paths: Sequence[Path | str], settings: IngestSettings | None = None,
+           progress: Callable[[str], None] | None = None) -> Table:
+    """Turn teleop logs into one resampled training table (see the package docstring)."""
+    s = settings or IngestSettings()
+    if not paths:
+        raise ConfigError("no input logs given")
+    say = progress or (lambda _msg: None)
+    warnings: list[str] = []
+    logs = []
+    for p in paths:
+        say(f"opening {p}")
+        lf = open_log(p, typestore=s.typestore, recover=s.recover)
+        warnings.extend(lf.warnings)
+        logs.append(lf)
+    union: dict[str, TopicInfo] = {}
+    for lf in logs:
+        for name, ti in lf.topics.items():
+            prev = union.get(name)
+            union[name] = TopicInfo(name, ti.msgtype, ti.count + (prev.count if prev else 0))
+    where = ", ".join(str(p) for p in paths)
+    roles = assign_roles(union, s.topics, source=where)
+    if s.current_topic and s.current_topic not in union:
+        hint = difflib.get_close_matches(s.current_topic, list(union), n=1)
+        more = f"; did you mean {hint[0]}?" if hint else f"; topics: {', '.join(sorted(union))}"
+        raise RoleError(f"{where}: --current-topic {s.current_topic}: no such topic{more}")
+    # spans from the role topics' log times, to group logs into runs
+    names = list(roles.values()) + ([s.current_topic] if s.current_topic else [])
+    spans = []
+    for lf in logs:
+        got = lf.read([n for n in names if n in lf.topics])
+        spans.append(_span(lf, got))
+    runs = _group_runs(logs, spans)
+    if not runs:
+        raise IngestError(f"{where}: the logs hold no messages on the role topics "
+                          f"({', '.join(f'{r.value}={n}' for r, n in roles.items())})")
+    clocks: dict[str, float] = {}
+    frames, seg_meta = [], []
+    seg_id = 0
+    for k, run in enumerate(runs):
+        say(f"resampling run {k + 1} of {len(runs)}")
+        present = {r for r in REQUIRED if any(roles[r] in lf.topics for lf in run.logs)}
+        if present != set(REQUIRED):
+            others = [f"{', '.join(str(lf.path) for lf in r.logs)} spans {_fmt_time(r.span[0])} .. {_fmt_time(r.span[1])}"
+                      for r in runs]
+            raise IngestError(f"{where}: clock mismatch — the logs do not overlap in time, so "
+                              f"{' and '.join(sorted(r.value for r in set(REQUIRED) - present))} cannot be "
+                              f"aligned with the rest ({'; '.join(others)}); export all topics with the same "
+                              "clock (record time) or ingest each run on its own")
+        frame, segs = _resample_run(run, roles, s, warnings, clocks, k, seg_id)
+        seg_id += len(segs)
+        seg_meta.extend(segs)
+        frames.append(frame)
+    frame = pd.concat(frames, ignore_index=True)
+    if len(frame) == 0:
+        raise IngestError(f"{where}: no rows after resampling — the role topics never overlap for longer "
+                          f"than one grid step at {s.rate_hz} Hz (max gap {s.max_gap_s} s)")
+    labels, split_note = assign_split(frame[C.SEGMENT].to_numpy(), frame[C.T].to_numpy(), s.split,
+                                      s.val_frac, s.seed)
+    frame[C.SPLIT] = labels
+    scaler, constant = minmax_scaler(frame, labels == "train")
+    for c in constant:
+        warnings.append(f"column {c} is constant on the training rows; kept, flagged, excluded from default features")
+    meta = {
+        "schema_version": TABLE_SCHEMA_VERSION,
+        "powerfit_version": __version__,
+        "sources": [{"path": str(lf.path), "sha256": sha256_of(lf.path), "format": lf.format} for lf in logs],
+        "topics": {r.value: n for r, n in roles.items()} | ({"current": s.current_topic} if s.current_topic else {}),
+        "rate_hz": s.rate_hz,
+        "time_base": s.time.value,
+        "clock_offsets_s": clocks,
+        "segments": seg_meta,
+        "scaler": scaler,
+        "constant_columns": constant,
+        "split": {"method": split_note, "val_frac": s.val_frac, "seed": s.seed,
+                  "train_rows": int((labels == "train").sum()), "val_rows": int((labels == "val").sum())},
+        "settings": {k: (v.value if isinstance(v, Enum) else v) for k, v in asdict(s).items() if k != "topics"},
+        "warnings": warnings,
+    }
+    meta.update(frames[0].attrs.get("notes", {}))
+    frame.attrs = {}
+    return Table(frame, meta)
+
+
+def _resample_run(run: _Run, roles: dict[Role, str], s: IngestSettings, warnings: list[str],
+                  clocks: dict[str, float], run_index: int, seg0: int) -> tuple[pd.DataFrame, list[dict[str, Any]]]:
+    d = _read_run(run, roles, s, warnings, clocks)
+    if s.time is TimeBase.header:
+        used = {n: o for n, o in clocks.items() if n in roles.values()}
+        if used and max(used.values()) - min(used.values()) > CLOCK_OFFSET_S:
+            detail = ", ".join(f"{n} {o:+.6g} s" for n, o in sorted(used.items()))
+            raise IngestError(f"{d['where']}: clock mismatch — header stamps of the role topics sit in different "
+                              f"clocks (log time minus header: {detail}); use --time log")
+    bname = roles[Role.battery]
+    power_raw, current_dp, sign_note = derive.power_with_sign(d["voltage_at_current"], d["current_samples"])
+    P = clean(d["power_t"], power_raw, f"{bname} (power)", warnings)
+    I = clean(d["power_t"], current_dp, f"{bname} (current)", [])    # same stamps: reported once, above
+    V = clean(d["battery_t"], d["voltage"], f"{bname}.voltage", [] if d["power_t"] is d["battery_t"] else warnings)
+    pct = clean(d["battery_t"], d["percentage"], f"{bname}.percentage", []) if np.isfinite(d["percentage"]).any() else None
+    odom = clean(d["odom_t"], np.column_stack([d["v"], d["omega"]]), roles[Role.odom], warnings)
+    cont = [P, V, odom]
+    wheels = imu = None
+    if "wheels" in d:
+        wheels = clean(d["joint_t"], d["wheels"], roles[Role.joint_states], warnings)
+        cont.append(wheels)
+    if "ax" in d:
+        imu = clean(d["imu_t"], d["ax"], roles[Role.imu], warnings)
+        cont.append(imu)
+    for sr, name in ((P, "battery"), (odom, "odom")):
+        if sr.t.size < 2:
+            raise IngestError(f"{d['where']}: {name} has fewer than two valid samples")
+    start = max(x.t[0] for x in cont)
+    end = min(x.t[-1] for x in cont)
+    if not end > start:
+        raise IngestError(f"{d['where']}: the role topics never overlap in time "
+                          f"({', '.join(f'{x.t[0]:.3f}..{x.t[-1]:.3f}' for x in cont)}); clock mismatch?")
+    segs = find_segments(cont, start, end, s.max_gap_s)
+    t0 = start
+    rows, seg_meta = [], []
+    notes: dict[str, Any] = {"current_sign": sign_note, "current_source": d["current_src"]}
+    for j, (a, b) in enumerate(segs):
+        g = grid_for(a, b, s.rate_hz)
+        if g.size < 2:
+            continue
+        seg = seg0 + len(seg_meta)
+        seg_meta.append({"segment": seg, "run": run_index, "start_s": float(a - t0), "end_s": float(b - t0),
+                         "rows": int(g.size), "epoch_start_s": float(a)})
+        ov = resample_mean(odom, g, s.rate_hz)
+        v, om = ov[:, 0], ov[:, 1]
+        row = pd.DataFrame({C.T: g - t0, C.SEGMENT: seg, "run": run_index, C.V: v, C.OMEGA: om})
+        if wheels is not None:
+            wl = resample_mean(wheels, g, s.rate_hz)
+            factor, unit_note = derive.wheel_speed_unit(wl.mean(axis=1), v, s.wheel_radius_m)
+            notes["joint_states_unit"] = unit_note
+            row[C.WHEEL_L], row[C.WHEEL_R] = wl[:, 0] * factor, wl[:, 1] * factor
+        else:
+            row[C.WHEEL_L], row[C.WHEEL_R] = derive.wheels_from_twist(v, om, s.wheel_radius_m, s.wheel_separation_m)
+            notes["joint_states_unit"] = "no joint_states: wheel speeds from v, omega (thesis eq. 3.5-3.6)"
+        if imu is not None:
+            ax = resample_mean(imu, g, s.rate_hz)
+            still = (np.abs(v) < 1e-3) & (np.abs(om) < 1e-3)
+            bias = float(np.median(ax[still])) if still.sum() >= 10 else 0.0
+            row[C.ACC] = ax - bias
+            notes["acceleration"] = f"IMU x acceleration, cell-averaged, bias {bias:+.4f} m/s^2 removed (standstill)"
+        else:
+            row[C.ACC] = derive.derivative(v, s.rate_hz)
+            notes["acceleration"] = "derivative of odometry speed (Savitzky-Golay)"
+        row[C.ALPHA] = derive.derivative(om, s.rate_hz)
+        row[C.VOLTAGE] = resample_mean(V, g, s.rate_hz)
+        row[C.CURRENT] = resample_mean(I, g, s.rate_hz)
+        row[C.POWER] = resample_mean(P, g, s.rate_hz)
+        row[C.SOC] = _soc(row, pct, s, notes, warnings)
+        if "cmd_t" in d:
+            cmd = clean(d["cmd_t"], np.column_stack([d["cmd_v"], d["cmd_w"]]), roles[Role.cmd_vel], [])
+            held = resample_hold(cmd, g)
+            row["cmd_v_mps"], row["cmd_omega_radps"] = held[:, 0], held[:, 1]
+        rows.append(row)
+    if not rows:
+        raise IngestError(f"{d['where']}: no segment longer than two grid steps (gaps > {s.max_gap_s} s everywhere)")
+    frame = pd.concat(rows, ignore_index=True)
+    frame.attrs["notes"] = notes
+    return frame, seg_meta
+
+
+def _soc(row: pd.DataFrame, pct: Series | None, s: IngestSettings, notes: dict[str, Any],
+         warnings: list[str]) -> np.ndarray:
+    g = row[C.T].to_numpy()
+    volt = row[C.VOLTAGE].to_numpy()
+    method = s.soc
+    if method in (SocMethod.auto, SocMethod.percentage) and pct is not None:
+        p_grid = np.interp(g, pct.t - pct.t[0] + g[0], pct.y) if pct.t.size else np.full(g.shape, np.nan)
+        soc, why = derive.soc_from_percentage(p_grid, volt)
+        if soc is not None:
+            notes["soc"] = why
+            return soc
+        if method is SocMethod.percentage:
+            raise IngestError(f"--soc percentage: {why}; use --soc auto, coulomb or voltage")
+        notes["soc_percentage_rejected"] = why
+    elif method is SocMethod.percentage:
+        raise IngestError("--soc percentage: the battery topic carries no percentage; use --soc auto")
+    if method in (SocMethod.auto, SocMethod.coulomb):
+        soc0 = float(derive.soc_from_voltage(volt[: max(1, int(5 * s.rate_hz))], s.rate_hz, s.soc_voltage_range).mean())
+        notes["soc"] = (f"coulomb counting with capacity {s.capacity_ah} Ah from SoC {soc0:.3f} "
+                        f"(voltage map {s.soc_voltage_range[0]}-{s.soc_voltage_range[1]} V at the start)")
+        return derive.soc_coulomb(g, row[C.CURRENT].to_numpy(), soc0, s.capacity_ah)
+    notes["soc"] = f"voltage map {s.soc_voltage_range[0]}-{s.soc_voltage_range[1]} V (median-smoothed)"
+    return derive.soc_from_voltage(volt, s.rate_hz, s.soc_voltage_range)

@@ -1,0 +1,91 @@
+"""Which topic plays which role, found by message type (or CSV fields), overridable.
+
+Roles: ``battery`` (voltage, current, percentage), ``odom`` (v, ω), ``joint_states``
+(wheel speeds), ``imu`` (acceleration), ``cmd_vel`` (commands), and ``current`` — a
+separate current topic (A, or raw ACS712 counts) for robots whose battery message lacks it.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Mapping
+from enum import Enum
+
+from powerfit.errors import ConfigError, RoleError
+from powerfit.ingest._formats import TopicInfo
+
+__all__ = ["Role", "REQUIRED", "ROLE_TYPES", "assign_roles", "parse_topic_overrides"]
+
+
+class Role(str, Enum):
+    battery = "battery"
+    odom = "odom"
+    joint_states = "joint_states"
+    imu = "imu"
+    cmd_vel = "cmd_vel"
+    current = "current"
+
+
+REQUIRED = (Role.battery, Role.odom)
+
+ROLE_TYPES: dict[Role, tuple[str, ...]] = {
+    Role.battery: ("sensor_msgs/msg/BatteryState",),
+    Role.odom: ("nav_msgs/msg/Odometry",),
+    Role.joint_states: ("sensor_msgs/msg/JointState",),
+    Role.imu: ("sensor_msgs/msg/Imu",),
+    Role.cmd_vel: ("geometry_msgs/msg/Twist", "geometry_msgs/msg/TwistStamped"),
+    Role.current: (),
+}
+
+_PREFERRED = {Role.battery: ("battery_state", "battery"), Role.odom: ("odom",),
+              Role.joint_states: ("joint_states",), Role.imu: ("imu",), Role.cmd_vel: ("cmd_vel",)}
+
+
+def parse_topic_overrides(items: list[str]) -> dict[Role, str]:
+    """Parse ``--topic ROLE=NAME`` items."""
+    out: dict[Role, str] = {}
+    names = [r.value for r in Role]
+    for item in items:
+        role, sep, topic = item.partition("=")
+        if not sep or not topic:
+            raise ConfigError(f"--topic {item!r}: expected ROLE=NAME, e.g. --topic odom=/wheel_odom")
+        if role not in names:
+            hint = difflib.get_close_matches(role, names, n=1)
+            more = f"; did you mean '{hint[0]}'?" if hint else f"; roles: {', '.join(names)}"
+            raise ConfigError(f"--topic {item!r}: unknown role '{role}'{more}")
+        out[Role(role)] = topic
+    return out
+
+
+def _describe(topics: Mapping[str, TopicInfo]) -> str:
+    return ", ".join(f"{t.name} ({t.msgtype})" for t in sorted(topics.values(), key=lambda t: t.name)) or "none"
+
+
+def assign_roles(topics: Mapping[str, TopicInfo], overrides: Mapping[Role, str] | None = None,
+                 *, source: str = "logs") -> dict[Role, str]:
+    """Map each role to a topic; raise :class:`RoleError` naming what is present when a
+    required role has no topic."""
+    overrides = dict(overrides or {})
+    roles: dict[Role, str] = {}
+    for role, topic in overrides.items():
+        if topic not in topics:
+            alt = [n.lstrip("/") for n in topics]
+            hint = difflib.get_close_matches(topic.lstrip("/"), alt, n=1)
+            more = f"; did you mean '/{hint[0]}'?" if hint else ""
+            raise RoleError(f"{source}: --topic {role.value}={topic}: no such topic{more} "
+                            f"(topics: {_describe(topics)})")
+        roles[role] = topic
+    for role, types in ROLE_TYPES.items():
+        if role in roles or not types:
+            continue
+        cands = [t.name for t in topics.values() if t.msgtype in types and t.count > 0]
+        if not cands:
+            continue
+        pref = [c for c in cands if c.strip("/").split("/")[-1] in _PREFERRED.get(role, ())]
+        roles[role] = sorted(pref or cands, key=lambda n: (-topics[n].count if role is Role.odom else 0, n))[0]
+    missing = [r for r in REQUIRED if r not in roles]
+    if missing:
+        need = " and ".join(f"{r.value} ({' or '.join(ROLE_TYPES[r])})" for r in missing)
+        raise RoleError(f"{source}: no topic for {need}; topics present: {_describe(topics)}; "
+                        f"name one with --topic {missing[0].value}=TOPIC")
+    return roles

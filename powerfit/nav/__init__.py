@@ -1,0 +1,1 @@
+"""RRT* reference paths and the energy-aware NMPC — not implemented yet (issue 6)."""

@@ -1,0 +1,75 @@
+"""High-level simulator entry points used by the CLI and later stages."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from powerfit.errors import ConfigError
+from powerfit.maps import OccupancyMap
+from powerfit.sim.logs import SimRun
+from powerfit.sim.params import RobotParams, default_robot, load_robot
+from powerfit.sim.robot import Simulator
+from powerfit.sim.teleop import drive_teleop
+from powerfit.sim.world import BUNDLED_WORLDS, GridWorld, VectorWorld, World, bundled_world, load_world
+
+__all__ = ["simulate_teleop", "resolve_robot", "resolve_world", "render_map", "FULL_DISCHARGE_V"]
+
+#: The thesis's runs went from 12.3 V down to 11.2 V (section 3.5).
+FULL_DISCHARGE_V = (12.3, 11.2)
+
+
+def resolve_robot(robot: str | Path | None) -> RobotParams:
+    return default_robot() if robot is None else load_robot(robot)
+
+
+def resolve_world(world: str | Path | None, default: str = "open_room") -> World:
+    """A bundled world by name, or a world/map YAML by path."""
+    if world is None:
+        return bundled_world(default)
+    if str(world) in BUNDLED_WORLDS:
+        return bundled_world(str(world))
+    path = Path(world)
+    if not path.exists():
+        raise ConfigError(f"{world}: no such world file, and not a bundled world "
+                          f"({', '.join(BUNDLED_WORLDS)})")
+    return load_world(path)
+
+
+def simulate_teleop(*, robot: RobotParams | None = None, world: World | None = None,
+                    minutes: float | None = None, full_discharge: bool = False, seed: int = 0,
+                    start: tuple[float, float, float] | None = None,
+                    progress: Callable[[float], None] | None = None) -> SimRun:
+    """Drive the robot by the teleop programs for ``minutes``, or from 12.3 V to 11.2 V."""
+    if full_discharge == (minutes is not None):
+        raise ConfigError("give either --minutes M or --full-discharge")
+    if minutes is not None and not minutes > 0:
+        raise ConfigError(f"--minutes {minutes}: must be > 0")
+    robot = robot or default_robot()
+    world = world or bundled_world("open_room")
+    sim = Simulator(robot, world, start=start, voltage0_v=FULL_DISCHARGE_V[0], seed=seed)
+    if full_discharge:
+        drive_teleop(sim, stop_voltage_v=FULL_DISCHARGE_V[1], seed=seed, progress=progress)
+    else:
+        drive_teleop(sim, duration_s=float(minutes) * 60.0, seed=seed, progress=progress)  # type: ignore[arg-type]
+    return SimRun(sim, seed, sim.world.start if start is None else start)
+
+
+def render_map(world: World, resolution_m: float = 0.05, margin_m: float = 0.1) -> OccupancyMap:
+    """Rasterise a world into an occupancy map (a cell is occupied when an obstacle touches it)."""
+    if not resolution_m > 0:
+        raise ConfigError(f"resolution {resolution_m}: must be > 0")
+    if isinstance(world, GridWorld):
+        return OccupancyMap(world.occupied.astype(float), world.resolution_m, world.origin)
+    assert isinstance(world, VectorWorld)
+    x0, y0, x1, y1 = world.bounds
+    x0, y0 = np.floor((x0 - margin_m) / resolution_m) * resolution_m, np.floor((y0 - margin_m) / resolution_m) * resolution_m
+    cols = int(np.ceil((x1 + margin_m - x0) / resolution_m))
+    rows = int(np.ceil((y1 + margin_m - y0) / resolution_m))
+    xs = x0 + (np.arange(cols) + 0.5) * resolution_m
+    ys = y0 + (np.arange(rows) + 0.5) * resolution_m
+    centres = np.stack(np.meshgrid(xs, ys), axis=-1)
+    occ = world.clearance(centres) < resolution_m / 2
+    return OccupancyMap(occ.astype(float), resolution_m, (float(x0), float(y0)))

@@ -1,0 +1,191 @@
+"""The simulated robot: differential drive, wheel limits, battery, and its true power.
+
+:class:`Simulator` advances in control periods (``step(v, omega, duration_s)``); inside one
+period the physics runs at ``dt_s`` (200 Hz by default) fully vectorised: the wheel speed
+ramps toward its target at the servo's acceleration limit, the pose is integrated with the
+midpoint heading, collisions are checked at every substep, and the battery is discharged
+by the true power of :mod:`powerfit.sim.power`. Everything is kept in a :class:`Trace` at
+``dt_s`` from which sensors (:mod:`powerfit.sim.sensors`) and logs are produced.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from powerfit.errors import SimulationError
+from powerfit.sim.params import RobotParams
+from powerfit.sim.power import true_power_w
+from powerfit.sim.world import World
+
+__all__ = ["Simulator", "Trace", "Collision", "wheel_targets", "TRACE_FIELDS"]
+
+TRACE_FIELDS = ("t_s", "x", "y", "theta", "wl", "wr", "acc_l", "acc_r", "v", "omega", "a",
+                "alpha", "phi_l", "phi_r", "power_w", "voltage_v", "current_a", "soc",
+                "cmd_v", "cmd_omega")
+
+
+def wheel_targets(p: RobotParams, v_mps: float, omega_radps: float,
+                  voltage_v: float) -> tuple[float, float]:
+    """Wheel speed targets (rad/s) for a command, as the firmware computes them.
+
+    The command is clamped to the firmware limits, turned into wheel speeds by thesis
+    eq. 3.5–3.6, and each wheel is clamped to the servo's limit at the present supply voltage
+    (thesis table 3.7) — which is why, at high commands, the robot falls short of them.
+    """
+    lim, g = p.limits, p.geometry
+    v = float(np.clip(v_mps, -lim.v_max_mps, lim.v_max_mps))
+    w = float(np.clip(omega_radps, -lim.omega_max_radps, lim.omega_max_radps))
+    r, sep = g.wheel_radius_m, g.wheel_separation_m
+    wr = (2 * v + w * sep) / (2 * r)
+    wl = (2 * v - w * sep) / (2 * r)
+    cap = float(lim.wheel_limit(voltage_v))
+    return float(np.clip(wl, -cap, cap)), float(np.clip(wr, -cap, cap))
+
+
+@dataclass(frozen=True, slots=True)
+class Collision:
+    t_s: float
+    x: float
+    y: float
+
+
+@dataclass
+class Trace:
+    """The simulator's ground truth at every physics substep (arrays grow in chunks)."""
+
+    chunks: dict[str, list[np.ndarray]] = field(default_factory=lambda: {k: [] for k in TRACE_FIELDS})
+    _cache: dict[str, np.ndarray] | None = None
+
+    def append(self, **arrays: np.ndarray) -> None:
+        for k in TRACE_FIELDS:
+            self.chunks[k].append(arrays[k])
+        self._cache = None
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        if self._cache is None:
+            self._cache = {k: (np.concatenate(v) if v else np.zeros(0)) for k, v in self.chunks.items()}
+            self.chunks = {k: [a] for k, a in self._cache.items()}
+        return self._cache
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        return self.arrays()[key]
+
+    def __len__(self) -> int:
+        return int(sum(len(c) for c in self.chunks["t_s"]))
+
+
+class Simulator:
+    """A TurtleBot3-like robot in a world.
+
+    Args:
+        params: robot parameters (the Burger by default).
+        world: where it drives.
+        start: initial pose (x, y, θ); the world's start when omitted.
+        voltage0_v: initial open-circuit pack voltage (12.3 V as the thesis runs).
+        seed: seeds slip noise (and the sensors built on the trace).
+        dt_s: physics step (≥ 100 Hz).
+    """
+
+    def __init__(self, params: RobotParams, world: World, *, start: tuple[float, float, float] | None = None,
+                 voltage0_v: float = 12.3, seed: int = 0, dt_s: float = 0.005) -> None:
+        if not 0 < dt_s <= 0.01:
+            raise SimulationError(f"dt_s = {dt_s}: the physics must run at 100 Hz or faster")
+        self.p, self.world, self.dt_s = params, world, dt_s
+        self.rng = np.random.default_rng(seed)
+        x, y, th = start if start is not None else world.start
+        if float(world.clearance(np.array([x, y]))) < params.geometry.robot_radius_m:
+            raise SimulationError(f"start ({x}, {y}) is within {params.geometry.robot_radius_m} m of an obstacle")
+        self.t_s, self.x, self.y, self.theta = 0.0, float(x), float(y), float(th)
+        self.wl = self.wr = 0.0
+        self.phi_l = self.phi_r = 0.0
+        self.soc = params.battery.soc_at_ocv(voltage0_v)
+        self.voltage_v = float(params.battery.ocv(self.soc))
+        self._slip = np.zeros(2)
+        self.collisions: list[Collision] = []
+        self.depleted = False
+        self.trace = Trace()
+
+    # -- physics -----------------------------------------------------------------------
+    def step(self, v_mps: float, omega_radps: float, duration_s: float) -> None:
+        """Hold the command (v, ω) for ``duration_s`` and advance the physics."""
+        n = max(1, int(round(duration_s / self.dt_s)))
+        p, dt = self.p, self.dt_s
+        g, bat = p.geometry, p.battery
+        if self.depleted:
+            v_mps = omega_radps = 0.0
+        tl, tr = wheel_targets(p, v_mps, omega_radps, self.voltage_v)
+        k = np.arange(1, n + 1) * (p.limits.wheel_accel_max_radps2 * dt)
+        wl = self.wl + np.clip(tl - self.wl, -k, k)
+        wr = self.wr + np.clip(tr - self.wr, -k, k)
+        acc_l = np.diff(wl, prepend=self.wl) / dt
+        acc_r = np.diff(wr, prepend=self.wr) / dt
+        # slip: slowly varying ground-speed error per wheel (odometry does not see it)
+        self._slip = 0.98 * self._slip + 0.2 * p.sensors.slip_std * self.rng.standard_normal(2)
+        r, sep = g.wheel_radius_m, g.wheel_separation_m
+        gl, gr = wl * r * (1 + self._slip[0]), wr * r * (1 + self._slip[1])
+        v, omega = (gl + gr) / 2, (gr - gl) / sep
+        theta = self.theta + np.cumsum(omega) * dt
+        mid = theta - omega * dt / 2
+        x = self.x + np.cumsum(v * np.cos(mid)) * dt
+        y = self.y + np.cumsum(v * np.sin(mid)) * dt
+        # collisions: a substep that brings the body closer to an obstacle than its radius
+        clear = self.world.clearance(np.stack([x, y], axis=-1))
+        prev = np.concatenate([[float(self.world.clearance(np.array([self.x, self.y])))], clear[:-1]])
+        bad = np.flatnonzero((clear < g.robot_radius_m) & (clear < prev - 1e-12))
+        if bad.size:
+            i = int(bad[0])
+            keep_x = x[i - 1] if i else self.x
+            keep_y = y[i - 1] if i else self.y
+            keep_th = theta[i - 1] if i else self.theta
+            x[i:], y[i:], theta[i:] = keep_x, keep_y, keep_th
+            v[i:] = omega[i:] = 0.0
+            wl[i:] = wr[i:] = 0.0
+            acc_l[i] = -self.wl / dt if i == 0 else -wl[i - 1] / dt
+            acc_r[i] = -self.wr / dt if i == 0 else -wr[i - 1] / dt
+            acc_l[i + 1:] = acc_r[i + 1:] = 0.0
+            self.collisions.append(Collision(self.t_s + (i + 1) * dt, float(keep_x), float(keep_y)))
+        # battery: power at the terminals, current from the pack's Thevenin model
+        ocv = float(bat.ocv(self.soc))
+        power = true_power_w(p, wl, wr, acc_l, acc_r, self.voltage_v)
+        rint = bat.internal_resistance_ohm
+        disc = ocv * ocv - 4 * rint * power
+        if np.any(disc < 0):
+            raise SimulationError(f"battery cannot deliver {power.max():.1f} W at {ocv:.2f} V")
+        current = (ocv - np.sqrt(disc)) / (2 * rint) if rint > 0 else power / ocv
+        voltage = ocv - current * rint
+        soc = self.soc - np.cumsum(current) * dt / 3600.0 / bat.capacity_ah
+        t = self.t_s + np.arange(1, n + 1) * dt
+        phi_l = self.phi_l + np.cumsum(wl) * dt
+        phi_r = self.phi_r + np.cumsum(wr) * dt
+        a = r * (acc_l + acc_r) / 2
+        alpha = r * (acc_r - acc_l) / sep
+        self.trace.append(t_s=t, x=x, y=y, theta=theta, wl=wl, wr=wr, acc_l=acc_l, acc_r=acc_r,
+                          v=v, omega=omega, a=a, alpha=alpha, phi_l=phi_l, phi_r=phi_r,
+                          power_w=power, voltage_v=voltage, current_a=current, soc=soc,
+                          cmd_v=np.full(n, v_mps), cmd_omega=np.full(n, omega_radps))
+        self.t_s = float(t[-1])
+        self.x, self.y, self.theta = float(x[-1]), float(y[-1]), float(theta[-1])
+        self.wl, self.wr = float(wl[-1]), float(wr[-1])
+        self.phi_l, self.phi_r = float(phi_l[-1]), float(phi_r[-1])
+        self.soc, self.voltage_v = float(soc[-1]), float(voltage[-1])
+        if self.voltage_v <= bat.cutoff_v:
+            self.depleted = True
+
+    # -- conveniences ---------------------------------------------------------------------
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        return self.x, self.y, self.theta
+
+    @property
+    def energy_j(self) -> float:
+        """True electrical energy drawn so far (J)."""
+        pw = self.trace["power_w"]
+        return float(pw.sum() * self.dt_s) if pw.size else 0.0
+
+    def clearance_ahead(self, distance_m: float) -> float:
+        """Clearance of the point ``distance_m`` ahead of the robot along its heading."""
+        px = self.x + distance_m * np.cos(self.theta)
+        py = self.y + distance_m * np.sin(self.theta)
+        return float(self.world.clearance(np.array([px, py])))

@@ -1,0 +1,135 @@
+"""Teleoperation programs after thesis section 3.5, driven like a person at a keyboard.
+
+A :class:`TeleopDriver` picks manoeuvres at random (seeded) from the thesis's list —
+constant forward speeds 0.01…0.2 m/s and reverse −0.01…−0.06 m/s, spins at ±0.1, ±0.5,
+±1 rad/s, constant ω with changing v, circles both ways, figure-eights, speed-up and
+slow-down ramps, idle spells — and moves between commands in keyboard steps
+(0.01 m/s, 0.1 rad/s per key press, a few presses a second, as ``turtlebot3_teleop_key``).
+Before a wall it stops and turns back, as the operator did. Commands are produced at 10 Hz.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from powerfit.sim.robot import Simulator
+
+__all__ = ["TeleopDriver", "Manoeuvre", "drive_teleop", "CONTROL_PERIOD_S"]
+
+CONTROL_PERIOD_S = 0.1
+V_STEP, W_STEP = 0.01, 0.1
+KEY_PERIOD_S = 0.2                       # a key press every 0.2 s while changing speed
+LOOKAHEAD_M = 0.45                       # turn back when the point ahead is this close to a wall
+
+
+@dataclass(frozen=True, slots=True)
+class Manoeuvre:
+    """A named list of (v, ω, hold seconds) set-points."""
+
+    name: str
+    setpoints: tuple[tuple[float, float, float], ...]
+
+
+def _library(rng: np.random.Generator) -> list[Manoeuvre]:
+    fwd = [0.01, 0.02, 0.03, 0.05, 0.07, 0.1, 0.12, 0.15, 0.18, 0.2]
+    back = [-0.01, -0.02, -0.03, -0.04, -0.05, -0.06]
+    spins = [0.1, 0.5, 1.0, -0.1, -0.5, -1.0]
+    lib = [Manoeuvre(f"forward {v:.2f}", ((v, 0.0, float(rng.uniform(6, 14))),)) for v in fwd]
+    lib += [Manoeuvre(f"reverse {v:.2f}", ((v, 0.0, float(rng.uniform(4, 8))),)) for v in back]
+    lib += [Manoeuvre(f"spin {w:+.1f}", ((0.0, w, float(rng.uniform(4, 10))),)) for w in spins]
+    for w in (0.5, -0.5, 1.0, -1.0):
+        lib.append(Manoeuvre(f"circle v0.10 w{w:+.1f}", ((0.1, w, 2 * np.pi / abs(w)),)))
+        lib.append(Manoeuvre(f"circle v0.05 w{w:+.1f}", ((0.05, w, 2 * np.pi / abs(w)),)))
+    lib.append(Manoeuvre("figure eight", ((0.1, 0.6, 2 * np.pi / 0.6), (0.1, -0.6, 2 * np.pi / 0.6))))
+    w = float(rng.choice([0.1, -0.1, 0.3, -0.3]))
+    lib.append(Manoeuvre(f"constant w{w:+.1f}, changing v",
+                         tuple((v, w, 2.0) for v in (0.02, 0.05, 0.08, 0.12, 0.15, 0.1, 0.05))))
+    lib.append(Manoeuvre("speed up, slow down",
+                         tuple((v, 0.0, 0.6) for v in [*np.arange(0.0, 0.201, 0.01), *np.arange(0.19, -0.001, -0.01)])))
+    lib.append(Manoeuvre("angular speed up, slow down",
+                         tuple((0.0, w, 0.6) for w in [*np.arange(0.0, 1.01, 0.1), *np.arange(0.9, -0.01, -0.1)])))
+    lib.append(Manoeuvre("idle", ((0.0, 0.0, float(rng.uniform(5, 20))),)))
+    return lib
+
+
+class TeleopDriver:
+    """Closed-loop keyboard operator: ``command(sim)`` gives the next (v, ω) every 0.1 s."""
+
+    def __init__(self, seed: int = 0) -> None:
+        self.rng = np.random.default_rng(seed)
+        self.v = self.w = 0.0
+        self._targets: Iterator[tuple[float, float, float]] = iter(())
+        self._target: tuple[float, float] = (0.0, 0.0)
+        self._hold_s = 0.0
+        self._key_s = 0.0
+        self._turning_back = 0.0
+        self.log: list[tuple[float, str]] = []
+
+    def _next_target(self, t_s: float) -> None:
+        try:
+            v, w, hold = next(self._targets)
+        except StopIteration:
+            lib = _library(self.rng)
+            m = lib[int(self.rng.integers(len(lib)))]
+            self.log.append((t_s, m.name))
+            self._targets = iter(m.setpoints)
+            v, w, hold = next(self._targets)
+        self._target, self._hold_s = (round(v, 2), round(w, 1)), hold
+
+    def command(self, sim: Simulator) -> tuple[float, float]:
+        dt = CONTROL_PERIOD_S
+        blocked = sim.clearance_ahead(LOOKAHEAD_M * np.sign(self.v or 1.0)) < sim.p.geometry.robot_radius_m
+        if self._turning_back > 0:
+            self._turning_back -= dt
+            self.v, self.w = 0.0, 1.0
+            if self._turning_back <= 0:
+                self._target, self._hold_s = (0.0, 0.0), 0.5
+            return self.v, self.w
+        if blocked and abs(self.v) > 0:
+            self.log.append((sim.t_s, "turn back before wall"))
+            self.v, self.w = 0.0, 0.0
+            self._turning_back = float(self.rng.uniform(2.0, 3.6))
+            self._targets = iter(())
+            return self.v, self.w
+        tv, tw = self._target
+        if (round(self.v, 2), round(self.w, 1)) == (tv, tw):
+            self._hold_s -= dt
+            if self._hold_s <= 0:
+                self._next_target(sim.t_s)
+        else:
+            self._key_s -= dt
+            if self._key_s <= 0:
+                self._key_s = KEY_PERIOD_S
+                if abs(tv - self.v) > 1e-9:
+                    self.v = round(self.v + np.clip(tv - self.v, -V_STEP, V_STEP), 2)
+                if abs(tw - self.w) > 1e-9:
+                    self.w = round(self.w + np.clip(tw - self.w, -W_STEP, W_STEP), 1)
+        return self.v, self.w
+
+
+def drive_teleop(sim: Simulator, *, duration_s: float | None = None, stop_voltage_v: float | None = None,
+                 seed: int = 0, progress: object | None = None) -> TeleopDriver:
+    """Drive ``sim`` with a :class:`TeleopDriver` for ``duration_s`` or until the loaded voltage
+    falls to ``stop_voltage_v`` (``--full-discharge``: 12.3 → 11.2 V). ``progress`` is called with
+    the simulated seconds after each second."""
+    if (duration_s is None) == (stop_voltage_v is None):
+        raise ValueError("give exactly one of duration_s and stop_voltage_v")
+    driver = TeleopDriver(seed)
+    volt_avg = sim.voltage_v
+    next_report = 1.0
+    while True:
+        if duration_s is not None and sim.t_s >= duration_s - 1e-9:
+            break
+        if stop_voltage_v is not None and (volt_avg <= stop_voltage_v or sim.depleted):
+            break
+        v, w = driver.command(sim)
+        sim.step(v, w, CONTROL_PERIOD_S)
+        volt_avg += (sim.voltage_v - volt_avg) * 0.01
+        if progress is not None and sim.t_s >= next_report:
+            progress(sim.t_s)  # type: ignore[operator]
+            next_report += 1.0
+    sim.step(0.0, 0.0, CONTROL_PERIOD_S)
+    return driver

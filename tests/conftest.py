@@ -1,0 +1,37 @@
+"""Shared fixtures: a short simulated teleop session written in every log format."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from powerfit.sim import SimRun, simulate_teleop, write_log
+from powerfit.sim.logs import LogFormat
+
+REALDATA = Path(__file__).resolve().parents[2] / "shared" / "realdata"
+
+
+@pytest.fixture(scope="session")
+def realdata() -> Path:
+    if not REALDATA.is_dir():
+        pytest.skip(f"{REALDATA} is absent (a user's fresh clone); real-recording tests skipped")
+    return REALDATA
+
+
+@pytest.fixture(scope="session")
+def teleop_run() -> SimRun:
+    """Two simulated minutes of teleop in the open room (seed 3)."""
+    return simulate_teleop(minutes=2.0, seed=3)
+
+
+@pytest.fixture(scope="session")
+def logs(teleop_run: SimRun, tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """The same session as a ROS 1 bag, ROS 2 bags (mcap, sqlite3) and rostopic CSVs."""
+    root = tmp_path_factory.mktemp("logs")
+    out = {}
+    for fmt in LogFormat:
+        path = root / (f"session.{fmt.value}" if fmt is LogFormat.bag else f"session_{fmt.value}")
+        write_log(teleop_run, path, fmt)
+        out[fmt.value] = path
+    return out

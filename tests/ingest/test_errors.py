@@ -1,0 +1,177 @@
+"""Bad input: exit code 1, one clear line naming the file and the way out, nothing written."""
+
+from __future__ import annotations
+
+import sqlite3
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from powerfit import columns as C
+from powerfit.ingest import IngestSettings, ingest, read_table
+from tests.ingest.synth import signals, write_bag
+
+
+def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "powerfit", *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=300)
+
+
+def refused(r: subprocess.CompletedProcess[str], *needles: str) -> None:
+    assert r.returncode == 1, (r.stdout, r.stderr)
+    line = r.stderr.strip()
+    assert len(line.splitlines()) == 1 and "Traceback" not in line, line
+    for n in needles:
+        assert n in line, line
+
+
+def test_truncated_ros1_bag(logs, tmp_path: Path) -> None:
+    data = logs["bag"].read_bytes()
+    (tmp_path / "cut.bag").write_bytes(data[: len(data) // 3])
+    refused(cli("ingest", "cut.bag", "-o", "t.parquet", cwd=tmp_path), "cut.bag", "rosbag reindex")
+    assert not (tmp_path / "t.parquet").exists()
+
+
+def test_truncated_mcap_and_recover(logs, tmp_path: Path) -> None:
+    inner = next(logs["mcap"].glob("*.mcap"))
+    data = inner.read_bytes()
+    (tmp_path / "cut.mcap").write_bytes(data[: int(len(data) * 0.6)])
+    refused(cli("ingest", "cut.mcap", "-o", "t.parquet", cwd=tmp_path), "cut.mcap", "--recover")
+    assert not (tmp_path / "t.parquet").exists()
+    r = cli("ingest", "cut.mcap", "-o", "t.parquet", "--recover", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "recovered" in r.stdout and "messages from the readable prefix" in r.stdout
+    assert len(read_table(tmp_path / "t.parquet").frame) > 100
+
+
+def test_empty_and_unknown_files(tmp_path: Path) -> None:
+    (tmp_path / "empty.bag").write_bytes(b"")
+    refused(cli("ingest", "empty.bag", "-o", "t.parquet", cwd=tmp_path), "empty.bag", "empty")
+    (tmp_path / "x.dat").write_bytes(b"\x00\x01garbage")
+    refused(cli("ingest", "x.dat", "-o", "t.parquet", cwd=tmp_path), "x.dat", "unknown format")
+    refused(cli("ingest", "missing.bag", "-o", "t.parquet", cwd=tmp_path), "missing.bag", "no such file")
+    assert not (tmp_path / "t.parquet").exists()
+
+
+def test_missing_role_lists_topics(tmp_path: Path) -> None:
+    write_bag(tmp_path / "b.bag", odom=False)
+    refused(cli("ingest", "b.bag", "-o", "t.parquet", cwd=tmp_path), "odom", "/battery_state (sensor_msgs/msg/BatteryState)",
+            "--topic odom=")
+
+
+def test_no_current_source_then_raw_current(tmp_path: Path) -> None:
+    truth = write_bag(tmp_path / "b.bag", current="nan", raw_current_topic=True)
+    refused(cli("ingest", "b.bag", "-o", "t.parquet", cwd=tmp_path), "no topic carries battery current",
+            "stock TurtleBot3 firmware", "--current-topic", "/current_adc")
+    assert not (tmp_path / "t.parquet").exists()
+    r = cli("ingest", "b.bag", "-o", "t.parquet", "--current-topic", "/current_adc", "--current-raw", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    f = read_table(tmp_path / "t.parquet").frame
+    p_true = np.mean(truth["volt"] * truth["cur"])
+    assert f[C.POWER].mean() == pytest.approx(p_true, rel=0.02)        # ADC quantisation: 0.049 A steps
+
+
+def test_bag_without_definitions(tmp_path: Path) -> None:
+    write_bag(tmp_path / "b", fmt="db3")
+    db = next((tmp_path / "b").glob("*.db3"))
+    con = sqlite3.connect(db)
+    con.execute("DROP TABLE IF EXISTS message_definitions")
+    con.execute("UPDATE topics SET type = 'acme_msgs/msg/Battery' WHERE name = '/battery_state'")
+    con.commit()
+    con.close()
+    bare = tmp_path / "bare.db3"
+    db.rename(bare)
+    r = cli("ingest", "bare.db3", "-o", "t.parquet", "--topic", "battery=/battery_state", cwd=tmp_path)
+    refused(r, "acme_msgs/msg/Battery", "--typestore")
+    assert not (tmp_path / "t.parquet").exists()
+
+
+def test_bare_db3_uses_typestore(tmp_path: Path) -> None:
+    write_bag(tmp_path / "b", fmt="db3")
+    db = next((tmp_path / "b").glob("*.db3"))
+    con = sqlite3.connect(db)
+    con.execute("DROP TABLE IF EXISTS message_definitions")
+    con.commit()
+    con.close()
+    bare = tmp_path / "bare.db3"
+    db.rename(bare)
+    assert len(ingest([bare], IngestSettings(typestore="humble")).frame) > 500
+    refused(cli("ingest", "bare.db3", "-o", "t.parquet", "--typestore", "kinetic", cwd=tmp_path), "--typestore", "humble")
+
+
+def test_legacy_pr2_bag(realdata: Path, tmp_path: Path) -> None:
+    bag = realdata / "robot_state_publisher_joint_states_indexed.bag"
+    r = cli("inspect", str(bag), cwd=tmp_path)
+    assert r.returncode == 0 and "1598" in r.stdout
+    refused(cli("ingest", str(bag), "-o", "t.parquet", cwd=tmp_path), "no topic for battery", "joint_states (sensor_msgs/msg/JointState)")
+
+
+def test_nan_values_are_dropped_and_counted(tmp_path: Path) -> None:
+    write_bag(tmp_path / "b.bag", nan_rows=7)
+    r = cli("ingest", "b.bag", "-o", "t.parquet", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "dropped 7 of" in r.stdout
+    assert np.isfinite(read_table(tmp_path / "t.parquet").frame[C.POWER]).all()
+
+
+def test_unsorted_and_duplicate_stamps(tmp_path: Path) -> None:
+    write_bag(tmp_path / "b.bag", shuffle=20, duplicates=10)
+    tb = ingest([tmp_path / "b.bag"], IngestSettings(time="header"))
+    joined = " ".join(tb.meta["warnings"])
+    assert "backwards" in joined and "duplicate" in joined
+    assert tb.frame[C.T].is_monotonic_increasing
+
+
+def test_clock_mismatch_between_files(tmp_path: Path) -> None:
+    write_bag(tmp_path / "battery.bag", odom=False)
+    write_bag(tmp_path / "odom.bag", battery=False, t0_ns=47 * 10**9)       # sim time, not epoch
+    refused(cli("ingest", "battery.bag", "odom.bag", "-o", "t.parquet", cwd=tmp_path), "clock mismatch", "odom.bag")
+
+
+def test_clock_mismatch_between_header_stamps(tmp_path: Path) -> None:
+    write_bag(tmp_path / "b.bag", odom_header_offset_s=1.7e9)
+    r = cli("ingest", "b.bag", "-o", "t.parquet", cwd=tmp_path)             # log time: fine, reported
+    assert r.returncode == 0 and "another clock" in r.stdout
+    refused(cli("ingest", "b.bag", "-o", "u.parquet", "--time", "header", "--force", cwd=tmp_path),
+            "clock mismatch", "--time log")
+    assert not (tmp_path / "u.parquet").exists()
+
+
+def test_csv_short_rows(realdata: Path, tmp_path: Path) -> None:
+    refused(cli("ingest", str(realdata / "bagpy_gps_odom.csv"), "-o", "t.parquet", cwd=tmp_path),
+            "bagpy_gps_odom.csv", "fewer values than the header's 17 columns")
+
+
+def test_output_exists_is_untouched(logs, tmp_path: Path) -> None:
+    out = tmp_path / "t.parquet"
+    out.write_bytes(b"precious")
+    refused(cli("ingest", str(logs["bag"]), "-o", str(out), cwd=tmp_path), "t.parquet", "--force")
+    assert out.read_bytes() == b"precious"
+    r = cli("ingest", str(logs["bag"]), "-o", str(out), "--force", cwd=tmp_path)
+    assert r.returncode == 0 and out.read_bytes()[:4] == b"PAR1"
+
+
+def test_gap_splits_segments(tmp_path: Path) -> None:
+    write_bag(tmp_path / "b.bag", duration_s=120, gap=(40.0, 45.0))
+    tb = ingest([tmp_path / "b.bag"])
+    assert len(tb.meta["segments"]) == 2
+    t = tb.frame[C.T].to_numpy()
+    assert not ((t > 40.1) & (t < 44.9)).any()
+
+
+def test_energy_on_smooth_signals(tmp_path: Path) -> None:
+    truth = write_bag(tmp_path / "b.bag", duration_s=120)
+    tb = ingest([tmp_path / "b.bag"])
+    f = tb.frame
+    g = f[C.T].to_numpy() + (tb.meta["segments"][0]["epoch_start_s"] - 1_700_000_000)
+    s = signals(g)
+    assert f[C.POWER].to_numpy() == pytest.approx(s["volt"] * s["cur"], rel=0.003)
+    e_table = f[C.POWER].sum() / tb.meta["rate_hz"]
+    lo, hi = g[0] - 0.05, g[-1] + 0.05
+    tt = np.linspace(lo, hi, 200_001)
+    ss = signals(tt)
+    assert e_table == pytest.approx(np.trapezoid(ss["volt"] * ss["cur"], tt), rel=0.005)
+    assert truth["t"].size > 3000

@@ -1,0 +1,29 @@
+"""cli.md is generated from the app and must match it; every command answers --help."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from powerfit._clidoc import render
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_cli_md_is_current() -> None:
+    assert (ROOT / "cli.md").read_text() == render(), "cli.md is stale: run `make cli-doc`"
+
+
+@pytest.mark.parametrize("cmd", [[], ["simulate"], ["simulate", "teleop"], ["map", "build"], ["inspect"],
+                                 ["ingest"], ["demo"]])
+def test_help(cmd: list[str]) -> None:
+    r = subprocess.run([sys.executable, "-m", "powerfit", *cmd, "--help"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and "Usage" in r.stdout
+
+
+def test_usage_error_exits_2() -> None:
+    r = subprocess.run([sys.executable, "-m", "powerfit", "ingest"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2
