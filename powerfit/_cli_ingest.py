@@ -65,6 +65,8 @@ def ingest_cmd(
     max_gap: float = typer.Option(0.5, "--max-gap", help="Longest gap (s) bridged by interpolation; longer gaps split segments."),
     typestore: str = typer.Option(None, "--typestore", help="Message definitions for logs that lack them: noetic, humble or jazzy."),
     recover: bool = typer.Option(False, "--recover", help="Read the readable prefix of a truncated MCAP."),
+    wheel_radius: float = typer.Option(0.033, "--wheel-radius", help="Wheel radius R in m (thesis eq. 3.5-3.6; TurtleBot3 0.033)."),
+    wheel_separation: float = typer.Option(0.160, "--wheel-separation", help="Wheel separation L in m (TurtleBot3 0.160)."),
     plot: Path = typer.Option(None, "--plot", help="Also draw the final input data (thesis fig. 3.8) to this PNG."),
     csv: bool = typer.Option(False, "--csv", help="Also write the table as CSV beside the Parquet file."),
     force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
@@ -82,7 +84,8 @@ def ingest_cmd(
     settings = IngestSettings(rate_hz=rate, time=time, topics=parse_topic_overrides(topic),
                               current_topic=current_topic, current_raw=current_raw, soc=soc,
                               capacity_ah=capacity, split=split, val_frac=val_frac, seed=seed,
-                              max_gap_s=max_gap, typestore=typestore, recover=recover)
+                              max_gap_s=max_gap, typestore=typestore, recover=recover,
+                              wheel_radius_m=wheel_radius, wheel_separation_m=wheel_separation)
     table = ingest(logs, settings)
     written = table.write(output, force=force, csv=csv)
     if plot is not None:

@@ -139,7 +139,8 @@ def _tuple_cells(col: pd.Series) -> np.ndarray | None:
     return out
 
 
-def read_csv_topic(path: Path) -> CsvTopic:
+def read_csv_topic(path: Path, *, strict: bool = True, warnings: list[str] | None = None) -> CsvTopic:
+    """Read one CSV as a topic. ``strict=False`` (for ``inspect``) skips short rows with a warning."""
     import pyarrow as pa
     import pyarrow.csv as pacsv
 
@@ -157,13 +158,20 @@ def read_csv_topic(path: Path) -> CsvTopic:
         if "Empty CSV file" in msg:
             raise FormatError(f"{path}: file is empty") from err
         raise FormatError(f"{path}: not a readable CSV ({msg})") from err
-    if short:
+    frame = None
+    if short and not strict:
+        (warnings if warnings is not None else []).append(
+            f"{path}: {len(short)} rows carry fewer values than the header's {short[0][1]} columns; "
+            "shown padded with NaN, and `ingest` refuses the file")
+        frame = pd.read_csv(path)
+    elif short:
         line, want, got = short[0]
         where = f"line {line}" if line >= 0 else "first such row"
         raise FormatError(f"{path}: {len(short)} rows carry fewer values than the header's {want} columns "
                           f"({where}: {got} values), so values cannot be matched to columns; "
                           "re-export the topic (e.g. `rostopic echo -b BAG -p TOPIC`) or repair the header")
-    frame = tbl.to_pandas()
+    if frame is None:
+        frame = tbl.to_pandas()
     if frame.empty:
         raise FormatError(f"{path}: CSV has a header but no rows")
     tcol = next((c for c in _TIME_NAMES if c in frame.columns), None)
@@ -187,14 +195,15 @@ def read_csv_topic(path: Path) -> CsvTopic:
     return CsvTopic(name, _infer_type(list(frame.columns)), path, frame, log_ns, dialect, unit)
 
 
-def open_csv(path: Path) -> "LogFile":  # noqa: F821 - forward ref
+def open_csv(path: Path, *, strict: bool = True) -> "LogFile":  # noqa: F821 - forward ref
     from powerfit.ingest._formats import LogFile, TopicInfo
 
     files = sorted(path.glob("*.csv")) if path.is_dir() else [path]
     topics = {}
     data: dict[str, CsvTopic] = {}
+    warnings: list[str] = []
     for f in files:
-        t = read_csv_topic(f)
+        t = read_csv_topic(f, strict=strict, warnings=warnings)
         data[t.name] = t
         topics[t.name] = TopicInfo(t.name, t.msgtype, len(t.frame))
     dialects = sorted({t.dialect for t in data.values()})
@@ -202,4 +211,4 @@ def open_csv(path: Path) -> "LogFile":  # noqa: F821 - forward ref
     def read(names: list[str]) -> dict[str, CsvTopic]:
         return {n: data[n] for n in names if n in data}
 
-    return LogFile(path, f"csv ({', '.join(dialects)})", topics, read)  # type: ignore[arg-type]
+    return LogFile(path, f"csv ({', '.join(dialects)})", topics, read, warnings)  # type: ignore[arg-type]

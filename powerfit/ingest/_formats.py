@@ -42,16 +42,39 @@ class TopicInfo:
 
 @dataclass
 class LogFile:
-    """An opened log: its format, its topics, and a way to read raw messages."""
+    """An opened log: its format, its topics, and a way to read raw messages.
+
+    Reads are cached per topic, so asking twice costs nothing; :meth:`close` releases the
+    underlying reader (``with open_log(p) as lf:`` does it for you).
+    """
 
     path: Path
     format: str
     topics: dict[str, TopicInfo]
     _reader: Any = field(repr=False, default=None)
     warnings: list[str] = field(default_factory=list)
+    _close: Any = field(repr=False, default=None)
+    _cache: dict[str, Any] = field(repr=False, default_factory=dict)
 
     def read(self, names: Iterable[str]) -> dict[str, RawTopic]:
-        return self._reader(list(names))
+        wanted = [n for n in names if n in self.topics]
+        missing = [n for n in wanted if n not in self._cache]
+        if missing:
+            got = self._reader(missing)
+            for n in missing:
+                self._cache[n] = got.get(n)
+        return {n: self._cache[n] for n in wanted if self._cache[n] is not None}
+
+    def close(self) -> None:
+        if self._close is not None:
+            self._close()
+            self._close = None
+
+    def __enter__(self) -> LogFile:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
 
 
 def _typestore(name: str | None, ros2: bool) -> Any:
@@ -103,20 +126,56 @@ def _open_ros1(path: Path, typestore: str | None) -> LogFile:
     for c in reader.connections:
         prev = topics.get(c.topic)
         topics[c.topic] = TopicInfo(c.topic, c.msgtype, c.msgcount + (prev.count if prev else 0))
-    reader.close()
 
     def read(names: list[str]) -> dict[str, RawTopic]:
-        buckets: dict[str, tuple[list[int], list[bytes]]] = {n: ([], []) for n in names}
-        with Reader(path) as r:
-            conns = [c for c in r.connections if c.topic in names]
-            for conn, t, raw in r.messages(connections=conns):
-                b = buckets[conn.topic]
+        conns = [c for c in reader.connections if c.topic in names]
+        try:
+            buckets = _ros1_read_indexed(reader, conns)
+        except Exception:  # noqa: BLE001 - anything unexpected: rosbags' own iterator decides
+            buckets = {}
+            for conn, t, raw in reader.messages(connections=conns):
+                b = buckets.setdefault(conn.topic, ([], []))
                 b[0].append(t)
                 b[1].append(raw)
         return {n: RawTopic(n, topics[n].msgtype, np.asarray(b[0], np.int64), b[1], False, ts)
                 for n, b in buckets.items() if n in topics}
 
-    return LogFile(path, "ros1 bag", topics, read, warnings)
+    return LogFile(path, "ros1 bag", topics, read, warnings, reader.close)
+
+
+def _ros1_read_indexed(reader: Any, conns: list[Any]) -> dict[str, tuple[list[int], list[bytes]]]:
+    """Read messages of ``conns`` chunk by chunk, straight from the bag's index.
+
+    rosbags' reader has parsed the index on open (per connection: time, chunk, offset); each
+    chunk is decompressed once and every indexed record is sliced out of it directly, which
+    skips the per-message heap merge and header parsing of ``Reader.messages``. A record that
+    is not message data (a connection record before it) raises, and the caller falls back.
+    """
+    import struct
+
+    by_chunk: dict[int, list[tuple[int, int, str]]] = {}
+    for c in conns:
+        for e in reader.indexes[c.id]:
+            by_chunk.setdefault(e.chunk_pos, []).append((e.offset, e.time, c.topic))
+    out: dict[str, tuple[list[int], list[bytes]]] = {c.topic: ([], []) for c in conns}
+    unpack = struct.Struct("<I").unpack_from
+    for pos in sorted(by_chunk):
+        ch = reader.chunks[pos]
+        reader.bio.seek(ch.datapos)
+        raw = ch.decompressor(reader.bio.read(ch.datasize))
+        for off, t, topic in sorted(by_chunk[pos]):
+            hlen = unpack(raw, off)[0]
+            if raw.find(b"op=\x02", off + 4, off + 4 + hlen) < 0:
+                raise ValueError("index points at a non-message record")
+            start = off + 8 + hlen
+            dlen = unpack(raw, off + 4 + hlen)[0]
+            b = out[topic]
+            b[0].append(t)
+            b[1].append(raw[start:start + dlen])
+    for topic, (times, raws) in out.items():       # index order is time order per connection
+        order = np.argsort(np.asarray(times, np.int64), kind="stable")
+        out[topic] = ([times[i] for i in order], [raws[i] for i in order])
+    return out
 
 
 def _open_ros2(path: Path, typestore: str | None) -> LogFile:
@@ -133,20 +192,18 @@ def _open_ros2(path: Path, typestore: str | None) -> LogFile:
     _register(ts, defs, path, typestore)
     topics = {c.topic: TopicInfo(c.topic, c.msgtype, c.msgcount) for c in reader.connections}
     storage = "mcap" if any(path.glob("*.mcap")) else "sqlite3"
-    reader.close()
 
     def read(names: list[str]) -> dict[str, RawTopic]:
         buckets: dict[str, tuple[list[int], list[bytes]]] = {n: ([], []) for n in names}
-        with Reader(path) as r:
-            conns = [c for c in r.connections if c.topic in names]
-            for conn, t, raw in r.messages(connections=conns):
-                b = buckets[conn.topic]
-                b[0].append(t)
-                b[1].append(bytes(raw))
+        conns = [c for c in reader.connections if c.topic in names]
+        for conn, t, raw in reader.messages(connections=conns):
+            b = buckets[conn.topic]
+            b[0].append(t)
+            b[1].append(bytes(raw))
         return {n: RawTopic(n, topics[n].msgtype, np.asarray(b[0], np.int64), b[1], True, ts)
                 for n, b in buckets.items() if n in topics}
 
-    return LogFile(path, f"ros2 bag ({storage})", topics, read)
+    return LogFile(path, f"ros2 bag ({storage})", topics, read, _close=reader.close)
 
 
 def _open_db3(path: Path, typestore: str | None) -> LogFile:
@@ -273,8 +330,12 @@ def _open_mcap(path: Path, typestore: str | None, recover: bool) -> LogFile:
     return LogFile(path, f"mcap ({'ros1' if ros1 else 'ros2'} profile)", topics, read, warnings)
 
 
-def open_log(path: Path | str, *, typestore: str | None = None, recover: bool = False) -> LogFile:
-    """Open a log of any supported format (see the module docstring)."""
+def open_log(path: Path | str, *, typestore: str | None = None, recover: bool = False,
+             strict: bool = True) -> LogFile:
+    """Open a log of any supported format (see the module docstring).
+
+    ``strict=False`` tolerates malformed CSV rows (skipped, with a warning) for inspection.
+    """
     from powerfit.ingest._csv import open_csv
 
     path = Path(path)
@@ -284,10 +345,10 @@ def open_log(path: Path | str, *, typestore: str | None = None, recover: bool = 
         if (path / "metadata.yaml").exists():
             return _open_ros2(path, typestore)
         if any(path.glob("*.csv")):
-            return open_csv(path)
+            return open_csv(path, strict=strict)
         inner = sorted([*path.glob("*.db3"), *path.glob("*.mcap")])
         if len(inner) == 1:
-            return open_log(inner[0], typestore=typestore, recover=recover)
+            return open_log(inner[0], typestore=typestore, recover=recover, strict=strict)
         raise FormatError(f"{path}: folder holds no metadata.yaml, CSV files or single .db3/.mcap; "
                           "point at a ROS 2 bag folder, a CSV export folder or a log file")
     if path.stat().st_size == 0:
@@ -308,6 +369,6 @@ def open_log(path: Path | str, *, typestore: str | None = None, recover: bool = 
         raise FormatError(f"{path}: ROS bag version {magic[8:12].decode(errors='replace')!r} is not supported; "
                           "convert it with `rosbag fix` or `rosbags-convert`")
     if path.suffix.lower() in (".csv", ".txt"):
-        return open_csv(path)
+        return open_csv(path, strict=strict)
     raise FormatError(f"{path}: unknown format (starts with {magic[:8]!r}); expected a ROS 1 .bag, a ROS 2 "
                       "bag folder, .db3, .mcap or CSV exports")

@@ -26,8 +26,8 @@ class TopicReport:
 def inspect_log(path: Path | str, *, typestore: str | None = None, recover: bool = False,
                 skip_large: int = 200_000) -> tuple[LogFile, list[TopicReport]]:
     """Open a log and summarise every topic (header offsets for topics up to ``skip_large`` msgs)."""
-    lf = open_log(path, typestore=typestore, recover=recover)
-    data = lf.read(list(lf.topics))
+    with open_log(path, typestore=typestore, recover=recover, strict=False) as lf:
+        data = lf.read(list(lf.topics))
     reports = []
     for name, info in sorted(lf.topics.items()):
         top = data.get(name)

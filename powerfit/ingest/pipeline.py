@@ -74,6 +74,9 @@ class IngestSettings:
             raise ConfigError(f"--val-frac {self.val_frac}: must be between 0 and 1")
         if not self.max_gap_s > 0:
             raise ConfigError(f"--max-gap {self.max_gap_s}: must be > 0 s")
+        if not (self.wheel_radius_m > 0 and self.wheel_separation_m > 0):
+            raise ConfigError(f"wheel radius {self.wheel_radius_m} m and separation {self.wheel_separation_m} m "
+                              "must be > 0")
         if not self.capacity_ah > 0:
             raise ConfigError(f"--capacity {self.capacity_ah}: must be > 0 Ah")
         if self.current_raw and not self.current_topic:
@@ -152,19 +155,25 @@ def _read_run(run: _Run, roles: dict[Role, str], s: IngestSettings, warnings: li
     where = ", ".join(str(lf.path) for lf in run.logs)
     out: dict[str, Any] = {"where": where}
 
-    def series(role: Role, paths: Sequence[str]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        ts, cols = [], {p: [] for p in paths}
+    def series(role: Role, paths: Sequence[str], optional: Sequence[str] = ()) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        ts, cols = [], {p: [] for p in [*paths, *optional]}
         for topic in data[role]:
-            ts.append(_times(topic, s.time, warnings, clocks))
+            t = _times(topic, s.time, warnings, clocks)
+            ts.append(t)
             f = _field(topic, paths, where)
-            for p in paths:
+            for p in optional:                  # fields a CSV export may lack: NaN when absent
+                try:
+                    f.update(topic.fields([p]))
+                except KeyError:
+                    f[p] = np.full(t.size, np.nan)
+            for p in cols:
                 cols[p].append(f[p])
         return np.concatenate(ts), {p: np.concatenate(v) for p, v in cols.items()}
 
     for role in REQUIRED:
         if role not in data:
             raise RoleError(f"{where}: no {role.value} topic ({roles[role]}) in this run")
-    t, f = series(Role.battery, ["voltage", "current", "percentage"])
+    t, f = series(Role.battery, ["voltage"], optional=["current", "percentage"])
     out["battery_t"], out["voltage"], out["percentage"] = t, f["voltage"], f["percentage"]
     current = f["current"]
     if Role.current in want:
@@ -231,13 +240,20 @@ def ingest(paths: Sequence[Path | str], settings: IngestSettings | None = None,
     if not paths:
         raise ConfigError("no input logs given")
     say = progress or (lambda _msg: None)
-    warnings: list[str] = []
-    logs = []
-    for p in paths:
-        say(f"opening {p}")
-        lf = open_log(p, typestore=s.typestore, recover=s.recover)
-        warnings.extend(lf.warnings)
-        logs.append(lf)
+    logs: list[LogFile] = []
+    try:
+        for p in paths:
+            say(f"opening {p}")
+            logs.append(open_log(p, typestore=s.typestore, recover=s.recover))
+        return _ingest(logs, paths, s, say)
+    finally:
+        for lf in logs:
+            lf.close()
+
+
+def _ingest(logs: list[LogFile], paths: Sequence[Path | str], s: IngestSettings,
+            say: Callable[[str], None]) -> Table:
+    warnings = [w for lf in logs for w in lf.warnings]
     union: dict[str, TopicInfo] = {}
     for lf in logs:
         for name, ti in lf.topics.items():

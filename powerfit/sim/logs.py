@@ -17,8 +17,7 @@ log (receive) time trails each stamp by a few milliseconds of transport latency.
 
 from __future__ import annotations
 
-import dataclasses
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Collection, Iterator
 from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
@@ -333,22 +332,26 @@ def _write_csv(run: SimRun, streams: list[Stream], folder: Path) -> int:
     return n
 
 
-def write_log(run: SimRun, path: Path | str, fmt: LogFormat | str, *, force: bool = False) -> int:
+def write_log(run: SimRun, path: Path | str, fmt: LogFormat | str, *, force: bool = False,
+              topics: Collection[str] | None = None) -> int:
     """Write ``run`` as a log at ``path`` (a file for ``bag``, a folder otherwise).
 
-    Returns the number of messages written. The output appears atomically.
+    ``topics`` restricts the log to some of :data:`TOPICS`. Returns the number of messages
+    written. The output appears atomically.
     """
     try:
         fmt = LogFormat(fmt)
     except ValueError as err:
         raise ConfigError(f"--format {fmt!r}: choose one of {', '.join(f.value for f in LogFormat)}") from err
     streams = message_streams(run)
+    if topics is not None:
+        unknown = set(topics) - set(TOPICS)
+        if unknown:
+            raise ConfigError(f"unknown topics {sorted(unknown)}; the simulator writes {', '.join(TOPICS)}")
+        streams = [s for s in streams if s.topic in topics]
     path = Path(path)
     with atomic_path(path, force=force) as tmp:
         if fmt is LogFormat.csv:
             return _write_csv(run, streams, tmp)
         return _write_bag(run, streams, tmp, fmt)
 
-
-def replace_start(run: SimRun, **changes: Any) -> SimRun:
-    return dataclasses.replace(run, **changes)

@@ -83,3 +83,72 @@ def test_mixed_formats_in_one_run(logs, tmp_path) -> None:
     assert len(set(mixed.frame["run"])) == 1
     assert mixed.frame[C.POWER].mean() == pytest.approx(ref.frame[C.POWER].mean(), rel=0.005)
     assert len(mixed.meta["sources"]) == 2
+
+
+def test_indexed_ros1_reader_equals_rosbags(logs) -> None:
+    from rosbags.rosbag1 import Reader
+
+    from powerfit.ingest._formats import _ros1_read_indexed
+
+    with Reader(logs["bag"]) as reader:
+        conns = [c for c in reader.connections if c.topic in ("/imu", "/battery_state", "/odom")]
+        fast = _ros1_read_indexed(reader, conns)
+        ref: dict[str, tuple[list[int], list[bytes]]] = {}
+        for conn, t, raw in reader.messages(connections=conns):
+            b = ref.setdefault(conn.topic, ([], []))
+            b[0].append(t)
+            b[1].append(bytes(raw))
+    assert set(fast) == set(ref)
+    for topic in ref:
+        assert fast[topic][0] == ref[topic][0]
+        assert [bytes(x) for x in fast[topic][1]] == ref[topic][1]
+
+
+def _bag_to_ros1_mcap(bag, out) -> None:
+    """Re-record a ROS 1 bag as an MCAP file with the ros1 profile (the mcap library's writer)."""
+    from mcap.writer import Writer
+    from rosbags.rosbag1 import Reader
+
+    with Reader(bag) as reader, open(out, "wb") as f:
+        w = Writer(f)
+        w.start(profile="ros1", library="powerfit-tests")
+        chans = {}
+        for c in reader.connections:
+            name = c.msgtype.replace("/msg/", "/")
+            sid = w.register_schema(name=name, encoding="ros1msg", data=c.msgdef.data.encode())
+            chans[c.id] = w.register_channel(topic=c.topic, message_encoding="ros1", schema_id=sid)
+        for c, t, raw in reader.messages():
+            w.add_message(chans[c.id], log_time=t, data=raw, publish_time=t)
+        w.finish()
+
+
+def test_mcap_with_ros1_profile(logs, tables, tmp_path) -> None:
+    from rosbags.highlevel import AnyReader
+
+    path = tmp_path / "ros1.mcap"
+    _bag_to_ros1_mcap(logs["bag"], path)
+    with pytest.raises(Exception):          # rosbags refuses MCAP with the ros1 profile
+        with AnyReader([path]) as r:
+            list(r.messages())
+    tb = ingest([path])
+    assert tb.meta["sources"][0]["format"] == "mcap (ros1 profile)"
+    pd.testing.assert_series_equal(tb.frame[C.POWER], tables["bag"].frame[C.POWER])
+
+
+def test_generic_csv_with_detected_time_units(tmp_path) -> None:
+    from tests.ingest.synth import signals
+
+    t = np.arange(0, 60, 1 / 30)
+    s = signals(t)
+    epoch = 1_700_000_000.0
+    folder = tmp_path / "generic"
+    folder.mkdir()
+    pd.DataFrame({"timestamp": np.round((epoch + t) * 1e3).astype(np.int64),      # milliseconds
+                  "voltage": s["volt"], "current": s["cur"]}).to_csv(folder / "battery.csv", index=False)
+    pd.DataFrame({"time": np.round((epoch + t) * 1e6).astype(np.int64),           # microseconds
+                  "twist.twist.linear.x": s["v"], "twist.twist.angular.z": s["w"],
+                  "pose.pose.position.x": 0.0}).to_csv(folder / "odom.csv", index=False)
+    tb = ingest([folder])
+    assert "kept" in tb.meta["current_sign"]
+    assert tb.frame[C.POWER].mean() == pytest.approx(np.mean(s["volt"] * s["cur"]), rel=0.01)
+    assert tb.frame[C.T].iloc[-1] == pytest.approx(59.9, abs=0.1)

@@ -12,7 +12,7 @@ from powerfit.ingest import inspect_log
 
 FILES = ["robot_localization_test1_husky.bag", "robot_localization_test2_jackal.bag",
          "robot_state_publisher_joint_states_indexed.bag", "evo_nav2_turtlebot_sim.mcap",
-         "bagpy_catvehicle_cmd_vel.csv"]
+         "bagpy_catvehicle_cmd_vel.csv", "bagpy_gps_odom.csv"]
 
 
 @pytest.mark.parametrize("name", FILES)
@@ -48,3 +48,8 @@ def test_jackal_sim_time_bag_is_read(realdata: Path) -> None:
     odom = next(r for r in reps if "odom" in r.topic)
     assert odom.start_ns is not None and odom.start_ns < 100 * 10**9        # starts at 47.58 s: sim time
     assert odom.rate_hz == pytest.approx(50, rel=0.05)
+
+
+def test_inspect_reports_short_csv_rows(realdata: Path) -> None:
+    lf, reps = inspect_log(realdata / "bagpy_gps_odom.csv")
+    assert any("fewer values" in w for w in lf.warnings)
