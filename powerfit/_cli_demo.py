@@ -1,4 +1,4 @@
-"""CLI: ``powerfit demo`` — the whole pipeline that exists so far, on the simulated TurtleBot3."""
+"""CLI: ``powerfit demo`` — the pipeline on the embedded default (a simulated TurtleBot3)."""
 
 from __future__ import annotations
 
@@ -12,36 +12,71 @@ from powerfit.cli import app, cli_errors, progress_bar
 @app.command("demo")
 @cli_errors
 def demo_cmd(
-    output: Path = typer.Option(Path("demo-out"), "-o", "--output", help="Folder for the demo's logs, table, plots and report."),
-    minutes: float = typer.Option(3.0, "--minutes", help="Simulated minutes of teleop."),
+    output: Path = typer.Option(Path("demo-out"), "-o", "--output", help="Folder for the demo's logs, table, model, code, plots and report."),
+    minutes: float = typer.Option(5.0, "--minutes", help="Simulated minutes of teleop to learn from."),
+    fit_seconds: float = typer.Option(30.0, "--fit-seconds", help="Budget of the symbolic-regression search."),
     seed: int = typer.Option(0, "--seed", help="Seed of the simulated session."),
     force: bool = typer.Option(False, "--force", help="Replace an existing demo folder."),
 ) -> None:
-    """Run the pipeline on the embedded default: simulate teleop, write a bag, ingest it, plot it."""
+    """Simulate teleop, ingest the bag, fit a power model, export it to CasADi, and report with plots."""
+    import numpy as np
+
     from powerfit import columns as C
     from powerfit._io import atomic_path
+    from powerfit.export import export_model, load_power_function
+    from powerfit.fit import FitSettings, fit_model
+    from powerfit.fit.metrics import metrics
+    from powerfit.fit.plot import plot_fit
     from powerfit.ingest import IngestSettings, ingest
     from powerfit.ingest.plot import plot_table
+    from powerfit.ingest.resample import Series, resample_mean
+    from powerfit.modelfile import save_model
     from powerfit.sim import simulate_teleop, write_log
+    from powerfit.sim.logs import EPOCH0_NS
 
     with atomic_path(output, force=force) as tmp:
         tmp.mkdir()
         with progress_bar("simulating teleop", minutes * 60) as update:
             run = simulate_teleop(minutes=minutes, seed=seed, progress=update)
-        bag = tmp / "teleop.bag"
-        n = write_log(run, bag, "bag")
-        typer.echo(f"[1/3] simulated {minutes:g} min of teleop: {n} messages -> {output / bag.name}")
-        table = ingest([bag], IngestSettings())
+        n = write_log(run, tmp / "teleop.bag", "bag")
+        typer.echo(f"[1/5] simulated {minutes:g} min of teleop: {n} messages -> {output / 'teleop.bag'}")
+        table = ingest([tmp / "teleop.bag"], IngestSettings())
         table.write(tmp / "table.parquet")
-        typer.echo(f"[2/3] ingested {len(table.frame)} rows -> {output / 'table.parquet'}")
         plot_table(table, tmp / "table.png")
-        truth = run.sim.energy_j
-        measured = float(table.frame[C.POWER].sum() / table.meta["rate_hz"])
-        span = float(table.frame[C.T].iloc[-1] - table.frame[C.T].iloc[0])
-        report = (f"# powerfit demo\n\n![training table](table.png)\n\n"
-                  f"- simulated {run.sim.t_s:.0f} s of teleop, true energy {truth:.1f} J\n"
-                  f"- ingested {len(table.frame)} rows at {table.meta['rate_hz']} Hz over {span:.0f} s; "
-                  f"measured energy {measured:.1f} J (ACS712-quantised current)\n"
-                  f"- next stages (fit, export, nav, experiment) join the demo as they land\n")
-        (tmp / "report.md").write_text(report)
-        typer.echo(f"[3/3] plot and report -> {output / 'table.png'}, {output / 'report.md'}")
+        typer.echo(f"[2/5] ingested {len(table.frame)} rows -> {output / 'table.parquet'}, {output / 'table.png'}")
+        with progress_bar("fitting", fit_seconds) as update:
+            doc = fit_model(table, FitSettings(time_limit_s=fit_seconds, seed=seed), source=str(output / "table.parquet"),
+                            on_chunk=lambda r: update(r.elapsed_s))
+        save_model(doc, tmp / "model.json")
+        plot_fit(doc, table, tmp / "fit.png")
+        typer.echo(f"[3/5] fitted {len(doc['front'])} expressions in {doc['search']['seconds']:.0f} s -> "
+                   f"{output / 'model.json'}, {output / 'fit.png'}")
+        export_model(tmp / "model.json", "casadi", tmp / "power_model.py")
+        f = load_power_function(tmp / "power_model.py")
+        typer.echo(f"[4/5] exported to CasADi -> {output / 'power_model.py'} ({f.name()}: {f.n_in()} inputs)")
+        seg = table.meta["segments"][0]
+        grid = table.frame[C.T].to_numpy() + seg["epoch_start_s"] - seg["start_s"] - EPOCH0_NS / 1e9
+        tr = run.sim.trace
+        truth = resample_mean(Series(tr["t_s"], tr["power_w"]), grid, table.meta["rate_hz"])
+        cols = {i["name"]: table.frame[i["name"]].to_numpy() for i in doc["inputs"]}
+        sel = doc["selected"]
+        lines = ["# powerfit demo", "",
+                 f"A simulated TurtleBot3 Burger drove {minutes:g} minutes of the thesis's teleop programs; powerfit "
+                 "ingested the ROS 1 bag it wrote, fitted a power model by symbolic regression and exported it to CasADi.",
+                 "", "![training table](table.png)", "", "![fit](fit.png)", "",
+                 f"- true energy (simulator physics) {run.sim.energy_j:.0f} J; measured (ACS712) energy in the table "
+                 f"{table.frame[C.POWER].sum() / table.meta['rate_hz']:.0f} J"]
+        if sel is not None:
+            from powerfit.modelfile import model_from_dict
+
+            pred = model_from_dict(doc).predict(cols)
+            m = metrics(truth, pred)
+            lines += [f"- selected expression (complexity {doc['front'][sel]['complexity']}): "
+                      f"`{doc['target']['name']} = {doc['expression']}`",
+                      f"- against the simulator's true power on every row: MAPE {m['mape']:.2f} %, R² {m['r2']:.3f} "
+                      "(the thesis's Eureqa model: about 10 %)",
+                      f"- CasADi: `power_model.py` (`power_function()`, inputs {', '.join(cols)})"]
+            _ = f(*[float(np.median(v)) for v in cols.values()])
+        lines += ["", "Navigation (`powerfit nav`) and the thesis experiment join the demo as they land."]
+        (tmp / "report.md").write_text("\n".join(lines) + "\n")
+        typer.echo(f"[5/5] report -> {output / 'report.md'}")

@@ -1,0 +1,46 @@
+"""Reference models on the same data and metrics: where does an expression stand?
+
+Linear regression, polynomial ridge (degree 2 and 3), a small neural network and gradient
+boosting (scikit-learn). The thesis argued an expression beats a network for control: the
+report shows each one's accuracy and evaluation cost side by side.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from powerfit.fit.metrics import metrics, ns_per_point
+
+__all__ = ["fit_baselines"]
+
+
+def fit_baselines(Xtr: np.ndarray, ytr: np.ndarray, Xva: np.ndarray, yva: np.ndarray, seed: int) -> list[dict[str, Any]]:
+    """Fit each baseline on normalised inputs; metrics in the target's units."""
+    import warnings
+
+    from sklearn.ensemble import HistGradientBoostingRegressor
+    from sklearn.exceptions import ConvergenceWarning
+    from sklearn.linear_model import LinearRegression, Ridge
+    from sklearn.neural_network import MLPRegressor
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import PolynomialFeatures, StandardScaler
+
+    models = {
+        "linear regression": LinearRegression(),
+        "polynomial ridge (degree 2)": make_pipeline(PolynomialFeatures(2), StandardScaler(), Ridge(alpha=1e-3)),
+        "polynomial ridge (degree 3)": make_pipeline(PolynomialFeatures(3), StandardScaler(), Ridge(alpha=1e-3)),
+        "neural network (MLP 32-32)": make_pipeline(StandardScaler(), MLPRegressor(hidden_layer_sizes=(32, 32), max_iter=300, early_stopping=True,
+                                                                                   random_state=seed)),
+        "gradient boosting": HistGradientBoostingRegressor(max_iter=200, random_state=seed),
+    }
+    bench = np.tile(Xva, (max(1, 100_000 // max(1, len(Xva))), 1))[:100_000]
+    out = []
+    for name, model in models.items():
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            model.fit(Xtr, ytr)
+        out.append({"name": name, "train": metrics(ytr, model.predict(Xtr)), "val": metrics(yva, model.predict(Xva)),
+                    "eval_ns_per_point": ns_per_point(lambda m=model: m.predict(bench), len(bench), repeat=2)})
+    return out

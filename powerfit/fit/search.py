@@ -1,0 +1,344 @@
+"""``fit_model``: table in, model document out (the Eureqa workflow, offline).
+
+1. pick target and features, drop non-finite rows (counted), take the table's split and
+   min–max scaler (or compute them, seeded);
+2. fit the baselines (their time counts against ``time_limit_s``);
+3. search in chunks: after each chunk the engine's current Pareto front is reported to
+   ``on_chunk``; Ctrl-C ends the search and keeps the front of the last finished chunk;
+4. for every front member: re-fit its constants in float64, fold the normalisation in
+   (physical units), score it on train and validation rows, time it, check its safety over
+   the envelope;
+5. select (see :func:`select`).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from enum import Enum
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from powerfit import __version__, columns as C
+from powerfit.errors import ConfigError, FitError
+from powerfit.expr import ExpressionError, Node, evaluate, from_sympy, to_string, to_sympy
+from powerfit.fit.baselines import fit_baselines
+from powerfit.fit.engines import DEFAULT_OPERATORS, Candidate, EngineName, make_engine
+from powerfit.fit.metrics import metrics, ns_per_point
+from powerfit.ingest.table import Split, Table, assign_split
+from powerfit.modelfile import MODEL_SCHEMA_VERSION
+from powerfit.safety import check_safety, envelope_samples
+
+__all__ = ["FitSettings", "Normalize", "fit_model", "select", "ChunkReport", "SELECTION_RULE"]
+
+SELECTION_RULE = ("the simplest safe member whose validation error is not significantly worse than the best safe "
+                  "member's: mean paired difference of squared errors <= 2 standard errors (a one-standard-error "
+                  "rule on paired residuals); ties go to the lower validation MSE")
+
+
+class Normalize(str, Enum):
+    minmax = "minmax"
+    none = "none"
+
+
+@dataclass(frozen=True, slots=True)
+class FitSettings:
+    target: str = C.POWER
+    features: tuple[str, ...] | None = None
+    operators: tuple[str, ...] = DEFAULT_OPERATORS
+    max_complexity: int = 40
+    time_limit_s: float = 60.0
+    max_evaluations: int | None = None
+    threads: int = 2
+    seed: int = 0
+    normalize: Normalize = Normalize.minmax
+    engine: EngineName = EngineName.operon
+    envelope_margin: float = 0.05
+    baselines: bool = True
+    chunks: int = 10
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "normalize", Normalize(self.normalize))
+        object.__setattr__(self, "engine", EngineName(self.engine))
+        if not (np.isfinite(self.time_limit_s) and self.time_limit_s > 0):
+            raise ConfigError(f"--time-limit {self.time_limit_s}: must be > 0 seconds")
+        if self.threads < 1:
+            raise ConfigError(f"--threads {self.threads}: must be at least 1")
+        if not 3 <= self.max_complexity <= 500:
+            raise ConfigError(f"--max-complexity {self.max_complexity}: must be between 3 and 500")
+        if self.max_evaluations is not None and self.max_evaluations < 50_000:
+            raise ConfigError(f"--max-evaluations {self.max_evaluations}: must be at least 50000 "
+                              "(each of the search's chunks needs several generations)")
+
+
+@dataclass(frozen=True, slots=True)
+class ChunkReport:
+    chunk: int
+    elapsed_s: float
+    budget_s: float
+    front: list[tuple[int, float, str]] = field(default_factory=list)   # (complexity, val R² normalised, text)
+
+
+def _prepare(table: Table, s: FitSettings, source: str) -> dict[str, Any]:
+    f = table.frame
+    cols = list(f.columns)
+    if s.target not in f:
+        raise FitError(f"{source}: no target column '{s.target}'; columns present: {', '.join(cols)}")
+    constant = set(table.meta.get("constant_columns", []))
+    if s.features is None:
+        feats = [c for c in C.THESIS_FEATURES if c in f and c not in constant and c != s.target]
+        if not feats:
+            raise FitError(f"{source}: none of the default features ({', '.join(C.THESIS_FEATURES)}) is present; "
+                           f"columns: {', '.join(cols)}; pass --features")
+    else:
+        feats = list(s.features)
+        missing = [c for c in feats if c not in f]
+        if missing:
+            raise FitError(f"{source}: no column {', '.join(missing)}; columns present: {', '.join(cols)}")
+        if s.target in feats:
+            raise FitError(f"{source}: the target '{s.target}' cannot also be a feature")
+    for c in [*feats, s.target]:
+        if not pd.api.types.is_numeric_dtype(f[c]):
+            raise FitError(f"{source}: column '{c}' is not numeric")
+    data = f[[*feats, s.target]].to_numpy(float)
+    good = np.isfinite(data).all(axis=1)
+    dropped = int((~good).sum())
+    if dropped > 0.5 * len(f):
+        raise FitError(f"{source}: {dropped} of {len(f)} rows hold NaN/inf in {', '.join([*feats, s.target])}; "
+                       "too many to drop — fix the table")
+    sub = f.loc[good].reset_index(drop=True)
+    if len(sub) < 50:
+        raise FitError(f"{source}: only {len(sub)} usable rows; a fit needs at least 50")
+    y = sub[s.target].to_numpy(float)
+    if not np.ptp(y) > 0:
+        raise FitError(f"{source}: target '{s.target}' is constant ({y[0]:.6g}); nothing to fit")
+    if C.SPLIT in sub and set(sub[C.SPLIT].unique()) <= {"train", "val"} and (sub[C.SPLIT] == "val").any() \
+            and (sub[C.SPLIT] == "train").sum() >= 10:
+        split, split_note = sub[C.SPLIT].to_numpy(), "from the table"
+    else:
+        seg = sub[C.SEGMENT].to_numpy() if C.SEGMENT in sub else np.zeros(len(sub), int)
+        t = sub[C.T].to_numpy(float) if C.T in sub else np.arange(len(sub), dtype=float)
+        split, split_note = assign_split(seg, t, Split.block, 0.3, s.seed)
+        split_note = f"computed ({split_note}, seed {s.seed})"
+    train = split == "train"
+    scaler = table.meta.get("scaler", {})
+    norm: dict[str, dict[str, float]] = {}
+    for c in [*feats, s.target]:
+        if s.normalize is Normalize.none:
+            norm[c] = {"min": 0.0, "max": 1.0}
+        elif c in scaler and scaler[c]["max"] > scaler[c]["min"]:
+            norm[c] = {"min": float(scaler[c]["min"]), "max": float(scaler[c]["max"])}
+        else:
+            v = sub.loc[train, c].to_numpy(float)
+            norm[c] = {"min": float(v.min()), "max": float(v.max())}
+        if not norm[c]["max"] > norm[c]["min"]:
+            raise FitError(f"{source}: feature '{c}' is constant on the training rows; drop it from --features")
+    X = sub[feats].to_numpy(float)
+    Xn = np.column_stack([(X[:, i] - norm[c]["min"]) / (norm[c]["max"] - norm[c]["min"]) for i, c in enumerate(feats)])
+    yn = (y - norm[s.target]["min"]) / (norm[s.target]["max"] - norm[s.target]["min"])
+    lo, hi = X.min(axis=0), X.max(axis=0)
+    pad = s.envelope_margin * (hi - lo)
+    envelope = {c: (float(lo[i] - pad[i]), float(hi[i] + pad[i])) for i, c in enumerate(feats)}
+    return {"features": feats, "X": X, "Xn": Xn, "y": y, "yn": yn, "train": train, "norm": norm,
+            "envelope": envelope, "dropped": dropped, "rows": len(sub), "split_note": split_note}
+
+
+def _constants(n: Node, out: list[Node]) -> None:
+    if n.op == "num":
+        out.append(n)
+    for k, a in enumerate(n.args):
+        if n.op in ("^", "pow") and k == 1 and a.op == "num" and float(a.value).is_integer():
+            continue                                   # integer exponents stay as they are
+        _constants(a, out)
+
+
+def _with_constants(n: Node, values: list[float], it: list[int]) -> Node:
+    if n.op == "num" and it[0] < len(values):
+        v = values[it[0]]
+        it[0] += 1
+        return Node("num", value=float(v))
+    args = []
+    for k, a in enumerate(n.args):
+        if n.op in ("^", "pow") and k == 1 and a.op == "num" and float(a.value).is_integer():
+            args.append(a)
+        else:
+            args.append(_with_constants(a, values, it))
+    return Node(n.op, tuple(args), n.value, n.name)
+
+
+def refit_constants(node: Node, env: dict[str, np.ndarray], y: np.ndarray, *, max_rows: int = 2000,
+                    iterations: int = 10) -> Node:
+    """Polish numeric constants in float64 (Levenberg–Marquardt on up to ``max_rows`` rows).
+
+    Operon fits constants in float32; a few float64 iterations recover the last digits.
+    The result is kept only if it lowers the error on those rows.
+    """
+    from scipy.optimize import least_squares
+
+    consts: list[Node] = []
+    _constants(node, consts)
+    if not consts or len(y) <= len(consts):
+        return node
+    if len(y) > max_rows:
+        idx = np.linspace(0, len(y) - 1, max_rows).astype(int)
+        env, y = {k: v[idx] for k, v in env.items()}, y[idx]
+    x0 = np.array([c.value for c in consts])
+
+    def resid(p: np.ndarray) -> np.ndarray:
+        r = evaluate(_with_constants(node, list(p), [0]), env) - y
+        return np.where(np.isfinite(r), r, 1e6)
+
+    base = float(np.mean(resid(x0) ** 2))
+    try:
+        sol = least_squares(resid, x0, method="lm", max_nfev=iterations * (len(x0) + 1))
+    except (ValueError, np.linalg.LinAlgError):
+        return node
+    if np.all(np.isfinite(sol.x)) and float(np.mean(sol.fun**2)) < base:
+        return _with_constants(node, list(sol.x), [0])
+    return node
+
+
+def fold_normalization(node: Node, feats: list[str], target: str, norm: dict[str, dict[str, float]]) -> Node:
+    """The expression in physical units: x_n = (x − min)/(max − min), y = min + (max − min)·f."""
+    import sympy as sp
+
+    syms = {c: (sp.Symbol(c, real=True) - sp.Float(norm[c]["min"], 17)) / sp.Float(norm[c]["max"] - norm[c]["min"], 17)
+            for c in feats}
+    ymin, ymax = norm[target]["min"], norm[target]["max"]
+    e = sp.Float(ymin, 17) + sp.Float(ymax - ymin, 17) * to_sympy(node, syms)
+    return from_sympy(sp.expand(e) if len(str(e)) < 400 else e)
+
+
+def select(members: list[dict[str, Any]], sq_errors: list[np.ndarray] | None = None) -> int | None:
+    """Index of the member chosen by :data:`SELECTION_RULE` (None when none is safe).
+
+    ``sq_errors[i]`` are member i's squared validation errors, row by row (paired across
+    members). Without them the rule falls back to "within 1 % of the best validation MSE".
+    """
+    safe = [i for i, m in enumerate(members) if m["safety"]["safe"] and np.isfinite(m["val"]["mse"])]
+    if not safe:
+        return None
+    best = min(safe, key=lambda i: members[i]["val"]["mse"])
+    near = []
+    for i in safe:
+        if sq_errors is None:
+            ok = members[i]["val"]["mse"] <= 1.01 * members[best]["val"]["mse"]
+        else:
+            d = sq_errors[i] - sq_errors[best]
+            se = float(np.std(d, ddof=1) / np.sqrt(max(1, d.size - 1))) if d.size > 1 else 0.0
+            ok = float(np.mean(d)) <= 2.0 * se
+        if ok:
+            near.append(i)
+    return min(near, key=lambda i: (members[i]["complexity"], members[i]["val"]["mse"]))
+
+
+def fit_model(table: Table, settings: FitSettings | None = None, *, source: str = "<table>",
+              on_chunk: Callable[[ChunkReport], None] | None = None, sha256: str = "") -> dict[str, Any]:
+    """Fit a power model; returns the model document (see :mod:`powerfit.modelfile`)."""
+    s = settings or FitSettings()
+    t0 = time.perf_counter()
+    d = _prepare(table, s, source)
+    feats, tr = d["features"], d["train"]
+    va = ~tr
+    baselines = fit_baselines(d["Xn"][tr], d["y"][tr], d["Xn"][va], d["y"][va], s.seed) if s.baselines else []
+    engine = make_engine(s.engine, feats, s.operators, max_length=s.max_complexity, threads=s.threads, seed=s.seed)
+    # search: leave time for scoring and safety checks of the front (measured: ~0.1 s a member)
+    deadline = t0 + s.time_limit_s - min(0.25 * s.time_limit_s, 1.0 + 0.04 * s.time_limit_s)
+    chunk_s = max(1.0, (deadline - time.perf_counter()) / s.chunks)
+    # pyoperon crashes on a warm-started chunk smaller than a few populations: keep chunks >= 5000
+    per_chunk_evals = None if s.max_evaluations is None else max(5000, s.max_evaluations // s.chunks)
+    front: list[Candidate] = []
+    interrupted, chunk = False, 0
+    Xtr, ytr = d["Xn"][tr], d["yn"][tr]
+    env_va = {c: d["Xn"][va, i] for i, c in enumerate(feats)}
+    while True:
+        left = deadline - time.perf_counter()
+        if left < 1.0 or (s.max_evaluations is not None and chunk >= s.chunks):
+            break
+        try:
+            front = engine.step(Xtr, ytr, min(chunk_s, left), per_chunk_evals)
+        except KeyboardInterrupt:
+            interrupted = True
+            break
+        chunk += 1
+        if on_chunk is not None:
+            rows = []
+            for c in front:
+                pred = np.broadcast_to(evaluate(c.node, env_va), (int(va.sum()),))
+                rows.append((c.complexity, metrics(d["yn"][va], pred)["r2"], to_string(c.node)))
+            try:
+                on_chunk(ChunkReport(chunk, time.perf_counter() - t0, s.time_limit_s, rows))
+            except KeyboardInterrupt:
+                interrupted = True
+                break
+    if not front:
+        raise FitError(f"{source}: the search was stopped before its first chunk finished; nothing to save")
+    members, sq = _score_front(front, d, s)
+    sel = select(members, sq)
+    norm_sel = members[sel]["expression_normalized"] if sel is not None else None
+    return {
+        "schema_version": MODEL_SCHEMA_VERSION,
+        "target": {"name": s.target, "unit": C.unit_of(s.target), "min": float(d["y"].min()), "max": float(d["y"].max())},
+        "inputs": [{"name": c, "unit": C.unit_of(c), "min": float(d["X"][:, i].min()), "max": float(d["X"][:, i].max())}
+                   for i, c in enumerate(feats)],
+        "normalization": {"method": s.normalize.value, "columns": d["norm"]},
+        "expression": members[sel]["expression"] if sel is not None else None,
+        "expression_normalized": norm_sel,
+        "selected": sel,
+        "selection": {"rule": SELECTION_RULE, "loss": "validation MSE (physical units)"},
+        "front": members,
+        "envelope": {k: list(v) for k, v in d["envelope"].items()},
+        "envelope_margin": s.envelope_margin,
+        "baselines": baselines,
+        "engine": {"name": engine.name, "version": engine.version, "parameters": engine.parameters, "seed": s.seed,
+                   "operators": list(s.operators)},
+        "search": {"chunks": chunk, "seconds": round(time.perf_counter() - t0, 3), "time_limit_s": s.time_limit_s,
+                   "max_evaluations": s.max_evaluations, "interrupted": interrupted,
+                   "evaluations": getattr(engine, "evaluations", None)},
+        "data": {"path": source, "sha256": sha256, "rows": d["rows"], "dropped_rows": d["dropped"],
+                 "train_rows": int(tr.sum()), "val_rows": int(va.sum()), "split": d["split_note"]},
+        "settings": {k: (v.value if isinstance(v, Enum) else v) for k, v in asdict(s).items()},
+        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "powerfit_version": __version__,
+    }
+
+
+def _score_front(front: list[Candidate], d: dict[str, Any],
+                 s: FitSettings) -> tuple[list[dict[str, Any]], list[np.ndarray]]:
+    feats, tr = d["features"], d["train"]
+    va = ~tr
+    env_n_tr = {c: d["Xn"][tr, i] for i, c in enumerate(feats)}
+    env_tr = {c: d["X"][tr, i] for i, c in enumerate(feats)}
+    env_va = {c: d["X"][va, i] for i, c in enumerate(feats)}
+    samples = envelope_samples(d["envelope"], n_random=8000, n_grid=4000, seed=s.seed)
+    bench = {c: np.tile(v, max(1, 100_000 // max(1, len(v))))[:100_000] for c, v in env_va.items()}
+    yrange = float(np.abs(d["y"]).max())
+    members, seen, sq = [], set(), []
+    for cand in sorted(front, key=lambda c: c.complexity):
+        engine_text = to_string(cand.node)
+        if engine_text in seen:
+            continue
+        seen.add(engine_text)
+        node_n = refit_constants(cand.node, env_n_tr, d["yn"][tr])
+        key = to_string(node_n)
+        try:
+            phys = fold_normalization(node_n, feats, s.target, d["norm"])
+        except (ExpressionError, TypeError, ValueError):
+            continue                      # e.g. exact arithmetic turned it complex: not a usable model
+
+        n_tr, n_va = int(tr.sum()), int(va.sum())
+        p_tr = np.broadcast_to(evaluate(phys, env_tr), (n_tr,))
+        p_va = np.broadcast_to(evaluate(phys, env_va), (n_va,))
+        rep = check_safety(phys, d["envelope"], bound=100.0 * yrange, samples=samples)
+        nb = len(next(iter(bench.values())))
+        sq.append(np.where(np.isfinite(p_va), (p_va - d["y"][va]) ** 2, np.inf))
+        members.append({"expression": to_string(phys), "expression_normalized": key,
+                        "expression_engine": engine_text, "complexity": cand.complexity,
+                        "length": cand.length, "train": metrics(d["y"][tr], p_tr), "val": metrics(d["y"][va], p_va),
+                        "eval_ns_per_point": ns_per_point(lambda n=phys: evaluate(n, bench), nb, repeat=2),
+                        "safety": rep.to_dict()})
+    return members, sq

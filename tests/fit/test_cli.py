@@ -1,0 +1,143 @@
+"""``powerfit fit`` / ``show`` from the command line: results, Ctrl-C, and every refusal."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from powerfit import columns as C
+from tests.fit.test_fit import planted
+
+
+def cli(*args: str, cwd: Path, timeout: float = 300) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "powerfit", *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def refused(r: subprocess.CompletedProcess[str], *needles: str) -> None:
+    assert r.returncode == 1, (r.stdout[-500:], r.stderr)
+    line = r.stderr.strip()
+    assert len(line.splitlines()) == 1 and "Traceback" not in line, line
+    for n in needles:
+        assert n in line, line
+
+
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory) -> Path:
+    d = tmp_path_factory.mktemp("fitcli")
+    frame, _ = planted(n=1500)
+    frame.to_csv(d / "t.csv", index=False)
+    r = cli("fit", "t.csv", "-o", "m.json", "--features", "v_mps,omega_radps", "--time-limit", "6", "--plot", "fit.png",
+            cwd=d)
+    assert r.returncode == 0, r.stderr
+    return d
+
+
+def test_fit_writes_model_and_plot(workdir: Path) -> None:
+    doc = json.loads((workdir / "m.json").read_text())
+    assert doc["schema_version"] == 1 and doc["selected"] is not None
+    assert (workdir / "fit.png").read_bytes()[:4] == b"\x89PNG"
+    r = cli("show", "m.json", cwd=workdir)
+    assert r.returncode == 0 and "[baseline] gradient boosting" in r.stdout
+    assert any(line.startswith("*") for line in r.stdout.splitlines())
+
+
+def test_show_pick(workdir: Path) -> None:
+    doc = json.loads((workdir / "m.json").read_text())
+    k = 0 if doc["selected"] != 0 else 1
+    r = cli("show", "m.json", "--pick", str(k), "-o", "m2.json", cwd=workdir)
+    assert r.returncode == 0, r.stderr
+    assert json.loads((workdir / "m2.json").read_text())["selected"] == k
+    refused(cli("show", "m.json", "--pick", "999", "-o", "m3.json", cwd=workdir), "--pick 999")
+    refused(cli("show", "m.json", "--pick", "0", cwd=workdir), "-o")
+
+
+def test_show_refuses_unsafe_pick(workdir: Path) -> None:
+    doc = json.loads((workdir / "m.json").read_text())
+    doc["front"][0]["safety"] = {"safe": False, "reasons": ["pole near v=0.1"], "notes": [], "pole": None, "max_abs": 1}
+    (workdir / "u.json").write_text(json.dumps(doc))
+    refused(cli("show", "u.json", "--pick", "0", "-o", "u2.json", cwd=workdir), "unsafe", "--allow-unsafe")
+    assert cli("show", "u.json", "--pick", "0", "-o", "u2.json", "--allow-unsafe", cwd=workdir).returncode == 0
+
+
+@pytest.mark.parametrize("payload", ["__import__('os').system('touch MARKER')", "v_mps.__class__",
+                                     "(lambda: 0)()", "open('MARKER', 'w')", "mystery_var * 2"])
+def test_malicious_model_is_refused_and_runs_nothing(workdir: Path, payload: str) -> None:
+    doc = json.loads((workdir / "m.json").read_text())
+    doc["expression"] = payload
+    (workdir / "evil.json").write_text(json.dumps(doc))
+    refused(cli("show", "evil.json", cwd=workdir), "evil.json", "refused to load")
+    assert not (workdir / "MARKER").exists()
+
+
+def test_bad_model_files(workdir: Path) -> None:
+    (workdir / "bad.json").write_text("{not json")
+    refused(cli("show", "bad.json", cwd=workdir), "bad.json", "not valid JSON")
+    doc = json.loads((workdir / "m.json").read_text())
+    doc["schema_version"] = 99
+    (workdir / "v99.json").write_text(json.dumps(doc))
+    refused(cli("show", "v99.json", cwd=workdir), "schema_version 99")
+
+
+def test_fit_refusals(workdir: Path, tmp_path: Path) -> None:
+    frame, _ = planted(n=1500)
+    frame.to_csv(tmp_path / "t.csv", index=False)
+    refused(cli("fit", "t.csv", "-o", "m.json", "--target", "watts", cwd=tmp_path), "no target column 'watts'", "power_w")
+    refused(cli("fit", "t.csv", "-o", "m.json", "--features", "v_mps,speed", cwd=tmp_path), "no column speed", "omega_radps")
+    refused(cli("fit", "t.csv", "-o", "m.json", "--operators", "add,mull", cwd=tmp_path), "did you mean 'mul'")
+    refused(cli("fit", "t.csv", "-o", "m.json", "--time-limit", "0", cwd=tmp_path), "--time-limit 0")
+    import importlib.util
+
+    if importlib.util.find_spec("pysr") is None:         # where PySR and Julia exist, the engine runs instead
+        refused(cli("fit", "t.csv", "-o", "m.json", "--engine", "pysr", "--time-limit", "2", cwd=tmp_path), "Julia",
+                "--engine operon")
+    frame.head(30).to_csv(tmp_path / "small.csv", index=False)
+    refused(cli("fit", "small.csv", "-o", "m.json", cwd=tmp_path), "only 30 usable rows", "at least 50")
+    const = frame.assign(power_w=6.0)
+    const.to_csv(tmp_path / "const.csv", index=False)
+    refused(cli("fit", "const.csv", "-o", "m.json", cwd=tmp_path), "is constant")
+    bad = frame.copy()
+    bad.loc[: int(0.8 * len(bad)), C.POWER] = np.nan
+    bad.to_csv(tmp_path / "nan.csv", index=False)
+    refused(cli("fit", "nan.csv", "-o", "m.json", cwd=tmp_path), "NaN/inf", "too many")
+    (tmp_path / "m.json").write_text("keep")
+    refused(cli("fit", "t.csv", "-o", "m.json", cwd=tmp_path), "--force")
+    assert (tmp_path / "m.json").read_text() == "keep"
+
+
+def test_nan_rows_are_dropped_and_counted(tmp_path: Path) -> None:
+    frame, _ = planted(n=1500)
+    frame.loc[:9, C.V] = np.inf
+    frame.to_csv(tmp_path / "t.csv", index=False)
+    r = cli("fit", "t.csv", "-o", "m.json", "--features", "v_mps,omega_radps", "--time-limit", "4", "--no-baselines",
+            cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert json.loads((tmp_path / "m.json").read_text())["data"]["dropped_rows"] == 10
+
+
+@pytest.mark.slow
+def test_ctrl_c_keeps_the_front(tmp_path: Path) -> None:
+    frame, _ = planted(n=1500)
+    frame.to_csv(tmp_path / "t.csv", index=False)
+    p = subprocess.Popen([sys.executable, "-m", "powerfit", "fit", "t.csv", "-o", "m.json", "--time-limit", "60",
+                          "--no-baselines", "--features", "v_mps,omega_radps"], cwd=tmp_path,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert p.stdout is not None
+    for line in p.stdout:                        # wait for two chunks, then press Ctrl-C
+        if line.startswith("chunk 2:"):
+            break
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=60)
+    assert p.returncode == 0, err
+    doc = json.loads((tmp_path / "m.json").read_text())
+    assert doc["search"]["interrupted"] and doc["front"] and doc["search"]["seconds"] < 50
+    assert "interrupted" in out

@@ -1,0 +1,126 @@
+"""Fitting: a planted formula is recovered, runs are reproducible, selection and files behave."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from powerfit import columns as C
+from powerfit.errors import FitError
+from powerfit.fit import FitSettings, fit_model, select
+from powerfit.ingest.table import Table
+from powerfit.modelfile import load_model, model_from_dict, save_model
+
+
+def planted(n: int = 2000, noise: float = 0.005, seed: int = 0) -> tuple[pd.DataFrame, callable]:
+    rng = np.random.default_rng(seed)
+    f = lambda v, w: 6.0 + 20.0 * v**2 + 0.8 * w**2          # noqa: E731
+    v, w = rng.uniform(0, 0.22, n), rng.uniform(-1, 1, n)
+    y = f(v, w) * (1 + noise * rng.standard_normal(n))
+    frame = pd.DataFrame({C.V: v, C.OMEGA: w, C.SOC: rng.uniform(0.5, 1, n), C.POWER: y,
+                          C.SPLIT: np.where(np.arange(n) % 10 < 7, "train", "val")})
+    return frame, f
+
+
+@pytest.fixture(scope="module")
+def planted_fit() -> tuple[dict, callable]:
+    frame, f = planted()
+    doc = fit_model(Table(frame, {}), FitSettings(features=(C.V, C.OMEGA), time_limit_s=8, baselines=True, seed=3))
+    return doc, f
+
+
+@pytest.mark.slow
+def test_recovers_a_planted_formula(planted_fit) -> None:
+    doc, f = planted_fit
+    model = model_from_dict(doc)
+    rng = np.random.default_rng(1)
+    v, w = rng.uniform(0, 0.22, 5000), rng.uniform(-1, 1, 5000)
+    pred = model.predict({C.V: v, C.OMEGA: w})
+    assert np.max(np.abs(pred - f(v, w)) / f(v, w)) < 0.01
+    sel = doc["front"][doc["selected"]]
+    assert sel["safety"]["safe"] and sel["val"]["r2"] > 0.98
+    assert {"r2", "mse", "mae", "max_error", "mape"} <= set(sel["train"]) and sel["eval_ns_per_point"] > 0
+    names = [b["name"] for b in doc["baselines"]]
+    assert "linear regression" in names and "gradient boosting" in names and len(names) == 5
+
+
+def test_model_file_round_trip(planted_fit, tmp_path: Path) -> None:
+    doc, _ = planted_fit
+    save_model(doc, tmp_path / "m.json")
+    m = load_model(tmp_path / "m.json")
+    assert m.inputs == [C.V, C.OMEGA] and m.selected == doc["selected"]
+    x = {C.V: np.array([0.1, 0.2]), C.OMEGA: np.array([0.5, -0.5])}
+    # the physical expression equals the normalised one with the scaler applied
+    from powerfit.expr import evaluate, parse
+
+    norm = doc["normalization"]["columns"]
+    xn = {k: (v - norm[k]["min"]) / (norm[k]["max"] - norm[k]["min"]) for k, v in x.items()}
+    yn = evaluate(parse(doc["expression_normalized"], m.inputs), xn)
+    y = norm[C.POWER]["min"] + (norm[C.POWER]["max"] - norm[C.POWER]["min"]) * yn
+    assert m.predict(x) == pytest.approx(y, rel=1e-9)
+
+
+def test_same_seed_same_front() -> None:
+    # one thread: pyoperon's parallel local search is not bit-reproducible across runs
+    frame, _ = planted(n=600)
+    s = FitSettings(features=(C.V, C.OMEGA), time_limit_s=60, max_evaluations=60_000, baselines=False, seed=5, threads=1)
+    a = fit_model(Table(frame, {}), s)
+    b = fit_model(Table(frame, {}), s)
+    # the search is exactly reproducible; the float64 polish of constants agrees to rounding
+    assert [m["expression_engine"] for m in a["front"]] == [m["expression_engine"] for m in b["front"]]
+    x = {C.V: frame[C.V].to_numpy(), C.OMEGA: frame[C.OMEGA].to_numpy()}
+    ma, mb = model_from_dict(a), model_from_dict(b)
+    for k in range(len(a["front"])):
+        assert ma.predict(x, k) == pytest.approx(mb.predict(x, k), rel=1e-6)
+    import dataclasses
+
+    c = fit_model(Table(frame, {}), dataclasses.replace(s, seed=6))
+    assert [m["expression_engine"] for m in a["front"]] != [m["expression_engine"] for m in c["front"]]
+
+
+def test_interrupt_keeps_the_front() -> None:
+    frame, _ = planted(n=600)
+    seen = []
+
+    def stop_after_two(report) -> None:
+        seen.append(report.chunk)
+        if report.chunk == 2:
+            raise KeyboardInterrupt
+
+    doc = fit_model(Table(frame, {}), FitSettings(features=(C.V, C.OMEGA), time_limit_s=30, baselines=False),
+                    on_chunk=stop_after_two)
+    assert seen == [1, 2] and doc["search"]["interrupted"] and doc["front"] and doc["selected"] is not None
+
+
+def _member(c: int, mse: float, safe: bool = True) -> dict:
+    return {"complexity": c, "val": {"mse": mse}, "safety": {"safe": safe}}
+
+
+def test_selection_rule() -> None:
+    rng = np.random.default_rng(0)
+    e = rng.standard_normal(2000)                       # the best model's residuals: noise
+    resid = {5: e + 1.0, 9: e + 0.01 * rng.standard_normal(2000), 12: e, 20: e - 0.001 * rng.standard_normal(2000)}
+    members = [_member(c, float(np.mean(r**2))) for c, r in resid.items()] + [_member(4, 0.25, safe=False)]
+    sq = [r**2 for r in resid.values()] + [(0.5 * e) ** 2]
+    # the simplest safe member not significantly worse than the best safe one: complexity 9
+    assert members[select(members, sq)]["complexity"] == 9
+    # a member clearly worse is never chosen, however simple
+    rest, rest_sq = members[:1] + members[2:], sq[:1] + sq[2:]
+    assert rest[select(rest, rest_sq)]["complexity"] == 12
+    assert select([_member(3, 1.0, safe=False)], [e**2]) is None
+
+
+def test_csv_table_without_metadata(tmp_path: Path) -> None:
+    frame, _ = planted(n=400)
+    frame.drop(columns=[C.SPLIT]).to_csv(tmp_path / "t.csv", index=False)
+    from powerfit.ingest.table import read_table
+
+    doc = fit_model(read_table(tmp_path / "t.csv"), FitSettings(features=(C.V, C.OMEGA), time_limit_s=4,
+                                                                baselines=False))
+    assert "computed" in doc["data"]["split"] and doc["data"]["val_rows"] > 50
