@@ -81,7 +81,7 @@ def _root(version: bool = typer.Option(False, "--version", callback=version_call
 
 
 def _register() -> None:
-    from powerfit import _cli_demo, _cli_export, _cli_fit, _cli_ingest, _cli_sim  # noqa: F401 - commands register on import
+    from powerfit import _cli_demo, _cli_export, _cli_fit, _cli_ingest, _cli_nav, _cli_sim  # noqa: F401 - commands register on import
 
 
 def main() -> None:

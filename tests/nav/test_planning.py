@@ -1,0 +1,91 @@
+"""Reference paths: exact grid motion checks, near the grid optimum, clear refusals."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from powerfit.errors import PlanningError
+from powerfit.maps import OccupancyMap
+from powerfit.nav.planning import _Grid, inflate, path_length, plan_path, segment_free
+from powerfit.sim import render_map, thesis_world
+
+
+def grid_optimum(m: OccupancyMap, occ: np.ndarray, start, goal) -> float:
+    """Shortest 8-connected path on the same inflated grid (scikit-image's MCP_Geometric)."""
+    from skimage.graph import MCP_Geometric
+
+    cost = np.where(occ, np.inf, 1.0)
+    cell = lambda p: (int((p[1] - m.origin[1]) / m.resolution_m), int((p[0] - m.origin[0]) / m.resolution_m))  # noqa: E731
+    mcp = MCP_Geometric(cost)
+    costs, _ = mcp.find_costs([cell(start)], [cell(goal)])
+    return float(costs[cell(goal)]) * m.resolution_m
+
+
+@pytest.fixture(scope="module")
+def grid() -> tuple[_Grid, np.ndarray]:
+    rng = np.random.default_rng(3)
+    occ = rng.random((40, 40)) < 0.15
+    m = OccupancyMap(occ.astype(float), 0.05, (0.0, 0.0))
+    return _Grid(occ, m), occ
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.tuples(*[st.floats(0.01, 1.99)] * 4))
+def test_segment_check_is_exact(grid, pts) -> None:
+    g, occ = grid
+    a, b = np.array(pts[:2]), np.array(pts[2:])
+    t = np.linspace(0, 1, 20001)
+    dense = a + t[:, None] * (b - a)
+    r, c = g.cell(dense)
+    hit = occ[r, c].any()
+    assert segment_free(g, a, b) == (not hit)
+
+
+@pytest.mark.parametrize("config", [1, 3, 4])
+def test_path_is_free_and_near_the_grid_optimum(config: int) -> None:
+    w = thesis_world(config)
+    m = render_map(w.without(hidden=True), 0.05)
+    r = plan_path(m, (0.0, 0.0), w.goals[0], time_s=0.5, seed=2)
+    occ = inflate(m, 0.055)
+    g = _Grid(occ, m)
+    assert all(segment_free(g, p, q) for p, q in zip(r.path[:-1], r.path[1:]))
+    assert np.allclose(r.path[0], (0, 0)) and np.allclose(r.path[-1], w.goals[0])
+    steps = np.linalg.norm(np.diff(r.path, axis=0), axis=1)
+    assert steps.max() <= 0.02 + 1e-9 and steps.min() > 0 and np.median(steps) > 0.018
+    assert r.length_m <= 1.05 * grid_optimum(m, occ, (0, 0), w.goals[0])
+    assert path_length(r.path) == pytest.approx(r.length_m, rel=1e-6)
+
+
+def test_refusals() -> None:
+    w = thesis_world(1)
+    m = render_map(w, 0.05)
+    with pytest.raises(PlanningError, match="start .* in an obstacle"):
+        plan_path(m, (0.75, 0.75), (1.8, 1.8), time_s=0.1)
+    with pytest.raises(PlanningError, match="goal .* outside the map"):
+        plan_path(m, (0.0, 0.0), (9.0, 9.0), time_s=0.1)
+    boxed = m.prob.copy()
+    r0, c0 = int((1.8 - m.origin[1]) / 0.05), int((1.8 - m.origin[0]) / 0.05)
+    boxed[r0 - 4:r0 + 5, c0 - 4] = boxed[r0 - 4:r0 + 5, c0 + 4] = 1.0
+    boxed[r0 - 4, c0 - 4:c0 + 5] = boxed[r0 + 4, c0 - 4:c0 + 5] = 1.0
+    with pytest.raises(PlanningError, match="no path"):
+        plan_path(OccupancyMap(boxed, 0.05, m.origin), (0.0, 0.0), (1.8, 1.8), time_s=0.2)
+
+
+def test_plan_cli(tmp_path: Path) -> None:
+    r = subprocess.run([sys.executable, "-m", "powerfit", "plan", "thesis_config2", "--start", "0,0", "--goal", "1.8,1.8",
+                        "-o", "p.csv", "--planner", "informed", "--time", "0.3"], cwd=tmp_path, capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    xy = np.loadtxt(tmp_path / "p.csv", delimiter=",", skiprows=1)
+    assert xy.shape[1] == 2 and np.allclose(xy[-1], (1.8, 1.8))
+    assert (tmp_path / "p.png").read_bytes()[:4] == b"\x89PNG"
+    assert "leaked" not in r.stderr
+    r = subprocess.run([sys.executable, "-m", "powerfit", "plan", "thesis_config2", "--start", "0,0", "--goal", "0.6,0.6",
+                        "-o", "q.csv"], cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 1 and "goal (0.600, 0.600) is in an obstacle" in r.stderr and not (tmp_path / "q.csv").exists()
