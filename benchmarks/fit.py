@@ -70,9 +70,6 @@ def part1(quick: bool) -> None:
           f"R² {m_meas['r2']:.4f} (sensor noise bounds this)")
     noise = metrics(truth, test[C.POWER].to_numpy())
     print(f"  the measurement itself vs truth: MAPE {noise['mape']:.2f} %, R² {noise['r2']:.4f}")
-    Xb = np.column_stack([(test[c] - doc["normalization"]["columns"][c]["min"]) /
-                          (doc["normalization"]["columns"][c]["max"] - doc["normalization"]["columns"][c]["min"])
-                          for c in model.inputs])
     print("  baselines on the fit's validation rows (val MAPE / R², ns per point):")
     for b in doc["baselines"]:
         print(f"    {b['name']:<30s} {b['val']['mape']:6.2f} %  {b['val']['r2']:.4f}  {b['eval_ns_per_point']:8.1f} ns")
@@ -80,7 +77,6 @@ def part1(quick: bool) -> None:
     print(f"    {'selected expression':<30s} {sel['val']['mape']:6.2f} %  {sel['val']['r2']:.4f}  {sel['eval_ns_per_point']:8.1f} ns")
     ok = m_true["mape"] <= 3.0 and m_true["r2"] >= 0.95 and fit_s <= budget * 1.05
     print(f"target MAPE <= 3 %, R² >= 0.95, fit <= {budget:.0f} s -> {'met' if ok else 'MISSED'}")
-    del Xb
 
 
 PLANTED = {

@@ -75,8 +75,8 @@ def demo_cmd(
                       f"`{doc['target']['name']} = {doc['expression']}`",
                       f"- against the simulator's true power on every row: MAPE {m['mape']:.2f} %, R² {m['r2']:.3f} "
                       "(the thesis's Eureqa model: about 10 %)",
-                      f"- CasADi: `power_model.py` (`power_function()`, inputs {', '.join(cols)})"]
-            _ = f(*[float(np.median(v)) for v in cols.values()])
+                      f"- CasADi: `power_model.py` (`power_function()`, inputs {', '.join(cols)}); at the session's "
+                      f"median inputs it predicts {float(f(*[float(np.median(v)) for v in cols.values()])):.2f} W"]
         lines += ["", "Navigation (`powerfit nav`) and the thesis experiment join the demo as they land."]
         (tmp / "report.md").write_text("\n".join(lines) + "\n")
         typer.echo(f"[5/5] report -> {output / 'report.md'}")

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -171,5 +170,3 @@ def show_cmd(
     new["selection"] = {**doc.get("selection", {}), "picked_by_user": True}
     save_model(new, output, force=force)
     typer.echo(f"wrote {output}: selected #{pick} ({member['complexity']}): {member['expression']}")
-    if not sys.stdout.isatty():
-        return

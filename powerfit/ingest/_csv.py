@@ -90,8 +90,6 @@ class CsvTopic:
                 [c for c in (f"{path}{k}" for k in range(4096)) if c in f.columns]
         if items:
             return np.column_stack([pd.to_numeric(f[c], errors="coerce").to_numpy(float) for c in items])
-        if path in f.columns or f"field.{path}" in f.columns:
-            return None
         return None
 
     def fields(self, paths: Sequence[str]) -> dict[str, np.ndarray]:

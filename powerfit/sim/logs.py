@@ -81,7 +81,7 @@ class SimRun:
 
 @dataclass(frozen=True, slots=True)
 class Stream:
-    """One topic's samples: stamps and log times (ns) and a builder for message ``i``."""
+    """One topic's samples: header stamps and log times (ns), and the sampled values by name."""
 
     topic: str
     msgtype: str
