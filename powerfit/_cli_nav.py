@@ -62,3 +62,81 @@ def plan_cmd(
               title=f"{r.planner}: {r.length_m:.3f} m in {r.solve_s:.2f} s (inflation {inflate} m)")
     typer.echo(f"wrote {output} ({len(r.path)} points every {spacing} m) and {png}: {r.planner} path of "
                f"{r.length_m:.3f} m, planned in {r.solve_s:.2f} s")
+
+
+DEFAULT_MODEL = Path(__file__).resolve().parents[1] / "models" / "burger_power.json"
+
+
+@app.command("nav")
+@cli_errors
+def nav_cmd(
+    output: Path = typer.Option(..., "-o", "--output", help="Run folder: log.parquet, summary.json, path.png, timeseries.png."),
+    world: str = typer.Option("thesis_config1", "--world", help="World YAML or bundled world (default: thesis configuration 1)."),
+    start: str = typer.Option(None, "--start", help="Start X,Y,TH (default: the world's start)."),
+    goal: str = typer.Option(None, "--goal", help="Goal X,Y (default: the world's first goal)."),
+    model: Path = typer.Option(None, "--model", help="Power model JSON (default: models/burger_power.json)."),
+    no_power: bool = typer.Option(False, "--no-power", help="Drop the power term (weight 0)."),
+    profile: str = typer.Option("thesis", "--profile", help="NMPC profile: thesis (N 4, Nc 1, dt 1.8 s)."),
+    robot: str = typer.Option("sim", "--robot", help="Robot: sim (the simulated TurtleBot3)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of sensor noise and the planner."),
+    time_limit: float = typer.Option(300.0, "--time-limit", help="Give up after this many simulated seconds."),
+    force: bool = typer.Option(False, "--force", help="Replace an existing run folder."),
+) -> None:
+    """Drive the robot to a goal: RRT* reference path, then the energy-aware NMPC with potential-field avoidance."""
+    import json
+
+    import numpy as np
+
+    from powerfit._io import atomic_path, check_output
+    from powerfit.export import load_power_function
+    from powerfit.nav.nmpc import NMPC, THESIS
+    from powerfit.nav.planning import inflate as inflate_map, plan_path
+    from powerfit.nav.plot import plot_run
+    from powerfit.nav.robot import SimRobot
+    from powerfit.nav.run import NavSettings, run_navigation
+    from powerfit.sim import Simulator, VectorWorld, default_robot, render_map, resolve_world
+
+    if profile != "thesis":
+        raise ConfigError(f"--profile {profile!r}: only 'thesis' is available in this version")
+    if robot != "sim":
+        raise ConfigError(f"--robot {robot!r}: only 'sim' is available in this version (ROS adapters are planned)")
+    check_output(output, force=force)
+    w = resolve_world(world)
+    params = default_robot()
+    st = tuple(float(v) for v in start.split(",")) if start else tuple(w.start)
+    if len(st) != 3:
+        raise ConfigError(f"--start {start!r}: expected X,Y,TH")
+    gl = _xy(goal, "--goal") if goal else (tuple(w.goals[0]) if w.goals else None)
+    if gl is None:
+        raise ConfigError(f"{world}: the world names no goal; pass --goal X,Y")
+    power = None
+    if not no_power:
+        mpath = model or DEFAULT_MODEL
+        if not mpath.exists():
+            raise ConfigError(f"{mpath}: no power model; pass --model MODEL.json (from `powerfit fit`) or --no-power")
+        power = load_power_function(mpath, clamp=True)
+    known = w.without(hidden=True) if isinstance(w, VectorWorld) else w
+    m = render_map(known, 0.05)
+    inflation = params.geometry.robot_radius_m + REFERENCE_INFLATION_M
+    ref = plan_path(m, (st[0], st[1]), gl, time_s=0.5, seed=seed, inflation_m=inflation)
+    sim = Simulator(params, w, start=st, seed=seed)  # type: ignore[arg-type]
+    res = run_navigation(SimRobot(sim, seed=seed), ref.path, gl, NMPC(THESIS, power=power),
+                         settings=NavSettings(time_limit_s=time_limit))
+    summary = {**res.summary, "world": world, "start": list(st), "goal": list(gl), "profile": profile,
+               "power_term": power is not None, "model": str(model or DEFAULT_MODEL) if power is not None else None,
+               "reference_path_m": ref.length_m, "plan_s": ref.solve_s, "plan_inflation_m": inflation}
+    with atomic_path(output, force=force) as tmp:
+        tmp.mkdir()
+        res.log.to_parquet(tmp / "log.parquet", index=False)
+        np.savetxt(tmp / "reference_path.csv", ref.path, delimiter=",", header="x,y", comments="", fmt="%.6f")
+        (tmp / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        tr = sim.trace
+        hidden = render_map(w, 0.05).occupied & ~m.occupied if isinstance(w, VectorWorld) else None
+        plot_run(m, inflate_map(m, inflation), ref.path, res.log, gl, tmp, true_xy=np.column_stack([tr["x"], tr["y"]]),
+                 hidden=hidden,
+                 title=f"{world}: {summary['status']} in {summary['time_s']:.1f} s, {summary.get('energy_j', 0):.0f} J")
+    typer.echo(f"wrote {output}: {summary['status']} in {summary['time_s']:.1f} s, {summary.get('energy_j', 0):.0f} J, "
+               f"{summary['collisions']} collisions, min clearance {summary.get('min_clearance_m', float('nan')):.3f} m, "
+               f"solve {summary.get('solve_ms_median', float('nan')):.2f} ms median")
+    if not summary["success"]:
+        raise typer.Exit(1)

@@ -18,7 +18,7 @@ def test_cli_md_is_current() -> None:
 
 
 @pytest.mark.parametrize("cmd", [[], ["simulate"], ["simulate", "teleop"], ["map", "build"], ["inspect"],
-                                 ["ingest"], ["demo"], ["fit"], ["show"], ["export"], ["plan"]])
+                                 ["ingest"], ["demo"], ["fit"], ["show"], ["export"], ["plan"], ["nav"]])
 def test_help(cmd: list[str]) -> None:
     r = subprocess.run([sys.executable, "-m", "powerfit", *cmd, "--help"], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and "Usage" in r.stdout

@@ -11,7 +11,8 @@ last. Constraints: |v|, |ω|, each wheel's speed at the present supply voltage (
 table 3.7) and acceleration limits. The power term takes any CasADi function whose inputs
 are canonical column names (``v_mps``, ``omega_radps``, wheel speeds, accelerations,
 ``soc``, ``voltage_v``). The problem is built once, with parameters, and warm-started from
-the shifted previous solution; a failed solve returns a stop command and its status.
+the shifted previous solution. An iteration limit that ends on a feasible iterate uses it
+(and says so); any other failed solve returns a stop command and its status.
 """
 
 from __future__ import annotations
@@ -175,6 +176,9 @@ class NMPC:
             ok = bool(stats.get("success", False))
             status = str(stats.get("return_status", "unknown"))
             u = np.clip(np.asarray(sol["x"]).ravel(), self._lbx, self._ubx)   # interior-point slack off the bounds
+            if not ok and status in ("Maximum_Iterations_Exceeded", "Solved_To_Acceptable_Level") \
+                    and float(np.max(np.asarray(sol["g"]))) <= 1e-6 and np.all(np.isfinite(u)):
+                ok, status = True, f"{status} (feasible iterate used)"
         except RuntimeError as err:
             ok, status, u = False, f"error: {err}", None
         ms = (time.perf_counter() - t) * 1e3

@@ -1,0 +1,83 @@
+"""Closed-loop navigation on the simulated TurtleBot3: every thesis configuration, no collision."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from powerfit.export import load_power_function
+from powerfit.nav.nmpc import NMPC, THESIS
+from powerfit.nav.planning import plan_path
+from powerfit.nav.robot import SimRobot
+from powerfit.nav.run import run_navigation
+from powerfit.sim import Simulator, bundled_world, default_robot, render_map, thesis_world
+from tests.export.test_export import THESIS_EQ_3_8, model_doc
+
+MODEL = Path(__file__).resolve().parents[2] / "models" / "burger_power.json"
+
+
+def navigate(world, goal, power=None, seed: int = 0):
+    m = render_map(world.without(hidden=True), 0.05)
+    ref = plan_path(m, tuple(world.start[:2]), goal, time_s=0.3, seed=seed, inflation_m=0.16)
+    sim = Simulator(default_robot(), world, seed=seed)
+    return run_navigation(SimRobot(sim, seed=seed), ref.path, goal, NMPC(THESIS, power=power)), sim
+
+
+def test_straight_path_without_obstacles() -> None:
+    res, sim = navigate(bundled_world("open_room"), (1.2, 0.0))
+    assert res.summary["success"] and not sim.collisions
+    assert np.abs(res.log["y"]).max() < 0.05                      # stays on the straight line
+    assert res.summary["oa_active_fraction"] == 0.0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("config", [1, 2, 3, 4, 5])
+def test_thesis_configurations_avoid_the_hidden_obstacle(config: int) -> None:
+    w = thesis_world(config)
+    res, sim = navigate(w, w.goals[0], power=load_power_function(MODEL, clamp=True), seed=config)
+    s = res.summary
+    assert s["success"], s
+    assert s["collisions"] == 0 and s["min_clearance_m"] > 0
+    assert s["oa_active_fraction"] > 0                             # the potential field had to act
+    # a failed solve stops the robot for one period; non-smooth power terms (abs, clamps) cause a few
+    assert s["failed_solves"] <= 0.10 * len(res.log)
+    tr = sim.trace
+    cap = sim.p.limits.wheel_limit(tr["voltage_v"].max())
+    assert max(np.abs(tr["wl"]).max(), np.abs(tr["wr"]).max()) <= cap + 1e-9
+
+
+def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "powerfit", *args], cwd=cwd, capture_output=True, text=True, timeout=300)
+
+
+def test_nav_cli_default_run(tmp_path: Path) -> None:
+    r = cli("nav", "-o", "run", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    s = json.loads((tmp_path / "run" / "summary.json").read_text())
+    for key in ("success", "collisions", "time_s", "energy_j", "path_length_m", "min_clearance_m", "solve_ms_median",
+                "solve_ms_p95"):
+        assert key in s
+    assert s["success"] and s["world"] == "thesis_config1" and s["power_term"]
+    log = pd.read_parquet(tmp_path / "run" / "log.parquet")
+    assert {"x", "y", "theta", "v_mps", "omega_radps", "power_true_w", "soc", "voltage_v", "cost_goal", "cost_power",
+            "cost_obstacle", "oa_active", "solve_ms", "solver_status"} <= set(log.columns)
+    for png in ("path.png", "timeseries.png"):
+        assert (tmp_path / "run" / png).read_bytes()[:4] == b"\x89PNG"
+
+
+def test_nav_refuses_unsafe_and_malicious_models(tmp_path: Path) -> None:
+    env = {"v_mps": [0.0, 1.0], "omega_radps": [0.0, 1.0], "soc": [0.0, 1.0]}
+    (tmp_path / "thesis.json").write_text(json.dumps(model_doc(THESIS_EQ_3_8, env)))
+    r = cli("nav", "-o", "run", "--model", "thesis.json", cwd=tmp_path)
+    assert r.returncode == 1 and "pole near" in r.stderr and not (tmp_path / "run").exists()
+    evil = model_doc()
+    evil["expression"] = "__import__('os').system('touch MARKER')"
+    (tmp_path / "evil.json").write_text(json.dumps(evil))
+    r = cli("nav", "-o", "run", "--model", "evil.json", cwd=tmp_path)
+    assert r.returncode == 1 and "refused to load" in r.stderr and not (tmp_path / "MARKER").exists()
