@@ -18,7 +18,8 @@ def demo_cmd(
     seed: int = typer.Option(0, "--seed", help="Seed of the simulated session."),
     force: bool = typer.Option(False, "--force", help="Replace an existing demo folder."),
 ) -> None:
-    """Simulate teleop, ingest the bag, fit a power model, export it to CasADi, and report with plots."""
+    """Simulate teleop, ingest, fit a power model, export it to CasADi, drive thesis configuration 1 with and
+    without it, and report with plots."""
     import numpy as np
 
     from powerfit import columns as C
@@ -77,6 +78,46 @@ def demo_cmd(
                       "(the thesis's Eureqa model: about 10 %)",
                       f"- CasADi: `power_model.py` (`power_function()`, inputs {', '.join(cols)}); at the session's "
                       f"median inputs it predicts {float(f(*[float(np.median(v)) for v in cols.values()])):.2f} W"]
-        lines += ["", "Navigation (`powerfit nav`) and the thesis experiment join the demo as they land."]
+        lines += ["", "## Thesis configuration 1, with and without the power term", "",
+                  "| run | result | time [s] | energy [J] | min clearance [m] | NMPC solve, median [ms] |",
+                  "|---|---|---|---|---|---|"]
+        for label, use_power in (("power", True), ("no_power", False)):
+            summary = _drive_config1(tmp / f"nav_{label}", tmp / "power_model.py" if use_power else None, seed)
+            lines.append(f"| {label} | {summary['status']} | {summary['time_s']:.1f} | {summary['energy_j']:.0f} | "
+                         f"{summary['min_clearance_m']:.3f} | {summary['solve_ms_median']:.2f} |")
+        lines += ["", "![driven path with the power term](nav_power/path.png)", "",
+                  "The thesis's chapter-4 experiment (`powerfit experiment thesis`) joins the demo when it lands."]
         (tmp / "report.md").write_text("\n".join(lines) + "\n")
-        typer.echo(f"[5/5] report -> {output / 'report.md'}")
+        typer.echo(f"[5/5] drove thesis configuration 1 with and without the power term; report -> {output / 'report.md'}")
+
+
+def _drive_config1(out: Path, power_module: Path | None, seed: int) -> dict:
+    """One navigation run of thesis configuration 1, with its log, summary and plots in ``out``."""
+    import json
+
+    import numpy as np
+
+    from powerfit.export import load_power_function
+    from powerfit.nav.nmpc import NMPC, THESIS
+    from powerfit.nav.planning import REFERENCE_INFLATION_M, inflate, plan_path
+    from powerfit.nav.plot import plot_run
+    from powerfit.nav.robot import SimRobot
+    from powerfit.nav.run import run_navigation
+    from powerfit.sim import Simulator, default_robot, render_map, thesis_world
+
+    w = thesis_world(1)
+    params = default_robot()
+    known = render_map(w.without(hidden=True), 0.05)
+    inflation = params.geometry.robot_radius_m + REFERENCE_INFLATION_M
+    ref = plan_path(known, (0.0, 0.0), w.goals[0], time_s=0.5, seed=seed, inflation_m=inflation)
+    power = load_power_function(power_module) if power_module is not None else None
+    sim = Simulator(params, w, seed=seed)
+    res = run_navigation(SimRobot(sim, seed=seed), ref.path, w.goals[0], NMPC(THESIS, power=power))
+    out.mkdir()
+    res.log.to_parquet(out / "log.parquet", index=False)
+    (out / "summary.json").write_text(json.dumps(res.summary, indent=2) + "\n")
+    tr = sim.trace
+    plot_run(known, inflate(known, inflation), ref.path, res.log, w.goals[0], out,
+             true_xy=np.column_stack([tr["x"], tr["y"]]), hidden=render_map(w, 0.05).occupied & ~known.occupied,
+             title=f"thesis configuration 1 ({'power' if power is not None else 'no power'}): {res.summary['status']}")
+    return res.summary

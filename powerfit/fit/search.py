@@ -257,8 +257,9 @@ def fit_model(table: Table, settings: FitSettings | None = None, *, source: str 
     env_va = {c: d["Xn"][va, i] for i, c in enumerate(feats)}
     while True:
         left = deadline - time.perf_counter()
-        if left < 1.0 or (s.max_evaluations is not None and chunk >= s.chunks):
-            break
+        if (chunk > 0 and left < 1.0) or (s.max_evaluations is not None and chunk >= s.chunks):
+            break                           # (the first chunk always runs, even on an exhausted budget)
+        left = max(left, 1.0)
         try:
             front = engine.step(Xtr, ytr, min(chunk_s, left), per_chunk_evals)
         except KeyboardInterrupt:
