@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from powerfit.export import load_power_function
-from powerfit.nav.nmpc import NMPC, THESIS
+from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, NMPC, THESIS
 from powerfit.nav.planning import plan_path
 from powerfit.nav.robot import SimRobot
 from powerfit.nav.run import run_navigation
@@ -26,7 +26,7 @@ MODEL = Path(__file__).resolve().parents[1] / "models" / "burger_power.json"
 
 
 def main() -> None:
-    power = load_power_function(MODEL, clamp=True)
+    power = load_power_function(MODEL, clamp=True, smooth_abs=CONTROLLER_SMOOTH_ABS)
     medians, speedups = [], []
     for c in range(1, 6):
         w = thesis_world(c)

@@ -82,7 +82,7 @@ def demo_cmd(
                   "| run | result | time [s] | energy [J] | min clearance [m] | NMPC solve, median [ms] |",
                   "|---|---|---|---|---|---|"]
         for label, use_power in (("power", True), ("no_power", False)):
-            summary = _drive_config1(tmp / f"nav_{label}", tmp / "power_model.py" if use_power else None, seed)
+            summary = _drive_config1(tmp / f"nav_{label}", tmp / "model.json" if use_power else None, seed)
             lines.append(f"| {label} | {summary['status']} | {summary['time_s']:.1f} | {summary['energy_j']:.0f} | "
                          f"{summary['min_clearance_m']:.3f} | {summary['solve_ms_median']:.2f} |")
         lines += ["", "![driven path with the power term](nav_power/path.png)", "",
@@ -91,14 +91,14 @@ def demo_cmd(
         typer.echo(f"[5/5] drove thesis configuration 1 with and without the power term; report -> {output / 'report.md'}")
 
 
-def _drive_config1(out: Path, power_module: Path | None, seed: int) -> dict:
+def _drive_config1(out: Path, model_json: Path | None, seed: int) -> dict:
     """One navigation run of thesis configuration 1, with its log, summary and plots in ``out``."""
     import json
 
     import numpy as np
 
     from powerfit.export import load_power_function
-    from powerfit.nav.nmpc import NMPC, THESIS
+    from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, NMPC, THESIS
     from powerfit.nav.planning import REFERENCE_INFLATION_M, inflate, plan_path
     from powerfit.nav.plot import plot_run
     from powerfit.nav.robot import SimRobot
@@ -110,7 +110,8 @@ def _drive_config1(out: Path, power_module: Path | None, seed: int) -> dict:
     known = render_map(w.without(hidden=True), 0.05)
     inflation = params.geometry.robot_radius_m + REFERENCE_INFLATION_M
     ref = plan_path(known, (0.0, 0.0), w.goals[0], time_s=0.5, seed=seed, inflation_m=inflation)
-    power = load_power_function(power_module) if power_module is not None else None
+    power = load_power_function(model_json, clamp=True, smooth_abs=CONTROLLER_SMOOTH_ABS) \
+        if model_json is not None else None
     sim = Simulator(params, w, seed=seed)
     res = run_navigation(SimRobot(sim, seed=seed), ref.path, w.goals[0], NMPC(THESIS, power=power))
     out.mkdir()

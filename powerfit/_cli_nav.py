@@ -89,7 +89,7 @@ def nav_cmd(
 
     from powerfit._io import atomic_path, check_output
     from powerfit.export import load_power_function
-    from powerfit.nav.nmpc import NMPC, THESIS
+    from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, NMPC, THESIS
     from powerfit.nav.planning import inflate as inflate_map, plan_path
     from powerfit.nav.plot import plot_run
     from powerfit.nav.robot import SimRobot
@@ -114,7 +114,7 @@ def nav_cmd(
         mpath = model or DEFAULT_MODEL
         if not mpath.exists():
             raise ConfigError(f"{mpath}: no power model; pass --model MODEL.json (from `powerfit fit`) or --no-power")
-        power = load_power_function(mpath, clamp=True)
+        power = load_power_function(mpath, clamp=True, smooth_abs=CONTROLLER_SMOOTH_ABS)
     known = w.without(hidden=True) if isinstance(w, VectorWorld) else w
     m = render_map(known, 0.05)
     inflation = params.geometry.robot_radius_m + REFERENCE_INFLATION_M

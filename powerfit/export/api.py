@@ -55,13 +55,17 @@ def _clamped(model: PowerModel, syms: dict[str, Any], clamp: bool) -> dict[str, 
     return {k: ca.fmin(ca.fmax(s, model.envelope[k][0]), model.envelope[k][1]) for k, s in syms.items()}
 
 
-def to_casadi(model: PowerModel, *, clamp: bool = False, allow_unsafe: bool = False) -> Any:
-    """``casadi.Function`` named after the target: one scalar input per model input, one output."""
+def to_casadi(model: PowerModel, *, clamp: bool = False, allow_unsafe: bool = False,
+              smooth_abs: float | None = None) -> Any:
+    """``casadi.Function`` named after the target: one scalar input per model input, one output.
+
+    ``smooth_abs=ε`` (for controllers) differs from the model by at most ε per |·| term.
+    """
     import casadi as ca
 
     node = checked_node(model, allow_unsafe=allow_unsafe)
     syms = {n: ca.SX.sym(n) for n in model.inputs}
-    expr = casadi_expr(node, _clamped(model, syms, clamp))
+    expr = casadi_expr(node, _clamped(model, syms, clamp), smooth_abs=smooth_abs)
     return ca.Function(model.target, [syms[n] for n in model.inputs], [expr], model.inputs, [model.target])
 
 
@@ -76,7 +80,7 @@ def power_jacobian(f: Any) -> Any:
                        [f"d{f.name_out(0)}_d{f.name_in(i)}" for i in range(f.n_in())])
 
 
-def load_power_function(path: Path | str, *, clamp: bool = False) -> Any:
+def load_power_function(path: Path | str, *, clamp: bool = False, smooth_abs: float | None = None) -> Any:
     """A CasADi power function from a model JSON (parsed as data, safety-checked) or an
     exported module. An exported module is Python code: load only modules you exported."""
     path = Path(path)
@@ -92,7 +96,7 @@ def load_power_function(path: Path | str, *, clamp: bool = False) -> Any:
         mod = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(mod)
         return mod.power_function()
-    return to_casadi(load_model(path), clamp=clamp)
+    return to_casadi(load_model(path), clamp=clamp, smooth_abs=smooth_abs)
 
 
 def _write(path: Path, text: str, force: bool) -> None:

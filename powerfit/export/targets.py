@@ -18,12 +18,17 @@ from powerfit.modelfile import PowerModel
 __all__ = ["casadi_expr", "python_code", "matlab_code", "header_lines"]
 
 
-def casadi_expr(node: Node, symbols: dict[str, Any]) -> Any:
-    """A CasADi expression (SX or MX) of ``node`` over ``symbols``."""
+def casadi_expr(node: Node, symbols: dict[str, Any], *, smooth_abs: float | None = None) -> Any:
+    """A CasADi expression (SX or MX) of ``node`` over ``symbols``.
+
+    ``smooth_abs=ε`` replaces |x| by √(x² + ε²) — differentiable everywhere, for optimisers;
+    the exported targets never set it.
+    """
     import casadi as ca
 
+    absf: Callable[[Any], Any] = ca.fabs if smooth_abs is None else (lambda a: ca.sqrt(a * a + smooth_abs**2))
     fns: dict[str, Callable[..., Any]] = {"exp": ca.exp, "log": ca.log, "sqrt": ca.sqrt, "sin": ca.sin, "cos": ca.cos,
-                                          "tan": ca.tan, "tanh": ca.tanh, "abs": ca.fabs, "square": lambda a: a * a,
+                                          "tan": ca.tan, "tanh": ca.tanh, "abs": absf, "square": lambda a: a * a,
                                           "cbrt": lambda a: ca.sign(a) * ca.fabs(a) ** (1.0 / 3.0), "pow": lambda a, b: a**b}
 
     def walk(n: Node) -> Any:

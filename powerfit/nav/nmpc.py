@@ -26,7 +26,12 @@ import numpy as np
 from powerfit import columns as C
 from powerfit.errors import ConfigError, ControlError
 
-__all__ = ["NMPCSettings", "NMPC", "Solution", "THESIS"]
+__all__ = ["NMPCSettings", "NMPC", "Solution", "THESIS", "CONTROLLER_SMOOTH_ABS"]
+
+#: The controller's copy of a power model replaces |x| by sqrt(x^2 + eps^2) with this eps
+#: (powerfit.export.load_power_function(..., smooth_abs=...)): Ipopt needs derivatives
+#: everywhere, and the difference is at most eps per |.| term (~0.02 W for fitted models).
+CONTROLLER_SMOOTH_ABS = 0.01
 
 
 @dataclass(frozen=True, slots=True)

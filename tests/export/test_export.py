@@ -195,3 +195,12 @@ def test_jacobian_function(model_file: Path) -> None:
     j = power_jacobian(f)
     assert [j.name_out(i) for i in range(3)] == [f"dpower_w_d{n}" for n in INPUTS]
     assert float(j(0.1, 0.5, 0.8)[0]) == pytest.approx(2.5 + 2 * 21.3 * 0.1, rel=1e-12)
+
+
+def test_smoothed_abs_for_controllers(model_file: Path, rows) -> None:
+    exact = load_power_function(model_file)
+    smooth = load_power_function(model_file, smooth_abs=0.01)
+    diff = np.abs(call(smooth, rows) - call(exact, rows))
+    assert diff.max() <= 1.2 * 0.01 + 1e-12 and diff.max() > 0       # the one |.| term has coefficient <= 1.2
+    g = power_jacobian(smooth)
+    assert np.isfinite(float(g(0.1, 0.0, 0.8)[1]))                     # differentiable at omega = 0

@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 
 from powerfit.export import load_power_function
-from powerfit.nav.nmpc import NMPC, THESIS
+from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, NMPC, THESIS
 from powerfit.nav.planning import plan_path
 from powerfit.nav.robot import SimRobot
 from powerfit.nav.run import run_navigation
@@ -40,13 +40,13 @@ def test_straight_path_without_obstacles() -> None:
 @pytest.mark.parametrize("config", [1, 2, 3, 4, 5])
 def test_thesis_configurations_avoid_the_hidden_obstacle(config: int) -> None:
     w = thesis_world(config)
-    res, sim = navigate(w, w.goals[0], power=load_power_function(MODEL, clamp=True), seed=config)
+    power = load_power_function(MODEL, clamp=True, smooth_abs=CONTROLLER_SMOOTH_ABS)
+    res, sim = navigate(w, w.goals[0], power=power, seed=config)
     s = res.summary
     assert s["success"], s
     assert s["collisions"] == 0 and s["min_clearance_m"] > 0
     assert s["oa_active_fraction"] > 0                             # the potential field had to act
-    # a failed solve stops the robot for one period; non-smooth power terms (abs, clamps) cause a few
-    assert s["failed_solves"] <= 0.10 * len(res.log)
+    assert s["failed_solves"] == 0
     tr = sim.trace
     cap = sim.p.limits.wheel_limit(tr["voltage_v"].max())
     assert max(np.abs(tr["wl"]).max(), np.abs(tr["wr"]).max()) <= cap + 1e-9
