@@ -50,19 +50,23 @@ def simulate_teleop_cmd(
 @map_app.command("build")
 @cli_errors
 def map_build_cmd(
-    source: Path = typer.Argument(..., help="World YAML (rendered exactly) or a bag (mapping arrives with the nav stage)."),
+    source: Path = typer.Argument(..., help="World YAML or bundled world (rendered exactly), or a log with LaserScan and Odometry (log-odds mapping)."),
     output: Path = typer.Option(..., "-o", "--output", help="Map YAML to write (its PGM is written beside it)."),
     resolution: float = typer.Option(0.05, "--resolution", help="Cell size in metres (0.05 = 20 cells/m, the thesis's map)."),
     force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
 ) -> None:
-    """Render a world into a map_server occupancy map (YAML + PGM)."""
+    """Build a map_server occupancy map (YAML + PGM): render a world, or map a recorded drive (log-odds)."""
     from powerfit.maps import save_map
     from powerfit.sim.api import render_map, resolve_world
 
-    if source.suffix in (".bag", ".mcap", ".db3") or source.is_dir():
-        raise ConfigError(f"{source}: building a map from recorded scans is not available in this version; "
-                          "give a world YAML")
-    m = render_map(resolve_world(str(source)), resolution)
+    if not (resolution > 0):
+        raise ConfigError(f"--resolution {resolution}: must be > 0")
+    if source.suffix in (".bag", ".mcap", ".db3", ".csv") or source.is_dir():
+        from powerfit.nav.mapping import build_map
+
+        m = build_map([source], resolution_m=resolution)
+    else:
+        m = render_map(resolve_world(str(source)), resolution)
     save_map(m, output, force=force)
     rows, cols = m.shape
     typer.echo(f"wrote {output} and {output.with_suffix('.pgm').name}: {cols}x{rows} cells at {resolution} m, "
