@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import importlib.util
 import subprocess
+import tempfile
 from enum import Enum
 from pathlib import Path
 from typing import Any
@@ -122,24 +123,15 @@ def export_model(model_path: Path | str, target: Target | str, output: Path | st
         jac = power_jacobian(f)
         import casadi as ca
 
-        with atomic_path(outs[0], force=force) as tmp:
-            gen = ca.CodeGenerator(tmp.name, {"with_header": True})
+        with tempfile.TemporaryDirectory(prefix="powerfit-codegen-") as work:
+            gen = ca.CodeGenerator("pf_codegen.c", {"with_header": True})
             gen.add(f)
             gen.add(jac)
-            old = Path.cwd()
-            try:
-                import os
-
-                os.chdir(tmp.parent)
-                gen.generate()
-            finally:
-                os.chdir(old)
-            body = tmp.read_text()
-            tmp.write_text("/* " + "\n * ".join(head) + "\n */\n" + body.replace(f'#include "{tmp.stem}.h"',
-                                                                                  f'#include "{outs[1].name}"'))
-            header = tmp.with_suffix(".h")
-            with atomic_path(outs[1], force=force) as htmp:
-                htmp.write_text(header.read_text())
+            gen.generate(f"{work}/")                # CasADi writes pf_codegen.c and .h into work/
+            body = (Path(work) / "pf_codegen.c").read_text().replace('#include "pf_codegen.h"',
+                                                                       f'#include "{outs[1].name}"')
+            _write(outs[0], "/* " + "\n * ".join(head) + "\n */\n" + body, force)
+            _write(outs[1], (Path(work) / "pf_codegen.h").read_text(), force)
         return outs
     check_output(output, force=force)
     if target is Target.casadi:

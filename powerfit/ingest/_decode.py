@@ -43,10 +43,6 @@ class RawTopic:
         return self.typestore.deserialize_ros1(raw, self.msgtype)
 
 
-def _time_fields(ts: Any, name: str) -> bool:
-    return name in ("builtin_interfaces/msg/Time", "builtin_interfaces/msg/Duration")
-
-
 def _layout(ts: Any, msgtype: str, msg: Any, cdr: bool) -> dict[str, tuple[int, str, int]]:
     """Offsets of every base-typed field: path -> (offset, dtype, count)."""
     out: dict[str, tuple[int, str, int]] = {}

@@ -105,7 +105,7 @@ def message_streams(run: SimRun) -> list[Stream]:
 
     streams: list[Stream] = []
     i30 = sensors.sample_times(tr, 30.0)
-    od = sensors.odometry(p, tr, i30, run.start)
+    od = sensors.odometry(p, tr, i30)
     qz, qw = _quat_z(od["theta"])
     st = t_ns[i30]
     lg = st + lat(st.size, 1, 6)

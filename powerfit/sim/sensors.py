@@ -48,8 +48,7 @@ def sample_times(trace: Trace, rate_hz: float) -> np.ndarray:
     return np.unique(idx)
 
 
-def odometry(p: RobotParams, trace: Trace, idx: np.ndarray,
-             start: tuple[float, float, float]) -> dict[str, np.ndarray]:
+def odometry(p: RobotParams, trace: Trace, idx: np.ndarray) -> dict[str, np.ndarray]:
     """Wheel-encoder odometry at trace samples ``idx`` (firmware-style dead reckoning).
 
     Returns x, y, theta (odom frame = start pose), v, omega (from tick deltas), wheel
