@@ -1,9 +1,11 @@
 """NMPC solve time and whole-scenario speed on the five thesis configurations.
 
-For each configuration: plan the reference path, drive the simulated TurtleBot3 with the
-thesis profile (N 4, Nc 1, dt 1.8 s, Ipopt) and the sample power model; report the solve
-time (median, p95) and simulated seconds per wall-clock second. Baseline in the same run:
-real time (1×). Targets: solve median ≤ 2 ms (thesis profile), scenario ≥ 50× real time.
+For each configuration: plan the reference path once, then drive the simulated TurtleBot3 with
+the sample power model in each controller variant — thesis profile (N 4, Nc 1, dt 1.8 s) with
+Ipopt and with fatrop, fast profile (N 10, dt 0.2 s) with Ipopt, plain and compiled (``jit``).
+Reported: solve time (median, p95) and simulated seconds per wall-clock second. Baseline in
+the same run: real time (1x). Targets: solve median <= 2 ms (thesis), <= 5 ms (fast);
+a scenario >= 50x real time.
 
 Run: ``python benchmarks/nav.py``.
 """
@@ -16,33 +18,47 @@ from pathlib import Path
 import numpy as np
 
 from powerfit.export import load_power_function
-from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, NMPC, THESIS
+from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, NMPC, profile
 from powerfit.nav.planning import plan_path
 from powerfit.nav.robot import SimRobot
 from powerfit.nav.run import run_navigation
 from powerfit.sim import Simulator, default_robot, render_map, thesis_world
 
 MODEL = Path(__file__).resolve().parents[1] / "models" / "burger_power.json"
+VARIANTS = [("thesis", "ipopt", False, 2.0), ("thesis", "fatrop", False, 2.0), ("fast", "ipopt", False, 5.0),
+            ("fast", "ipopt", True, 5.0)]
 
 
 def main() -> None:
     power = load_power_function(MODEL, clamp=True, smooth_abs=CONTROLLER_SMOOTH_ABS)
-    medians, speedups = [], []
+    refs = {}
     for c in range(1, 6):
         w = thesis_world(c)
-        ref = plan_path(render_map(w.without(hidden=True), 0.05), (0.0, 0.0), w.goals[0], time_s=0.5, seed=0,
-                        inflation_m=0.16)
-        sim = Simulator(default_robot(), w, seed=c)
-        t = time.perf_counter()
-        res = run_navigation(SimRobot(sim, seed=c), ref.path, w.goals[0], NMPC(THESIS, power=power))
-        wall = time.perf_counter() - t
-        s = res.summary
-        medians.append(s["solve_ms_median"])
-        speedups.append(s["time_s"] / wall)
-        print(f"config {c}: {s['status']:<8s} {s['time_s']:5.1f} s, {s['energy_j']:5.0f} J, clearance {s['min_clearance_m']:.3f} m; "
-              f"solve median {s['solve_ms_median']:.2f} ms, p95 {s['solve_ms_p95']:.2f} ms; {s['time_s'] / wall:5.0f}x real time")
-    print(f"targets: solve median <= 2 ms -> {np.median(medians):.2f} ms ({'met' if np.median(medians) <= 2 else 'MISSED'}); "
-          f">= 50x real time -> {min(speedups):.0f}x ({'met' if min(speedups) >= 50 else 'MISSED'})")
+        refs[c] = plan_path(render_map(w.without(hidden=True), 0.05), (0.0, 0.0), w.goals[0], time_s=0.5, seed=0,
+                            inflation_m=0.16).path
+    for prof, solver, jit, target_ms in VARIANTS:
+        medians, speedups, ok = [], [], 0
+        t_build = time.perf_counter()
+        ctrl = NMPC(profile(prof, solver=solver, jit=jit), power=power)
+        build = time.perf_counter() - t_build
+        for c in range(1, 6):
+            w = thesis_world(c)
+            ctrl.mpc.reset()
+            sim = Simulator(default_robot(), w, seed=c)
+            t = time.perf_counter()
+            res = run_navigation(SimRobot(sim, seed=c), refs[c], w.goals[0], ctrl)
+            wall = time.perf_counter() - t
+            s = res.summary
+            ok += s["success"] and s["collisions"] == 0
+            medians.append(s["solve_ms_median"])
+            speedups.append(s["time_s"] / wall)
+            print(f"  {prof}/{solver}{'+jit' if jit else ''} config {c}: {s['status']:<8s} {s['time_s']:5.1f} s, "
+                  f"{s['energy_j']:4.0f} J, failed solves {s['failed_solves']}; solve median {s['solve_ms_median']:.2f} ms, "
+                  f"p95 {s['solve_ms_p95']:.2f} ms; {s['time_s'] / wall:4.0f}x real time")
+        med = float(np.median(medians))
+        print(f"{prof}/{solver}{'+jit' if jit else ''} (built in {build:.1f} s): {ok}/5 reached; solve median "
+              f"{med:.2f} ms (target <= {target_ms:g} ms: {'met' if med <= target_ms else 'MISSED'}); "
+              f"slowest scenario {min(speedups):.0f}x real time (target >= 50x: {'met' if min(speedups) >= 50 else 'MISSED'})")
 
 
 if __name__ == "__main__":

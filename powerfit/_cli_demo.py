@@ -86,7 +86,8 @@ def demo_cmd(
             lines.append(f"| {label} | {summary['status']} | {summary['time_s']:.1f} | {summary['energy_j']:.0f} | "
                          f"{summary['min_clearance_m']:.3f} | {summary['solve_ms_median']:.2f} |")
         lines += ["", "![driven path with the power term](nav_power/path.png)", "",
-                  "The thesis's chapter-4 experiment (`powerfit experiment thesis`) joins the demo when it lands."]
+                  "The thesis's chapter-4 comparison over five configurations, every profile and mode, against the least "
+                  "energy each path allows: `powerfit experiment thesis -o report`."]
         (tmp / "report.md").write_text("\n".join(lines) + "\n")
         typer.echo(f"[5/5] drove thesis configuration 1 with and without the power term; report -> {output / 'report.md'}")
 

@@ -76,7 +76,11 @@ def nav_cmd(
     goal: str = typer.Option(None, "--goal", help="Goal X,Y (default: the world's first goal)."),
     model: Path = typer.Option(None, "--model", help="Power model JSON (default: models/burger_power.json)."),
     no_power: bool = typer.Option(False, "--no-power", help="Drop the power term (weight 0)."),
-    profile: str = typer.Option("thesis", "--profile", help="NMPC profile: thesis (N 4, Nc 1, dt 1.8 s)."),
+    profile: str = typer.Option("thesis", "--profile", help="NMPC profile: thesis (N 4, Nc 1, dt 1.8 s) or fast (N 10, dt 0.2 s, safety guard)."),
+    mode: str = typer.Option("power", "--mode", help="With a power model: power (thesis: w·ΣP) or energy (energy per metre of progress)."),
+    avoid: str = typer.Option("potential", "--avoid", help="Obstacle avoidance: potential (thesis potential field) or replan (stop and rerun RRT*)."),
+    solver: str = typer.Option("ipopt", "--solver", help="NLP solver: ipopt, fatrop or sqpmethod."),
+    jit: bool = typer.Option(False, "--jit", help="Compile the NMPC with gcc first (a few seconds; about 2x faster solves)."),
     robot: str = typer.Option("sim", "--robot", help="Robot: sim (the simulated TurtleBot3)."),
     seed: int = typer.Option(0, "--seed", help="Seed of sensor noise and the planner."),
     time_limit: float = typer.Option(300.0, "--time-limit", help="Give up after this many simulated seconds."),
@@ -89,15 +93,16 @@ def nav_cmd(
 
     from powerfit._io import atomic_path, check_output
     from powerfit.export import load_power_function
-    from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, NMPC, THESIS
+    from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, NMPC, profile as nmpc_profile
     from powerfit.nav.planning import inflate as inflate_map, plan_path
     from powerfit.nav.plot import plot_run
     from powerfit.nav.robot import SimRobot
-    from powerfit.nav.run import NavSettings, run_navigation
+    from powerfit.nav.run import AVOID, NavSettings, Replanner, run_navigation
     from powerfit.sim import Simulator, VectorWorld, default_robot, render_map, resolve_world
 
-    if profile != "thesis":
-        raise ConfigError(f"--profile {profile!r}: only 'thesis' is available in this version")
+    settings = nmpc_profile(profile, mode=mode, solver=solver, jit=jit)
+    if avoid not in AVOID:
+        raise ConfigError(f"--avoid {avoid!r}: choose {', '.join(AVOID)}")
     if robot != "sim":
         raise ConfigError(f"--robot {robot!r}: only 'sim' is available in this version (ROS adapters are planned)")
     check_output(output, force=force)
@@ -120,9 +125,11 @@ def nav_cmd(
     inflation = params.geometry.robot_radius_m + REFERENCE_INFLATION_M
     ref = plan_path(m, (st[0], st[1]), gl, time_s=0.5, seed=seed, inflation_m=inflation)
     sim = Simulator(params, w, start=st, seed=seed)  # type: ignore[arg-type]
-    res = run_navigation(SimRobot(sim, seed=seed), ref.path, gl, NMPC(THESIS, power=power),
-                         settings=NavSettings(time_limit_s=time_limit))
+    replanner = Replanner(m, inflation, robot_radius_m=params.geometry.robot_radius_m, seed=seed) if avoid == "replan" else None
+    res = run_navigation(SimRobot(sim, seed=seed), ref.path, gl, NMPC(settings, power=power),
+                         settings=NavSettings(time_limit_s=time_limit), avoid=avoid, replanner=replanner)
     summary = {**res.summary, "world": world, "start": list(st), "goal": list(gl), "profile": profile,
+               "mode": mode if power is not None else "no_power", "avoid": avoid, "solver": solver,
                "power_term": power is not None, "model": str(model or DEFAULT_MODEL) if power is not None else None,
                "reference_path_m": ref.length_m, "plan_s": ref.solve_s, "plan_inflation_m": inflation}
     with atomic_path(output, force=force) as tmp:

@@ -28,6 +28,8 @@ simulate_app = typer.Typer(no_args_is_help=True, help="The simulated TurtleBot3:
 map_app = typer.Typer(no_args_is_help=True, help="Occupancy-grid maps (map_server YAML + PGM).")
 app.add_typer(simulate_app, name="simulate")
 app.add_typer(map_app, name="map")
+experiment_app = typer.Typer(no_args_is_help=True, help="Reproduce the thesis's chapter-4 experiments, and beat them.")
+app.add_typer(experiment_app, name="experiment")
 
 
 def _fail(message: str, code: int = 1) -> None:
@@ -81,7 +83,7 @@ def _root(version: bool = typer.Option(False, "--version", callback=version_call
 
 
 def _register() -> None:
-    from powerfit import _cli_demo, _cli_export, _cli_fit, _cli_ingest, _cli_nav, _cli_sim  # noqa: F401 - commands register on import
+    from powerfit import _cli_demo, _cli_experiment, _cli_export, _cli_fit, _cli_ingest, _cli_nav, _cli_sim  # noqa: F401 - commands register on import
 
 
 def main() -> None:

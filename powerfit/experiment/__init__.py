@@ -1,1 +1,7 @@
-"""Reproduce the thesis's chapter-4 comparisons — not implemented yet (issue 8)."""
+"""Chapter 4 of the thesis as a reproducible experiment: tables 4.2 and 4.3, and beyond."""
+
+from powerfit.experiment.bound import LowerBound, energy_lower_bound
+from powerfit.experiment.runner import ExperimentSettings, RunSpec, plan_specs, run_experiment, run_one
+
+__all__ = ["LowerBound", "energy_lower_bound", "ExperimentSettings", "RunSpec", "plan_specs", "run_experiment",
+           "run_one"]

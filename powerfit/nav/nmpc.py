@@ -4,21 +4,32 @@ States x, y, θ, SoC; inputs v, ω. The unicycle (thesis eq. 3.1) is integrated 
 SoC falls by P·dt/(V·capacity). Over the prediction horizon N the cost is
 
     J = Σ_k  w_goal·‖p_k − g‖ + w_power·P(u_k) + w_oa·a·(α_o·e^{−μ_o‖p_k − o‖²} − α_g·e^{−μ_g‖p_k − g‖²})
+          + w_rate·‖u_k − u_{k−1}‖²
 
-(thesis eq. 3.4, 3.9–3.11) with g the local goal, o the nearest lidar point and a ∈ {0, 1}
-the activation flag. The first ``control_horizon`` moves are free, later ones repeat the
-last. Constraints: |v|, |ω|, each wheel's speed at the present supply voltage (thesis
-table 3.7) and acceleration limits. The power term takes any CasADi function whose inputs
-are canonical column names (``v_mps``, ``omega_radps``, wheel speeds, accelerations,
-``soc``, ``voltage_v``). The problem is built once, with parameters, and warm-started from
-the shifted previous solution. An iteration limit that ends on a feasible iterate uses it
-(and says so); any other failed solve returns a stop command and its status.
+(thesis eq. 3.4, 3.9–3.11; the rate term is 0 in the thesis profile) with g the local goal,
+o the nearest lidar point and a ∈ {0, 1} the activation flag. The first ``control_horizon``
+moves are free, later ones repeat the last. Constraints: |v|, |ω|, each wheel's speed at the
+present supply voltage (thesis table 3.7) and acceleration limits.
+
+Modes: ``power`` is the thesis's term w_power·Σ P_k. ``energy`` minimises energy per metre of
+progress by Dinkelbach's parametric form of the ratio, E/s ↦ E − λ·s with λ the least energy
+per metre the power model allows in straight cruise (:func:`cruise_energy_per_m`): the term is
+w_energy·(Σ P_k·dt − λ·(p_N − p_0)·ĝ), with ĝ the unit vector from the robot to the local
+goal (progress measured along it does not saturate when the local goal is reached within the
+horizon), so time spent on the ≈6 W idle load is paid for and progress is worth what it costs. Without a power model both terms are 0 (``no_power``).
+
+The power term takes any CasADi function whose inputs are canonical column names (``v_mps``,
+``omega_radps``, wheel speeds, accelerations, ``soc``, ``voltage_v``). The transcription is
+:class:`ShootingMPC` (single shooting, built once with parameters, warm-started from the
+shifted previous solution). An iteration limit that ends on a feasible iterate uses it (and
+says so); any other failed solve returns a stop command and its status.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -26,12 +37,16 @@ import numpy as np
 from powerfit import columns as C
 from powerfit.errors import ConfigError, ControlError
 
-__all__ = ["NMPCSettings", "NMPC", "Solution", "THESIS", "CONTROLLER_SMOOTH_ABS"]
+__all__ = ["NMPCSettings", "NMPC", "ShootingMPC", "Solution", "THESIS", "FAST", "PROFILES", "MODES",
+           "CONTROLLER_SMOOTH_ABS", "cruise_energy_per_m", "guard_points", "profile"]
 
 #: The controller's copy of a power model replaces |x| by sqrt(x^2 + eps^2) with this eps
 #: (powerfit.export.load_power_function(..., smooth_abs=...)): Ipopt needs derivatives
 #: everywhere, and the difference is at most eps per |.| term (~0.02 W for fitted models).
 CONTROLLER_SMOOTH_ABS = 0.01
+
+SOLVERS = ("ipopt", "sqpmethod", "fatrop")
+MODES = ("power", "energy")
 
 
 @dataclass(frozen=True, slots=True)
@@ -46,6 +61,13 @@ class NMPCSettings:
     mu_obs: float = 15.0
     alpha_goal: float = 1.0
     mu_goal: float = 12.0
+    w_rate: float = 0.0
+    w_clear: float = 0.0                    # safety guard on the nearest return per sector (0: off)
+    clearance_m: float = 0.105 + 0.02       # robot radius + margin
+    guard_points: int = 6
+    mode: str = "power"
+    w_energy: float = 0.02                  # per joule, energy mode
+    energy_price_jpm: float | None = None   # λ of the energy mode; None: cruise_energy_per_m(power)
     v_max_mps: float = 0.2
     v_min_mps: float = 0.0
     omega_max_radps: float = 1.0
@@ -53,20 +75,37 @@ class NMPCSettings:
     alpha_max_radps2: float = 2.0
     rk4_steps: int = 4
     solver: str = "ipopt"
+    max_iter: int = 100
+    jit: bool = False                       # compile the NLP's functions with gcc (a few seconds once; ~2x faster solves)
 
     def __post_init__(self) -> None:
         if self.horizon < 1 or not 1 <= self.control_horizon <= self.horizon:
             raise ConfigError(f"horizon {self.horizon}, control horizon {self.control_horizon}: need 1 <= Nc <= N")
         if not self.dt_s > 0:
             raise ConfigError(f"dt_s = {self.dt_s}: must be > 0")
-        if self.solver not in ("ipopt", "sqpmethod", "fatrop"):
-            raise ConfigError(f"solver {self.solver!r}: choose ipopt, sqpmethod or fatrop")
+        if self.solver not in SOLVERS:
+            raise ConfigError(f"solver {self.solver!r}: choose {', '.join(SOLVERS)}")
+        if self.mode not in MODES:
+            raise ConfigError(f"mode {self.mode!r}: choose {', '.join(MODES)}")
         if not (self.v_max_mps > 0 and self.omega_max_radps > 0 and self.v_min_mps <= 0 <= self.v_max_mps):
             raise ConfigError("speed limits must satisfy v_min <= 0 < v_max and omega_max > 0")
 
 
-#: The thesis profile (table 3.6, section 3.6).
+#: The thesis profile (table 3.6, section 3.6): N 4, Nc 1, dt 1.8 s.
 THESIS = NMPCSettings()
+#: powerfit's fast profile: one move every control period (0.2 s) over a 2 s horizon, every
+#: move free, a small input-rate penalty so that the motion is smooth, and the safety guard: a
+#: penalty on coming closer than the robot's radius + 2 cm to the nearest lidar return in each
+#: of six sectors, which the thesis's single-point potential field does not give.
+FAST = NMPCSettings(horizon=10, control_horizon=10, dt_s=0.2, w_rate=0.5, w_clear=500.0, rk4_steps=1)
+PROFILES = {"thesis": THESIS, "fast": FAST}
+
+
+def profile(name: str, *, mode: str = "power", solver: str = "ipopt", jit: bool = False) -> NMPCSettings:
+    """A named profile (``thesis`` or ``fast``) in a mode, with a solver."""
+    if name not in PROFILES:
+        raise ConfigError(f"profile {name!r}: choose {', '.join(PROFILES)}")
+    return replace(PROFILES[name], mode=mode, solver=solver, jit=jit)
 
 
 @dataclass(frozen=True)
@@ -78,100 +117,98 @@ class Solution:
     solve_ms: float
     cost: float
     terms: dict[str, float] = field(default_factory=dict)
-    predicted: np.ndarray | None = None        # (N + 1, 4) states
+    predicted: np.ndarray | None = None        # (N + 1, nx) states
+    inputs: np.ndarray | None = None           # (Nc, nu) free moves
 
 
-class NMPC:
-    """Build once, solve many times (:meth:`solve`)."""
+def _solver_options(name: str, max_iter: int, jit: bool = False) -> dict[str, Any]:
+    extra: dict[str, Any] = {}
+    if jit:
+        import shutil
 
-    def __init__(self, settings: NMPCSettings = THESIS, *, power: Any | None = None, wheel_radius_m: float = 0.033,
-                 wheel_separation_m: float = 0.160, capacity_ah: float = 1.8) -> None:
+        if shutil.which("gcc") is None:
+            raise ConfigError("jit: no C compiler (gcc) on PATH; install gcc or drop --jit")
+        extra = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}}
+    return {**_base_options(name, max_iter), **extra}
+
+
+def _base_options(name: str, max_iter: int) -> dict[str, Any]:
+    if name == "ipopt":
+        return {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": max_iter,
+                "ipopt.tol": 1e-6, "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-3,
+                "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_mult_bound_push": 1e-6}
+    if name == "sqpmethod":
+        return {"print_time": False, "print_header": False, "print_iteration": False, "print_status": False,
+                "qpsol": "qrqp", "max_iter": max_iter, "error_on_fail": False, "convexify_strategy": "regularize",
+                "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False}}
+    return {"print_time": False, "structure_detection": "manual", "fatrop.print_level": 0, "fatrop.max_iter": max_iter}
+
+
+class ShootingMPC:
+    """Receding-horizon optimal control by single shooting, built once, solved many times.
+
+    ``step(x, u, u_before, p) -> (x_next, aux)`` and ``stage(k, x_next, u, u_before, p, aux) ->
+    {name: term}`` build CasADi SX expressions (``aux`` carries what both need, such as the
+    predicted power, so it is built once); ``terminal(x_N, x_0, p)`` adds named terms on the
+    last state. The cost is
+    Σ weights[name]·term. ``constraints(u, u_before, p)`` lists expressions that must be ≤ 0
+    for each free move. The parameter vector is [x0 (nx), u_prev (nu), extra (n_extra)].
+    """
+
+    def __init__(self, nx: int, nu: int, n_extra: int, step: Callable[..., Any], stage: Callable[..., dict[str, Any]],
+                 weights: dict[str, float], *, horizon: int, control_horizon: int, lbu: np.ndarray, ubu: np.ndarray,
+                 terminal: Callable[..., dict[str, Any]] | None = None,
+                 constraints: Callable[..., list[Any]] | None = None, solver: str = "ipopt", max_iter: int = 100,
+                 jit: bool = False) -> None:
         import casadi as ca
 
-        s = self.s = settings
-        N, Nc, dt = s.horizon, s.control_horizon, s.dt_s
-        R, L = wheel_radius_m, wheel_separation_m
-        U = ca.SX.sym("U", 2, Nc)
-        # parameters: state (4), local goal (2), obstacle (2), active, wheel limit, voltage, previous input (2)
-        P = ca.SX.sym("P", 13)
-        x0, goal, obs = P[0:4], P[4:6], P[6:8]
-        active, wlim, volt, u_prev = P[8], P[9], P[10], P[11:13]
+        if solver not in SOLVERS:
+            raise ConfigError(f"solver {solver!r}: choose {', '.join(SOLVERS)}")
+        self.nx, self.nu, self.N, self.Nc = nx, nu, horizon, control_horizon
+        U = ca.SX.sym("U", nu, control_horizon)
+        P = ca.SX.sym("P", nx + nu + n_extra)
+        x0, u_prev = P[0:nx], P[nx:nx + nu]
 
-        def inputs_at(k: int) -> Any:
-            return U[:, min(k, Nc - 1)]
-
-        def power_of(u: Any, u_before: Any, soc: Any) -> Any:
-            if power is None:
-                return 0.0
-            v, w = u[0], u[1]
-            values = {C.V: v, C.OMEGA: w, C.WHEEL_L: (2 * v - w * L) / (2 * R), C.WHEEL_R: (2 * v + w * L) / (2 * R),
-                      C.ACC: (v - u_before[0]) / dt, C.ALPHA: (w - u_before[1]) / dt, C.SOC: soc, C.VOLTAGE: volt}
-            args = []
-            for i in range(power.n_in()):
-                name = power.name_in(i)
-                if name not in values:
-                    raise ControlError(f"the power model's input '{name}' is not something the NMPC can predict; "
-                                       f"usable inputs: {', '.join(values)}")
-                args.append(values[name])
-            return power(*args)
-
-        def f(x: Any, u: Any, p_w: Any) -> Any:
-            return ca.vertcat(u[0] * ca.cos(x[2]), u[0] * ca.sin(x[2]), u[1], -p_w / (volt * capacity_ah * 3600.0))
+        def move(k: int) -> Any:
+            return U[:, min(k, control_horizon - 1)]
 
         x = x0
         states = [x]
-        j_goal = j_power = j_oa = 0
-        g_cons = []
-        h = dt / s.rk4_steps
-        for k in range(N):
-            u = inputs_at(k)
-            u_before = u_prev if k == 0 else inputs_at(k - 1)
-            p_w = power_of(u, u_before, x[3])
-            for _ in range(s.rk4_steps):
-                k1 = f(x, u, p_w)
-                k2 = f(x + h / 2 * k1, u, p_w)
-                k3 = f(x + h / 2 * k2, u, p_w)
-                k4 = f(x + h * k3, u, p_w)
-                x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        totals: dict[str, Any] = {name: 0 for name in weights}
+        for k in range(horizon):
+            u, before = move(k), (u_prev if k == 0 else move(k - 1))
+            x, aux = step(x, u, before, P)
+            for name, term in stage(k, x, u, before, P, aux).items():
+                totals[name] = totals[name] + term
             states.append(x)
-            d_goal2 = ca.sumsqr(x[0:2] - goal)
-            j_goal += ca.sqrt(d_goal2 + 1e-6)
-            j_power += p_w
-            j_oa += active * (s.alpha_obs * ca.exp(-s.mu_obs * ca.sumsqr(x[0:2] - obs)) -
-                              s.alpha_goal * ca.exp(-s.mu_goal * d_goal2))
-        for k in range(Nc):
-            u = U[:, k]
-            before = u_prev if k == 0 else U[:, k - 1]
-            g_cons += [(2 * u[0] + u[1] * L) / (2 * R) - wlim, -(2 * u[0] + u[1] * L) / (2 * R) - wlim,
-                       (2 * u[0] - u[1] * L) / (2 * R) - wlim, -(2 * u[0] - u[1] * L) / (2 * R) - wlim,
-                       (u[0] - before[0]) / dt - s.accel_max_mps2, (before[0] - u[0]) / dt - s.accel_max_mps2,
-                       (u[1] - before[1]) / dt - s.alpha_max_radps2, (before[1] - u[1]) / dt - s.alpha_max_radps2]
-        J = s.w_goal * j_goal + s.w_power * j_power + s.w_oa * j_oa
-        self._terms = ca.Function("terms", [ca.vec(U), P], [j_goal, j_power, j_oa, ca.horzcat(*states).T])
-        nlp = {"x": ca.vec(U), "p": P, "f": J, "g": ca.vertcat(*g_cons)}
-        if s.solver == "ipopt":
-            opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 100,
-                    "ipopt.tol": 1e-6, "ipopt.warm_start_init_point": "yes"}
-        elif s.solver == "sqpmethod":
-            opts = {"print_time": False, "print_header": False, "print_iteration": False, "print_status": False,
-                    "qpsol": "qrqp", "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
-                    "error_on_fail": False}
-        else:
-            opts = {"print_time": False}
-        self._solver = ca.nlpsol("nmpc", s.solver, nlp, opts)
-        self._ng = len(g_cons)
-        self._lbx = np.tile([s.v_min_mps, -s.omega_max_radps], Nc)
-        self._ubx = np.tile([s.v_max_mps, s.omega_max_radps], Nc)
-        self._guess = np.zeros(2 * Nc)
-        self.uses_power = power is not None
+        if terminal is not None:
+            for name, term in terminal(x, x0, P).items():
+                totals[name] = totals[name] + term
+        g = []
+        if constraints is not None:
+            for k in range(control_horizon):
+                g += constraints(U[:, k], u_prev if k == 0 else U[:, k - 1], P)
+        self.names = list(weights)
+        self.weights = np.array([weights[n] for n in self.names], float)
+        J = sum(w * totals[n] for n, w in zip(self.names, self.weights) if w != 0)
+        terms = ca.vertcat(*[ca.SX(totals[n]) if isinstance(totals[n], (int, float)) else totals[n] for n in self.names])
+        self._terms = ca.Function("terms", [ca.vec(U), P], [terms, ca.horzcat(*states).T])
+        nlp = {"x": ca.vec(U), "p": P, "f": J, "g": ca.vertcat(*g)}
+        opts = _solver_options(solver, max_iter, jit)
+        if solver == "fatrop":       # one stage, no states: the unstructured interface
+            opts.update({"nx": [0], "nu": [nu * control_horizon], "ng": [len(g)], "N": 0})
+        self._solver = ca.nlpsol("mpc", solver, nlp, opts)
+        self.solver = solver
+        self._ng = len(g)
+        self._lbx = np.tile(np.asarray(lbu, float), control_horizon)
+        self._ubx = np.tile(np.asarray(ubu, float), control_horizon)
+        self._guess = np.clip(np.zeros(nu * control_horizon), self._lbx, self._ubx)
 
-    def solve(self, state: np.ndarray, goal: np.ndarray, *, obstacle: np.ndarray | None = None, active: bool = False,
-              wheel_limit_radps: float = 6.0, voltage_v: float = 11.8, u_prev: tuple[float, float] = (0.0, 0.0),
-              fail: bool = False) -> Solution:
-        """Best (v, ω) now. ``fail=True`` injects a solver failure (for tests of the safe stop)."""
-        obs = np.asarray(obstacle if obstacle is not None else (1e3, 1e3), float)
-        p = np.concatenate([np.asarray(state, float), np.asarray(goal, float), obs,
-                            [float(active), wheel_limit_radps, voltage_v], np.asarray(u_prev, float)])
+    def reset(self) -> None:
+        self._guess = np.clip(np.zeros_like(self._guess), self._lbx, self._ubx)
+
+    def solve(self, p: np.ndarray, *, fail: bool = False) -> Solution:
+        """Best first move for the parameters ``p``; a failure returns u = 0 and its status."""
         t = time.perf_counter()
         try:
             if fail:
@@ -181,18 +218,155 @@ class NMPC:
             ok = bool(stats.get("success", False))
             status = str(stats.get("return_status", "unknown"))
             u = np.clip(np.asarray(sol["x"]).ravel(), self._lbx, self._ubx)   # interior-point slack off the bounds
-            if not ok and status in ("Maximum_Iterations_Exceeded", "Solved_To_Acceptable_Level") \
-                    and float(np.max(np.asarray(sol["g"]))) <= 1e-6 and np.all(np.isfinite(u)):
+            feasible = self._ng == 0 or float(np.max(np.asarray(sol["g"]))) <= 1e-6
+            if not ok and feasible and np.all(np.isfinite(u)) and status in (
+                    "Maximum_Iterations_Exceeded", "Solved_To_Acceptable_Level", "Maximum_Iterations_Reached"):
                 ok, status = True, f"{status} (feasible iterate used)"
         except RuntimeError as err:
             ok, status, u = False, f"error: {err}", None
         ms = (time.perf_counter() - t) * 1e3
         if not ok or u is None or not np.all(np.isfinite(u)):
-            self._guess = np.zeros_like(self._guess)
+            self.reset()
             return Solution(0.0, 0.0, status, False, ms, float("nan"))
-        Nc = self.s.control_horizon
-        self._guess = np.concatenate([u[2:], u[-2:]]) if Nc > 1 else u.copy()     # shifted warm start
-        jg, jp, jo, xs = self._terms(u, p)
-        terms = {"goal": float(jg), "power": float(jp), "obstacle": float(jo)}
-        cost = self.s.w_goal * terms["goal"] + self.s.w_power * terms["power"] + self.s.w_oa * terms["obstacle"]
-        return Solution(float(u[0]), float(u[1]), status, True, ms, cost, terms, np.asarray(xs))
+        nu = self.nu
+        self._guess = np.concatenate([u[nu:], u[-nu:]]) if self.Nc > 1 else u.copy()     # shifted warm start
+        terms, xs = self._terms(u, p)
+        terms = np.asarray(terms).ravel()
+        named = {n: float(v) for n, v in zip(self.names, terms)}
+        return Solution(float(u[0]), float(u[1]) if nu > 1 else 0.0, status, True, ms, float(self.weights @ terms),
+                        named, np.asarray(xs), u.reshape(-1, nu))
+
+
+def _power_inputs(power: Any, v: Any, w: Any, acc: Any, alpha: Any, soc: Any, volt: Any, R: float, L: float) -> list[Any]:
+    values = {C.V: v, C.OMEGA: w, C.WHEEL_L: (2 * v - w * L) / (2 * R), C.WHEEL_R: (2 * v + w * L) / (2 * R),
+              C.ACC: acc, C.ALPHA: alpha, C.SOC: soc, C.VOLTAGE: volt}
+    args = []
+    for i in range(power.n_in()):
+        name = power.name_in(i)
+        if name not in values:
+            raise ControlError(f"the power model's input '{name}' is not something the NMPC can predict; "
+                               f"usable inputs: {', '.join(values)}")
+        args.append(values[name])
+    return args
+
+
+def guard_points(scan_xy: np.ndarray, xy: np.ndarray, n: int, *, reach_m: float = 1.0) -> np.ndarray:
+    """The nearest lidar return in each of ``n`` sectors around ``xy`` within ``reach_m`` (far ones dropped)."""
+    if scan_xy.size == 0:
+        return np.zeros((0, 2))
+    rel = scan_xy - xy
+    d = np.hypot(rel[:, 0], rel[:, 1])
+    near = d <= reach_m
+    if not near.any():
+        return np.zeros((0, 2))
+    rel, d, pts = rel[near], d[near], scan_xy[near]
+    sector = ((np.arctan2(rel[:, 1], rel[:, 0]) + np.pi) / (2 * np.pi) * n).astype(int) % n
+    order = np.lexsort((d, sector))
+    first = np.r_[True, sector[order][1:] != sector[order][:-1]]
+    return pts[order][first]
+
+
+def cruise_energy_per_m(power: Any, *, v_max_mps: float = 0.2, soc: float = 0.9, voltage_v: float = 12.0,
+                        wheel_radius_m: float = 0.033, wheel_separation_m: float = 0.160) -> float:
+    """Least energy per metre (J/m) of straight, steady driving at up to ``v_max_mps`` under ``power``."""
+    v = np.linspace(0.1 * v_max_mps, v_max_mps, 64)
+    z = np.zeros_like(v)
+    p = np.asarray(power(*_power_inputs(power, v, z, z, z, z + soc, z + voltage_v, wheel_radius_m,
+                                        wheel_separation_m))).ravel()
+    return float(np.min(p / v))
+
+
+class NMPC:
+    """The navigation controller: :class:`ShootingMPC` with the thesis's cost, built once."""
+
+    def __init__(self, settings: NMPCSettings = THESIS, *, power: Any | None = None, wheel_radius_m: float = 0.033,
+                 wheel_separation_m: float = 0.160, capacity_ah: float = 1.8) -> None:
+        import casadi as ca
+
+        s = self.s = settings
+        dt, R, L = s.dt_s, wheel_radius_m, wheel_separation_m
+        if power is not None:   # fail early, with the input's name
+            _power_inputs(power, *([ca.SX.sym("z")] * 6), R, L)
+        self.energy_price_jpm = (s.energy_price_jpm if s.energy_price_jpm is not None else
+                                 cruise_energy_per_m(power, v_max_mps=s.v_max_mps, wheel_radius_m=R,
+                                                     wheel_separation_m=L) if power is not None else 0.0)
+        # extra parameters: local goal (2), obstacle (2), active, wheel limit, voltage, guard points (2 each)
+        GOAL, OBS, ACTIVE, WLIM, VOLT = slice(6, 8), slice(8, 10), 10, 11, 12
+        G0, n_guard = 13, s.guard_points
+
+        def power_of(u: Any, before: Any, soc: Any, p: Any) -> Any:
+            if power is None:
+                return 0.0
+            return power(*_power_inputs(power, u[0], u[1], (u[0] - before[0]) / dt, (u[1] - before[1]) / dt, soc,
+                                        p[VOLT], R, L))
+
+        def f(x: Any, u: Any, p_w: Any, p: Any) -> Any:
+            return ca.vertcat(u[0] * ca.cos(x[2]), u[0] * ca.sin(x[2]), u[1], -p_w / (p[VOLT] * capacity_ah * 3600.0))
+
+        n_rk, h = s.rk4_steps, dt / s.rk4_steps
+
+        def step(x: Any, u: Any, before: Any, p: Any) -> tuple[Any, Any]:
+            p_w = power_of(u, before, x[3], p)
+            for _ in range(n_rk):
+                k1 = f(x, u, p_w, p)
+                k2 = f(x + h / 2 * k1, u, p_w, p)
+                k3 = f(x + h / 2 * k2, u, p_w, p)
+                k4 = f(x + h * k3, u, p_w, p)
+                x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            return x, p_w
+
+        def stage(k: int, x: Any, u: Any, before: Any, p: Any, p_w: Any) -> dict[str, Any]:
+            d2 = ca.sumsqr(x[0:2] - p[GOAL])      # on the state after the move (thesis eq. 3.4)
+            oa = p[ACTIVE] * (s.alpha_obs * ca.exp(-s.mu_obs * ca.sumsqr(x[0:2] - p[OBS])) -
+                              s.alpha_goal * ca.exp(-s.mu_goal * d2))
+            guard = 0
+            for j in range(n_guard):
+                d = ca.sqrt(ca.sumsqr(x[0:2] - p[G0 + 2 * j:G0 + 2 * j + 2]) + 1e-9)
+                guard += ca.fmax(0, s.clearance_m - d) ** 2
+            return {"goal": ca.sqrt(d2 + 1e-6), "power": p_w, "energy": p_w * dt, "obstacle": oa,
+                    "rate": ca.sumsqr(u - before), "guard": guard}
+
+        def terminal(xN: Any, x0: Any, p: Any) -> dict[str, Any]:
+            to_goal = p[GOAL] - x0[0:2]
+            progress = ca.dot(xN[0:2] - x0[0:2], to_goal) / ca.sqrt(ca.sumsqr(to_goal) + 1e-6)
+            return {"energy": -self.energy_price_jpm * progress}
+
+        def constraints(u: Any, before: Any, p: Any) -> list[Any]:
+            wl, wr = (2 * u[0] - u[1] * L) / (2 * R), (2 * u[0] + u[1] * L) / (2 * R)
+            return [wr - p[WLIM], -wr - p[WLIM], wl - p[WLIM], -wl - p[WLIM],
+                    (u[0] - before[0]) / dt - s.accel_max_mps2, (before[0] - u[0]) / dt - s.accel_max_mps2,
+                    (u[1] - before[1]) / dt - s.alpha_max_radps2, (before[1] - u[1]) / dt - s.alpha_max_radps2]
+
+        uses_power = power is not None
+        weights = {"goal": s.w_goal, "power": s.w_power if uses_power and s.mode == "power" else 0.0,
+                   "energy": s.w_energy if uses_power and s.mode == "energy" else 0.0, "obstacle": s.w_oa,
+                   "rate": s.w_rate, "guard": s.w_clear}
+        self.mpc = ShootingMPC(4, 2, 7 + 2 * n_guard, step, stage, weights, horizon=s.horizon,
+                               control_horizon=s.control_horizon, lbu=np.array([s.v_min_mps, -s.omega_max_radps]),
+                               ubu=np.array([s.v_max_mps, s.omega_max_radps]), terminal=terminal,
+                               constraints=constraints, solver=s.solver, max_iter=s.max_iter, jit=s.jit)
+        self.uses_power = uses_power
+        self._power = power
+        self._dims = (R, L, dt)
+
+    def predicted_power(self, u: tuple[float, float], before: tuple[float, float], soc: float, voltage_v: float) -> float:
+        """The power model's prediction (W) for the move u after ``before``; NaN without a model."""
+        if self._power is None:
+            return float("nan")
+        R, L, dt = self._dims
+        args = _power_inputs(self._power, u[0], u[1], (u[0] - before[0]) / dt, (u[1] - before[1]) / dt, soc, voltage_v,
+                             R, L)
+        return float(self._power(*args))
+
+    def solve(self, state: np.ndarray, goal: np.ndarray, *, obstacle: np.ndarray | None = None, active: bool = False,
+              wheel_limit_radps: float = 6.0, voltage_v: float = 11.8, u_prev: tuple[float, float] = (0.0, 0.0),
+              guard: np.ndarray | None = None, fail: bool = False) -> Solution:
+        """Best (v, ω) now. ``guard``: lidar returns the safety guard keeps ``clearance_m`` from
+        (see :func:`guard_points`). ``fail=True`` injects a solver failure (for tests of the safe stop)."""
+        obs = np.asarray(obstacle if obstacle is not None else (1e3, 1e3), float)
+        g = np.full((self.s.guard_points, 2), 1e3)
+        if guard is not None and len(guard):
+            g[:min(len(guard), len(g))] = np.asarray(guard, float)[:len(g)]
+        p = np.concatenate([np.asarray(state, float), np.asarray(u_prev, float), np.asarray(goal, float), obs,
+                            [float(active), wheel_limit_radps, voltage_v], g.ravel()])
+        return self.mpc.solve(p, fail=fail)

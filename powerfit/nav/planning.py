@@ -120,14 +120,26 @@ def _shortcut(grid: _Grid, p: np.ndarray) -> np.ndarray:
 
 def plan_path(m: OccupancyMap, start: tuple[float, float], goal: tuple[float, float], *,
               planner: Planner | str = Planner.rrtstar, time_s: float = 0.5, seed: int = 0,
-              inflation_m: float = REFERENCE_INFLATION_M, spacing_m: float = 0.02) -> PlanResult:
-    """Plan a collision-free reference path from ``start`` to ``goal`` (metres)."""
+              inflation_m: float = REFERENCE_INFLATION_M, spacing_m: float = 0.02,
+              free_start_m: float = 0.0) -> PlanResult:
+    """Plan a collision-free reference path from ``start`` to ``goal`` (metres).
+
+    ``free_start_m`` > 0 clears the *inflation* (never an occupied cell) within that radius of
+    the start: a robot that stands inside a margin drawn around an obstacle it has just seen
+    can still plan its way out.
+    """
     from ompl import base as ob, geometric as og, util as ou
 
     planner = Planner(planner)
     if not time_s > 0:
         raise ConfigError(f"--time {time_s}: the planning budget must be > 0 s")
-    grid = _Grid(inflate(m, inflation_m), m)
+    occ = inflate(m, inflation_m)
+    if free_start_m > 0:
+        rows, cols = np.indices(occ.shape)
+        cx = m.origin[0] + (cols + 0.5) * m.resolution_m
+        cy = m.origin[1] + (rows + 0.5) * m.resolution_m
+        occ &= ~((np.hypot(cx - start[0], cy - start[1]) <= free_start_m) & ~inflate(m, 0.0))
+    grid = _Grid(occ, m)
     for name, p in (("start", start), ("goal", goal)):
         if not grid.free(np.array(p))[()]:
             r, c = grid.cell(np.array(p))

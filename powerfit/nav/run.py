@@ -7,6 +7,14 @@ straight chord to the local goal, which is what the NMPC drives — *and* the ne
 is within 0.45 m (thesis section 4.4); solve the NMPC; command the robot.
 A failed solve sends a stop for that period and is logged; reaching the goal (5 cm), a
 collision, or the time limit ends the run; the robot is always stopped at the end.
+
+``avoid="replan"`` is the thesis's baseline (table 4.2): no potential field; whenever the
+activation conditions hold for an obstacle the planner did not know (every lidar return within
+1 m is added to the robot's map as it drives), the robot stops and RRT* plans again on that map
+from where the robot stands — the robot waits, idle, for as long as planning really took. Tracking a replanned path
+the local goal is pulled back until the chord to it clears the known obstacles (robot radius +
+0.01 m), so that the field-free controller does not cut a corner into the obstacle it
+replanned around.
 """
 
 from __future__ import annotations
@@ -19,10 +27,14 @@ import numpy as np
 import pandas as pd
 
 from powerfit import columns as C
-from powerfit.nav.nmpc import NMPC
+from powerfit.errors import ConfigError, PlanningError
+from powerfit.maps import OccupancyMap
+from powerfit.nav.nmpc import NMPC, guard_points
+from powerfit.nav.planning import CHECK_INFLATION_M, Planner, _Grid, inflate, plan_path, segment_free
 from powerfit.nav.robot import Robot, SimRobot
 
-__all__ = ["NavSettings", "RunResult", "run_navigation", "local_goal_index", "obstacle_activation"]
+__all__ = ["NavSettings", "RunResult", "Replanner", "run_navigation", "local_goal_index", "obstacle_activation"]
+AVOID = ("potential", "replan")
 
 
 @dataclass(frozen=True, slots=True)
@@ -33,6 +45,72 @@ class NavSettings:
     corridor_m: float = 0.105 + 0.01
     goal_tolerance_m: float = 0.05
     time_limit_s: float = 300.0
+
+
+class Replanner:
+    """The map the robot knows, grown by what its lidar shows, and RRT* on it."""
+
+    def __init__(self, known: OccupancyMap, inflation_m: float, *, robot_radius_m: float = 0.105, time_s: float = 0.5,
+                 seed: int = 0, planner: Planner | str = Planner.rrtstar, reach_m: float = 1.0) -> None:
+        self.known, self.inflation_m, self.time_s, self.seed, self.planner = known, inflation_m, time_s, seed, planner
+        self.check_m = robot_radius_m + CHECK_INFLATION_M
+        self.reach_m = reach_m
+        self.seen = np.zeros(known.shape, bool)
+        self._check = _Grid(inflate(known, self.check_m), known)
+        self.count = 0
+        self.plan_s = 0.0
+
+    def _cells(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        m = self.known
+        c = np.floor((pts[:, 0] - m.origin[0]) / m.resolution_m).astype(int)
+        rr = np.floor((pts[:, 1] - m.origin[1]) / m.resolution_m).astype(int)
+        ok = (rr >= 0) & (rr < m.shape[0]) & (c >= 0) & (c < m.shape[1])
+        return rr[ok], c[ok]
+
+    def update(self, scan_xy: np.ndarray, xy: np.ndarray, path_ahead: np.ndarray, s: NavSettings) -> bool:
+        """Add what the lidar shows within ``reach_m`` to the map; does an obstacle the planner did not
+        know lie in the corridor of the path ahead and within the activation range?"""
+        if scan_xy.size:
+            rr, cc = self._cells(scan_xy[np.linalg.norm(scan_xy - xy, axis=1) <= self.reach_m])
+            fresh = ~self.known.occupied[rr, cc] & ~self.seen[rr, cc]
+            if fresh.any():
+                self.seen[rr[fresh], cc[fresh]] = True
+                m = self.map()
+                self._check = _Grid(inflate(m, self.check_m), m)
+        if path_ahead.size == 0 or not self.seen.any():
+            return False
+        rows, cols = np.nonzero(self.seen)
+        m = self.known
+        pts = np.column_stack([m.origin[0] + (cols + 0.5) * m.resolution_m, m.origin[1] + (rows + 0.5) * m.resolution_m])
+        pts = pts[np.linalg.norm(pts - xy, axis=1) <= s.activation_range_m]
+        if not len(pts):
+            return False
+        d = np.min(np.linalg.norm(pts[:, None, :] - path_ahead[None, :, :], axis=-1), axis=1)
+        return bool(np.any(d <= s.corridor_m))
+
+    def map(self) -> OccupancyMap:
+        prob = np.where(self.seen, 1.0, self.known.prob)
+        return OccupancyMap(prob, self.known.resolution_m, self.known.origin, self.known.occupied_thresh,
+                            self.known.free_thresh)
+
+    def replan(self, xy: np.ndarray, goal: tuple[float, float]) -> np.ndarray:
+        """Plan from ``xy`` on the map with what was seen; from inside the new margin, plan with the check margin."""
+        m = self.map()
+        self.count += 1
+        t = time.perf_counter()
+        try:
+            try:
+                res = plan_path(m, (float(xy[0]), float(xy[1])), goal, planner=self.planner, time_s=self.time_s,
+                                seed=self.seed, inflation_m=self.inflation_m, free_start_m=self.check_m)
+            except PlanningError:
+                res = plan_path(m, (float(xy[0]), float(xy[1])), goal, planner=self.planner, time_s=self.time_s,
+                                seed=self.seed, inflation_m=self.check_m, free_start_m=self.check_m)
+        finally:
+            self.plan_s += time.perf_counter() - t
+        return res.path
+
+    def chord_free(self, a: np.ndarray, b: np.ndarray) -> bool:
+        return segment_free(self._check, a, b)
 
 
 @dataclass(frozen=True)
@@ -62,8 +140,13 @@ def obstacle_activation(scan_xy: np.ndarray, xy: np.ndarray, path_ahead: np.ndar
 
 
 def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ctrl: NMPC, *,
-                   settings: NavSettings | None = None, power: Any | None = None) -> RunResult:
+                   settings: NavSettings | None = None, avoid: str = "potential",
+                   replanner: Replanner | None = None) -> RunResult:
     s = settings or NavSettings()
+    if avoid not in AVOID:
+        raise ConfigError(f"--avoid {avoid!r}: choose {', '.join(AVOID)}")
+    if avoid == "replan" and replanner is None:
+        raise ConfigError("avoid='replan' needs a Replanner (the map the robot knows)")
     rows: list[dict[str, Any]] = []
     goal_xy = np.asarray(goal, float)
     last, u = 0, (0.0, 0.0)
@@ -86,20 +169,29 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
             # the path still ahead, plus the chord the NMPC will actually drive toward the local goal
             chord = xy + np.linspace(0.0, 1.0, 15)[:, None] * (path[gi] - xy)
             active, obs, d_obs = obstacle_activation(ob.scan_xy, xy, np.vstack([path[last:], chord]), s)
+            if avoid == "replan":
+                if replanner.update(ob.scan_xy, xy, path[last:], s):
+                    robot.stop()
+                    t_plan = replanner.plan_s
+                    path = replanner.replan(xy, (float(goal_xy[0]), float(goal_xy[1])))
+                    waited = replanner.plan_s - t_plan
+                    robot.command(0.0, 0.0, waited)          # the robot waits while RRT* runs
+                    u, last = (0.0, 0.0), 0
+                    rows.append(_row(ob, (0.0, 0.0), None, False, d_obs, path[0], waited * 1e3, "replanned", True))
+                    continue
+                while gi > last + 1 and not replanner.chord_free(xy, path[gi]):
+                    gi -= 1
+                active = False
             limit = float(sim.p.limits.wheel_limit(ob.voltage_v)) if sim is not None else 5.97
             sol = ctrl.solve(np.array([ob.x, ob.y, ob.theta, ob.soc]), path[gi], obstacle=obs, active=active,
-                             wheel_limit_radps=limit, voltage_v=ob.voltage_v, u_prev=u)
-            u = (sol.v_mps, sol.omega_radps)
+                             wheel_limit_radps=limit, voltage_v=ob.voltage_v, u_prev=u,
+                             guard=guard_points(ob.scan_xy, xy, ctrl.s.guard_points))
+            prev, u = u, (sol.v_mps, sol.omega_radps)
             n0 = len(sim.trace) if sim is not None else 0
             robot.command(*u, s.control_period_s)
             true_p = float(np.mean(sim.trace["power_w"][n0:])) if sim is not None else float("nan")
-            rows.append({"t_s": ob.t_s, "x": ob.x, "y": ob.y, "theta": ob.theta, C.V: u[0], C.OMEGA: u[1],
-                         "power_true_w": true_p, "power_measured_w": ob.voltage_v * ob.current_a, C.SOC: ob.soc,
-                         C.VOLTAGE: ob.voltage_v, "cost": sol.cost, "cost_goal": sol.terms.get("goal", np.nan),
-                         "cost_power": sol.terms.get("power", np.nan), "cost_obstacle": sol.terms.get("obstacle", np.nan),
-                         "oa_active": active, "nearest_obstacle_m": d_obs, "local_goal_x": path[gi][0],
-                         "local_goal_y": path[gi][1], "solve_ms": sol.solve_ms, "solver_status": sol.status,
-                         "solver_ok": sol.success})
+            rows.append(_row(ob, u, sol, active, d_obs, path[gi], sol.solve_ms, sol.status, sol.success, true_p,
+                             ctrl.predicted_power(u, prev, ob.soc, ob.voltage_v)))
     finally:
         robot.stop()
     log = pd.DataFrame(rows)
@@ -114,8 +206,22 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
         summary["path_length_m"] = float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
         summary["min_clearance_m"] = float(np.min(sim.world.clearance(xy[::10])) - sim.p.geometry.robot_radius_m)
     if len(log):
-        summary["solve_ms_median"] = float(log["solve_ms"].median())
-        summary["solve_ms_p95"] = float(log["solve_ms"].quantile(0.95))
-        summary["failed_solves"] = int((~log["solver_ok"]).sum())
+        solves = log[log["solver_status"] != "replanned"]
+        summary["solve_ms_median"] = float(solves["solve_ms"].median())
+        summary["solve_ms_p95"] = float(solves["solve_ms"].quantile(0.95))
+        summary["failed_solves"] = int((~solves["solver_ok"]).sum())
         summary["oa_active_fraction"] = float(log["oa_active"].mean())
+        summary["compute_s"] = float(log["solve_ms"].sum() / 1e3)
+    summary["replans"] = replanner.count if replanner is not None and avoid == "replan" else 0
     return RunResult(log, summary)
+
+
+def _row(ob: Any, u: tuple[float, float], sol: Any, active: bool, d_obs: float, local_goal: np.ndarray, ms: float,
+         status: str, ok: bool, true_p: float = float("nan"), predicted_p: float = float("nan")) -> dict[str, Any]:
+    terms = sol.terms if sol is not None else {}
+    return {"t_s": ob.t_s, "x": ob.x, "y": ob.y, "theta": ob.theta, C.V: u[0], C.OMEGA: u[1],
+            "power_true_w": true_p, "power_predicted_w": predicted_p, "power_measured_w": ob.voltage_v * ob.current_a,
+            C.SOC: ob.soc, C.VOLTAGE: ob.voltage_v, "cost": sol.cost if sol is not None else float("nan"),
+            **{f"cost_{k}": float(terms.get(k, np.nan)) for k in ("goal", "power", "energy", "obstacle", "rate", "guard")},
+            "oa_active": active, "nearest_obstacle_m": d_obs, "local_goal_x": float(local_goal[0]),
+            "local_goal_y": float(local_goal[1]), "solve_ms": ms, "solver_status": status, "solver_ok": ok}

@@ -12,21 +12,35 @@ import pandas as pd
 import pytest
 
 from powerfit.export import load_power_function
-from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, NMPC, THESIS
+from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, FAST, NMPC, THESIS
 from powerfit.nav.planning import plan_path
 from powerfit.nav.robot import SimRobot
-from powerfit.nav.run import run_navigation
+from powerfit.nav.run import Replanner, run_navigation
 from powerfit.sim import Simulator, bundled_world, default_robot, render_map, thesis_world
 from tests.export.test_export import THESIS_EQ_3_8, model_doc
 
 MODEL = Path(__file__).resolve().parents[2] / "models" / "burger_power.json"
 
 
-def navigate(world, goal, power=None, seed: int = 0):
+def navigate(world, goal, power=None, seed: int = 0, settings=THESIS, avoid: str = "potential"):
     m = render_map(world.without(hidden=True), 0.05)
     ref = plan_path(m, tuple(world.start[:2]), goal, time_s=0.3, seed=seed, inflation_m=0.16)
     sim = Simulator(default_robot(), world, seed=seed)
-    return run_navigation(SimRobot(sim, seed=seed), ref.path, goal, NMPC(THESIS, power=power)), sim
+    replanner = Replanner(m, 0.16, seed=seed) if avoid == "replan" else None
+    return run_navigation(SimRobot(sim, seed=seed), ref.path, goal, NMPC(settings, power=power), avoid=avoid,
+                          replanner=replanner), sim
+
+
+def check_run(res, sim, *, field_acted: bool = True) -> None:
+    s = res.summary
+    assert s["success"], s
+    assert s["collisions"] == 0 and s["min_clearance_m"] > 0
+    assert s["failed_solves"] == 0
+    if field_acted:
+        assert s["oa_active_fraction"] > 0                         # the potential field had to act
+    tr = sim.trace
+    cap = sim.p.limits.wheel_limit(tr["voltage_v"].max())
+    assert max(np.abs(tr["wl"]).max(), np.abs(tr["wr"]).max()) <= cap + 1e-9
 
 
 def test_straight_path_without_obstacles() -> None:
@@ -36,20 +50,30 @@ def test_straight_path_without_obstacles() -> None:
     assert res.summary["oa_active_fraction"] == 0.0
 
 
+@pytest.fixture(scope="module")
+def power():
+    return load_power_function(MODEL, clamp=True, smooth_abs=CONTROLLER_SMOOTH_ABS)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("config", [1, 2, 3, 4, 5])
-def test_thesis_configurations_avoid_the_hidden_obstacle(config: int) -> None:
+@pytest.mark.parametrize("profile", ["thesis", "fast"])
+def test_thesis_configurations_avoid_the_hidden_obstacle(config: int, profile: str, power) -> None:
     w = thesis_world(config)
-    power = load_power_function(MODEL, clamp=True, smooth_abs=CONTROLLER_SMOOTH_ABS)
-    res, sim = navigate(w, w.goals[0], power=power, seed=config)
-    s = res.summary
-    assert s["success"], s
-    assert s["collisions"] == 0 and s["min_clearance_m"] > 0
-    assert s["oa_active_fraction"] > 0                             # the potential field had to act
-    assert s["failed_solves"] == 0
-    tr = sim.trace
-    cap = sim.p.limits.wheel_limit(tr["voltage_v"].max())
-    assert max(np.abs(tr["wl"]).max(), np.abs(tr["wr"]).max()) <= cap + 1e-9
+    res, sim = navigate(w, w.goals[0], power=power, seed=config, settings=THESIS if profile == "thesis" else FAST)
+    check_run(res, sim)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("config", [1, 3])
+def test_replanning_goes_around_the_hidden_obstacle(config: int, power) -> None:
+    w = thesis_world(config)
+    res, sim = navigate(w, w.goals[0], power=power, seed=config, avoid="replan")
+    check_run(res, sim, field_acted=False)
+    assert res.summary["replans"] >= 1 and res.summary["oa_active_fraction"] == 0
+    replanned = res.log[res.log["solver_status"] == "replanned"]
+    assert len(replanned) == res.summary["replans"]
+    assert (replanned["v_mps"] == 0).all()                          # the robot stood still while RRT* ran
 
 
 def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
@@ -69,6 +93,20 @@ def test_nav_cli_default_run(tmp_path: Path) -> None:
             "cost_obstacle", "oa_active", "solve_ms", "solver_status"} <= set(log.columns)
     for png in ("path.png", "timeseries.png"):
         assert (tmp_path / "run" / png).read_bytes()[:4] == b"\x89PNG"
+    assert s["profile"] == "thesis" and s["mode"] == "power" and s["avoid"] == "potential"
+
+
+def test_nav_cli_fast_energy_and_bad_options(tmp_path: Path) -> None:
+    r = cli("nav", "-o", "run", "--world", "open_room", "--goal", "1.0,0.0", "--profile", "fast", "--mode", "energy",
+            "--solver", "ipopt", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    s = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert s["success"] and (s["profile"], s["mode"]) == ("fast", "energy")
+    assert np.isfinite(pd.read_parquet(tmp_path / "run" / "log.parquet")["power_predicted_w"]).all()
+    for bad, word in ((["--profile", "turbo"], "turbo"), (["--mode", "eco"], "eco"), (["--avoid", "pray"], "pray"),
+                      (["--solver", "cplex"], "cplex")):
+        r = cli("nav", "-o", "bad", *bad, cwd=tmp_path)
+        assert r.returncode == 1 and word in r.stderr and "Traceback" not in r.stderr and not (tmp_path / "bad").exists()
 
 
 def test_nav_refuses_unsafe_and_malicious_models(tmp_path: Path) -> None:

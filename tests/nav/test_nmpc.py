@@ -10,7 +10,7 @@ import pytest
 
 from powerfit.errors import ControlError
 from powerfit.export import load_power_function
-from powerfit.nav.nmpc import NMPC, THESIS
+from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, FAST, NMPC, THESIS, ShootingMPC, cruise_energy_per_m, guard_points, replace
 from powerfit.sim import Simulator, bundled_world, default_robot
 from tests.export.test_export import model_doc
 
@@ -19,10 +19,11 @@ from tests.export.test_export import model_doc
 def power(tmp_path_factory) -> object:
     p = tmp_path_factory.mktemp("nmpc") / "m.json"
     p.write_text(json.dumps(model_doc()))
-    return load_power_function(p)
+    return load_power_function(p, smooth_abs=CONTROLLER_SMOOTH_ABS)
 
 
-def drive(ctrl: NMPC, goal: np.ndarray, start=(-1.5, 0.0, 0.3), steps: int = 400) -> tuple[Simulator, list]:
+def drive(ctrl: NMPC, goal: np.ndarray, start=(-1.5, 0.0, 0.3), steps: int = 400,
+          period: float = THESIS.dt_s / 6) -> tuple[Simulator, list]:
     sim = Simulator(default_robot(), bundled_world("open_room"), start=start)
     u, sols = (0.0, 0.0), []
     for _ in range(steps):
@@ -30,7 +31,7 @@ def drive(ctrl: NMPC, goal: np.ndarray, start=(-1.5, 0.0, 0.3), steps: int = 400
                        wheel_limit_radps=float(sim.p.limits.wheel_limit(sim.voltage_v)))
         sols.append(s)
         u = (s.v_mps, s.omega_radps)
-        sim.step(*u, THESIS.dt_s / 6)
+        sim.step(*u, period)
         if np.hypot(sim.x - goal[0], sim.y - goal[1]) < 0.05:
             break
     return sim, sols
@@ -61,3 +62,70 @@ def test_power_inputs_must_be_predictable(tmp_path: Path) -> None:
     f = ca.Function("power_w", [x], [6 + x], ["lidar_temperature"], ["power_w"])
     with pytest.raises(ControlError, match="lidar_temperature"):
         NMPC(THESIS, power=f)
+
+
+def test_fatrop_and_ipopt_agree(power) -> None:
+    first = []
+    for solver in ("ipopt", "fatrop"):
+        ctrl, u = NMPC(replace(THESIS, solver=solver), power=power), (0.0, 0.0)
+        for _ in range(3):
+            s = ctrl.solve(np.array([0.0, 0.0, 0.0, 0.9]), np.array([0.5, 0.1]), u_prev=u)
+            u = (s.v_mps, s.omega_radps)
+        assert s.success, s.status
+        first.append(u)
+    assert np.allclose(first[0], first[1], atol=1e-5)
+
+
+def test_receding_horizon_matches_lqr_on_a_linear_problem() -> None:
+    """Lateral error of a unicycle at 0.2 m/s, linearised: e_y' = v·e_θ, e_θ' = ω. Unconstrained,
+    quadratic cost: the receding-horizon controller (the NMPC's transcription, horizon 20) must
+    land within 1.2x of the infinite-horizon LQR cost, from the same start."""
+    import casadi as ca
+    from scipy.linalg import solve_discrete_are
+
+    v, dt = 0.2, 0.2
+    A = np.array([[1.0, v * dt], [0.0, 1.0]])
+    B = np.array([[0.5 * v * dt * dt], [dt]])
+    Q, R = np.diag([10.0, 1.0]), np.array([[0.5]])
+    P = solve_discrete_are(A, B, Q, R)
+    x0 = np.array([0.3, -0.2])
+    lqr_cost = float(x0 @ P @ x0)
+
+    def step(x, u, before, p):
+        return ca.mtimes(ca.DM(A), x) + ca.mtimes(ca.DM(B), u), None
+
+    def stage(k, x_next, u, before, p, aux):
+        x = ca.solve(ca.DM(A), x_next - ca.mtimes(ca.DM(B), u))     # the state the move started from
+        return {"x": ca.bilin(ca.DM(Q), x, x), "u": ca.bilin(ca.DM(R), u, u)}
+
+    mpc = ShootingMPC(2, 1, 0, step, stage, {"x": 1.0, "u": 1.0}, horizon=20, control_horizon=20,
+                      lbu=np.array([-1e3]), ubu=np.array([1e3]))
+    x, cost = x0.copy(), 0.0
+    for _ in range(200):
+        s = mpc.solve(np.concatenate([x, [0.0]]))
+        assert s.success, s.status
+        u = np.array([s.v_mps])
+        cost += float(x @ Q @ x + u @ R @ u)
+        x = A @ x + B @ u
+    assert np.linalg.norm(x) < 1e-4                                   # regulated to zero
+    assert lqr_cost <= cost <= 1.2 * lqr_cost, (cost, lqr_cost)
+
+
+def test_energy_mode_prices_progress(power) -> None:
+    lam = cruise_energy_per_m(power)
+    assert 20 < lam < 80                          # ≈ 6–8 W over ≤ 0.2 m/s: tens of joules a metre
+    goal = np.array([1.5, 0.0])
+    e = {}
+    for mode in ("power", "energy"):
+        sim, sols = drive(NMPC(replace(FAST, mode=mode), power=power), goal, start=(-1.5, 0.0, 0.0), steps=600,
+                          period=FAST.dt_s)
+        assert np.hypot(sim.x - goal[0], sim.y - goal[1]) < 0.05 and all(s.success for s in sols)
+        e[mode] = sim.energy_j
+    assert e["energy"] <= e["power"] * 1.01, e    # pricing time on the idle load never costs energy
+
+
+def test_guard_points_keep_the_nearest_return_per_sector() -> None:
+    scan = np.array([[1.0, 0.0], [0.5, 0.0], [0.0, 0.7], [-0.3, 0.0], [-2.0, 0.0], [0.0, -0.9]])
+    g = guard_points(scan, np.zeros(2), 4)
+    assert {tuple(p) for p in g} == {(0.5, 0.0), (0.0, 0.7), (-0.3, 0.0), (0.0, -0.9)}
+    assert guard_points(np.zeros((0, 2)), np.zeros(2), 6).shape == (0, 2)

@@ -1,0 +1,102 @@
+"""CLI: ``powerfit experiment thesis``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from powerfit.cli import cli_errors, experiment_app, progress_bar
+from powerfit.errors import ConfigError
+
+
+def _ints(text: str, what: str, allowed: range) -> tuple[int, ...]:
+    try:
+        vals = tuple(int(v) for v in text.split(","))
+    except ValueError as err:
+        raise ConfigError(f"{what} {text!r}: expected a comma-separated list, e.g. {what} 1,3") from err
+    bad = [v for v in vals if v not in allowed]
+    if bad:
+        raise ConfigError(f"{what} {text!r}: {bad[0]} is not a thesis configuration (1-5)")
+    return vals
+
+
+@experiment_app.command("thesis")
+@cli_errors
+def thesis_cmd(
+    output: Path = typer.Option(..., "-o", "--output", help="Report folder: results.csv, tables, figures, report.md."),
+    runs: int = typer.Option(3, "--runs", help="Seeds per combination (sensor noise, ±1 cm start jitter)."),
+    workers: int = typer.Option(2, "--workers", help="Worker processes of the dask LocalCluster."),
+    scheduler: str = typer.Option(None, "--scheduler", help="Address of an existing dask scheduler (tcp://host:port) instead of a LocalCluster."),
+    model: Path = typer.Option(None, "--model", help="Power model JSON (default: models/burger_power.json)."),
+    configs: str = typer.Option("1,2,3,4,5", "--configs", help="Thesis configurations to run."),
+    profiles: str = typer.Option("thesis,fast", "--profiles", help="NMPC profiles to compare."),
+    time_limit: float = typer.Option(300.0, "--time-limit", help="Simulated seconds before a run counts as failed."),
+    force: bool = typer.Option(False, "--force", help="Replace an existing report folder."),
+) -> None:
+    """Reproduce thesis tables 4.2 and 4.3 in simulation, compare every profile and mode with the energy lower bound."""
+    import time
+
+    from powerfit._cli_nav import DEFAULT_MODEL
+    from powerfit._io import atomic_path, check_output
+    from powerfit.experiment.bound import energy_lower_bound
+    from powerfit.experiment.report import write_report
+    from powerfit.experiment.runner import PROFILES, ExperimentSettings, plan_specs, run_experiment, run_one
+    from powerfit.modelfile import load_model
+    from powerfit.nav.planning import REFERENCE_INFLATION_M, inflate, plan_path
+    from powerfit.nav.plot import plot_run
+    from powerfit.sim import Simulator, default_robot, render_map, thesis_world
+
+    check_output(output, force=force)
+    if runs < 1 or workers < 1:
+        raise ConfigError(f"--runs {runs}, --workers {workers}: both must be >= 1")
+    profs = tuple(p.strip() for p in profiles.split(","))
+    for p in profs:
+        if p not in PROFILES:
+            raise ConfigError(f"--profiles {profiles!r}: {p!r} is not a profile; choose from {', '.join(PROFILES)}")
+    mpath = (model or DEFAULT_MODEL).resolve()
+    if not mpath.exists():
+        raise ConfigError(f"{mpath}: no power model; pass --model MODEL.json (from `powerfit fit`)")
+    load_model(mpath)                                   # refuse a bad model before starting any worker
+    s = ExperimentSettings(runs=runs, configs=_ints(configs, "--configs", range(1, 6)), profiles=profs,
+                           time_limit_s=time_limit)
+    params = default_robot()
+    inflation = params.geometry.robot_radius_m + REFERENCE_INFLATION_M
+    refs, bounds, maps = {}, {}, {}
+    for c in s.configs:
+        w = thesis_world(c)
+        maps[c] = render_map(w.without(hidden=True), 0.05)
+        refs[c] = plan_path(maps[c], (w.start[0], w.start[1]), w.goals[0], time_s=0.5, seed=0, inflation_m=inflation).path
+        v0 = float(Simulator(params, w).voltage_v)
+        bounds[c] = energy_lower_bound(refs[c], params, voltage_v=v0, v_max_mps=0.2)
+    n = len(plan_specs(s))
+    typer.echo(f"{n} runs on {'scheduler ' + scheduler if scheduler else f'a LocalCluster of {workers} workers'}")
+    t0 = time.perf_counter()
+    with progress_bar(f"experiment: {n} runs", n) as update:
+        df = run_experiment(s, refs, str(mpath), workers=workers, scheduler=scheduler, progress=lambda d, _t: update(d))
+    wall = time.perf_counter() - t0
+    df["lower_bound_j"] = df["scenario"].map({c: b.energy_j for c, b in bounds.items()})
+    with atomic_path(output, force=force) as tmp:
+        tmp.mkdir()
+        figures = []
+        c = s.configs[0]
+        w = thesis_world(c)
+        hidden = render_map(w, 0.05).occupied & ~maps[c].occupied
+        examples = [(p, m, "potential") for p in profs for m in ("no_power", "power")] + \
+            ([("thesis", "no_power", "replan")] if c in s.replan_configs and "thesis" in profs else [])
+        from powerfit.experiment.runner import RunSpec
+
+        for prof, mode, avoid in examples:
+            row = run_one(RunSpec(c, prof, mode, avoid, 0), refs[c], str(mpath), time_limit, keep_log=True)
+            d = tmp / "figures" / f"config{c}_{prof}_{mode}_{avoid}"
+            d.mkdir(parents=True)
+            plot_run(maps[c], inflate(maps[c], inflation), refs[c], row["_log"], w.goals[0], d, true_xy=row["_true_xy"],
+                     hidden=hidden, title=f"configuration {c}, {prof}/{mode}/{avoid}: {row['time_s']:.1f} s, "
+                                          f"{row['energy_j']:.0f} J")
+            figures += [(f"Configuration {c}, {prof} profile, {mode}, {avoid}: path", d / "path.png"),
+                        (f"Configuration {c}, {prof} profile, {mode}, {avoid}: position, velocity, cost", d / "timeseries.png")]
+        tg = write_report(tmp, df, bounds, figures, {"runs": runs, "workers": workers, "scheduler": scheduler,
+                                                     "wall_s": wall, "model": str(model or "models/burger_power.json")})
+    for what, ok, got in tg:
+        typer.echo(f"{'met' if ok else 'MISSED'}: {what} -- {got}")
+    typer.echo(f"wrote {output}/report.md ({n} runs in {wall:.0f} s)")

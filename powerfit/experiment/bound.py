@@ -1,0 +1,86 @@
+"""The least energy a reference path allows: dynamic programming over speed along the path.
+
+The path is cut into its segments (0.02 m apart). At each node the robot has a speed from a
+grid 0 … v_max; along a segment it accelerates uniformly between the two node speeds, turning
+at ω = v̄·κ with κ the segment's curvature (heading change over length). Every move must keep
+|ω| ≤ ω_max, each wheel within its speed limit at the given voltage (thesis table 3.7) and its
+acceleration limit. The energy of a segment is the simulator's *true* battery-side power
+(:func:`powerfit.sim.power.true_power_w`, idle load included) times its duration; the robot
+starts and ends at rest. The minimum over all speed profiles is found exactly on the grid by
+a forward pass (Bellman), vectorised over the (v_in, v_out) pairs of each segment.
+
+It bounds what any controller can spend *on this path*; a run that leaves it (cutting a corner
+toward the local goal, or going around an obstacle the path did not know) is measured against
+it all the same, which is why the ratio is reported and not clipped.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from powerfit.errors import ConfigError
+from powerfit.sim.params import RobotParams
+from powerfit.sim.power import true_power_w
+
+__all__ = ["LowerBound", "energy_lower_bound"]
+
+
+@dataclass(frozen=True)
+class LowerBound:
+    energy_j: float
+    time_s: float
+    speeds_mps: np.ndarray        # speed at each path node of the optimal profile
+    length_m: float
+
+
+def energy_lower_bound(path: np.ndarray, params: RobotParams, *, voltage_v: float = 12.0, v_max_mps: float | None = None,
+                       n_speeds: int = 41) -> LowerBound:
+    path = np.asarray(path, float)
+    if path.ndim != 2 or path.shape[1] != 2 or len(path) < 2:
+        raise ConfigError("energy_lower_bound: the path must be an (n >= 2, 2) array of x, y")
+    seg = np.diff(path, axis=0)
+    ds = np.hypot(seg[:, 0], seg[:, 1])
+    keep = ds > 1e-9
+    seg, ds = seg[keep], ds[keep]
+    heading = np.arctan2(seg[:, 1], seg[:, 0])
+    turn = np.r_[0.0, np.angle(np.exp(1j * np.diff(heading)))]          # heading change entering each segment
+    kappa = turn / ds
+    g, lim = params.geometry, params.limits
+    R, L = g.wheel_radius_m, g.wheel_separation_m
+    vmax = min(lim.v_max_mps, v_max_mps if v_max_mps is not None else np.inf)
+    wlim = float(lim.wheel_limit(voltage_v))
+    acc_max = lim.wheel_accel_max_radps2 * R
+    V = np.linspace(0.0, vmax, n_speeds)
+    vi, vo = np.meshgrid(V, V, indexing="ij")
+    vbar = 0.5 * (vi + vo)
+    cost = np.full(n_speeds, np.inf)
+    cost[0] = 0.0                                                        # at rest at the start
+    choice = np.zeros((len(ds), n_speeds), int)
+    times = np.zeros((len(ds), n_speeds))
+    for j, (d, k) in enumerate(zip(ds, kappa)):
+        a = (vo**2 - vi**2) / (2 * d)
+        w = vbar * k
+        alpha = np.where(vbar > 0, a * k, 0.0)
+        wl, wr = (vbar - w * L / 2) / R, (vbar + w * L / 2) / R
+        al, ar = (a - alpha * L / 2) / R, (a + alpha * L / 2) / R
+        ok = (vbar > 0) & (np.abs(a) <= acc_max + 1e-12) & (np.abs(w) <= lim.omega_max_radps + 1e-12) & \
+            (np.maximum(np.abs(wl), np.abs(wr)) <= wlim + 1e-12)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.where(ok, d / np.where(vbar > 0, vbar, 1.0), np.inf)
+        p = true_power_w(params, wl, wr, al, ar, np.full_like(wl, voltage_v))
+        e = np.where(ok, p * t, np.inf)
+        total = cost[:, None] + e
+        best = np.argmin(total, axis=0)
+        cost = total[best, np.arange(n_speeds)]
+        choice[j] = best
+        times[j] = t[best, np.arange(n_speeds)]
+    if not np.isfinite(cost[0]):
+        raise ConfigError("energy_lower_bound: no admissible speed profile on this path (limits too tight?)")
+    speeds = np.zeros(len(ds) + 1, int)
+    total_t = 0.0
+    for j in range(len(ds) - 1, -1, -1):                                 # end at rest, walk back
+        total_t += times[j, speeds[j + 1]]
+        speeds[j] = choice[j, speeds[j + 1]]
+    return LowerBound(float(cost[0]), float(total_t), V[speeds], float(ds.sum()))

@@ -1,0 +1,181 @@
+"""Tables 4.2 and 4.3 in the thesis's layout, the mode comparison against the lower bound, targets, report.md."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from powerfit._plot import figure, save_png
+
+__all__ = ["targets", "table_4_2", "table_4_3", "mode_table", "write_report", "DIFFERENCES"]
+
+THESIS_4_2 = {1: (712.14, 70.60), 3: (742.71, 73.1)}
+THESIS_4_3 = {1: (75.3, 515.7, 71.8, 490.9), 2: (68.7, 471.2, 65.5, 442.1), 3: (73.1, 494.1, 68.9, 467.1),
+              4: (74.3, 512.8, 72.4, 488.8), 5: (76.7, 505.2, 73.67, 483.8)}
+
+DIFFERENCES = [
+    "Robot: the simulated TurtleBot3 Burger of `powerfit simulate` (first-principles power, LiPo battery, ACS712 "
+    "current sensor, LDS-01 lidar by ray casting), not the thesis's hardware; energies are the simulator's true "
+    "battery-side energy, not a current-sensor integral.",
+    "Power model: powerfit's symbolic-regression model `models/burger_power.json` (pyoperon), with |x| smoothed as "
+    "sqrt(x^2 + 0.01^2) for the solver, not the thesis's Eureqa eq. 3.8.",
+    "Reference path: OMPL RRT* (0.5 s) with an exact grid motion check, inflated by the robot's radius + 0.055 m "
+    "(the thesis inflated by 0.055 m alone, which let the NMPC clip visible obstacles with a 0.105 m robot); "
+    "planned once per configuration on the obstacles visible at the start.",
+    "Control period 0.2 s for every profile (the thesis re-solved while moving through its 1.8 s sample); the "
+    "thesis profile keeps N 4, Nc 1, dt 1.8 s and the weights of table 3.6.",
+    "Replanning takes as long as powerfit's RRT* really takes (0.5 s budget a plan), not the thesis's 470–550 s "
+    "Matlab planner, and the robot waits, idle, for it; tracking a replanned path pulls the local goal back until "
+    "the chord to it is clear.",
+    "The fast profile (N 10, dt 0.2 s) adds an input-rate penalty and a safety guard on the nearest lidar return per "
+    "sector, which the thesis's formulation does not have. The energy mode (Dinkelbach's form of energy per metre) "
+    "is powerfit's.",
+    "Runs: N seeds per combination with sensor noise and a ±1 cm start jitter; the thesis averaged 'a few' real runs.",
+]
+
+
+def _agg(g: pd.DataFrame) -> pd.Series:
+    return pd.Series({"runs": len(g), "success": int(g["success"].sum()), "collisions": int(g["collisions"].sum()),
+                      "time_s": g["time_s"].mean(), "time_sd": g["time_s"].std(ddof=0),
+                      "energy_j": g["energy_j"].mean(), "energy_sd": g["energy_j"].std(ddof=0),
+                      "compute_s": g["compute_s"].mean(), "bound_ratio": (g["energy_j"] / g["lower_bound_j"]).mean()})
+
+
+def _pm(mean: float, sd: float, fmt: str = ".1f") -> str:
+    return f"{mean:{fmt}} ± {sd:{fmt}}"
+
+
+def table_4_2(df: pd.DataFrame) -> pd.DataFrame:
+    """Recalculation vs potential field, thesis profile without power (thesis table 4.2)."""
+    rows = []
+    sub = df[(df["profile"] == "thesis") & (df["mode"] == "no_power")]
+    for c in sorted(sub.loc[sub["avoid"] == "replan", "scenario"].unique()):
+        rp = sub[(sub["scenario"] == c) & (sub["avoid"] == "replan")]
+        pf = sub[(sub["scenario"] == c) & (sub["avoid"] == "potential")]
+        rows.append({"Obstacle Configuration": int(c),
+                     "Recalculation Time [s]": _pm(rp["time_s"].mean(), rp["time_s"].std(ddof=0)),
+                     "Potential Field Avoidance Time [s]": _pm(pf["time_s"].mean(), pf["time_s"].std(ddof=0)),
+                     "Recalculation compute [s]": _pm(rp["compute_s"].mean(), rp["compute_s"].std(ddof=0), ".2f"),
+                     "Potential field compute [s]": _pm(pf["compute_s"].mean(), pf["compute_s"].std(ddof=0), ".2f"),
+                     "Thesis (recalc / field) [s]": "{} / {}".format(*THESIS_4_2.get(int(c), ("–", "–")))})
+    return pd.DataFrame(rows)
+
+
+def table_4_3(df: pd.DataFrame, profile: str = "thesis") -> pd.DataFrame:
+    """No power vs power, one profile, potential-field avoidance (thesis table 4.3)."""
+    rows = []
+    sub = df[(df["profile"] == profile) & (df["avoid"] == "potential")]
+    for c in sorted(sub["scenario"].unique()):
+        n = sub[(sub["scenario"] == c) & (sub["mode"] == "no_power")]
+        p = sub[(sub["scenario"] == c) & (sub["mode"] == "power")]
+        th = THESIS_4_3.get(int(c))
+        rows.append({"Configuration": int(c),
+                     "No Power Time Travelled [s]": _pm(n["time_s"].mean(), n["time_s"].std(ddof=0)),
+                     "No Power Energy Consumption [J]": _pm(n["energy_j"].mean(), n["energy_j"].std(ddof=0)),
+                     "Power Time Travelled [s]": _pm(p["time_s"].mean(), p["time_s"].std(ddof=0)),
+                     "Power Energy Consumption [J]": _pm(p["energy_j"].mean(), p["energy_j"].std(ddof=0)),
+                     "Energy change [%]": f"{(p['energy_j'].mean() / n['energy_j'].mean() - 1) * 100:+.1f}",
+                     "Thesis energy change [%]": f"{(th[3] / th[1] - 1) * 100:+.1f}" if th else "–"})
+    return pd.DataFrame(rows)
+
+
+def mode_table(df: pd.DataFrame) -> pd.DataFrame:
+    """Every profile × mode × avoidance over all configurations: means, spread, energy over the lower bound."""
+    out = df.groupby(["profile", "mode", "avoid"], sort=False).apply(_agg, include_groups=False).reset_index()
+    return out
+
+
+def targets(df: pd.DataFrame) -> list[tuple[str, bool, str]]:
+    """(target, met, measured) for the report's first lines."""
+    pot = df[df["avoid"] == "potential"]
+    mean = pot.groupby(["profile", "mode"])["energy_j"].mean()
+    out = []
+    if ("thesis", "power") in mean and ("thesis", "no_power") in mean:
+        saving = 1 - mean[("thesis", "power")] / mean[("thesis", "no_power")]
+        out.append(("thesis profile: power term saves >= 5 % energy vs no_power", saving >= 0.05,
+                    f"{saving * 100:+.1f} %"))
+    best = mean.idxmin()
+    if ("thesis", "no_power") in mean:
+        gain = 1 - mean[best] / mean[("thesis", "no_power")]
+        out.append((f"best profile/mode ({best[0]}/{best[1]}) uses >= 10 % less energy than thesis/no_power",
+                    gain >= 0.10, f"{gain * 100:.1f} % less"))
+    sel = pot[(pot["profile"] == best[0]) & (pot["mode"] == best[1])]
+    ratio = float((sel["energy_j"] / sel["lower_bound_j"]).mean())
+    out.append((f"best profile/mode within 1.15x of the energy lower bound", ratio <= 1.15, f"{ratio:.2f}x"))
+    ok = int((df["success"] & (df["collisions"] == 0)).sum())
+    out.append(("every run succeeds with no collision", ok == len(df), f"{ok}/{len(df)} runs"))
+    rp = df[(df["avoid"] == "replan") & (df["profile"] == "thesis") & (df["mode"] == "no_power")]
+    pf = df[(df["avoid"] == "potential") & (df["profile"] == "thesis") & (df["mode"] == "no_power") &
+            df["scenario"].isin(rp["scenario"].unique())]
+    if len(rp) and len(pf):
+        r = rp["compute_s"].mean() / pf["compute_s"].mean()
+        out.append(("potential-field compute >= 10x below replanning", r >= 10, f"{r:.1f}x"))
+    return out
+
+
+def _md(t: pd.DataFrame) -> str:
+    cols = [str(c) for c in t.columns]
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for _, r in t.iterrows():
+        lines.append("| " + " | ".join(f"{v:.3g}" if isinstance(v, float) else str(v) for v in r) + " |")
+    return "\n".join(lines)
+
+
+def plot_energy_vs_bound(df: pd.DataFrame, path: Path) -> None:
+    pot = df[df["avoid"] == "potential"].copy()
+    pot["ratio"] = pot["energy_j"] / pot["lower_bound_j"]
+    groups = list(pot.groupby(["profile", "mode"], sort=False))
+    fig, ax = figure(figsize=(9, 4.5))
+    width = 0.8 / max(len(groups), 1)
+    for i, ((prof, mode), g) in enumerate(groups):
+        m = g.groupby("scenario")["ratio"].agg(["mean", "std"])
+        ax.bar(m.index + (i - len(groups) / 2 + 0.5) * width, m["mean"], width, yerr=m["std"].fillna(0),
+               label=f"{prof}/{mode}", capsize=2)
+    ax.axhline(1.0, color="k", lw=1)
+    ax.axhline(1.15, color="k", lw=0.8, ls="--", label="1.15x bound (target)")
+    ax.set_xlabel("thesis obstacle configuration")
+    ax.set_ylabel("energy / lower bound of the reference path")
+    ax.legend(fontsize=8, ncols=3)
+    ax.set_title("Energy of each profile and mode against the least energy the path allows")
+    save_png(fig, path)
+
+
+def write_report(out: Path, df: pd.DataFrame, bounds: dict[int, Any], figures: list[tuple[str, Path]],
+                 meta: dict[str, Any]) -> list[tuple[str, bool, str]]:
+    """Write results.csv, the tables (Markdown + CSV), figures and report.md into ``out``."""
+    df.to_csv(out / "results.csv", index=False)
+    t42, t43, t43f, tm = table_4_2(df), table_4_3(df), table_4_3(df, "fast"), mode_table(df)
+    for name, t in (("table_4_2", t42), ("table_4_3", t43), ("table_4_3_fast", t43f), ("modes", tm)):
+        t.to_csv(out / f"{name}.csv", index=False)
+        (out / f"{name}.md").write_text(_md(t) + "\n")
+    plot_energy_vs_bound(df, out / "energy_vs_bound.png")
+    tg = targets(df)
+    fails = df[~(df["success"] & (df["collisions"] == 0))]
+    lines = ["# powerfit experiment thesis", ""]
+    lines += [f"- **{'met' if ok else 'MISSED'}**: {what} — {got}" for what, ok, got in tg]
+    lines += ["", f"{len(df)} runs ({meta['runs']} seeds), {meta['workers']} workers "
+              f"({meta['scheduler'] or 'LocalCluster'}), {meta['wall_s']:.0f} s wall. Model: `{meta['model']}`.", ""]
+    if len(fails):
+        lines += ["## Runs that failed", "",
+                  _md(fails[["scenario", "profile", "mode", "avoid", "seed", "status", "collisions", "time_s"]]), ""]
+    lines += ["## Table 4.2 — recalculation vs potential field (thesis profile, no power)", "", _md(t42), "",
+              "## Table 4.3 — no power vs power (thesis profile)", "", _md(t43), "",
+              "## Table 4.3 in the fast profile", "", _md(t43f), "",
+              "## Every profile and mode (means over all configurations)", "", _md(tm.round(3)), "",
+              "## Energy lower bound of each reference path", "",
+              _md(pd.DataFrame([{"configuration": c, "path [m]": round(b.length_m, 3), "least energy [J]": round(b.energy_j, 1),
+                                 "its time [s]": round(b.time_s, 1)} for c, b in sorted(bounds.items())])), "",
+              "Dynamic programming over speed along the reference path under the simulator's true power and the "
+              "robot's limits (`powerfit.experiment.bound`). Runs detour around the hidden obstacle, which the path "
+              "does not know, so no run can reach 1.0.", "",
+              f"Prediction error of the fitted model on the runs' logged true power: mean absolute percentage error "
+              f"{df['prediction_mape_pct'].mean():.1f} % (thesis: within 10 %).", "",
+              "## Figures", "", "![energy against the bound](energy_vs_bound.png)", ""]
+    for caption, p in figures:
+        lines += [f"### {caption}", "", f"![{caption}]({p.relative_to(out).as_posix()})", ""]
+    lines += ["## Differences from the thesis's hardware experiment", ""] + [f"- {d}" for d in DIFFERENCES] + [""]
+    (out / "report.md").write_text("\n".join(lines))
+    return tg

@@ -1,0 +1,138 @@
+"""Dispatch the chapter-4 runs with dask.distributed and collect one row per run.
+
+Every run is a pure function of its :class:`RunSpec` and the configuration's reference path
+(planned once in the driver, the same for every run of a configuration, as the thesis did), so
+a run gives the same row on any worker. ``run_experiment`` sends them to a ``LocalCluster`` of
+``workers`` processes or to an existing scheduler at ``scheduler`` — the same code path.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["RunSpec", "ExperimentSettings", "plan_specs", "run_one", "run_experiment", "MODES", "PROFILES"]
+
+PROFILES = ("thesis", "fast")
+MODES = ("no_power", "power", "energy")
+REPLAN_CONFIGS = (1, 3)
+
+
+@dataclass(frozen=True, slots=True)
+class RunSpec:
+    scenario: int            # thesis configuration 1..5
+    profile: str
+    mode: str
+    avoid: str
+    seed: int
+
+
+@dataclass(frozen=True, slots=True)
+class ExperimentSettings:
+    runs: int = 3
+    configs: tuple[int, ...] = (1, 2, 3, 4, 5)
+    profiles: tuple[str, ...] = PROFILES
+    modes: tuple[str, ...] = MODES
+    replan_configs: tuple[int, ...] = REPLAN_CONFIGS
+    time_limit_s: float = 300.0
+    start_jitter_m: float = 0.01
+
+
+def plan_specs(s: ExperimentSettings) -> list[RunSpec]:
+    specs = [RunSpec(c, p, m, "potential", seed) for c in s.configs for p in s.profiles for m in s.modes
+             for seed in range(s.runs)]
+    specs += [RunSpec(c, p, "no_power", "replan", seed) for c in s.replan_configs if c in s.configs
+              for p in s.profiles for seed in range(s.runs)]
+    return specs
+
+
+_POWER_CACHE: dict[str, Any] = {}
+
+
+def _power(model_path: str) -> Any:
+    from powerfit.export import load_power_function
+    from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS
+
+    if model_path not in _POWER_CACHE:
+        _POWER_CACHE[model_path] = load_power_function(Path(model_path), clamp=True, smooth_abs=CONTROLLER_SMOOTH_ABS)
+    return _POWER_CACHE[model_path]
+
+
+def run_one(spec: RunSpec, reference: np.ndarray, model_path: str, time_limit_s: float = 300.0,
+            start_jitter_m: float = 0.01, keep_log: bool = False) -> dict[str, Any]:
+    """Drive one run on the simulator; the row of results.csv (and the log when ``keep_log``)."""
+    from powerfit.nav.nmpc import NMPC, profile
+    from powerfit.nav.planning import REFERENCE_INFLATION_M
+    from powerfit.nav.robot import SimRobot
+    from powerfit.nav.run import NavSettings, Replanner, run_navigation
+    from powerfit.sim import Simulator, default_robot, render_map, thesis_world
+
+    w = thesis_world(spec.scenario)
+    params = default_robot()
+    rng = np.random.default_rng([spec.scenario, spec.seed, 7])
+    jitter = rng.uniform(-start_jitter_m, start_jitter_m, 2)
+    start = (w.start[0] + jitter[0], w.start[1] + jitter[1], w.start[2])
+    power = None if spec.mode == "no_power" else _power(model_path)
+    settings = profile(spec.profile, mode="power" if spec.mode == "no_power" else spec.mode)
+    ctrl = NMPC(settings, power=power)
+    inflation = params.geometry.robot_radius_m + REFERENCE_INFLATION_M
+    replanner = (Replanner(render_map(w.without(hidden=True), 0.05), inflation,
+                           robot_radius_m=params.geometry.robot_radius_m, seed=spec.seed)
+                 if spec.avoid == "replan" else None)
+    sim = Simulator(params, w, start=start, seed=1000 * spec.scenario + spec.seed)
+    t = time.perf_counter()
+    res = run_navigation(SimRobot(sim, seed=spec.seed), reference, w.goals[0], ctrl,
+                         settings=NavSettings(time_limit_s=time_limit_s), avoid=spec.avoid, replanner=replanner)
+    wall = time.perf_counter() - t
+    s = res.summary
+    log = res.log
+    pred, true = log["power_predicted_w"].to_numpy(), log["power_true_w"].to_numpy()
+    ok = np.isfinite(pred) & np.isfinite(true) & (true > 0)
+    row: dict[str, Any] = {**asdict(spec), "success": bool(s["success"]), "status": s["status"],
+                           "collisions": int(s["collisions"]), "time_s": s["time_s"], "energy_j": s["energy_j"],
+                           "compute_s": s["compute_s"], "wall_s": wall, "path_length_m": s["path_length_m"],
+                           "min_clearance_m": s["min_clearance_m"], "solve_ms_median": s["solve_ms_median"],
+                           "solve_ms_p95": s["solve_ms_p95"], "failed_solves": s["failed_solves"],
+                           "replans": s["replans"],
+                           "prediction_mape_pct": float(np.mean(np.abs(pred[ok] - true[ok]) / true[ok]) * 100)
+                           if ok.any() else float("nan")}
+    if keep_log:
+        tr = sim.trace
+        row["_log"] = log
+        row["_true_xy"] = np.column_stack([tr["x"], tr["y"]])
+    return row
+
+
+def run_experiment(settings: ExperimentSettings, references: dict[int, np.ndarray], model_path: str, *,
+                   workers: int = 2, scheduler: str | None = None,
+                   progress: Callable[[int, int], None] | None = None) -> pd.DataFrame:
+    """All runs of ``settings`` on a dask cluster; one row per run, in spec order."""
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    specs = plan_specs(settings)
+    cluster = None
+    if scheduler is None:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                               silence_logs=40)
+        client = Client(cluster)
+    else:
+        client = Client(scheduler, timeout="10s")
+    try:
+        futures = [client.submit(run_one, spec, references[spec.scenario], model_path, settings.time_limit_s,
+                                 settings.start_jitter_m, pure=False) for spec in specs]
+        index = {f.key: i for i, f in enumerate(futures)}
+        rows: list[dict[str, Any] | None] = [None] * len(specs)
+        for done, fut in enumerate(as_completed(futures), 1):
+            rows[index[fut.key]] = fut.result()
+            if progress is not None:
+                progress(done, len(specs))
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return pd.DataFrame(rows)

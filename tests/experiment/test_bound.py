@@ -1,0 +1,35 @@
+"""The energy lower bound: below what the simulator spends driving the path, above the idle floor."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from powerfit.errors import ConfigError
+from powerfit.experiment.bound import energy_lower_bound
+from powerfit.sim import Simulator, bundled_world, default_robot
+from powerfit.sim.power import idle_power_w
+
+
+def test_straight_line_between_idle_floor_and_a_real_drive() -> None:
+    p = default_robot()
+    line = np.column_stack([np.linspace(0.0, 2.0, 101), np.zeros(101)])
+    b = energy_lower_bound(line, p, voltage_v=12.0, v_max_mps=0.2)
+    floor = float(idle_power_w(p, 12.0)) * 2.0 / 0.2              # idle load for the fastest possible time
+    assert floor < b.energy_j < 1.5 * floor
+    assert b.speeds_mps[0] == 0 and b.speeds_mps[-1] == 0 and b.speeds_mps.max() == pytest.approx(0.2)
+    sim = Simulator(p, bundled_world("open_room"), start=(-1.0, 0.0, 0.0))
+    while sim.x < 1.0:                                               # full speed, then stop
+        sim.step(0.2, 0.0, 0.05)
+    sim.step(0.0, 0.0, 1.0)
+    assert sim.energy_j > b.energy_j
+
+
+def test_corners_cost_more_and_bad_paths_are_refused() -> None:
+    p = default_robot()
+    straight = np.column_stack([np.linspace(0.0, 2.0, 101), np.zeros(101)])
+    corner = np.vstack([np.column_stack([np.linspace(0.0, 1.0, 51), np.zeros(51)]),
+                        np.column_stack([np.ones(50), np.linspace(0.02, 1.0, 50)])])
+    assert energy_lower_bound(corner, p).energy_j > energy_lower_bound(straight, p).energy_j
+    with pytest.raises(ConfigError, match="path"):
+        energy_lower_bound(np.zeros((1, 2)), p)

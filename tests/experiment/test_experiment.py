@@ -1,0 +1,63 @@
+"""`powerfit experiment thesis` on a LocalCluster and on an existing scheduler: same rows, report, tables."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from powerfit.experiment.runner import ExperimentSettings, plan_specs
+
+COLUMNS = {"scenario", "profile", "mode", "avoid", "seed", "success", "collisions", "time_s", "energy_j", "compute_s",
+           "lower_bound_j"}
+
+
+def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "powerfit", *args], cwd=cwd, capture_output=True, text=True, timeout=600)
+
+
+def test_specs_cover_every_combination() -> None:
+    specs = plan_specs(ExperimentSettings(runs=2))
+    assert len(specs) == 5 * 2 * 3 * 2 + 2 * 2 * 2
+    assert {(s.profile, s.mode) for s in specs if s.avoid == "potential"} == \
+        {(p, m) for p in ("thesis", "fast") for m in ("no_power", "power", "energy")}
+    assert {s.scenario for s in specs if s.avoid == "replan"} == {1, 3}
+
+
+@pytest.mark.slow
+def test_experiment_local_cluster_and_scheduler_agree(tmp_path: Path) -> None:
+    from dask.distributed import LocalCluster
+
+    args = ["--runs", "1", "--configs", "1", "--profiles", "fast"]
+    r = cli("experiment", "thesis", "-o", "local", "--workers", "2", *args, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        r2 = cli("experiment", "thesis", "-o", "remote", "--scheduler", cluster.scheduler_address, *args, cwd=tmp_path)
+    assert r2.returncode == 0, r2.stderr
+    a, b = (pd.read_csv(tmp_path / d / "results.csv") for d in ("local", "remote"))
+    assert COLUMNS <= set(a.columns) and len(a) == 4               # 3 modes + replan
+    keys = ["scenario", "profile", "mode", "avoid", "seed"]
+    pd.testing.assert_frame_equal(a[keys], b[keys])
+    # RRT* runs for a wall-clock budget, so two invocations plan slightly different reference paths (and
+    # replanning waits for the real planning time): the same runs agree closely, not to the bit
+    assert (abs(a["energy_j"] - b["energy_j"]) / a["energy_j"] < 0.05).all()
+    assert a["success"].all() and (a["collisions"] == 0).all()
+    assert (a["energy_j"] > a["lower_bound_j"]).all()              # nobody beats the least energy of the path
+    report = (tmp_path / "local" / "report.md").read_text()
+    first = report.splitlines()[2]
+    assert report.startswith("# powerfit experiment thesis") and ("**met**" in first or "**MISSED**" in first)
+    assert "Differences from the thesis" in report and "Table 4.3" in report
+    for name in ("table_4_2.md", "table_4_3.csv", "modes.md", "energy_vs_bound.png"):
+        assert (tmp_path / "local" / name).exists(), name
+    assert (tmp_path / "local" / "figures" / "config1_fast_power_potential" / "path.png").exists()
+
+
+def test_experiment_refuses_bad_input(tmp_path: Path) -> None:
+    for bad, word in ((["--configs", "7"], "7"), (["--profiles", "turbo"], "turbo"), (["--runs", "0"], "--runs"),
+                      (["--model", "missing.json"], "missing.json")):
+        r = cli("experiment", "thesis", "-o", "rep", *bad, cwd=tmp_path)
+        assert r.returncode == 1 and word in r.stderr and "Traceback" not in r.stderr, r.stderr
+        assert not (tmp_path / "rep").exists()
