@@ -41,7 +41,7 @@ def thesis_cmd(
     from powerfit._io import atomic_path, check_output
     from powerfit.experiment.bound import energy_lower_bound
     from powerfit.experiment.report import write_report
-    from powerfit.experiment.runner import PROFILES, ExperimentSettings, plan_specs, run_experiment, run_one
+    from powerfit.experiment.runner import PROFILES, ExperimentSettings, plan_specs, run_experiment
     from powerfit.modelfile import load_model
     from powerfit.nav.planning import REFERENCE_INFLATION_M, inflate, plan_path
     from powerfit.nav.plot import plot_run
@@ -70,29 +70,30 @@ def thesis_cmd(
         v0 = float(Simulator(params, w).voltage_v)
         bounds[c] = energy_lower_bound(refs[c], params, voltage_v=v0, v_max_mps=0.2)
     n = len(plan_specs(s))
+    c = s.configs[0]                          # figures: seed 0 of the first configuration, kept from the cluster run
+    examples = frozenset(spec for spec in plan_specs(s) if spec.scenario == c and spec.seed == 0 and
+                         (spec.mode != "energy" and (spec.avoid == "potential" or spec.profile == "thesis")))
     typer.echo(f"{n} runs on {'scheduler ' + scheduler if scheduler else f'a LocalCluster of {workers} workers'}")
     t0 = time.perf_counter()
     with progress_bar(f"experiment: {n} runs", n) as update:
-        df = run_experiment(s, refs, str(mpath), workers=workers, scheduler=scheduler, progress=lambda d, _t: update(d))
+        df, logs = run_experiment(s, refs, str(mpath), workers=workers, scheduler=scheduler, keep_logs=examples,
+                                  progress=lambda d, _t: update(d))
     wall = time.perf_counter() - t0
     df["lower_bound_j"] = df["scenario"].map({c: b.energy_j for c, b in bounds.items()})
     with atomic_path(output, force=force) as tmp:
         tmp.mkdir()
         figures = []
-        c = s.configs[0]
         w = thesis_world(c)
         hidden = render_map(w, 0.05).occupied & ~maps[c].occupied
-        examples = [(p, m, "potential") for p in profs for m in ("no_power", "power")] + \
-            ([("thesis", "no_power", "replan")] if c in s.replan_configs and "thesis" in profs else [])
-        from powerfit.experiment.runner import RunSpec
-
-        for prof, mode, avoid in examples:
-            row = run_one(RunSpec(c, prof, mode, avoid, 0), refs[c], str(mpath), time_limit, keep_log=True)
+        for spec in sorted(logs, key=plan_specs(s).index):
+            prof, mode, avoid = spec.profile, spec.mode, spec.avoid
+            row = df[(df["scenario"] == c) & (df["seed"] == 0) & (df["profile"] == prof) & (df["mode"] == mode) &
+                     (df["avoid"] == avoid)].iloc[0]
             d = tmp / "figures" / f"config{c}_{prof}_{mode}_{avoid}"
             d.mkdir(parents=True)
-            plot_run(maps[c], inflate(maps[c], inflation), refs[c], row["_log"], w.goals[0], d, true_xy=row["_true_xy"],
-                     hidden=hidden, title=f"configuration {c}, {prof}/{mode}/{avoid}: {row['time_s']:.1f} s, "
-                                          f"{row['energy_j']:.0f} J")
+            plot_run(maps[c], inflate(maps[c], inflation), refs[c], logs[spec]["_log"], w.goals[0], d,
+                     true_xy=logs[spec]["_true_xy"], hidden=hidden, replanned=logs[spec]["_replanned"],
+                     title=f"configuration {c}, {prof}/{mode}/{avoid}: {row['time_s']:.1f} s, {row['energy_j']:.0f} J")
             figures += [(f"Configuration {c}, {prof} profile, {mode}, {avoid}: path", d / "path.png"),
                         (f"Configuration {c}, {prof} profile, {mode}, {avoid}: position, velocity, cost", d / "timeseries.png")]
         tg = write_report(tmp, df, bounds, figures, {"runs": runs, "workers": workers, "scheduler": scheduler,

@@ -140,7 +140,7 @@ def nav_cmd(
         tr = sim.trace
         hidden = render_map(w, 0.05).occupied & ~m.occupied if isinstance(w, VectorWorld) else None
         plot_run(m, inflate_map(m, inflation), ref.path, res.log, gl, tmp, true_xy=np.column_stack([tr["x"], tr["y"]]),
-                 hidden=hidden,
+                 hidden=hidden, replanned=res.replanned,
                  title=f"{world}: {summary['status']} in {summary['time_s']:.1f} s, {summary.get('energy_j', 0):.0f} J")
     typer.echo(f"wrote {output}: {summary['status']} in {summary['time_s']:.1f} s, {summary.get('energy_j', 0):.0f} J, "
                f"{summary['collisions']} collisions, min clearance {summary.get('min_clearance_m', float('nan')):.3f} m, "

@@ -5,7 +5,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pandas as pd
 
 from powerfit._plot import figure, save_png
@@ -104,7 +103,7 @@ def targets(df: pd.DataFrame) -> list[tuple[str, bool, str]]:
                     gain >= 0.10, f"{gain * 100:.1f} % less"))
     sel = pot[(pot["profile"] == best[0]) & (pot["mode"] == best[1])]
     ratio = float((sel["energy_j"] / sel["lower_bound_j"]).mean())
-    out.append((f"best profile/mode within 1.15x of the energy lower bound", ratio <= 1.15, f"{ratio:.2f}x"))
+    out.append(("best profile/mode within 1.15x of the energy lower bound", ratio <= 1.15, f"{ratio:.2f}x"))
     ok = int((df["success"] & (df["collisions"] == 0)).sum())
     out.append(("every run succeeds with no collision", ok == len(df), f"{ok}/{len(df)} runs"))
     rp = df[(df["avoid"] == "replan") & (df["profile"] == "thesis") & (df["mode"] == "no_power")]

@@ -105,34 +105,43 @@ def run_one(spec: RunSpec, reference: np.ndarray, model_path: str, time_limit_s:
         tr = sim.trace
         row["_log"] = log
         row["_true_xy"] = np.column_stack([tr["x"], tr["y"]])
+        row["_replanned"] = res.replanned
     return row
 
 
 def run_experiment(settings: ExperimentSettings, references: dict[int, np.ndarray], model_path: str, *,
-                   workers: int = 2, scheduler: str | None = None,
-                   progress: Callable[[int, int], None] | None = None) -> pd.DataFrame:
-    """All runs of ``settings`` on a dask cluster; one row per run, in spec order."""
+                   workers: int = 2, scheduler: str | None = None, keep_logs: frozenset[RunSpec] = frozenset(),
+                   progress: Callable[[int, int], None] | None = None) -> tuple[pd.DataFrame, dict[RunSpec, dict[str, Any]]]:
+    """All runs of ``settings`` on a dask cluster: one row per run, in spec order, and for the specs
+    in ``keep_logs`` their run log, true path and replanned paths (``_log``, ``_true_xy``, ``_replanned``)."""
     from dask.distributed import Client, LocalCluster, as_completed
 
     specs = plan_specs(settings)
     cluster = None
     if scheduler is None:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+        # ":0": the dashboard on a free port, so that two experiments on one machine do not collide
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
                                silence_logs=40)
         client = Client(cluster)
     else:
         client = Client(scheduler, timeout="10s")
     try:
         futures = [client.submit(run_one, spec, references[spec.scenario], model_path, settings.time_limit_s,
-                                 settings.start_jitter_m, pure=False) for spec in specs]
+                                 settings.start_jitter_m, spec in keep_logs, pure=False) for spec in specs]
         index = {f.key: i for i, f in enumerate(futures)}
-        rows: list[dict[str, Any] | None] = [None] * len(specs)
+        rows: list[dict[str, Any]] = [{}] * len(specs)
+        logs: dict[RunSpec, dict[str, Any]] = {}
         for done, fut in enumerate(as_completed(futures), 1):
-            rows[index[fut.key]] = fut.result()
+            i = index[fut.key]
+            row = fut.result()
+            extra = {k: row.pop(k) for k in ("_log", "_true_xy", "_replanned") if k in row}
+            if extra:
+                logs[specs[i]] = extra
+            rows[i] = row
             if progress is not None:
                 progress(done, len(specs))
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
-    return pd.DataFrame(rows)
+    return pd.DataFrame(rows), logs

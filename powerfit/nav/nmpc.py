@@ -16,7 +16,8 @@ progress by Dinkelbach's parametric form of the ratio, E/s ↦ E − λ·s with 
 per metre the power model allows in straight cruise (:func:`cruise_energy_per_m`): the term is
 w_energy·(Σ P_k·dt − λ·(p_N − p_0)·ĝ), with ĝ the unit vector from the robot to the local
 goal (progress measured along it does not saturate when the local goal is reached within the
-horizon), so time spent on the ≈6 W idle load is paid for and progress is worth what it costs. Without a power model both terms are 0 (``no_power``).
+horizon), so time spent on the ≈6 W idle load is paid for and progress is worth what it costs.
+Without a power model both terms are 0 (``no_power``).
 
 The power term takes any CasADi function whose inputs are canonical column names (``v_mps``,
 ``omega_radps``, wheel speeds, accelerations, ``soc``, ``voltage_v``). The transcription is
@@ -150,9 +151,9 @@ class ShootingMPC:
     ``step(x, u, u_before, p) -> (x_next, aux)`` and ``stage(k, x_next, u, u_before, p, aux) ->
     {name: term}`` build CasADi SX expressions (``aux`` carries what both need, such as the
     predicted power, so it is built once); ``terminal(x_N, x_0, p)`` adds named terms on the
-    last state. The cost is
-    Σ weights[name]·term. ``constraints(u, u_before, p)`` lists expressions that must be ≤ 0
-    for each free move. The parameter vector is [x0 (nx), u_prev (nu), extra (n_extra)].
+    last state. The cost is Σ weights[name]·term. ``constraints(u, u_before, p)`` lists
+    expressions that must be ≤ 0 for each free move. The parameter vector is
+    [x0 (nx), u_prev (nu), extra (n_extra)].
     """
 
     def __init__(self, nx: int, nu: int, n_extra: int, step: Callable[..., Any], stage: Callable[..., dict[str, Any]],
@@ -198,7 +199,6 @@ class ShootingMPC:
         if solver == "fatrop":       # one stage, no states: the unstructured interface
             opts.update({"nx": [0], "nu": [nu * control_horizon], "ng": [len(g)], "N": 0})
         self._solver = ca.nlpsol("mpc", solver, nlp, opts)
-        self.solver = solver
         self._ng = len(g)
         self._lbx = np.tile(np.asarray(lbu, float), control_horizon)
         self._ubx = np.tile(np.asarray(ubu, float), control_horizon)
@@ -287,9 +287,10 @@ class NMPC:
         dt, R, L = s.dt_s, wheel_radius_m, wheel_separation_m
         if power is not None:   # fail early, with the input's name
             _power_inputs(power, *([ca.SX.sym("z")] * 6), R, L)
-        self.energy_price_jpm = (s.energy_price_jpm if s.energy_price_jpm is not None else
-                                 cruise_energy_per_m(power, v_max_mps=s.v_max_mps, wheel_radius_m=R,
-                                                     wheel_separation_m=L) if power is not None else 0.0)
+        self.energy_price_jpm = 0.0
+        if power is not None and s.mode == "energy":
+            self.energy_price_jpm = s.energy_price_jpm if s.energy_price_jpm is not None else \
+                cruise_energy_per_m(power, v_max_mps=s.v_max_mps, wheel_radius_m=R, wheel_separation_m=L)
         # extra parameters: local goal (2), obstacle (2), active, wheel limit, voltage, guard points (2 each)
         GOAL, OBS, ACTIVE, WLIM, VOLT = slice(6, 8), slice(8, 10), 10, 11, 12
         G0, n_guard = 13, s.guard_points

@@ -32,7 +32,7 @@ def plot_plan(m: OccupancyMap, inflated: np.ndarray, path: np.ndarray, start: tu
 
 def plot_run(world_map: OccupancyMap, inflated: np.ndarray, path: np.ndarray, log, goal, out_dir: Path, *,
              true_xy: np.ndarray | None = None, hidden: np.ndarray | None = None, title: str = "",
-             force: bool = False) -> list[Path]:
+             replanned: list[np.ndarray] | None = None, force: bool = False) -> list[Path]:
     """Map + reference + driven path (thesis fig. 4.15–4.16) and position/velocity/cost over time (fig. 4.17)."""
     out_dir = Path(out_dir)
     fig, ax = figure(figsize=(7, 7))
@@ -40,10 +40,12 @@ def plot_run(world_map: OccupancyMap, inflated: np.ndarray, path: np.ndarray, lo
     x0, x1, y0, y1 = world_map.extent
     ax.imshow(img, origin="lower", extent=(x0, x1, y0, y1), cmap="gray", vmin=0, vmax=1, interpolation="nearest")
     if hidden is not None and hidden.shape == img.shape and hidden.any():
-        ax.imshow(np.ma.masked_where(~hidden, hidden.astype(float)), origin="lower", extent=(x0, x1, y0, y1),
-                  cmap="autumn", vmin=0, vmax=1, alpha=0.8, interpolation="nearest")
+        ax.imshow(np.ma.masked_where(~hidden, np.zeros(hidden.shape)), origin="lower", extent=(x0, x1, y0, y1),
+                  cmap="autumn", vmin=0, vmax=1, alpha=0.8, interpolation="nearest")    # autumn(0) is red
         ax.plot([], [], "s", color="red", label="obstacle hidden at the start")
     ax.plot(path[:, 0], path[:, 1], "--", color="tab:blue", lw=1.5, label="reference path (RRT*)")
+    for i, q in enumerate(replanned or []):
+        ax.plot(q[:, 0], q[:, 1], "-.", color="tab:purple", lw=1.2, label="replanned path (RRT*)" if i == 0 else None)
     ax.plot(log["x"], log["y"], "-", color="tab:orange", lw=2, label="driven (odometry)")
     if true_xy is not None:
         ax.plot(true_xy[:, 0], true_xy[:, 1], ":", color="k", lw=1, label="driven (true)")

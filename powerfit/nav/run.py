@@ -11,16 +11,16 @@ collision, or the time limit ends the run; the robot is always stopped at the en
 ``avoid="replan"`` is the thesis's baseline (table 4.2): no potential field; whenever the
 activation conditions hold for an obstacle the planner did not know (every lidar return within
 1 m is added to the robot's map as it drives), the robot stops and RRT* plans again on that map
-from where the robot stands — the robot waits, idle, for as long as planning really took. Tracking a replanned path
-the local goal is pulled back until the chord to it clears the known obstacles (robot radius +
-0.01 m), so that the field-free controller does not cut a corner into the obstacle it
-replanned around.
+from where the robot stands — the robot waits, idle, for as long as planning really took.
+Tracking a replanned path the local goal is pulled back until the chord to it clears the known
+obstacles (robot radius + 0.01 m), so that the field-free controller does not cut a corner into
+the obstacle it replanned around.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -61,11 +61,9 @@ class Replanner:
         self.plan_s = 0.0
 
     def _cells(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        m = self.known
-        c = np.floor((pts[:, 0] - m.origin[0]) / m.resolution_m).astype(int)
-        rr = np.floor((pts[:, 1] - m.origin[1]) / m.resolution_m).astype(int)
-        ok = (rr >= 0) & (rr < m.shape[0]) & (c >= 0) & (c < m.shape[1])
-        return rr[ok], c[ok]
+        rr, cc = self._check.cell(pts)
+        ok = (rr >= 0) & (rr < self.seen.shape[0]) & (cc >= 0) & (cc < self.seen.shape[1])
+        return rr[ok], cc[ok]
 
     def update(self, scan_xy: np.ndarray, xy: np.ndarray, path_ahead: np.ndarray, s: NavSettings) -> bool:
         """Add what the lidar shows within ``reach_m`` to the map; does an obstacle the planner did not
@@ -117,6 +115,7 @@ class Replanner:
 class RunResult:
     log: pd.DataFrame
     summary: dict[str, Any]
+    replanned: list[np.ndarray] = field(default_factory=list)      # paths from each replan, in order
 
 
 def local_goal_index(path: np.ndarray, xy: np.ndarray, last: int, lookahead: int) -> tuple[int, int]:
@@ -148,6 +147,7 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
     if avoid == "replan" and replanner is None:
         raise ConfigError("avoid='replan' needs a Replanner (the map the robot knows)")
     rows: list[dict[str, Any]] = []
+    replanned: list[np.ndarray] = []
     goal_xy = np.asarray(goal, float)
     last, u = 0, (0.0, 0.0)
     t_wall = time.perf_counter()
@@ -174,6 +174,7 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
                     robot.stop()
                     t_plan = replanner.plan_s
                     path = replanner.replan(xy, (float(goal_xy[0]), float(goal_xy[1])))
+                    replanned.append(path)
                     waited = replanner.plan_s - t_plan
                     robot.command(0.0, 0.0, waited)          # the robot waits while RRT* runs
                     u, last = (0.0, 0.0), 0
@@ -185,7 +186,7 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
             limit = float(sim.p.limits.wheel_limit(ob.voltage_v)) if sim is not None else 5.97
             sol = ctrl.solve(np.array([ob.x, ob.y, ob.theta, ob.soc]), path[gi], obstacle=obs, active=active,
                              wheel_limit_radps=limit, voltage_v=ob.voltage_v, u_prev=u,
-                             guard=guard_points(ob.scan_xy, xy, ctrl.s.guard_points))
+                             guard=guard_points(ob.scan_xy, xy, ctrl.s.guard_points) if ctrl.s.w_clear > 0 else None)
             prev, u = u, (sol.v_mps, sol.omega_radps)
             n0 = len(sim.trace) if sim is not None else 0
             robot.command(*u, s.control_period_s)
@@ -213,7 +214,7 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
         summary["oa_active_fraction"] = float(log["oa_active"].mean())
         summary["compute_s"] = float(log["solve_ms"].sum() / 1e3)
     summary["replans"] = replanner.count if replanner is not None and avoid == "replan" else 0
-    return RunResult(log, summary)
+    return RunResult(log, summary, replanned)
 
 
 def _row(ob: Any, u: tuple[float, float], sol: Any, active: bool, d_obs: float, local_goal: np.ndarray, ms: float,

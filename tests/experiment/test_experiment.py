@@ -35,7 +35,7 @@ def test_experiment_local_cluster_and_scheduler_agree(tmp_path: Path) -> None:
     args = ["--runs", "1", "--configs", "1", "--profiles", "fast"]
     r = cli("experiment", "thesis", "-o", "local", "--workers", "2", *args, cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
         r2 = cli("experiment", "thesis", "-o", "remote", "--scheduler", cluster.scheduler_address, *args, cwd=tmp_path)
     assert r2.returncode == 0, r2.stderr
     a, b = (pd.read_csv(tmp_path / d / "results.csv") for d in ("local", "remote"))

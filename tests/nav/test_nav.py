@@ -72,7 +72,7 @@ def test_replanning_goes_around_the_hidden_obstacle(config: int, power) -> None:
     check_run(res, sim, field_acted=False)
     assert res.summary["replans"] >= 1 and res.summary["oa_active_fraction"] == 0
     replanned = res.log[res.log["solver_status"] == "replanned"]
-    assert len(replanned) == res.summary["replans"]
+    assert len(replanned) == res.summary["replans"] == len(res.replanned)
     assert (replanned["v_mps"] == 0).all()                          # the robot stood still while RRT* ran
 
 
