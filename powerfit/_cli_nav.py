@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from powerfit.cli import app, cli_errors
+from powerfit.cli import app, cli_errors, sigterm_interrupts
 from powerfit.errors import ConfigError
 from powerfit.nav.planning import REFERENCE_INFLATION_M, Planner
 
@@ -81,7 +81,12 @@ def nav_cmd(
     avoid: str = typer.Option("potential", "--avoid", help="Obstacle avoidance: potential (thesis potential field) or replan (stop and rerun RRT*)."),
     solver: str = typer.Option("ipopt", "--solver", help="NLP solver: ipopt, fatrop or sqpmethod."),
     jit: bool = typer.Option(False, "--jit", help="Compile the NMPC with gcc first (a few seconds; about 2x faster solves)."),
-    robot: str = typer.Option("sim", "--robot", help="Robot: sim (the simulated TurtleBot3)."),
+    robot: str = typer.Option("sim", "--robot", help="Robot: sim (the simulator, in-process), ros1 (rospy: a TurtleBot3 or `powerfit simulate robot --ros1`), ros2 (rclpy, where ROS 2 is sourced)."),
+    odom_topic: str = typer.Option("/odom", "--odom-topic", help="ROS robots: odometry topic."),
+    scan_topic: str = typer.Option("/scan", "--scan-topic", help="ROS robots: lidar scan topic."),
+    battery_topic: str = typer.Option("/battery_state", "--battery-topic", help="ROS robots: battery state topic (voltage, current)."),
+    cmd_topic: str = typer.Option("/cmd_vel", "--cmd-topic", help="ROS robots: velocity command topic."),
+    wait: float = typer.Option(10.0, "--wait", help="ROS robots: seconds to wait for each topic at start."),
     seed: int = typer.Option(0, "--seed", help="Seed of sensor noise and the planner."),
     time_limit: float = typer.Option(300.0, "--time-limit", help="Give up after this many simulated seconds."),
     force: bool = typer.Option(False, "--force", help="Replace an existing run folder."),
@@ -103,8 +108,8 @@ def nav_cmd(
     settings = nmpc_profile(profile, mode=mode, solver=solver, jit=jit)
     if avoid not in AVOID:
         raise ConfigError(f"--avoid {avoid!r}: choose {', '.join(AVOID)}")
-    if robot != "sim":
-        raise ConfigError(f"--robot {robot!r}: only 'sim' is available in this version (ROS adapters are planned)")
+    if robot not in ("sim", "ros1", "ros2"):
+        raise ConfigError(f"--robot {robot!r}: choose sim, ros1 or ros2")
     check_output(output, force=force)
     w = resolve_world(world)
     params = default_robot()
@@ -124,11 +129,28 @@ def nav_cmd(
     m = render_map(known, 0.05)
     inflation = params.geometry.robot_radius_m + REFERENCE_INFLATION_M
     ref = plan_path(m, (st[0], st[1]), gl, time_s=0.5, seed=seed, inflation_m=inflation)
-    sim = Simulator(params, w, start=st, seed=seed)  # type: ignore[arg-type]
+    ctrl = NMPC(settings, power=power)
+    sim = None
+    if robot == "sim":
+        sim = Simulator(params, w, start=st, seed=seed)  # type: ignore[arg-type]
+        bot = SimRobot(sim, seed=seed)
+    else:
+        from powerfit.ros.robot import RosTopics
+
+        topics = RosTopics(odom_topic, scan_topic, battery_topic, cmd_topic)
+        if robot == "ros1":
+            from powerfit.ros.robot import Ros1Robot
+
+            bot = Ros1Robot(params, topics, wait_s=wait, origin=st)
+        else:
+            from powerfit.ros.ros2 import Ros2Robot
+
+            bot = Ros2Robot(params, topics, wait_s=wait, origin=st)
     replanner = Replanner(m, inflation, robot_radius_m=params.geometry.robot_radius_m, seed=seed) if avoid == "replan" else None
-    res = run_navigation(SimRobot(sim, seed=seed), ref.path, gl, NMPC(settings, power=power),
-                         settings=NavSettings(time_limit_s=time_limit), avoid=avoid, replanner=replanner)
-    summary = {**res.summary, "world": world, "start": list(st), "goal": list(gl), "profile": profile,
+    with sigterm_interrupts():
+        res = run_navigation(bot, ref.path, gl, ctrl, settings=NavSettings(time_limit_s=time_limit), avoid=avoid,
+                             replanner=replanner)
+    summary = {**res.summary, "world": world, "start": list(st), "goal": list(gl), "robot": robot, "profile": profile,
                "mode": mode if power is not None else "no_power", "avoid": avoid, "solver": solver,
                "power_term": power is not None, "model": str(model or DEFAULT_MODEL) if power is not None else None,
                "reference_path_m": ref.length_m, "plan_s": ref.solve_s, "plan_inflation_m": inflation}
@@ -137,9 +159,9 @@ def nav_cmd(
         res.log.to_parquet(tmp / "log.parquet", index=False)
         np.savetxt(tmp / "reference_path.csv", ref.path, delimiter=",", header="x,y", comments="", fmt="%.6f")
         (tmp / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-        tr = sim.trace
+        true_xy = np.column_stack([sim.trace["x"], sim.trace["y"]]) if sim is not None else None
         hidden = render_map(w, 0.05).occupied & ~m.occupied if isinstance(w, VectorWorld) else None
-        plot_run(m, inflate_map(m, inflation), ref.path, res.log, gl, tmp, true_xy=np.column_stack([tr["x"], tr["y"]]),
+        plot_run(m, inflate_map(m, inflation), ref.path, res.log, gl, tmp, true_xy=true_xy,
                  hidden=hidden, replanned=res.replanned,
                  title=f"{world}: {summary['status']} in {summary['time_s']:.1f} s, {summary.get('energy_j', 0):.0f} J")
     typer.echo(f"wrote {output}: {summary['status']} in {summary['time_s']:.1f} s, {summary.get('energy_j', 0):.0f} J, "

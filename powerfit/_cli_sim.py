@@ -14,7 +14,7 @@ from powerfit.sim.logs import LogFormat
 @simulate_app.command("teleop")
 @cli_errors
 def simulate_teleop_cmd(
-    output: Path = typer.Option(..., "-o", "--output", help="Log to write: a .bag file, or a folder for mcap/db3/csv."),
+    output: Path = typer.Option(None, "-o", "--output", help="Log to write: a .bag file, or a folder for mcap/db3/csv (not with --ros1)."),
     fmt: LogFormat = typer.Option(LogFormat.bag, "--format", help="ROS 1 bag, ROS 2 bag (mcap or sqlite3 db3), or rostopic-style CSVs."),
     minutes: float = typer.Option(None, "--minutes", help="Simulated minutes of teleoperation."),
     full_discharge: bool = typer.Option(False, "--full-discharge", help="Drive from 12.3 V down to 11.2 V, as the thesis's runs."),
@@ -22,18 +22,28 @@ def simulate_teleop_cmd(
     world: str = typer.Option(None, "--world", help="World YAML, map YAML, or a bundled world name (default: open_room)."),
     seed: int = typer.Option(0, "--seed", help="Seed for the operator's choices and sensor noise."),
     force: bool = typer.Option(False, "--force", help="Overwrite an existing output."),
-    ros1: bool = typer.Option(False, "--ros1", help="Drive a running sim node over ROS 1 instead (not available yet)."),
+    ros1: bool = typer.Option(False, "--ros1", help="Drive a running robot over ROS 1 (/cmd_vel; walls seen in /scan), e.g. `powerfit simulate robot --ros1`, recorded with `rosbag record`."),
 ) -> None:
-    """Drive the simulated robot with the thesis's teleop programs and write real log files."""
+    """Drive the simulated robot with the thesis's teleop programs and write real log files (or drive a robot over ROS 1)."""
     from powerfit._io import check_output
     from powerfit.sim.api import resolve_robot, resolve_world, simulate_teleop
     from powerfit.sim.logs import write_log
 
-    if ros1:
-        raise ConfigError("--ros1: driving a live ROS 1 node is not available in this version; "
-                          "write a log file with --format instead")
     if minutes is None and not full_discharge:
         minutes = 5.0
+    if ros1:
+        from powerfit.cli import sigterm_interrupts
+        from powerfit.ros.teleop import drive_teleop_ros1
+
+        if output is not None or full_discharge:
+            raise ConfigError("--ros1 drives a robot over ROS; record it with `rosbag record` instead of -o, and give "
+                              "--minutes instead of --full-discharge")
+        with sigterm_interrupts(), progress_bar("teleop over ROS 1", minutes * 60) as update:
+            driver = drive_teleop_ros1(resolve_robot(robot), minutes, seed=seed, progress=update)
+        typer.echo(f"drove {minutes:g} min of teleop over ROS 1: {len(driver.log)} manoeuvres")
+        return
+    if output is None:
+        raise ConfigError("-o/--output: name the log to write (a .bag file, or a folder for mcap/db3/csv)")
     check_output(output, force=force)
     params, w = resolve_robot(robot), resolve_world(world)
     total = minutes * 60 if minutes else None
@@ -45,6 +55,44 @@ def simulate_teleop_cmd(
     typer.echo(f"wrote {output} ({fmt.value}): {n} messages, {sim.t_s:.0f} s simulated, "
                f"{sim.energy_j:.0f} J, {sim.trace['voltage_v'][0]:.2f} -> {sim.voltage_v:.2f} V, "
                f"{len(sim.collisions)} collisions")
+
+
+@simulate_app.command("robot")
+@cli_errors
+def simulate_robot_cmd(
+    ros1: bool = typer.Option(False, "--ros1", help="Run as a ROS 1 node (the only middleware for now)."),
+    world: str = typer.Option("open_room", "--world", help="World YAML, map YAML or bundled world (e.g. thesis_config1)."),
+    start: str = typer.Option(None, "--start", help="Start X,Y,TH (default: the world's start)."),
+    robot: Path = typer.Option(None, "--robot", help="Robot parameter YAML (default: TurtleBot3 Burger)."),
+    speed: float = typer.Option(1.0, "--speed", help="Times faster than real time; other than 1, the node owns /clock and sets /use_sim_time."),
+    duration: float = typer.Option(None, "--duration", help="Stop after this many simulated seconds (default: until Ctrl-C)."),
+    truth: Path = typer.Option(None, "--truth", help="On exit, write the true power at every physics step (Parquet) and a JSON summary beside it."),
+    seed: int = typer.Option(0, "--seed", help="Seed of slip and sensor noise."),
+) -> None:
+    """The simulated TurtleBot3 as a live robot: a ROS 1 node like turtlebot3_core (cmd_vel in; odom, joint_states, battery_state, imu, scan, tf out)."""
+    from powerfit.cli import sigterm_interrupts
+    from powerfit.ros.node import SimNodeSettings, run_sim_node
+    from powerfit.sim import Simulator
+    from powerfit.sim.api import resolve_robot, resolve_world
+
+    if not ros1:
+        raise ConfigError("simulate robot: pass --ros1 (ROS 1 is the middleware this node speaks)")
+    if not speed > 0:
+        raise ConfigError(f"--speed {speed}: must be > 0")
+    w = resolve_world(world)
+    st = None
+    if start:
+        try:
+            st = tuple(float(v) for v in start.split(","))
+        except ValueError as err:
+            raise ConfigError(f"--start {start!r}: expected X,Y,TH") from err
+        if len(st) != 3:
+            raise ConfigError(f"--start {start!r}: expected X,Y,TH")
+    sim = Simulator(resolve_robot(robot), w, start=st, seed=seed)  # type: ignore[arg-type]
+    typer.echo(f"powerfit sim node on {world} at ({sim.x:.2f}, {sim.y:.2f}, {sim.theta:.2f}), {speed:g}x real time")
+    with sigterm_interrupts():
+        out = run_sim_node(sim, SimNodeSettings(speed=speed, duration_s=duration, truth=truth), seed=seed)
+    typer.echo(f"sim node stopped after {out['t_s']:.1f} s: {out['energy_j']:.0f} J, {out['collisions']} collisions")
 
 
 @map_app.command("build")

@@ -55,6 +55,8 @@ class SimRobot:
         self._twist = (0.0, 0.0)
         self._last_scan_t = -np.inf
         self._scan = np.zeros((0, 2))
+        self.ranges = np.zeros(0)            # the latest scan's ranges (inf: no return), beam i at 2πi/n
+        self.scans = 0                       # scans taken so far
         self._soc = sim.soc
 
     def _odometry(self, dt: float) -> None:
@@ -73,7 +75,8 @@ class SimRobot:
         sim, p = self.sim, self.sim.p
         if sim.t_s - self._last_scan_t >= 1.0 / p.sensors.lidar_rate_hz - 1e-9:
             true = np.array([[sim.x, sim.y, sim.theta]])
-            r = lidar_scans(p, sim.world, true, self.rng)[0]
+            r = self.ranges = lidar_scans(p, sim.world, true, self.rng)[0]
+            self.scans += 1
             ang = np.arange(r.size) * 2 * np.pi / r.size + self._pose[2]
             ok = np.isfinite(r)
             self._scan = np.column_stack([self._pose[0] + r[ok] * np.cos(ang[ok]), self._pose[1] + r[ok] * np.sin(ang[ok])])
@@ -89,3 +92,7 @@ class SimRobot:
     def stop(self) -> None:
         self.sim.step(0.0, 0.0, self.sim.dt_s)
         self._odometry(self.sim.dt_s)
+
+    @property
+    def energy_j(self) -> float:
+        return self.sim.energy_j

@@ -153,6 +153,7 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
     t_wall = time.perf_counter()
     status = "timeout"
     sim = robot.sim if isinstance(robot, SimRobot) else None
+    params = sim.p if sim is not None else getattr(robot, "p", None)
     try:
         while True:
             ob = robot.observe()
@@ -183,7 +184,7 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
                 while gi > last + 1 and not replanner.chord_free(xy, path[gi]):
                     gi -= 1
                 active = False
-            limit = float(sim.p.limits.wheel_limit(ob.voltage_v)) if sim is not None else 5.97
+            limit = float(params.limits.wheel_limit(ob.voltage_v)) if params is not None else 5.97
             sol = ctrl.solve(np.array([ob.x, ob.y, ob.theta, ob.soc]), path[gi], obstacle=obs, active=active,
                              wheel_limit_radps=limit, voltage_v=ob.voltage_v, u_prev=u,
                              guard=guard_points(ob.scan_xy, xy, ctrl.s.guard_points) if ctrl.s.w_clear > 0 else None)
@@ -206,6 +207,12 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
         xy = np.column_stack([tr["x"], tr["y"]])
         summary["path_length_m"] = float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
         summary["min_clearance_m"] = float(np.min(sim.world.clearance(xy[::10])) - sim.p.geometry.robot_radius_m)
+    elif len(log):                 # a real robot: what its odometry and battery topic tell
+        summary["energy_j"] = float(getattr(robot, "energy_j", float("nan")))
+        xy = log[["x", "y"]].to_numpy()
+        summary["path_length_m"] = float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
+        summary["min_clearance_m"] = float("nan")
+        summary["sensor_holds"] = int(getattr(robot, "holds", 0))
     if len(log):
         solves = log[log["solver_status"] != "replanned"]
         summary["solve_ms_median"] = float(solves["solve_ms"].median())

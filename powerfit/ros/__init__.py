@@ -1,0 +1,57 @@
+"""powerfit over ROS: the simulator as a TurtleBot3 node, the ``Robot`` seam over rospy / rclpy.
+
+Nothing here is imported by the rest of powerfit; ROS is loaded only when a ROS command runs.
+ROS 1 comes from Debian's packages (``ros-core python3-rospy python3-rosbag python3-rostopic
+python3-sensor-msgs python3-nav-msgs python3-geometry-msgs python3-tf2-msgs``, which ``.ci/run``
+installs), built for the system Python 3.11 in ``/usr/lib/python3/dist-packages``; or from a
+sourced ``/opt/ros/<distro>`` (on ``PYTHONPATH``). :func:`import_rospy` makes it reachable from
+the project's virtual environment by *appending* that folder to ``sys.path`` — the
+environment's own packages (numpy, yaml, …) always win.
+"""
+
+from __future__ import annotations
+
+import glob
+import importlib
+import sys
+from pathlib import Path
+from types import ModuleType
+
+from powerfit.errors import ConfigError
+
+__all__ = ["import_rospy", "ros1_available", "ROS1_DEBIAN_PACKAGES", "ros1_dist_packages"]
+
+ROS1_DEBIAN_PACKAGES = ("ros-core", "python3-rospy", "python3-rosbag", "python3-rostopic", "python3-sensor-msgs",
+                        "python3-nav-msgs", "python3-geometry-msgs", "python3-tf2-msgs")
+
+
+def ros1_dist_packages() -> list[Path]:
+    """Folders that may hold rospy: Debian's, then any /opt/ros distribution."""
+    found = [Path("/usr/lib/python3/dist-packages"), *map(Path, sorted(glob.glob("/opt/ros/*/lib/python3/dist-packages")))]
+    return [d for d in found if (d / "rospy" / "__init__.py").exists()]
+
+
+def import_rospy() -> ModuleType:
+    """rospy, reaching Debian's (or /opt/ros's) packages if the environment lacks them."""
+    try:
+        return importlib.import_module("rospy")
+    except ImportError:
+        pass
+    for d in ros1_dist_packages():
+        if str(d) not in sys.path:
+            sys.path.append(str(d))
+        try:
+            return importlib.import_module("rospy")
+        except ImportError:
+            continue
+    raise ConfigError("ROS 1 is not installed here (no rospy in this environment, /usr/lib/python3/dist-packages or "
+                      "/opt/ros/*): install Debian's " + " ".join(ROS1_DEBIAN_PACKAGES) +
+                      " (as .ci/run does), or source your ROS setup.bash")
+
+
+def ros1_available() -> bool:
+    try:
+        import_rospy()
+    except ConfigError:
+        return False
+    return True

@@ -1,0 +1,189 @@
+"""``powerfit simulate robot --ros1``: the simulator as a ROS 1 node that behaves like ``turtlebot3_core``.
+
+Subscribes ``/cmd_vel`` (a command older than 0.5 s is dropped, as the firmware's motor
+timeout does); publishes ``/odom`` (wheel-encoder odometry from zero at the start pose, as the
+robot does), ``/joint_states``,
+``/battery_state`` (voltage and the ACS712 current, ROS 1 conventions) and
+``/battery_current_raw`` at 30 Hz, ``/imu`` at 200 Hz, ``/scan`` (LDS-01) at 5 Hz and ``/tf``,
+with the physics of :mod:`powerfit.sim`. In real time by default; with ``speed`` ≠ 1 (or
+``/use_sim_time`` already set) it owns the clock: it sets ``/use_sim_time``, publishes
+``/clock`` and runs ``speed`` times faster than the wall. Stamps are epoch time
+(:data:`powerfit.sim.logs.EPOCH0_NS` + simulated time on its own clock). On exit it can write
+the truth (true power at every physics step, energy, collisions) for tests and reports.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from powerfit.nav.robot import SimRobot
+from powerfit.ros import import_rospy
+from powerfit.ros.robot import to_odom
+from powerfit.sim import Simulator, sensors
+from powerfit.sim.logs import EPOCH0_NS
+
+__all__ = ["SimNodeSettings", "run_sim_node", "CMD_TIMEOUT_S"]
+
+CMD_TIMEOUT_S = 0.5          # turtlebot3_core's CONTROL_MOTOR_TIMEOUT
+TICK_S = 1.0 / 30.0
+IMU_PERIOD_S = 1.0 / 200.0
+
+
+@dataclass(frozen=True, slots=True)
+class SimNodeSettings:
+    speed: float = 1.0
+    duration_s: float | None = None
+    truth: Path | None = None
+    node_name: str = "turtlebot3_core"
+
+
+def _quat(yaw: float) -> tuple[float, float]:
+    return float(np.sin(yaw / 2)), float(np.cos(yaw / 2))
+
+
+def run_sim_node(sim: Simulator, settings: SimNodeSettings, *, seed: int = 0,
+                 ready: threading.Event | None = None) -> dict[str, Any]:
+    """Run until shutdown (Ctrl-C, SIGTERM, ``rosnode kill``) or ``duration_s``; returns the truth summary."""
+    rospy = import_rospy()
+    from geometry_msgs.msg import Quaternion, TransformStamped, Twist, Vector3
+    from nav_msgs.msg import Odometry
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import BatteryState, Imu, JointState, LaserScan
+    from std_msgs.msg import UInt16
+    from tf2_msgs.msg import TFMessage
+
+    rospy.init_node(settings.node_name, anonymous=False, disable_signals=True)
+    own_clock = settings.speed != 1.0 or bool(rospy.get_param("/use_sim_time", False))
+    if own_clock:
+        rospy.set_param("/use_sim_time", True)
+    p = sim.p
+    robot = SimRobot(sim, seed=seed)
+    start = sim.pose
+    rng = np.random.default_rng([seed, 23])
+    t0 = EPOCH0_NS / 1e9 if own_clock else time.time()
+    cmd = {"v": 0.0, "w": 0.0, "t": -np.inf}
+    lock = threading.Lock()
+
+    def on_cmd(msg: Any) -> None:
+        with lock:
+            cmd.update(v=float(msg.linear.x), w=float(msg.angular.z), t=sim.t_s)
+
+    pubs = {name: rospy.Publisher(name, kind, queue_size=q) for name, kind, q in (
+        ("/odom", Odometry, 10), ("/joint_states", JointState, 10), ("/battery_state", BatteryState, 10),
+        ("/battery_current_raw", UInt16, 10), ("/imu", Imu, 50), ("/scan", LaserScan, 2), ("/tf", TFMessage, 10))}
+    clock = rospy.Publisher("/clock", Clock, queue_size=10) if own_clock else None
+    rospy.Subscriber("/cmd_vel", Twist, on_cmd, queue_size=10)
+    sn, g = p.sensors, p.geometry
+    inc = 2 * np.pi / sn.lidar_beams
+
+    def stamp(t_s: float) -> Any:
+        return rospy.Time.from_sec(t0 + t_s)
+
+    seq = 0
+    scans = 0
+    wall0 = time.monotonic()
+    if ready is not None:
+        ready.set()
+    try:
+        while not rospy.is_shutdown() and (settings.duration_s is None or sim.t_s < settings.duration_s):
+            with lock:
+                fresh = sim.t_s - cmd["t"] <= CMD_TIMEOUT_S
+                v, w = (cmd["v"], cmd["w"]) if fresh else (0.0, 0.0)
+            n0 = len(sim.trace)
+            robot.command(v, w, TICK_S)
+            ob = robot.observe()
+            now = stamp(sim.t_s)
+            tr = sim.trace
+            idx = np.arange(n0, len(tr))
+            sub = idx[::max(1, round(IMU_PERIOD_S / sim.dt_s))]          # 200 Hz from the physics steps
+            if sub.size:
+                im = sensors.imu(p, tr, sub, rng)
+                for k, i in enumerate(sub):
+                    m = Imu()
+                    m.header.stamp, m.header.frame_id = stamp(float(tr["t_s"][i])), "imu_link"
+                    if clock is not None:                          # the clock ticks at 200 Hz, as Gazebo's would
+                        clock.publish(Clock(m.header.stamp))
+                    iz, iw = _quat(float(im["yaw"][k]))
+                    m.orientation = Quaternion(0.0, 0.0, iz, iw)
+                    m.angular_velocity = Vector3(0.0, 0.0, float(im["gz"][k]))
+                    m.linear_acceleration = Vector3(float(im["ax"][k]), float(im["ay"][k]), float(im["az"][k]))
+                    pubs["/imu"].publish(m)
+            if clock is not None:
+                clock.publish(Clock(now))
+            seq += 1
+            ox, oy, oth = to_odom(start, ob.x, ob.y, ob.theta)       # odom starts at zero, as on the robot
+            qz, qw = _quat(oth)
+            od = Odometry()
+            od.header.seq, od.header.stamp, od.header.frame_id, od.child_frame_id = seq, now, "odom", "base_footprint"
+            od.pose.pose.position.x, od.pose.pose.position.y = ox, oy
+            od.pose.pose.orientation = Quaternion(0.0, 0.0, qz, qw)
+            od.twist.twist.linear.x, od.twist.twist.angular.z = ob.v_mps, ob.omega_radps
+            pubs["/odom"].publish(od)
+            tf = TransformStamped()
+            tf.header.stamp, tf.header.frame_id, tf.child_frame_id = now, "odom", "base_footprint"
+            tf.transform.translation = Vector3(ox, oy, 0.0)
+            tf.transform.rotation = Quaternion(0.0, 0.0, qz, qw)
+            pubs["/tf"].publish(TFMessage([tf]))
+            js = JointState()
+            js.header.stamp, js.header.frame_id = now, "base_link"
+            js.name = ["wheel_left_joint", "wheel_right_joint"]
+            enc = sensors.odometry(p, sim.trace, np.array([len(sim.trace) - 1]))
+            js.position = [float(enc["pos_l"][0]), float(enc["pos_r"][0])]
+            js.velocity = [float(enc["vel_l"][0]), float(enc["vel_r"][0])]      # rad/s (ROS 1 node)
+            js.effort = [0.0, 0.0]
+            pubs["/joint_states"].publish(js)
+            bat = sensors.battery(p, sim.trace, np.array([len(sim.trace) - 1]), rng)
+            bs = BatteryState()
+            bs.header.stamp = now
+            bs.voltage = float(bat["voltage"][0])
+            bs.current = -float(bat["current"][0])          # ROS: negative while discharging
+            bs.charge = bs.capacity = float("nan")
+            bs.design_capacity = p.battery.capacity_ah
+            bs.percentage = bs.voltage / 11.1                 # turtlebot3_core (ROS 1) convention
+            bs.power_supply_status, bs.power_supply_health, bs.power_supply_technology = 2, 0, 3
+            bs.present = True
+            pubs["/battery_state"].publish(bs)
+            pubs["/battery_current_raw"].publish(UInt16(int(bat["counts"][0])))
+            if robot.scans != scans:
+                scans = robot.scans
+                sc = LaserScan()
+                sc.header.stamp, sc.header.frame_id = now, "base_scan"
+                sc.angle_min, sc.angle_max, sc.angle_increment = 0.0, 2 * np.pi - inc, inc
+                sc.time_increment, sc.scan_time = 1.0 / sn.lidar_rate_hz / sn.lidar_beams, 1.0 / sn.lidar_rate_hz
+                sc.range_min, sc.range_max = sn.lidar_range_min_m, sn.lidar_range_max_m
+                sc.ranges = robot.ranges.astype(np.float32).tolist()
+                sc.intensities = [100.0] * sn.lidar_beams
+                pubs["/scan"].publish(sc)
+            lag = wall0 + sim.t_s / settings.speed - time.monotonic()
+            if lag > 0:
+                time.sleep(lag)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        rospy.signal_shutdown("powerfit sim node done")
+    truth = {"t_s": float(sim.t_s), "energy_j": sim.energy_j, "collisions": len(sim.collisions),
+             "pose": [sim.x, sim.y, sim.theta], "stamp0_s": t0, "radius_m": g.robot_radius_m}
+    if settings.truth is not None:
+        _write_truth(sim, settings.truth, truth)
+    return truth
+
+
+def _write_truth(sim: Simulator, path: Path, summary: dict[str, Any]) -> None:
+    import pandas as pd
+
+    from powerfit._io import atomic_path
+
+    tr = sim.trace
+    frame = pd.DataFrame({"t_s": tr["t_s"], "stamp_s": summary["stamp0_s"] + tr["t_s"], "power_w": tr["power_w"],
+                          "x": tr["x"], "y": tr["y"]})
+    with atomic_path(Path(path), force=True) as tmp:
+        frame.to_parquet(tmp, index=False)
+    with atomic_path(Path(path).with_suffix(".json"), force=True) as tmp:
+        tmp.write_text(json.dumps(summary, indent=2) + "\n")

@@ -1,0 +1,177 @@
+"""The navigator's ``Robot`` over ROS 1 (rospy): a real TurtleBot3, or ``powerfit simulate robot --ros1``.
+
+Subscribes odometry, the lidar scan and the battery state (topic names configurable) and
+publishes ``cmd_vel`` at the control rate. It waits for every topic at start and names the
+missing ones; it follows ``/use_sim_time`` (the ROS clock). Safety: when odometry or scan is
+older than ``stale_s`` (measured on the wall clock, so a frozen simulated clock counts too)
+it publishes zero velocity and holds until both are fresh again; ``stop()`` — which the
+navigator calls at the end of a run, on Ctrl-C, SIGTERM or a crash — publishes zero.
+Energy is the integral of voltage × current from the battery topic. Odometry starts at zero
+where the robot started; ``origin`` (the start pose) puts it in the map.
+:class:`RosRobotCore` holds what ROS 1 and ROS 2 (:mod:`powerfit.ros.ros2`) share.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from powerfit.errors import ControlError
+from powerfit.nav.robot import Observation
+from powerfit.ros import import_rospy
+from powerfit.sim.params import RobotParams
+
+__all__ = ["RosTopics", "RosRobotCore", "Ros1Robot", "to_map", "to_odom"]
+
+
+def to_map(origin: tuple[float, ...], x: float, y: float, yaw: float) -> tuple[float, float, float]:
+    """An odometry-frame pose in the map, the odometry frame starting at ``origin`` (x, y, θ)."""
+    c, s = math.cos(origin[2]), math.sin(origin[2])
+    return origin[0] + c * x - s * y, origin[1] + s * x + c * y, origin[2] + yaw
+
+
+def to_odom(origin: tuple[float, ...], x: float, y: float, yaw: float) -> tuple[float, float, float]:
+    """The inverse of :func:`to_map`."""
+    c, s = math.cos(origin[2]), math.sin(origin[2])
+    dx, dy = x - origin[0], y - origin[1]
+    return c * dx + s * dy, -s * dx + c * dy, yaw - origin[2]
+
+
+@dataclass(frozen=True, slots=True)
+class RosTopics:
+    odom: str = "/odom"
+    scan: str = "/scan"
+    battery: str = "/battery_state"
+    cmd_vel: str = "/cmd_vel"
+
+
+class RosRobotCore:
+    """The ROS-version-free part: latest messages, staleness, hold, observation, commands, energy.
+
+    Subclasses provide ``_now()`` (the ROS clock, s), ``_publish(v, w)`` and ``_stamp_s(msg)``, and
+    route each subscription through :meth:`_keep`, then call :meth:`_wait_for_topics`.
+    """
+
+    def __init__(self, params: RobotParams, topics: RosTopics, wait_s: float, stale_s: float,
+                 origin: tuple[float, ...]) -> None:
+        self.p, self.topics, self.wait_s, self.stale_s = params, topics, wait_s, stale_s
+        self.origin = tuple(float(v) for v in origin)
+        self._lock = threading.Lock()
+        self._latest: dict[str, Any] = {}
+        self._wall: dict[str, float] = {}
+        self.energy_j = 0.0
+        self.holds = 0
+        self._last_bat: tuple[float, float] | None = None
+        self._t0 = 0.0
+
+    # -- provided by ROS 1 / ROS 2 -------------------------------------------------------
+    def _now(self) -> float:
+        raise NotImplementedError
+
+    def _publish(self, v: float, w: float) -> None:
+        raise NotImplementedError
+
+    def _stamp_s(self, msg: Any) -> float:
+        raise NotImplementedError
+
+    # -- shared -------------------------------------------------------------------------
+    def _keep(self, key: str) -> Any:
+        def callback(msg: Any) -> None:
+            with self._lock:
+                self._latest[key] = msg
+                self._wall[key] = time.monotonic()
+                if key == "battery":
+                    t = self._stamp_s(msg)
+                    pw = float(msg.voltage) * -float(msg.current)        # ROS: current < 0 while discharging
+                    if self._last_bat is not None and t > self._last_bat[0]:
+                        self.energy_j += pw * (t - self._last_bat[0])
+                    self._last_bat = (t, pw)
+        return callback
+
+    def _wait_for_topics(self, hint: str) -> None:
+        deadline = time.monotonic() + self.wait_s
+        while time.monotonic() < deadline and len(self._wall) < 3:
+            time.sleep(0.02)
+        missing = [getattr(self.topics, k) for k in ("odom", "scan", "battery") if k not in self._wall]
+        if missing:
+            raise ControlError(f"no messages on {', '.join(missing)} within {self.wait_s:g} s: {hint}, and are the "
+                               "topic names right (--odom-topic, --scan-topic, --battery-topic)?")
+        self._t0 = self._now()
+
+    def _fresh(self) -> bool:
+        now = time.monotonic()
+        with self._lock:
+            return all(now - self._wall[k] <= self.stale_s for k in ("odom", "scan"))
+
+    def observe(self) -> Observation:
+        if not self._fresh():                         # stale sensors: stop and hold until they are back
+            self.holds += 1
+            deadline = time.monotonic() + self.wait_s
+            while not self._fresh():
+                self._publish(0.0, 0.0)
+                if time.monotonic() > deadline:
+                    raise ControlError(f"odometry or scan on {self.topics.odom}, {self.topics.scan} stale for "
+                                       f"{self.wait_s:g} s; the robot was stopped")
+                time.sleep(0.05)
+        with self._lock:
+            od, sc, bat = self._latest["odom"], self._latest["scan"], self._latest["battery"]
+        q = od.pose.pose.orientation
+        x, y, yaw = to_map(self.origin, od.pose.pose.position.x, od.pose.pose.position.y,
+                           math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z)))
+        r = np.asarray(sc.ranges, float)
+        ang = sc.angle_min + np.arange(r.size) * sc.angle_increment + yaw
+        ok = np.isfinite(r) & (r >= sc.range_min) & (r <= sc.range_max)
+        scan_xy = np.column_stack([x + r[ok] * np.cos(ang[ok]), y + r[ok] * np.sin(ang[ok])])
+        volt = float(bat.voltage)
+        return Observation(self._now() - self._t0, x, y, yaw, od.twist.twist.linear.x, od.twist.twist.angular.z,
+                           scan_xy, volt, -float(bat.current), float(self.p.battery.soc_at_ocv(volt)))
+
+    def command(self, v_mps: float, omega_radps: float, duration_s: float) -> None:
+        """Publish the command and wait ``duration_s`` on the ROS clock; stale sensors cut it short with a stop."""
+        self._publish(v_mps, omega_radps)
+        end = self._now() + duration_s
+        while self._now() < end:
+            if not self._fresh():
+                self._publish(0.0, 0.0)
+                return
+            time.sleep(0.002)
+
+    def stop(self) -> None:
+        for _ in range(3):                              # more than once: a subscriber may drop one
+            self._publish(0.0, 0.0)
+            time.sleep(0.02)
+
+
+class Ros1Robot(RosRobotCore):
+    def __init__(self, params: RobotParams, topics: RosTopics = RosTopics(), *, wait_s: float = 10.0,
+                 stale_s: float = 0.5, origin: tuple[float, ...] = (0.0, 0.0, 0.0),
+                 node_name: str = "powerfit_nav") -> None:
+        super().__init__(params, topics, wait_s, stale_s, origin)
+        self.rospy = rospy = import_rospy()
+        from geometry_msgs.msg import Twist
+        from nav_msgs.msg import Odometry
+        from sensor_msgs.msg import BatteryState, LaserScan
+
+        self._Twist = Twist
+        rospy.init_node(node_name, anonymous=True, disable_signals=True)
+        self._pub = rospy.Publisher(topics.cmd_vel, Twist, queue_size=1)
+        for key, name, kind in (("odom", topics.odom, Odometry), ("scan", topics.scan, LaserScan),
+                                ("battery", topics.battery, BatteryState)):
+            rospy.Subscriber(name, kind, self._keep(key), queue_size=1)
+        self._wait_for_topics("is the robot (or `powerfit simulate robot --ros1`) running on this ROS master")
+
+    def _now(self) -> float:
+        return float(self.rospy.get_time())
+
+    def _stamp_s(self, msg: Any) -> float:
+        return float(msg.header.stamp.to_sec())
+
+    def _publish(self, v: float, w: float) -> None:
+        msg = self._Twist()
+        msg.linear.x, msg.angular.z = float(v), float(w)
+        self._pub.publish(msg)

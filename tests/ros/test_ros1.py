@@ -1,0 +1,181 @@
+"""ROS 1 for real: a roscore on a free port, the sim node, `powerfit nav --robot ros1`, `rosbag record`.
+
+Skipped where Debian's ROS 1 is not installed (`.ci/run` installs it with apt-get).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from powerfit.ros import ros1_available
+
+pytestmark = pytest.mark.skipif(shutil.which("roscore") is None or not ros1_available(),
+                                reason="ROS 1 is not installed (apt-get install ros-core python3-rospy ...; see .ci/run)")
+TOPICS = ["/odom", "/joint_states", "/battery_state", "/imu", "/scan", "/cmd_vel", "/tf"]
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@pytest.fixture()
+def ros(tmp_path: Path) -> Iterator[dict[str, str]]:
+    """A real roscore on a free port; the environment that points at it."""
+    port = _free_port()
+    env = {**os.environ, "ROS_MASTER_URI": f"http://127.0.0.1:{port}", "ROS_IP": "127.0.0.1",
+           "ROS_HOME": str(tmp_path / "ros_home"), "PYTHONUNBUFFERED": "1"}
+    core = subprocess.Popen(["roscore", "-p", str(port)], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    deadline = time.monotonic() + 30
+    while subprocess.run(["rostopic", "list"], env=env, capture_output=True).returncode != 0:
+        assert time.monotonic() < deadline, "roscore did not come up"
+        time.sleep(0.3)
+    try:
+        yield env
+    finally:
+        os.killpg(core.pid, signal.SIGINT)
+        try:
+            core.wait(10)
+        except subprocess.TimeoutExpired:
+            os.killpg(core.pid, signal.SIGKILL)
+
+
+def powerfit(*args: str, env: dict[str, str], cwd: Path, **kw) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "powerfit", *args], env=env, cwd=cwd, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, **kw)
+
+
+def sim_node(env: dict[str, str], cwd: Path, *args: str) -> subprocess.Popen:
+    p = powerfit("simulate", "robot", "--ros1", "--truth", "truth.parquet", *args, env=env, cwd=cwd)
+    deadline = time.monotonic() + 30
+    while "/scan" not in subprocess.run(["rostopic", "list"], env=env, capture_output=True, text=True).stdout:
+        assert p.poll() is None, p.communicate()
+        assert time.monotonic() < deadline, "sim node did not come up"
+        time.sleep(0.3)
+    return p
+
+
+def stop(p: subprocess.Popen, sig: int = signal.SIGINT, timeout: float = 30) -> tuple[int, str, str]:
+    p.send_signal(sig)
+    out, err = p.communicate(timeout=timeout)
+    return p.returncode, out, err
+
+
+def cmd_log(path: Path) -> pd.DataFrame:
+    text = path.read_text().strip().splitlines()
+    if len(text) < 2:
+        return pd.DataFrame(columns=["field.linear.x", "field.angular.z"])
+    return pd.read_csv(path)
+
+
+@pytest.mark.slow
+def test_nav_over_ros1_reaches_the_goal_of_configuration_1(ros, tmp_path: Path) -> None:
+    node = sim_node(ros, tmp_path, "--world", "thesis_config1", "--speed", "4")
+    nav = powerfit("nav", "--robot", "ros1", "-o", "run", env=ros, cwd=tmp_path)
+    out, err = nav.communicate(timeout=240)
+    assert nav.returncode == 0, err
+    code, _, err = stop(node)
+    assert code == 0, err
+    s = json.loads((tmp_path / "run" / "summary.json").read_text())
+    truth = json.loads((tmp_path / "truth.json").read_text())
+    assert s["success"] and s["robot"] == "ros1" and truth["collisions"] == 0
+    # the true robot is at the goal, up to the odometry's drift (wheel slip) over ~3 m
+    assert np.hypot(truth["pose"][0] - 1.8, truth["pose"][1] - 1.8) < 0.15
+    assert 0.8 < s["energy_j"] / truth["energy_j"] * truth["t_s"] / s["time_s"] < 1.2   # battery-topic energy, per second
+    assert (tmp_path / "run" / "path.png").exists() and (tmp_path / "run" / "log.parquet").exists()
+
+
+@pytest.mark.slow
+def test_stale_sensors_hold_and_a_killed_nav_leaves_zero(ros, tmp_path: Path) -> None:
+    node = sim_node(ros, tmp_path)                      # real time: no /clock, the wall clock rules
+    with open(tmp_path / "cmd.csv", "w") as f:
+        echo = subprocess.Popen(["rostopic", "echo", "-p", "/cmd_vel"], env=ros, stdout=f, stderr=subprocess.DEVNULL)
+        nav = powerfit("nav", "--robot", "ros1", "--world", "open_room", "--goal", "1.2,0.0", "--no-power", "-o", "run",
+                       env=ros, cwd=tmp_path)
+        deadline = time.monotonic() + 60
+        while not (cmd_log(tmp_path / "cmd.csv")["field.linear.x"] > 0.05).any():
+            assert nav.poll() is None, nav.communicate()
+            assert time.monotonic() < deadline, "nav never drove"
+            time.sleep(0.2)
+        node.send_signal(signal.SIGSTOP)               # the sensor stream stops
+        time.sleep(0.8)
+        n_before = len(cmd_log(tmp_path / "cmd.csv"))
+        time.sleep(1.2)
+        held = cmd_log(tmp_path / "cmd.csv").iloc[n_before:]
+        node.send_signal(signal.SIGCONT)
+        assert len(held) >= 5 and (held["field.linear.x"] == 0).all() and (held["field.angular.z"] == 0).all()
+        deadline = time.monotonic() + 20
+        while not (cmd_log(tmp_path / "cmd.csv").iloc[n_before + len(held):]["field.linear.x"] > 0.05).any():
+            assert nav.poll() is None, nav.communicate()
+            assert time.monotonic() < deadline, "nav did not resume after the sensors came back"
+            time.sleep(0.2)
+        code, _, err = stop(nav, signal.SIGTERM)        # `kill`
+        time.sleep(1.0)
+        echo.send_signal(signal.SIGINT)
+        echo.wait(10)
+    assert code == 130 and "interrupted" in err
+    last = cmd_log(tmp_path / "cmd.csv").iloc[-1]
+    assert last["field.linear.x"] == 0 and last["field.angular.z"] == 0
+    assert not (tmp_path / "run").exists()             # nothing half-written
+    stop(node)
+
+
+@pytest.mark.slow
+def test_rosbag_record_of_teleop_ingests_within_1_percent_of_truth(ros, tmp_path: Path) -> None:
+    node = sim_node(ros, tmp_path, "--speed", "4")
+    rec = subprocess.Popen(["rosbag", "record", "-O", "teleop.bag", *TOPICS], env=ros, cwd=tmp_path,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.monotonic() + 20
+    while "/record" not in subprocess.run(["rosnode", "list"], env=ros, capture_output=True, text=True).stdout:
+        assert time.monotonic() < deadline, "rosbag record did not start"
+        time.sleep(0.2)
+    tele = powerfit("simulate", "teleop", "--ros1", "--minutes", "1", env=ros, cwd=tmp_path)
+    _, err = tele.communicate(timeout=120)
+    assert tele.returncode == 0, err
+    os.killpg(rec.pid, signal.SIGINT)
+    rec.wait(20)
+    stop(node)
+    csv = tmp_path / "csv"
+    csv.mkdir()
+    for topic in ("/odom", "/joint_states", "/battery_state", "/imu", "/cmd_vel"):   # ROS's own exporter
+        with open(csv / f"{topic.strip('/')}.csv", "w") as f:
+            subprocess.run(["rostopic", "echo", "-b", "teleop.bag", "-p", topic], env=ros, cwd=tmp_path, stdout=f,
+                           check=True)
+    truth = pd.read_parquet(tmp_path / "truth.parquet")
+    from powerfit.ingest.resample import Series, resample_mean
+    from powerfit.ingest.table import read_table
+
+    for src, table in (("teleop.bag", "bag.parquet"), ("csv", "csv.parquet")):
+        r = subprocess.run([sys.executable, "-m", "powerfit", "ingest", src, "-o", table], env=ros, cwd=tmp_path,
+                           capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        t = read_table(tmp_path / table)
+        seg = t.meta["segments"][0]
+        grid = t.frame["t_s"].to_numpy() + seg["epoch_start_s"] - seg["start_s"]
+        true = resample_mean(Series(truth["stamp_s"].to_numpy(), truth["power_w"].to_numpy()), grid, t.meta["rate_hz"])
+        ok = np.isfinite(true)
+        assert ok.mean() > 0.95 and t.frame["t_s"].iloc[-1] > 55          # the whole minute is there
+        measured = t.frame["power_w"].to_numpy()[ok]
+        assert abs(measured.mean() / true[ok].mean() - 1) < 0.01, (src, measured.mean(), true[ok].mean())
+
+
+def test_nav_names_the_missing_topics(ros, tmp_path: Path) -> None:
+    nav = powerfit("nav", "--robot", "ros1", "--wait", "1", "-o", "run", env=ros, cwd=tmp_path)
+    _, err = nav.communicate(timeout=60)
+    assert nav.returncode == 1 and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert "/odom" in err and "/scan" in err and "/battery_state" in err and not (tmp_path / "run").exists()
