@@ -19,7 +19,7 @@ import numpy as np
 
 from powerfit.export import load_power_function
 from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, NMPC, profile
-from powerfit.nav.planning import plan_path
+from powerfit.nav.planning import REFERENCE_ITERATIONS, plan_path
 from powerfit.nav.robot import SimRobot
 from powerfit.nav.run import run_navigation
 from powerfit.sim import Simulator, default_robot, render_map, thesis_world
@@ -34,8 +34,8 @@ def main() -> None:
     refs = {}
     for c in range(1, 6):
         w = thesis_world(c)
-        refs[c] = plan_path(render_map(w.without(hidden=True), 0.05), (0.0, 0.0), w.goals[0], time_s=0.5, seed=0,
-                            inflation_m=0.16).path
+        refs[c] = plan_path(render_map(w.without(hidden=True), 0.05), (0.0, 0.0), w.goals[0], seed=0, inflation_m=0.16,
+                            iterations=REFERENCE_ITERATIONS).path
     for prof, solver, jit, target_ms in VARIANTS:
         medians, speedups, ok = [], [], 0
         t_build = time.perf_counter()

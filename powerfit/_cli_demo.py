@@ -100,7 +100,7 @@ def _drive_config1(out: Path, model_json: Path | None, seed: int) -> dict:
 
     from powerfit.export import load_power_function
     from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, NMPC, THESIS
-    from powerfit.nav.planning import REFERENCE_INFLATION_M, inflate, plan_path
+    from powerfit.nav.planning import REFERENCE_INFLATION_M, REFERENCE_ITERATIONS, inflate, plan_path
     from powerfit.nav.plot import plot_run
     from powerfit.nav.robot import SimRobot
     from powerfit.nav.run import run_navigation
@@ -110,7 +110,7 @@ def _drive_config1(out: Path, model_json: Path | None, seed: int) -> dict:
     params = default_robot()
     known = render_map(w.without(hidden=True), 0.05)
     inflation = params.geometry.robot_radius_m + REFERENCE_INFLATION_M
-    ref = plan_path(known, (0.0, 0.0), w.goals[0], time_s=0.5, seed=seed, inflation_m=inflation)
+    ref = plan_path(known, (0.0, 0.0), w.goals[0], seed=seed, inflation_m=inflation, iterations=REFERENCE_ITERATIONS)
     power = load_power_function(model_json, clamp=True, smooth_abs=CONTROLLER_SMOOTH_ABS) \
         if model_json is not None else None
     sim = Simulator(params, w, seed=seed)

@@ -43,7 +43,7 @@ def thesis_cmd(
     from powerfit.experiment.report import write_report
     from powerfit.experiment.runner import PROFILES, ExperimentSettings, plan_specs, run_experiment
     from powerfit.modelfile import load_model
-    from powerfit.nav.planning import REFERENCE_INFLATION_M, inflate, plan_path
+    from powerfit.nav.planning import REFERENCE_INFLATION_M, REFERENCE_ITERATIONS, inflate, plan_path
     from powerfit.nav.plot import plot_run
     from powerfit.sim import Simulator, default_robot, render_map, thesis_world
 
@@ -66,7 +66,8 @@ def thesis_cmd(
     for c in s.configs:
         w = thesis_world(c)
         maps[c] = render_map(w.without(hidden=True), 0.05)
-        refs[c] = plan_path(maps[c], (w.start[0], w.start[1]), w.goals[0], time_s=0.5, seed=0, inflation_m=inflation).path
+        refs[c] = plan_path(maps[c], (w.start[0], w.start[1]), w.goals[0], seed=0, inflation_m=inflation,
+                            iterations=REFERENCE_ITERATIONS).path
         v0 = float(Simulator(params, w).voltage_v)
         bounds[c] = energy_lower_bound(refs[c], params, voltage_v=v0, v_max_mps=0.2)
     n = len(plan_specs(s))

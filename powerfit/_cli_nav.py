@@ -8,7 +8,7 @@ import typer
 
 from powerfit.cli import app, cli_errors, sigterm_interrupts
 from powerfit.errors import ConfigError
-from powerfit.nav.planning import REFERENCE_INFLATION_M, Planner
+from powerfit.nav.planning import REFERENCE_INFLATION_M, REFERENCE_ITERATIONS, Planner
 
 
 def _xy(text: str, what: str) -> tuple[float, float]:
@@ -28,6 +28,7 @@ def plan_cmd(
     output: Path = typer.Option(..., "-o", "--output", help="Path CSV to write (x, y in metres); a PNG is drawn beside it."),
     planner: Planner = typer.Option(Planner.rrtstar, "--planner", help="OMPL planner."),
     time_s: float = typer.Option(0.5, "--time", help="Planning budget in seconds."),
+    iterations: int = typer.Option(None, "--iterations", help="Planning budget in RRT* iterations instead of seconds: the same path on any machine."),
     seed: int = typer.Option(0, "--seed", help="Seed of OMPL's sampler."),
     inflate: float = typer.Option(REFERENCE_INFLATION_M, "--inflate", help="Obstacle inflation in metres (thesis: 0.055)."),
     spacing: float = typer.Option(0.02, "--spacing", help="Spacing of the resampled path in metres."),
@@ -55,7 +56,8 @@ def plan_cmd(
         if hide_hidden and isinstance(w, VectorWorld):
             w = w.without(hidden=True)
         m = render_map(w, 0.05)
-    r = plan_path(m, s, g, planner=planner, time_s=time_s, seed=seed, inflation_m=inflate, spacing_m=spacing)
+    r = plan_path(m, s, g, planner=planner, time_s=time_s, seed=seed, inflation_m=inflate, spacing_m=spacing,
+                  iterations=iterations)
     with atomic_path(output, force=force) as tmp:
         np.savetxt(tmp, r.path, delimiter=",", header="x,y", comments="", fmt="%.6f")
     plot_plan(m, inflate_map(m, inflate), r.path, s, g, png, force=force,
@@ -128,7 +130,7 @@ def nav_cmd(
     known = w.without(hidden=True) if isinstance(w, VectorWorld) else w
     m = render_map(known, 0.05)
     inflation = params.geometry.robot_radius_m + REFERENCE_INFLATION_M
-    ref = plan_path(m, (st[0], st[1]), gl, time_s=0.5, seed=seed, inflation_m=inflation)
+    ref = plan_path(m, (st[0], st[1]), gl, seed=seed, inflation_m=inflation, iterations=REFERENCE_ITERATIONS)
     ctrl = NMPC(settings, power=power)
     sim = None
     if robot == "sim":

@@ -40,7 +40,8 @@ def _agg(g: pd.DataFrame) -> pd.Series:
     return pd.Series({"runs": len(g), "success": int(g["success"].sum()), "collisions": int(g["collisions"].sum()),
                       "time_s": g["time_s"].mean(), "time_sd": g["time_s"].std(ddof=0),
                       "energy_j": g["energy_j"].mean(), "energy_sd": g["energy_j"].std(ddof=0),
-                      "compute_s": g["compute_s"].mean(), "bound_ratio": (g["energy_j"] / g["lower_bound_j"]).mean()})
+                      "compute_s": g["compute_s"].mean(), "bound_ratio": (g["energy_j"] / g["lower_bound_j"]).mean(),
+                      "driven_bound_ratio": (g["energy_j"] / g["driven_bound_j"]).mean()})
 
 
 def _pm(mean: float, sd: float, fmt: str = ".1f") -> str:
@@ -88,14 +89,27 @@ def mode_table(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def targets(df: pd.DataFrame) -> list[tuple[str, bool, str]]:
-    """(target, met, measured) for the report's first lines."""
-    pot = df[df["avoid"] == "potential"]
-    mean = pot.groupby(["profile", "mode"])["energy_j"].mean()
+    """(target, met, measured — and, when missed, why) for the report's first lines. Energies are
+    compared over the runs that reached the goal without collision (a crash ends a run early and
+    cheaply); the failures have their own line."""
+    pot = df[(df["avoid"] == "potential") & df["success"] & (df["collisions"] == 0)]
+    g = pot.groupby(["profile", "mode"])["energy_j"]
+    mean, sd = g.mean(), g.std(ddof=0)
     out = []
     if ("thesis", "power") in mean and ("thesis", "no_power") in mean:
         saving = 1 - mean[("thesis", "power")] / mean[("thesis", "no_power")]
+        gap = mean[("thesis", "no_power")] - mean[("thesis", "power")]
+        spread = max(sd[("thesis", "no_power")], sd[("thesis", "power")])
+        why = "" if saving >= 0.05 else (
+            (f"; the difference ({gap:+.0f} J) is within the runs' spread (sd up to {spread:.0f} J)" if abs(gap) <= spread
+             else f"; the power term cost {-gap:.0f} J more" if gap < 0 else f"; it saved {gap:.0f} J only") +
+            ": with the thesis's weight 0.001 the power term is a small part of the cost, and a short-horizon power "
+            "penalty cannot see the idle load (≈6 W) that driving slower pays for longer")
         out.append(("thesis profile: power term saves >= 5 % energy vs no_power", saving >= 0.05,
-                    f"{saving * 100:+.1f} %"))
+                    f"{saving * 100:+.1f} %{why}"))
+    elif (df["profile"] == "thesis").any():
+        out.append(("thesis profile: power term saves >= 5 % energy vs no_power", False,
+                    "no successful thesis-profile runs of both modes to compare"))
     best = mean.idxmin()
     if ("thesis", "no_power") in mean:
         gain = 1 - mean[best] / mean[("thesis", "no_power")]
@@ -103,15 +117,26 @@ def targets(df: pd.DataFrame) -> list[tuple[str, bool, str]]:
                     gain >= 0.10, f"{gain * 100:.1f} % less"))
     sel = pot[(pot["profile"] == best[0]) & (pot["mode"] == best[1])]
     ratio = float((sel["energy_j"] / sel["lower_bound_j"]).mean())
-    out.append(("best profile/mode within 1.15x of the energy lower bound", ratio <= 1.15, f"{ratio:.2f}x"))
-    ok = int((df["success"] & (df["collisions"] == 0)).sum())
-    out.append(("every run succeeds with no collision", ok == len(df), f"{ok}/{len(df)} runs"))
+    driven = float((sel["energy_j"] / sel["driven_bound_j"]).median())
+    why = "" if ratio <= 1.15 else (
+        f"; the bound is for the reference path, which does not know the hidden obstacle: every run must detour, "
+        f"and against the bound of the path each run actually drove the median is {driven:.2f}x")
+    out.append(("best profile/mode within 1.15x of the energy lower bound", ratio <= 1.15, f"{ratio:.2f}x{why}"))
+    good = df["success"] & (df["collisions"] == 0)
+    bad = df[~good]
+    why = "" if bad.empty else "; failed: " + ", ".join(
+        f"config {r.scenario} {r.profile}/{r.mode}/{r.avoid} seed {r.seed} ({r.status}, {r.time_s:.0f} s)"
+        for r in bad.itertuples())
+    out.append(("every run succeeds with no collision", bad.empty, f"{int(good.sum())}/{len(df)} runs{why}"))
     rp = df[(df["avoid"] == "replan") & (df["profile"] == "thesis") & (df["mode"] == "no_power")]
     pf = df[(df["avoid"] == "potential") & (df["profile"] == "thesis") & (df["mode"] == "no_power") &
             df["scenario"].isin(rp["scenario"].unique())]
     if len(rp) and len(pf):
         r = rp["compute_s"].mean() / pf["compute_s"].mean()
-        out.append(("potential-field compute >= 10x below replanning", r >= 10, f"{r:.1f}x"))
+        why = "" if r >= 10 else (
+            f"; powerfit's RRT* replans in {(rp['replan_s'] / rp['replans'].clip(lower=1)).mean():.2f} s (the thesis's "
+            "Matlab RRT* took 470–550 s), so replanning adds little to the NMPC's own compute")
+        out.append(("potential-field compute >= 10x below replanning", r >= 10, f"{r:.1f}x{why}"))
     return out
 
 

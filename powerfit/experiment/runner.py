@@ -91,6 +91,15 @@ def run_one(spec: RunSpec, reference: np.ndarray, model_path: str, time_limit_s:
     wall = time.perf_counter() - t
     s = res.summary
     log = res.log
+    from powerfit.experiment.bound import energy_lower_bound
+
+    tr = sim.trace
+    xy = np.column_stack([tr["x"], tr["y"]])
+    s_along = np.r_[0.0, np.cumsum(np.hypot(*np.diff(xy, axis=0).T))]
+    at = np.linspace(0.0, s_along[-1], max(2, int(s_along[-1] / 0.02) + 1))     # the driven path every 2 cm
+    driven = np.column_stack([np.interp(at, s_along, xy[:, 0]), np.interp(at, s_along, xy[:, 1])])
+    driven_bound_j = (energy_lower_bound(driven, params, voltage_v=float(tr["voltage_v"][0]),
+                                         v_max_mps=settings.v_max_mps).energy_j if at[-1] > 0.04 else float("nan"))
     pred, true = log["power_predicted_w"].to_numpy(), log["power_true_w"].to_numpy()
     ok = np.isfinite(pred) & np.isfinite(true) & (true > 0)
     row: dict[str, Any] = {**asdict(spec), "success": bool(s["success"]), "status": s["status"],
@@ -98,11 +107,10 @@ def run_one(spec: RunSpec, reference: np.ndarray, model_path: str, time_limit_s:
                            "compute_s": s["compute_s"], "wall_s": wall, "path_length_m": s["path_length_m"],
                            "min_clearance_m": s["min_clearance_m"], "solve_ms_median": s["solve_ms_median"],
                            "solve_ms_p95": s["solve_ms_p95"], "failed_solves": s["failed_solves"],
-                           "replans": s["replans"],
+                           "replans": s["replans"], "replan_s": s["replan_s"], "driven_bound_j": driven_bound_j,
                            "prediction_mape_pct": float(np.mean(np.abs(pred[ok] - true[ok]) / true[ok]) * 100)
                            if ok.any() else float("nan")}
     if keep_log:
-        tr = sim.trace
         row["_log"] = log
         row["_true_xy"] = np.column_stack([tr["x"], tr["y"]])
         row["_replanned"] = res.replanned

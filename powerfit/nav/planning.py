@@ -24,6 +24,9 @@ __all__ = ["Planner", "PlanResult", "inflate", "segment_free", "plan_path", "res
 
 #: Thesis section 4.3.1: obstacles inflated 0.055 m for the reference path, 0.01 m for later checks.
 REFERENCE_INFLATION_M = 0.055
+#: RRT* iterations of a reproducible reference path (about 0.4 s here): a time budget gives a
+#: different path on a busier machine, an iteration budget the same one.
+REFERENCE_ITERATIONS = 2000
 CHECK_INFLATION_M = 0.01
 
 
@@ -121,8 +124,12 @@ def _shortcut(grid: _Grid, p: np.ndarray) -> np.ndarray:
 def plan_path(m: OccupancyMap, start: tuple[float, float], goal: tuple[float, float], *,
               planner: Planner | str = Planner.rrtstar, time_s: float = 0.5, seed: int = 0,
               inflation_m: float = REFERENCE_INFLATION_M, spacing_m: float = 0.02,
-              free_start_m: float = 0.0) -> PlanResult:
+              free_start_m: float = 0.0, iterations: int | None = None) -> PlanResult:
     """Plan a collision-free reference path from ``start`` to ``goal`` (metres).
+
+    The planner runs for ``time_s`` seconds, or — reproducibly, whatever the machine's load —
+    for ``iterations`` iterations when given (then ``time_s`` is not used). OMPL's generator is
+    seeded once per process, so the same calls in the same order give the same paths.
 
     ``free_start_m`` > 0 clears the *inflation* (never an occupied cell) within that radius of
     the start: a robot that stands inside a margin drawn around an obstacle it has just seen
@@ -133,6 +140,8 @@ def plan_path(m: OccupancyMap, start: tuple[float, float], goal: tuple[float, fl
     planner = Planner(planner)
     if not time_s > 0:
         raise ConfigError(f"--time {time_s}: the planning budget must be > 0 s")
+    if iterations is not None and iterations < 1:
+        raise ConfigError(f"--iterations {iterations}: must be >= 1")
     occ = inflate(m, inflation_m)
     if free_start_m > 0:
         rows, cols = np.indices(occ.shape)
@@ -179,12 +188,22 @@ def plan_path(m: OccupancyMap, start: tuple[float, float], goal: tuple[float, fl
     pl.setProblemDefinition(pdef)
     pl.setup()
     t0 = time.perf_counter()
-    status = pl.solve(float(time_s))
+    if iterations is None:
+        status = pl.solve(float(time_s))
+    else:
+        asked = [0]
+
+        def done() -> bool:               # OMPL asks once per planner iteration: stop after `iterations`
+            asked[0] += 1
+            return asked[0] > iterations
+
+        status = pl.solve(ob.PlannerTerminationCondition(done))
     solve_s = time.perf_counter() - t0
     try:
         if not pdef.hasExactSolution():
+            budget = f"{time_s} s" if iterations is None else f"{iterations} iterations"
             raise PlanningError(f"no path from ({start[0]}, {start[1]}) to ({goal[0]}, {goal[1]}) found by {planner.value} "
-                                f"in {time_s} s ({status}); give more --time, or check the map and inflation "
+                                f"in {budget} ({status}); give more --time/--iterations, or check the map and inflation "
                                 f"({inflation_m} m)")
         sol = pdef.getSolutionPath()
         raw = np.array([[sol.getState(i)[0], sol.getState(i)[1]] for i in range(sol.getStateCount())])

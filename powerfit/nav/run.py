@@ -30,7 +30,7 @@ from powerfit import columns as C
 from powerfit.errors import ConfigError, PlanningError
 from powerfit.maps import OccupancyMap
 from powerfit.nav.nmpc import NMPC, guard_points
-from powerfit.nav.planning import CHECK_INFLATION_M, Planner, _Grid, inflate, plan_path, segment_free
+from powerfit.nav.planning import CHECK_INFLATION_M, REFERENCE_ITERATIONS, Planner, _Grid, inflate, plan_path, segment_free
 from powerfit.nav.robot import Robot, SimRobot
 
 __all__ = ["NavSettings", "RunResult", "Replanner", "run_navigation", "local_goal_index", "obstacle_activation"]
@@ -50,9 +50,10 @@ class NavSettings:
 class Replanner:
     """The map the robot knows, grown by what its lidar shows, and RRT* on it."""
 
-    def __init__(self, known: OccupancyMap, inflation_m: float, *, robot_radius_m: float = 0.105, time_s: float = 0.5,
-                 seed: int = 0, planner: Planner | str = Planner.rrtstar, reach_m: float = 1.0) -> None:
-        self.known, self.inflation_m, self.time_s, self.seed, self.planner = known, inflation_m, time_s, seed, planner
+    def __init__(self, known: OccupancyMap, inflation_m: float, *, robot_radius_m: float = 0.105,
+                 iterations: int = REFERENCE_ITERATIONS, seed: int = 0, planner: Planner | str = Planner.rrtstar,
+                 reach_m: float = 1.0) -> None:
+        self.known, self.inflation_m, self.iterations, self.seed, self.planner = known, inflation_m, iterations, seed, planner
         self.check_m = robot_radius_m + CHECK_INFLATION_M
         self.reach_m = reach_m
         self.seen = np.zeros(known.shape, bool)
@@ -98,10 +99,10 @@ class Replanner:
         t = time.perf_counter()
         try:
             try:
-                res = plan_path(m, (float(xy[0]), float(xy[1])), goal, planner=self.planner, time_s=self.time_s,
+                res = plan_path(m, (float(xy[0]), float(xy[1])), goal, planner=self.planner, iterations=self.iterations,
                                 seed=self.seed, inflation_m=self.inflation_m, free_start_m=self.check_m)
             except PlanningError:
-                res = plan_path(m, (float(xy[0]), float(xy[1])), goal, planner=self.planner, time_s=self.time_s,
+                res = plan_path(m, (float(xy[0]), float(xy[1])), goal, planner=self.planner, iterations=self.iterations,
                                 seed=self.seed, inflation_m=self.check_m, free_start_m=self.check_m)
         finally:
             self.plan_s += time.perf_counter() - t
@@ -221,6 +222,7 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
         summary["oa_active_fraction"] = float(log["oa_active"].mean())
         summary["compute_s"] = float(log["solve_ms"].sum() / 1e3)
     summary["replans"] = replanner.count if replanner is not None and avoid == "replan" else 0
+    summary["replan_s"] = replanner.plan_s if replanner is not None and avoid == "replan" else 0.0
     return RunResult(log, summary, replanned)
 
 

@@ -42,9 +42,10 @@ def test_experiment_local_cluster_and_scheduler_agree(tmp_path: Path) -> None:
     assert COLUMNS <= set(a.columns) and len(a) == 4               # 3 modes + replan
     keys = ["scenario", "profile", "mode", "avoid", "seed"]
     pd.testing.assert_frame_equal(a[keys], b[keys])
-    # RRT* runs for a wall-clock budget, so two invocations plan slightly different reference paths (and
-    # replanning waits for the real planning time): the same runs agree closely, not to the bit
-    assert (abs(a["energy_j"] - b["energy_j"]) / a["energy_j"] < 0.15).all()
+    pot = a["avoid"] == "potential"        # reference paths by an iteration budget: the same runs, to the bit
+    pd.testing.assert_frame_equal(a.loc[pot, ["energy_j", "time_s"]], b.loc[pot, ["energy_j", "time_s"]])
+    # replanning makes the robot wait for RRT*'s real (wall-clock) planning time: close, not to the bit
+    assert (abs(a.loc[~pot, "energy_j"] - b.loc[~pot, "energy_j"]) / a.loc[~pot, "energy_j"] < 0.15).all()
     assert a["success"].all() and (a["collisions"] == 0).all()
     assert (a["energy_j"] > a["lower_bound_j"]).all()              # nobody beats the least energy of the path
     report = (tmp_path / "local" / "report.md").read_text()

@@ -89,3 +89,12 @@ def test_plan_cli(tmp_path: Path) -> None:
     r = subprocess.run([sys.executable, "-m", "powerfit", "plan", "thesis_config2", "--start", "0,0", "--goal", "0.6,0.6",
                         "-o", "q.csv"], cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert r.returncode == 1 and "goal (0.600, 0.600) is in an obstacle" in r.stderr and not (tmp_path / "q.csv").exists()
+
+
+def test_an_iteration_budget_gives_the_same_path_in_every_process(tmp_path: Path) -> None:
+    for name in ("a.csv", "b.csv"):
+        r = subprocess.run([sys.executable, "-m", "powerfit", "plan", "thesis_config1", "--start", "0,0", "--goal", "1.8,1.8",
+                            "--iterations", "800", "--inflate", "0.16", "-o", name], cwd=tmp_path, capture_output=True,
+                           text=True)
+        assert r.returncode == 0, r.stderr
+    assert (tmp_path / "a.csv").read_text() == (tmp_path / "b.csv").read_text()
