@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from powerfit._plot import figure, save_png
@@ -155,13 +156,14 @@ def plot_energy_vs_bound(df: pd.DataFrame, path: Path) -> None:
     fig, ax = figure(figsize=(9, 4.5))
     width = 0.8 / max(len(groups), 1)
     for i, ((prof, mode), g) in enumerate(groups):
-        m = g.groupby("scenario")["ratio"].agg(["mean", "std"])
-        ax.bar(m.index + (i - len(groups) / 2 + 0.5) * width, m["mean"], width, yerr=m["std"].fillna(0),
-               label=f"{prof}/{mode}", capsize=2)
+        m = g.groupby("scenario")["ratio"].agg(["median", "min", "max"])
+        ax.bar(m.index + (i - len(groups) / 2 + 0.5) * width, m["median"], width, capsize=2, label=f"{prof}/{mode}",
+               yerr=np.vstack([m["median"] - m["min"], m["max"] - m["median"]]))
     ax.axhline(1.0, color="k", lw=1)
     ax.axhline(1.15, color="k", lw=0.8, ls="--", label="1.15x bound (target)")
     ax.set_xlabel("thesis obstacle configuration")
-    ax.set_ylabel("energy / lower bound of the reference path")
+    ax.set_yscale("log")
+    ax.set_ylabel("energy / lower bound of the reference path\n(median; whiskers: min–max over seeds)")
     ax.legend(fontsize=8, ncols=3)
     ax.set_title("Energy of each profile and mode against the least energy the path allows")
     save_png(fig, path)
