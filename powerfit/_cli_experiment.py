@@ -41,9 +41,9 @@ def thesis_cmd(
     from powerfit._io import atomic_path, check_output
     from powerfit.experiment.bound import energy_lower_bound
     from powerfit.experiment.report import write_report
-    from powerfit.experiment.runner import PROFILES, ExperimentSettings, plan_specs, run_experiment
+    from powerfit.experiment.runner import PROFILES, ExperimentSettings, plan_specs, reference_paths, run_experiment
     from powerfit.modelfile import load_model
-    from powerfit.nav.planning import REFERENCE_INFLATION_M, REFERENCE_ITERATIONS, inflate, plan_path
+    from powerfit.nav.planning import REFERENCE_INFLATION_M, inflate
     from powerfit.nav.plot import plot_run
     from powerfit.sim import Simulator, default_robot, render_map, thesis_world
 
@@ -62,14 +62,10 @@ def thesis_cmd(
                            time_limit_s=time_limit)
     params = default_robot()
     inflation = params.geometry.robot_radius_m + REFERENCE_INFLATION_M
-    refs, bounds, maps = {}, {}, {}
-    for c in s.configs:
-        w = thesis_world(c)
-        maps[c] = render_map(w.without(hidden=True), 0.05)
-        refs[c] = plan_path(maps[c], (w.start[0], w.start[1]), w.goals[0], seed=0, inflation_m=inflation,
-                            iterations=REFERENCE_ITERATIONS).path
-        v0 = float(Simulator(params, w).voltage_v)
-        bounds[c] = energy_lower_bound(refs[c], params, voltage_v=v0, v_max_mps=0.2)
+    refs = reference_paths(s.configs)
+    maps = {c: render_map(thesis_world(c).without(hidden=True), 0.05) for c in s.configs}
+    bounds = {c: energy_lower_bound(refs[c], params, voltage_v=float(Simulator(params, thesis_world(c)).voltage_v),
+                                    v_max_mps=0.2) for c in s.configs}
     n = len(plan_specs(s))
     c = s.configs[0]                          # figures: seed 0 of the first configuration, kept from the cluster run
     examples = frozenset(spec for spec in plan_specs(s) if spec.scenario == c and spec.seed == 0 and

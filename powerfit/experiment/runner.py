@@ -16,7 +16,7 @@ from typing import Any, Callable
 import numpy as np
 import pandas as pd
 
-__all__ = ["RunSpec", "ExperimentSettings", "plan_specs", "run_one", "run_experiment", "MODES", "PROFILES"]
+__all__ = ["RunSpec", "ExperimentSettings", "plan_specs", "reference_paths", "run_one", "run_experiment", "MODES", "PROFILES"]
 
 PROFILES = ("thesis", "fast")
 MODES = ("no_power", "power", "energy")
@@ -41,6 +41,23 @@ class ExperimentSettings:
     replan_configs: tuple[int, ...] = REPLAN_CONFIGS
     time_limit_s: float = 300.0
     start_jitter_m: float = 0.01
+
+
+def reference_paths(configs: tuple[int, ...] = (1, 2, 3, 4, 5)) -> dict[int, np.ndarray]:
+    """The reference path of each thesis configuration, as the experiment plans them: RRT* on the
+    obstacles visible at the start, inflated by the robot's radius + 0.055 m, an iteration budget,
+    all five in configuration order (whichever are asked for). OMPL seeds its generator once per
+    process, so the same call in a fresh process gives the same paths."""
+    from powerfit.nav.planning import REFERENCE_INFLATION_M, REFERENCE_ITERATIONS, plan_path
+    from powerfit.sim import default_robot, render_map, thesis_world
+
+    inflation = default_robot().geometry.robot_radius_m + REFERENCE_INFLATION_M
+    out = {}
+    for c in range(1, 6):
+        w = thesis_world(c)
+        out[c] = plan_path(render_map(w.without(hidden=True), 0.05), (w.start[0], w.start[1]), w.goals[0], seed=0,
+                           inflation_m=inflation, iterations=REFERENCE_ITERATIONS).path
+    return {c: out[c] for c in configs}
 
 
 def plan_specs(s: ExperimentSettings) -> list[RunSpec]:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +14,7 @@ import pytest
 
 from powerfit.export import load_power_function
 from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, FAST, NMPC, THESIS
-from powerfit.nav.planning import plan_path
+from powerfit.nav.planning import REFERENCE_ITERATIONS, plan_path
 from powerfit.nav.robot import SimRobot
 from powerfit.nav.run import Replanner, run_navigation
 from powerfit.sim import Simulator, bundled_world, default_robot, render_map, thesis_world
@@ -22,12 +23,31 @@ from tests.export.test_export import THESIS_EQ_3_8, model_doc
 MODEL = Path(__file__).resolve().parents[2] / "models" / "burger_power.json"
 
 
-def navigate(world, goal, power=None, seed: int = 0, settings=THESIS, avoid: str = "potential"):
+_REFERENCES: dict[int, np.ndarray] = {}
+
+
+def reference(config: int) -> np.ndarray:
+    """The experiment's reference path of a thesis configuration (planned in a fresh process, so the
+    same whatever this process planned before: OMPL seeds once per process)."""
+    if not _REFERENCES:
+        with tempfile.TemporaryDirectory() as d:
+            code = ("import numpy as np; from powerfit.experiment.runner import reference_paths; "
+                    f"np.savez({str(Path(d) / 'refs.npz')!r}, **{{str(c): p for c, p in reference_paths().items()}})")
+            subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
+            with np.load(Path(d) / "refs.npz") as z:
+                _REFERENCES.update({int(k): z[k] for k in z.files})
+    return _REFERENCES[config]
+
+
+def navigate(world, goal, power=None, seed: int = 0, settings=THESIS, avoid: str = "potential", config: int = 0):
     m = render_map(world.without(hidden=True), 0.05)
-    ref = plan_path(m, tuple(world.start[:2]), goal, time_s=0.3, seed=seed, inflation_m=0.16)
+    if config:
+        path = reference(config)
+    else:
+        path = plan_path(m, tuple(world.start[:2]), goal, seed=seed, inflation_m=0.16, iterations=REFERENCE_ITERATIONS).path
     sim = Simulator(default_robot(), world, seed=seed)
     replanner = Replanner(m, 0.16, seed=seed) if avoid == "replan" else None
-    return run_navigation(SimRobot(sim, seed=seed), ref.path, goal, NMPC(settings, power=power), avoid=avoid,
+    return run_navigation(SimRobot(sim, seed=seed), path, goal, NMPC(settings, power=power), avoid=avoid,
                           replanner=replanner), sim
 
 
@@ -60,7 +80,8 @@ def power():
 @pytest.mark.parametrize("profile", ["thesis", "fast"])
 def test_thesis_configurations_avoid_the_hidden_obstacle(config: int, profile: str, power) -> None:
     w = thesis_world(config)
-    res, sim = navigate(w, w.goals[0], power=power, seed=config, settings=THESIS if profile == "thesis" else FAST)
+    res, sim = navigate(w, w.goals[0], power=power, seed=config, settings=THESIS if profile == "thesis" else FAST,
+                        config=config)
     check_run(res, sim)
 
 
@@ -68,7 +89,7 @@ def test_thesis_configurations_avoid_the_hidden_obstacle(config: int, profile: s
 @pytest.mark.parametrize("config", [1, 3])
 def test_replanning_goes_around_the_hidden_obstacle(config: int, power) -> None:
     w = thesis_world(config)
-    res, sim = navigate(w, w.goals[0], power=power, seed=config, avoid="replan")
+    res, sim = navigate(w, w.goals[0], power=power, seed=config, avoid="replan", config=config)
     check_run(res, sim, field_acted=False)
     assert res.summary["replans"] >= 1 and res.summary["oa_active_fraction"] == 0
     replanned = res.log[res.log["solver_status"] == "replanned"]
