@@ -63,6 +63,7 @@ class NMPCSettings:
     alpha_goal: float = 1.0
     mu_goal: float = 12.0
     w_rate: float = 0.0
+    w_heading: float = 0.0                  # per move: 1 − cos(θ − bearing robot → local goal)
     w_clear: float = 0.0                    # safety guard on the nearest return per sector (0: off)
     clearance_m: float = 0.105 + 0.02       # robot radius + margin
     guard_points: int = 6
@@ -78,6 +79,7 @@ class NMPCSettings:
     solver: str = "ipopt"
     max_iter: int = 100
     jit: bool = False                       # compile the NLP's functions with gcc (a few seconds once; ~2x faster solves)
+    seed_levels: tuple[int, int] | None = (3, 5)   # (v, ω) grid of seeds scored before each solve; None: warm start only
 
     def __post_init__(self) -> None:
         if self.horizon < 1 or not 1 <= self.control_horizon <= self.horizon:
@@ -135,106 +137,254 @@ def _solver_options(name: str, max_iter: int, jit: bool = False) -> dict[str, An
 
 def _base_options(name: str, max_iter: int) -> dict[str, Any]:
     if name == "ipopt":
+        # Warm start from the shifted primal-dual solution, so a small initial barrier and small
+        # pushes off the bounds; the constraints are linear in the moves (single shooting), so
+        # second-order corrections of the line search cannot help and are off (a quarter of the time).
         return {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": max_iter,
-                "ipopt.tol": 1e-6, "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-3,
-                "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_mult_bound_push": 1e-6}
+                "ipopt.tol": 1e-6, "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-5,
+                "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_mult_bound_push": 1e-6,
+                "ipopt.warm_start_slack_bound_push": 1e-6, "ipopt.warm_start_slack_bound_frac": 1e-6,
+                "ipopt.warm_start_bound_frac": 1e-6, "ipopt.max_soc": 0}
     if name == "sqpmethod":
         return {"print_time": False, "print_header": False, "print_iteration": False, "print_status": False,
                 "qpsol": "qrqp", "max_iter": max_iter, "error_on_fail": False, "convexify_strategy": "regularize",
                 "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False}}
-    return {"print_time": False, "structure_detection": "manual", "fatrop.print_level": 0, "fatrop.max_iter": max_iter}
+    return {"print_time": False, "structure_detection": "auto", "fatrop.print_level": 0, "fatrop.max_iter": max_iter,
+            "fatrop.tol": 1e-6}
 
 
 class ShootingMPC:
-    """Receding-horizon optimal control by single shooting, built once, solved many times.
+    """Receding-horizon optimal control, built once, solved many times.
 
     ``step(x, u, u_before, p) -> (x_next, aux)`` and ``stage(k, x_next, u, u_before, p, aux) ->
     {name: term}`` build CasADi SX expressions (``aux`` carries what both need, such as the
     predicted power, so it is built once); ``terminal(x_N, x_0, p)`` adds named terms on the
     last state. The cost is Σ weights[name]·term. ``constraints(u, u_before, p)`` lists
     expressions that must be ≤ 0 for each free move. The parameter vector is
-    [x0 (nx), u_prev (nu), extra (n_extra)].
+    [x0 (nx), u_prev (nu), extra (n_extra)]. The first ``control_horizon`` moves are free,
+    later ones repeat the last.
+
+    Transcription: Ipopt and sqpmethod get *single shooting* (the moves are the only unknowns,
+    the states are a symbolic rollout). fatrop gets *multiple shooting* in its stage-wise
+    layout, which its Riccati-based solver exploits: the unknowns are, stage by stage, the
+    state z_k = [x_k, u_{k−1}] (the previous move is carried in the state so that input rates,
+    acceleration limits and the power model's accelerations stay within one stage) and the move
+    u_k; each stage's constraints begin with closing the gap z_{k+1} = F(z_k, u_k), then its
+    limits, then (after the control horizon) u_k = u_{k−1}; z_0 is pinned by its bounds.
+
+    Seeding (``seed_levels``, one count per input, with ``max_step`` the largest change of each
+    input from one move to the next): besides the shifted previous solution, candidate move
+    sequences that ramp from u_prev, as fast as ``max_step`` allows, to each target on a grid
+    of the input box are scored on the cost plus a penalty on violated constraints, all in one
+    vectorised call; the solver starts from the best. A local solver warm-started only from its
+    last answer stays in that answer's basin (in the thesis profile, parked at v = 0 facing
+    away from the goal); the seeds let it leave when another basin is clearly better.
     """
 
     def __init__(self, nx: int, nu: int, n_extra: int, step: Callable[..., Any], stage: Callable[..., dict[str, Any]],
                  weights: dict[str, float], *, horizon: int, control_horizon: int, lbu: np.ndarray, ubu: np.ndarray,
                  terminal: Callable[..., dict[str, Any]] | None = None,
                  constraints: Callable[..., list[Any]] | None = None, solver: str = "ipopt", max_iter: int = 100,
-                 jit: bool = False) -> None:
+                 jit: bool = False, seed_levels: tuple[int, ...] | None = None,
+                 max_step: np.ndarray | None = None) -> None:
         import casadi as ca
 
         if solver not in SOLVERS:
             raise ConfigError(f"solver {solver!r}: choose {', '.join(SOLVERS)}")
         self.nx, self.nu, self.N, self.Nc = nx, nu, horizon, control_horizon
-        U = ca.SX.sym("U", nu, control_horizon)
+        self.solver_name = solver
+        # fatrop: multiple shooting when there is more than one free move; one free move is one stage
+        self.multiple = solver == "fatrop" and control_horizon > 1
+        self.names = list(weights)
+        self.weights = np.array([weights[n] for n in self.names], float)
+        lbu, ubu = np.asarray(lbu, float), np.asarray(ubu, float)
+        self._lbu, self._ubu = lbu, ubu
         P = ca.SX.sym("P", nx + nu + n_extra)
         x0, u_prev = P[0:nx], P[nx:nx + nu]
+        totals: dict[str, Any] = {name: 0 for name in weights}
+
+        def add(terms: dict[str, Any]) -> None:
+            for name, term in terms.items():
+                totals[name] = totals[name] + term
+
+        # the single-shooting rollout of the free moves: the NLP for Ipopt, the seeds' lift for fatrop
+        U = ca.SX.sym("U", nu, control_horizon)
 
         def move(k: int) -> Any:
             return U[:, min(k, control_horizon - 1)]
 
-        x = x0
-        states = [x]
-        totals: dict[str, Any] = {name: 0 for name in weights}
+        x, rollout, ss_terms = x0, [x0], {name: 0 for name in weights}
         for k in range(horizon):
             u, before = move(k), (u_prev if k == 0 else move(k - 1))
             x, aux = step(x, u, before, P)
             for name, term in stage(k, x, u, before, P, aux).items():
-                totals[name] = totals[name] + term
-            states.append(x)
+                ss_terms[name] = ss_terms[name] + term
+            rollout.append(x)
         if terminal is not None:
             for name, term in terminal(x, x0, P).items():
-                totals[name] = totals[name] + term
-        g = []
+                ss_terms[name] = ss_terms[name] + term
+        ss_g = []
         if constraints is not None:
             for k in range(control_horizon):
-                g += constraints(U[:, k], u_prev if k == 0 else U[:, k - 1], P)
-        self.names = list(weights)
-        self.weights = np.array([weights[n] for n in self.names], float)
-        J = sum(w * totals[n] for n, w in zip(self.names, self.weights) if w != 0)
+                ss_g += constraints(U[:, k], u_prev if k == 0 else U[:, k - 1], P)
+        self._n_path = len(ss_g) // control_horizon
+
+        if not self.multiple:
+            w, totals, g = ca.vec(U), ss_terms, ss_g
+            states = ca.horzcat(*rollout).T
+            lbg, ubg = -np.inf * np.ones(len(g)), np.zeros(len(g))
+            self._lbw, self._ubw = np.tile(lbu, control_horizon), np.tile(ubu, control_horizon)
+            self._u_index = np.arange(nu * control_horizon)
+            self._g_blocks = [self._n_path] * control_horizon
+        else:
+            nz = nx + nu
+            Z = [ca.SX.sym(f"z{k}", nz) for k in range(horizon + 1)]
+            Us = [ca.SX.sym(f"u{k}", nu) for k in range(horizon)]
+            parts, g, lbg_l, ubg_l, eq, self._g_blocks = [], [], [], [], [], []
+            for k in range(horizon):
+                xk, before, u = Z[k][0:nx], Z[k][nx:], Us[k]
+                x_next, aux = step(xk, u, before, P)
+                add(stage(k, x_next, u, before, P, aux))
+                parts += [Z[k], Us[k]]
+                block = [Z[k + 1] - ca.vertcat(x_next, u)]
+                lo, hi, e = [0.0] * nz, [0.0] * nz, [True] * nz
+                if k < control_horizon:
+                    path = constraints(u, before, P) if constraints is not None else []
+                    block += path
+                    lo, hi, e = lo + [-np.inf] * len(path), hi + [0.0] * len(path), e + [False] * len(path)
+                else:
+                    block.append(u - before)
+                    lo, hi, e = lo + [0.0] * nu, hi + [0.0] * nu, e + [True] * nu
+                g += block
+                lbg_l += lo
+                ubg_l += hi
+                eq += e
+                self._g_blocks.append(len(lo))
+            parts.append(Z[horizon])
+            if terminal is not None:
+                add(terminal(Z[horizon][0:nx], x0, P))
+            w = ca.vertcat(*parts)
+            g = [ca.vertcat(*g)]
+            lbg, ubg = np.array(lbg_l), np.array(ubg_l)
+            states = ca.horzcat(*[z[0:nx] for z in Z]).T
+            stride = nz + nu
+            self._u_index = np.concatenate([k * stride + nz + np.arange(nu) for k in range(horizon)])
+            self._lbw, self._ubw = np.full(w.shape[0], -np.inf), np.full(w.shape[0], np.inf)
+            self._lbw[self._u_index], self._ubw[self._u_index] = np.tile(lbu, horizon), np.tile(ubu, horizon)
+            # the lift: a move sequence's rollout laid out as w (the seeds; the first guess)
+            zs = [ca.vertcat(rollout[0], u_prev)] + [ca.vertcat(rollout[k + 1], move(k)) for k in range(horizon)]
+            lifted = sum(([zs[k], move(k)] for k in range(horizon)), []) + [zs[horizon]]
+            self._lift = ca.Function("lift", [ca.vec(U), P], [ca.vertcat(*lifted)])
+        J = sum(wt * totals[n] for n, wt in zip(self.names, self.weights) if wt != 0)
         terms = ca.vertcat(*[ca.SX(totals[n]) if isinstance(totals[n], (int, float)) else totals[n] for n in self.names])
-        self._terms = ca.Function("terms", [ca.vec(U), P], [terms, ca.horzcat(*states).T])
-        nlp = {"x": ca.vec(U), "p": P, "f": J, "g": ca.vertcat(*g)}
+        self._terms = ca.Function("terms", [w, P], [terms, states])
+        gx = ca.vertcat(*g)
+        self._lbg, self._ubg = lbg, ubg
+        nlp = {"x": w, "p": P, "f": J, "g": gx}
         opts = _solver_options(solver, max_iter, jit)
-        if solver == "fatrop":       # one stage, no states: the unstructured interface
-            opts.update({"nx": [0], "nu": [nu * control_horizon], "ng": [len(g)], "N": 0})
+        if self.multiple:
+            opts["equality"] = eq
+        elif solver == "fatrop":      # one stage, no states: the unstructured interface
+            opts.update({"structure_detection": "manual", "nx": [0], "nu": [w.shape[0]], "ng": [gx.shape[0]], "N": 0})
         self._solver = ca.nlpsol("mpc", solver, nlp, opts)
-        self._ng = len(g)
-        self._lbx = np.tile(np.asarray(lbu, float), control_horizon)
-        self._ubx = np.tile(np.asarray(ubu, float), control_horizon)
-        self._guess = np.clip(np.zeros(nu * control_horizon), self._lbx, self._ubx)
+        self._nw, self._ng = w.shape[0], gx.shape[0]
+        self._targets = None
+        if seed_levels is not None:
+            if len(seed_levels) != nu or min(seed_levels) < 1:
+                raise ConfigError(f"seed_levels {seed_levels}: need one count >= 1 per input ({nu})")
+            axes = [np.linspace(lo, hi, n) if n > 1 else np.array([(lo + hi) / 2])
+                    for lo, hi, n in zip(lbu, ubu, seed_levels)]
+            self._targets = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, nu)       # (K, nu)
+            self._max_step = np.full(nu, np.inf) if max_step is None else np.asarray(max_step, float)
+            Jss = sum(wt * ss_terms[n] for n, wt in zip(self.names, self.weights) if wt != 0)
+            viol = ca.sum1(ca.fmax(0, ca.vertcat(*ss_g))) if ss_g else ca.SX(0)
+            self._score = ca.Function("score", [ca.vec(U), P], [Jss + 1e3 * viol]).map(len(self._targets) + 1)
+        self.seeded = 0                       # solves that started from a seed, not the warm start
+        self.reset()
 
     def reset(self) -> None:
-        self._guess = np.clip(np.zeros_like(self._guess), self._lbx, self._ubx)
+        """Forget the warm start (the next solve starts from standing still)."""
+        self._moves = np.tile(np.clip(np.zeros(self.nu), self._lbu, self._ubu), self.Nc)
+        self._guess: np.ndarray | None = None
+        self._lam_x = np.zeros(self._nw)
+        self._lam_g = np.zeros(self._ng)
+
+    def seeds(self, u_prev: np.ndarray) -> np.ndarray:
+        """Candidate move sequences, (K, Nc·nu): ramps from ``u_prev`` to each grid target."""
+        k = np.arange(1, self.Nc + 1)[None, :, None]                               # (1, Nc, 1)
+        delta = self._targets[:, None, :] - np.asarray(u_prev, float)[None, None, :]
+        ramp = np.asarray(u_prev, float) + np.clip(delta, -k * self._max_step, k * self._max_step)
+        return np.clip(ramp, self._lbu, self._ubu).reshape(len(self._targets), -1)
+
+    def _start(self, p: np.ndarray) -> np.ndarray:
+        """The primal start: the warm start, or the best seed when that scores clearly better."""
+        if self._targets is not None:
+            cand = np.vstack([self._moves[None, :], self.seeds(p[self.nx:self.nx + self.nu])])
+            score = np.asarray(self._score(cand.T, p)).ravel()
+            best = int(np.argmin(np.where(np.isfinite(score), score, np.inf)))
+            if best > 0 and score[best] < score[0] - 1e-9:      # another basin is better: start there, fresh
+                self._moves, self._guess = cand[best], None
+                self._lam_x, self._lam_g = np.zeros_like(self._lam_x), np.zeros_like(self._lam_g)
+                self.seeded += 1
+        if not self.multiple:
+            return self._moves
+        if self._guess is None:
+            return np.asarray(self._lift(self._moves, p)).ravel()
+        guess = self._guess.copy()
+        guess[:self.nx + self.nu] = p[:self.nx + self.nu]
+        return guess
 
     def solve(self, p: np.ndarray, *, fail: bool = False) -> Solution:
         """Best first move for the parameters ``p``; a failure returns u = 0 and its status."""
         t = time.perf_counter()
+        p = np.asarray(p, float)
         try:
             if fail:
                 raise RuntimeError("injected solver failure")
-            sol = self._solver(x0=self._guess, p=p, lbx=self._lbx, ubx=self._ubx, lbg=-np.inf, ubg=np.zeros(self._ng))
+            lbw, ubw = self._lbw, self._ubw
+            if self.multiple:                       # z_0 = [x0, u_prev], pinned by its bounds
+                lbw, ubw = lbw.copy(), ubw.copy()
+                lbw[:self.nx + self.nu] = ubw[:self.nx + self.nu] = p[:self.nx + self.nu]
+            sol = self._solver(x0=self._start(p), p=p, lbx=lbw, ubx=ubw, lbg=self._lbg, ubg=self._ubg,
+                               lam_x0=self._lam_x, lam_g0=self._lam_g)
             stats = self._solver.stats()
             ok = bool(stats.get("success", False))
             status = str(stats.get("return_status", "unknown"))
-            u = np.clip(np.asarray(sol["x"]).ravel(), self._lbx, self._ubx)   # interior-point slack off the bounds
-            feasible = self._ng == 0 or float(np.max(np.asarray(sol["g"]))) <= 1e-6
-            if not ok and feasible and np.all(np.isfinite(u)) and status in (
+            if self.solver_name == "fatrop":       # fatrop's return codes
+                status = {"0": "Solve_Succeeded", "1": "Solved_To_Acceptable_Level"}.get(status, f"fatrop status {status}")
+            w = np.asarray(sol["x"]).ravel()
+            gv = np.asarray(sol["g"]).ravel()
+            viol = float(np.max(np.r_[gv - self._ubg, self._lbg - gv, 0.0]))
+            if not ok and viol <= 1e-6 and np.all(np.isfinite(w)) and status in (
                     "Maximum_Iterations_Exceeded", "Solved_To_Acceptable_Level", "Maximum_Iterations_Reached"):
                 ok, status = True, f"{status} (feasible iterate used)"
         except RuntimeError as err:
-            ok, status, u = False, f"error: {err}", None
+            ok, status, w = False, f"error: {err}", None
         ms = (time.perf_counter() - t) * 1e3
-        if not ok or u is None or not np.all(np.isfinite(u)):
+        if not ok or w is None or not np.all(np.isfinite(w)):
             self.reset()
             return Solution(0.0, 0.0, status, False, ms, float("nan"))
         nu = self.nu
-        self._guess = np.concatenate([u[nu:], u[-nu:]]) if self.Nc > 1 else u.copy()     # shifted warm start
-        terms, xs = self._terms(u, p)
+        u = np.clip(w[self._u_index], np.tile(self._lbu, len(self._u_index) // nu),
+                    np.tile(self._ubu, len(self._u_index) // nu))       # interior-point slack off the bounds
+        moves = u[:self.Nc * nu]
+        self._moves = _shift(moves, nu)                         # shifted warm start, multipliers too
+        if self.multiple:
+            self._guess = _shift(w, self.nx + 2 * nu)
+        self._lam_x = _shift(np.asarray(sol["lam_x"]).ravel(), self.nx + 2 * nu if self.multiple else nu)
+        lam_g = np.asarray(sol["lam_g"]).ravel()
+        uniform = len(set(self._g_blocks)) == 1
+        self._lam_g = _shift(lam_g, self._g_blocks[0]) if uniform else np.zeros_like(lam_g)
+        terms, xs = self._terms(w, p)
         terms = np.asarray(terms).ravel()
         named = {n: float(v) for n, v in zip(self.names, terms)}
-        return Solution(float(u[0]), float(u[1]) if nu > 1 else 0.0, status, True, ms, float(self.weights @ terms),
-                        named, np.asarray(xs), u.reshape(-1, nu))
+        return Solution(float(moves[0]), float(moves[1]) if nu > 1 else 0.0, status, True, ms,
+                        float(self.weights @ terms), named, np.asarray(xs), moves.reshape(-1, nu))
+
+
+def _shift(z: np.ndarray, block: int) -> np.ndarray:
+    """Drop the first ``block`` entries and repeat the last ``block`` (the receding horizon's shift)."""
+    return np.concatenate([z[block:], z[-block:]]) if block and z.size > block else z.copy()
 
 
 def _power_inputs(power: Any, v: Any, w: Any, acc: Any, alpha: Any, soc: Any, volt: Any, R: float, L: float) -> list[Any]:
@@ -324,8 +474,10 @@ class NMPC:
             for j in range(n_guard):
                 d = ca.sqrt(ca.sumsqr(x[0:2] - p[G0 + 2 * j:G0 + 2 * j + 2]) + 1e-9)
                 guard += ca.fmax(0, s.clearance_m - d) ** 2
+            to_goal = p[GOAL] - p[0:2]
+            heading = 1 - (ca.cos(x[2]) * to_goal[0] + ca.sin(x[2]) * to_goal[1]) / ca.sqrt(ca.sumsqr(to_goal) + 1e-6)
             return {"goal": ca.sqrt(d2 + 1e-6), "power": p_w, "energy": p_w * dt, "obstacle": oa,
-                    "rate": ca.sumsqr(u - before), "guard": guard}
+                    "rate": ca.sumsqr(u - before), "guard": guard, "heading": heading}
 
         def terminal(xN: Any, x0: Any, p: Any) -> dict[str, Any]:
             to_goal = p[GOAL] - x0[0:2]
@@ -341,11 +493,13 @@ class NMPC:
         uses_power = power is not None
         weights = {"goal": s.w_goal, "power": s.w_power if uses_power and s.mode == "power" else 0.0,
                    "energy": s.w_energy if uses_power and s.mode == "energy" else 0.0, "obstacle": s.w_oa,
-                   "rate": s.w_rate, "guard": s.w_clear}
+                   "rate": s.w_rate, "guard": s.w_clear, "heading": s.w_heading}
         self.mpc = ShootingMPC(4, 2, 7 + 2 * n_guard, step, stage, weights, horizon=s.horizon,
                                control_horizon=s.control_horizon, lbu=np.array([s.v_min_mps, -s.omega_max_radps]),
                                ubu=np.array([s.v_max_mps, s.omega_max_radps]), terminal=terminal,
-                               constraints=constraints, solver=s.solver, max_iter=s.max_iter, jit=s.jit)
+                               constraints=constraints, solver=s.solver, max_iter=s.max_iter, jit=s.jit,
+                               seed_levels=s.seed_levels,
+                               max_step=np.array([s.accel_max_mps2 * dt, s.alpha_max_radps2 * dt]))
         self.uses_power = uses_power
         self._power = power
         self._dims = (R, L, dt)

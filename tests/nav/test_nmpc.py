@@ -64,19 +64,41 @@ def test_power_inputs_must_be_predictable(tmp_path: Path) -> None:
         NMPC(THESIS, power=f)
 
 
-def test_fatrop_and_ipopt_agree(power) -> None:
-    first = []
+@pytest.mark.parametrize("settings", [THESIS, FAST], ids=["thesis", "fast"])
+def test_fatrop_and_ipopt_agree(power, settings) -> None:
+    """Single shooting (Ipopt; fatrop with one free move) and fatrop's multiple-shooting layout
+    (the fast profile) are the same problem: the same moves, and the same predicted path."""
+    first, paths = [], []
     for solver in ("ipopt", "fatrop"):
-        ctrl, u = NMPC(replace(THESIS, solver=solver), power=power), (0.0, 0.0)
+        ctrl, u = NMPC(replace(settings, solver=solver), power=power), (0.0, 0.0)
+        assert ctrl.mpc.multiple == (solver == "fatrop" and settings.control_horizon > 1)
         for _ in range(3):
             s = ctrl.solve(np.array([0.0, 0.0, 0.0, 0.9]), np.array([0.5, 0.1]), u_prev=u)
             u = (s.v_mps, s.omega_radps)
         assert s.success, s.status
         first.append(u)
-    assert np.allclose(first[0], first[1], atol=1e-5)
+        paths.append(s.predicted)
+    assert np.allclose(first[0], first[1], atol=1e-4)
+    assert paths[0].shape == paths[1].shape == (settings.horizon + 1, 4)
+    assert np.allclose(paths[0], paths[1], atol=1e-3)
 
 
-def test_receding_horizon_matches_lqr_on_a_linear_problem() -> None:
+def test_seeds_leave_a_parked_local_minimum(power) -> None:
+    """Facing away from the goal, standing still is a stationary point of the thesis cost (at
+    v = 0 turning does not move the predicted positions). Warm-started from rest the solver
+    parks there; the seeded start finds a turning arc of clearly lower cost."""
+    state, goal = np.array([0.0, 0.0, 2.5, 0.9]), np.array([0.6, 0.0])
+    parked = NMPC(replace(THESIS, seed_levels=None), power=power).solve(state, goal)
+    seeded_ctrl = NMPC(THESIS, power=power)
+    seeded = seeded_ctrl.solve(state, goal)
+    assert parked.success and seeded.success
+    assert parked.v_mps < 1e-3
+    assert seeded.v_mps > 0.05 and abs(seeded.omega_radps) > 0.3
+    assert seeded.cost < 0.9 * parked.cost and seeded_ctrl.mpc.seeded == 1
+
+
+@pytest.mark.parametrize("solver", ["ipopt", "fatrop"])
+def test_receding_horizon_matches_lqr_on_a_linear_problem(solver) -> None:
     """Lateral error of a unicycle at 0.2 m/s, linearised: e_y' = v·e_θ, e_θ' = ω. Unconstrained,
     quadratic cost: the receding-horizon controller (the NMPC's transcription, horizon 20) must
     land within 1.2x of the infinite-horizon LQR cost, from the same start."""
@@ -99,7 +121,7 @@ def test_receding_horizon_matches_lqr_on_a_linear_problem() -> None:
         return {"x": ca.bilin(ca.DM(Q), x, x), "u": ca.bilin(ca.DM(R), u, u)}
 
     mpc = ShootingMPC(2, 1, 0, step, stage, {"x": 1.0, "u": 1.0}, horizon=20, control_horizon=20,
-                      lbu=np.array([-1e3]), ubu=np.array([1e3]))
+                      lbu=np.array([-1e3]), ubu=np.array([1e3]), solver=solver)
     x, cost = x0.copy(), 0.0
     for _ in range(200):
         s = mpc.solve(np.concatenate([x, [0.0]]))
