@@ -78,7 +78,7 @@ def nav_cmd(
     goal: str = typer.Option(None, "--goal", help="Goal X,Y (default: the world's first goal)."),
     model: Path = typer.Option(None, "--model", help="Power model JSON (default: models/burger_power.json)."),
     no_power: bool = typer.Option(False, "--no-power", help="Drop the power term (weight 0)."),
-    profile: str = typer.Option("thesis", "--profile", help="NMPC profile: thesis (N 4, Nc 1, dt 1.8 s) or fast (N 10, dt 0.2 s, safety guard)."),
+    profile: str = typer.Option("thesis", "--profile", help="NMPC profile: thesis (N 4, Nc 1, dt 1.8 s) or fast (N 10, dt 0.4 s re-solved every 0.2 s, safety guard)."),
     mode: str = typer.Option("power", "--mode", help="With a power model: power (thesis: w·ΣP) or energy (energy per metre of progress)."),
     avoid: str = typer.Option("potential", "--avoid", help="Obstacle avoidance: potential (thesis potential field) or replan (stop and rerun RRT*)."),
     solver: str = typer.Option("ipopt", "--solver", help="NLP solver: ipopt, fatrop or sqpmethod."),

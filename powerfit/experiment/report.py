@@ -27,11 +27,13 @@ DIFFERENCES = [
     "planned once per configuration on the obstacles visible at the start.",
     "Control period 0.2 s for every profile (the thesis re-solved while moving through its 1.8 s sample); the "
     "thesis profile keeps N 4, Nc 1, dt 1.8 s and the weights of table 3.6.",
-    "Replanning takes as long as powerfit's RRT* really takes (0.5 s budget a plan), not the thesis's 470–550 s "
+    "Replanning takes as long as powerfit's RRT* really takes (2000 RRT* iterations a plan, about a second), not the thesis's 470–550 s "
     "Matlab planner, and the robot waits, idle, for it; tracking a replanned path pulls the local goal back until "
     "the chord to it is clear.",
-    "The fast profile (N 10, dt 0.2 s) adds an input-rate penalty and a safety guard on the nearest lidar return per "
-    "sector, which the thesis's formulation does not have. The energy mode (Dinkelbach's form of energy per metre) "
+    "The fast profile (ten free moves of 0.4 s, re-solved every 0.2 s; seeded starts) adds an input-rate penalty and a "
+    "safety guard on the nearest lidar return per sector, which the thesis's formulation does not have. Both profiles "
+    "start each solve from the better of the shifted last solution and a small grid of seeds, which keeps the "
+    "thesis's cost from parking the robot at v = 0 facing away from the goal. The energy mode (Dinkelbach's form of energy per metre) "
     "is powerfit's.",
     "Runs: N seeds per combination with sensor noise and a ±1 cm start jitter; the thesis averaged 'a few' real runs.",
 ]

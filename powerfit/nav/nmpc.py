@@ -55,6 +55,7 @@ class NMPCSettings:
     horizon: int = 4
     control_horizon: int = 1
     dt_s: float = 1.8
+    control_period_s: float | None = None   # how long a move is driven before the next solve; None: dt_s
     w_goal: float = 2.0
     w_power: float = 0.001
     w_oa: float = 12.0
@@ -63,7 +64,6 @@ class NMPCSettings:
     alpha_goal: float = 1.0
     mu_goal: float = 12.0
     w_rate: float = 0.0
-    w_heading: float = 0.0                  # per move: 1 − cos(θ − bearing robot → local goal)
     w_clear: float = 0.0                    # safety guard on the nearest return per sector (0: off)
     clearance_m: float = 0.105 + 0.02       # robot radius + margin
     guard_points: int = 6
@@ -86,6 +86,8 @@ class NMPCSettings:
             raise ConfigError(f"horizon {self.horizon}, control horizon {self.control_horizon}: need 1 <= Nc <= N")
         if not self.dt_s > 0:
             raise ConfigError(f"dt_s = {self.dt_s}: must be > 0")
+        if self.control_period_s is not None and not 0 < self.control_period_s <= self.dt_s:
+            raise ConfigError(f"control_period_s = {self.control_period_s}: must be in (0, dt_s = {self.dt_s}]")
         if self.solver not in SOLVERS:
             raise ConfigError(f"solver {self.solver!r}: choose {', '.join(SOLVERS)}")
         if self.mode not in MODES:
@@ -96,11 +98,17 @@ class NMPCSettings:
 
 #: The thesis profile (table 3.6, section 3.6): N 4, Nc 1, dt 1.8 s.
 THESIS = NMPCSettings()
-#: powerfit's fast profile: one move every control period (0.2 s) over a 2 s horizon, every
-#: move free, a small input-rate penalty so that the motion is smooth, and the safety guard: a
-#: penalty on coming closer than the robot's radius + 2 cm to the nearest lidar return in each
-#: of six sectors, which the thesis's single-point potential field does not give.
-FAST = NMPCSettings(horizon=10, control_horizon=10, dt_s=0.2, w_rate=0.5, w_clear=500.0, rk4_steps=1)
+#: powerfit's fast profile: ten free moves of 0.4 s (a 4 s horizon), re-solved every control
+#: period (0.2 s) — the first move's acceleration limits and the power model's accelerations
+#: use that period, since that is how soon the robot really changes speed — a small
+#: input-rate penalty so that the motion is smooth, and the safety guard: a penalty on coming
+#: closer than the robot's radius + 2 cm to the nearest lidar return in each of six sectors,
+#: which the thesis's single-point potential field does not give. The horizon must be long
+#: enough to turn round and make progress (π s at 1 rad/s): with 2 s (ten moves of 0.2 s) the
+#: robot parked facing away from the goal, or circled in front of a hidden obstacle for
+#: minutes, since within the horizon no move beat standing still.
+FAST = NMPCSettings(horizon=10, control_horizon=10, dt_s=0.4, control_period_s=0.2, w_rate=0.5, w_clear=500.0,
+                    rk4_steps=1)
 PROFILES = {"thesis": THESIS, "fast": FAST}
 
 
@@ -156,10 +164,10 @@ def _base_options(name: str, max_iter: int) -> dict[str, Any]:
 class ShootingMPC:
     """Receding-horizon optimal control, built once, solved many times.
 
-    ``step(x, u, u_before, p) -> (x_next, aux)`` and ``stage(k, x_next, u, u_before, p, aux) ->
+    ``step(k, x, u, u_before, p) -> (x_next, aux)`` and ``stage(k, x_next, u, u_before, p, aux) ->
     {name: term}`` build CasADi SX expressions (``aux`` carries what both need, such as the
     predicted power, so it is built once); ``terminal(x_N, x_0, p)`` adds named terms on the
-    last state. The cost is Σ weights[name]·term. ``constraints(u, u_before, p)`` lists
+    last state. The cost is Σ weights[name]·term. ``constraints(k, u, u_before, p)`` lists
     expressions that must be ≤ 0 for each free move. The parameter vector is
     [x0 (nx), u_prev (nu), extra (n_extra)]. The first ``control_horizon`` moves are free,
     later ones repeat the last.
@@ -216,7 +224,7 @@ class ShootingMPC:
         x, rollout, ss_terms = x0, [x0], {name: 0 for name in weights}
         for k in range(horizon):
             u, before = move(k), (u_prev if k == 0 else move(k - 1))
-            x, aux = step(x, u, before, P)
+            x, aux = step(k, x, u, before, P)
             for name, term in stage(k, x, u, before, P, aux).items():
                 ss_terms[name] = ss_terms[name] + term
             rollout.append(x)
@@ -226,7 +234,7 @@ class ShootingMPC:
         ss_g = []
         if constraints is not None:
             for k in range(control_horizon):
-                ss_g += constraints(U[:, k], u_prev if k == 0 else U[:, k - 1], P)
+                ss_g += constraints(k, U[:, k], u_prev if k == 0 else U[:, k - 1], P)
         self._n_path = len(ss_g) // control_horizon
 
         if not self.multiple:
@@ -243,13 +251,13 @@ class ShootingMPC:
             parts, g, lbg_l, ubg_l, eq, self._g_blocks = [], [], [], [], [], []
             for k in range(horizon):
                 xk, before, u = Z[k][0:nx], Z[k][nx:], Us[k]
-                x_next, aux = step(xk, u, before, P)
+                x_next, aux = step(k, xk, u, before, P)
                 add(stage(k, x_next, u, before, P, aux))
                 parts += [Z[k], Us[k]]
                 block = [Z[k + 1] - ca.vertcat(x_next, u)]
                 lo, hi, e = [0.0] * nz, [0.0] * nz, [True] * nz
                 if k < control_horizon:
-                    path = constraints(u, before, P) if constraints is not None else []
+                    path = constraints(k, u, before, P) if constraints is not None else []
                     block += path
                     lo, hi, e = lo + [-np.inf] * len(path), hi + [0.0] * len(path), e + [False] * len(path)
                 else:
@@ -295,7 +303,8 @@ class ShootingMPC:
             axes = [np.linspace(lo, hi, n) if n > 1 else np.array([(lo + hi) / 2])
                     for lo, hi, n in zip(lbu, ubu, seed_levels)]
             self._targets = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, nu)       # (K, nu)
-            self._max_step = np.full(nu, np.inf) if max_step is None else np.asarray(max_step, float)
+            step_limit = np.full(nu, np.inf) if max_step is None else np.asarray(max_step, float)
+            self._reach = np.cumsum(np.broadcast_to(step_limit, (control_horizon, nu)), axis=0)   # (Nc, nu)
             Jss = sum(wt * ss_terms[n] for n, wt in zip(self.names, self.weights) if wt != 0)
             viol = ca.sum1(ca.fmax(0, ca.vertcat(*ss_g))) if ss_g else ca.SX(0)
             self._score = ca.Function("score", [ca.vec(U), P], [Jss + 1e3 * viol]).map(len(self._targets) + 1)
@@ -311,9 +320,8 @@ class ShootingMPC:
 
     def seeds(self, u_prev: np.ndarray) -> np.ndarray:
         """Candidate move sequences, (K, Nc·nu): ramps from ``u_prev`` to each grid target."""
-        k = np.arange(1, self.Nc + 1)[None, :, None]                               # (1, Nc, 1)
         delta = self._targets[:, None, :] - np.asarray(u_prev, float)[None, None, :]
-        ramp = np.asarray(u_prev, float) + np.clip(delta, -k * self._max_step, k * self._max_step)
+        ramp = np.asarray(u_prev, float) + np.clip(delta, -self._reach, self._reach)
         return np.clip(ramp, self._lbu, self._ubu).reshape(len(self._targets), -1)
 
     def _start(self, p: np.ndarray) -> np.ndarray:
@@ -445,19 +453,27 @@ class NMPC:
         GOAL, OBS, ACTIVE, WLIM, VOLT = slice(6, 8), slice(8, 10), 10, 11, 12
         G0, n_guard = 13, s.guard_points
 
-        def power_of(u: Any, before: Any, soc: Any, p: Any) -> Any:
+        h0 = s.control_period_s if s.control_period_s is not None else dt
+
+        def interval(k: int) -> float:
+            """Time over which move k changes from the one before: the control period for the first."""
+            return h0 if k == 0 else dt
+
+        def power_of(k: int, u: Any, before: Any, soc: Any, p: Any) -> Any:
             if power is None:
                 return 0.0
-            return power(*_power_inputs(power, u[0], u[1], (u[0] - before[0]) / dt, (u[1] - before[1]) / dt, soc,
+            h = interval(k)
+            return power(*_power_inputs(power, u[0], u[1], (u[0] - before[0]) / h, (u[1] - before[1]) / h, soc,
                                         p[VOLT], R, L))
 
         def f(x: Any, u: Any, p_w: Any, p: Any) -> Any:
             return ca.vertcat(u[0] * ca.cos(x[2]), u[0] * ca.sin(x[2]), u[1], -p_w / (p[VOLT] * capacity_ah * 3600.0))
 
-        n_rk, h = s.rk4_steps, dt / s.rk4_steps
+        n_rk = s.rk4_steps
 
-        def step(x: Any, u: Any, before: Any, p: Any) -> tuple[Any, Any]:
-            p_w = power_of(u, before, x[3], p)
+        def step(k: int, x: Any, u: Any, before: Any, p: Any) -> tuple[Any, Any]:
+            p_w = power_of(k, u, before, x[3], p)
+            h = dt / n_rk
             for _ in range(n_rk):
                 k1 = f(x, u, p_w, p)
                 k2 = f(x + h / 2 * k1, u, p_w, p)
@@ -474,42 +490,42 @@ class NMPC:
             for j in range(n_guard):
                 d = ca.sqrt(ca.sumsqr(x[0:2] - p[G0 + 2 * j:G0 + 2 * j + 2]) + 1e-9)
                 guard += ca.fmax(0, s.clearance_m - d) ** 2
-            to_goal = p[GOAL] - p[0:2]
-            heading = 1 - (ca.cos(x[2]) * to_goal[0] + ca.sin(x[2]) * to_goal[1]) / ca.sqrt(ca.sumsqr(to_goal) + 1e-6)
             return {"goal": ca.sqrt(d2 + 1e-6), "power": p_w, "energy": p_w * dt, "obstacle": oa,
-                    "rate": ca.sumsqr(u - before), "guard": guard, "heading": heading}
+                    "rate": ca.sumsqr(u - before), "guard": guard}
 
         def terminal(xN: Any, x0: Any, p: Any) -> dict[str, Any]:
             to_goal = p[GOAL] - x0[0:2]
             progress = ca.dot(xN[0:2] - x0[0:2], to_goal) / ca.sqrt(ca.sumsqr(to_goal) + 1e-6)
             return {"energy": -self.energy_price_jpm * progress}
 
-        def constraints(u: Any, before: Any, p: Any) -> list[Any]:
+        def constraints(k: int, u: Any, before: Any, p: Any) -> list[Any]:
             wl, wr = (2 * u[0] - u[1] * L) / (2 * R), (2 * u[0] + u[1] * L) / (2 * R)
+            h = interval(k)
             return [wr - p[WLIM], -wr - p[WLIM], wl - p[WLIM], -wl - p[WLIM],
-                    (u[0] - before[0]) / dt - s.accel_max_mps2, (before[0] - u[0]) / dt - s.accel_max_mps2,
-                    (u[1] - before[1]) / dt - s.alpha_max_radps2, (before[1] - u[1]) / dt - s.alpha_max_radps2]
+                    (u[0] - before[0]) / h - s.accel_max_mps2, (before[0] - u[0]) / h - s.accel_max_mps2,
+                    (u[1] - before[1]) / h - s.alpha_max_radps2, (before[1] - u[1]) / h - s.alpha_max_radps2]
 
         uses_power = power is not None
         weights = {"goal": s.w_goal, "power": s.w_power if uses_power and s.mode == "power" else 0.0,
                    "energy": s.w_energy if uses_power and s.mode == "energy" else 0.0, "obstacle": s.w_oa,
-                   "rate": s.w_rate, "guard": s.w_clear, "heading": s.w_heading}
+                   "rate": s.w_rate, "guard": s.w_clear}
         self.mpc = ShootingMPC(4, 2, 7 + 2 * n_guard, step, stage, weights, horizon=s.horizon,
                                control_horizon=s.control_horizon, lbu=np.array([s.v_min_mps, -s.omega_max_radps]),
                                ubu=np.array([s.v_max_mps, s.omega_max_radps]), terminal=terminal,
                                constraints=constraints, solver=s.solver, max_iter=s.max_iter, jit=s.jit,
                                seed_levels=s.seed_levels,
-                               max_step=np.array([s.accel_max_mps2 * dt, s.alpha_max_radps2 * dt]))
+                               max_step=np.array([[s.accel_max_mps2 * interval(k), s.alpha_max_radps2 * interval(k)]
+                                                  for k in range(s.control_horizon)]))
         self.uses_power = uses_power
         self._power = power
-        self._dims = (R, L, dt)
+        self._dims = (R, L, h0)
 
     def predicted_power(self, u: tuple[float, float], before: tuple[float, float], soc: float, voltage_v: float) -> float:
         """The power model's prediction (W) for the move u after ``before``; NaN without a model."""
         if self._power is None:
             return float("nan")
-        R, L, dt = self._dims
-        args = _power_inputs(self._power, u[0], u[1], (u[0] - before[0]) / dt, (u[1] - before[1]) / dt, soc, voltage_v,
+        R, L, h0 = self._dims
+        args = _power_inputs(self._power, u[0], u[1], (u[0] - before[0]) / h0, (u[1] - before[1]) / h0, soc, voltage_v,
                              R, L)
         return float(self._power(*args))
 

@@ -147,6 +147,9 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
         raise ConfigError(f"--avoid {avoid!r}: choose {', '.join(AVOID)}")
     if avoid == "replan" and replanner is None:
         raise ConfigError("avoid='replan' needs a Replanner (the map the robot knows)")
+    if ctrl.s.control_period_s is not None and abs(ctrl.s.control_period_s - s.control_period_s) > 1e-9:
+        raise ConfigError(f"the controller assumes a {ctrl.s.control_period_s} s control period; the loop runs at "
+                          f"{s.control_period_s} s")
     rows: list[dict[str, Any]] = []
     replanned: list[np.ndarray] = []
     goal_xy = np.asarray(goal, float)

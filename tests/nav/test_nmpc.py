@@ -113,7 +113,7 @@ def test_receding_horizon_matches_lqr_on_a_linear_problem(solver) -> None:
     x0 = np.array([0.3, -0.2])
     lqr_cost = float(x0 @ P @ x0)
 
-    def step(x, u, before, p):
+    def step(k, x, u, before, p):
         return ca.mtimes(ca.DM(A), x) + ca.mtimes(ca.DM(B), u), None
 
     def stage(k, x_next, u, before, p, aux):
@@ -140,7 +140,7 @@ def test_energy_mode_prices_progress(power) -> None:
     e = {}
     for mode in ("power", "energy"):
         sim, sols = drive(NMPC(replace(FAST, mode=mode), power=power), goal, start=(-1.5, 0.0, 0.0), steps=600,
-                          period=FAST.dt_s)
+                          period=FAST.control_period_s)
         assert np.hypot(sim.x - goal[0], sim.y - goal[1]) < 0.05 and all(s.success for s in sols)
         e[mode] = sim.energy_j
     assert e["energy"] <= e["power"] * 1.01, e    # pricing time on the idle load never costs energy

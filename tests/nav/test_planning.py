@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import assume, given, settings, strategies as st
 
 from powerfit.errors import PlanningError
 from powerfit.maps import OccupancyMap
@@ -38,13 +38,27 @@ def grid() -> tuple[_Grid, np.ndarray]:
 @settings(max_examples=300, deadline=None)
 @given(st.tuples(*[st.floats(0.01, 1.99)] * 4))
 def test_segment_check_is_exact(grid, pts) -> None:
+    """Against an independent oracle: clip the segment to every occupied cell (Liang–Barsky).
+    Dense sampling is not one — a segment that clips a cell's corner for a few micrometres
+    passes between samples."""
     g, occ = grid
-    a, b = np.array(pts[:2]), np.array(pts[2:])
-    t = np.linspace(0, 1, 20001)
-    dense = a + t[:, None] * (b - a)
-    r, c = g.cell(dense)
-    hit = occ[r, c].any()
-    assert segment_free(g, a, b) == (not hit)
+    a, b = (np.array(pts[:2]) - g.origin) / g.res, (np.array(pts[2:]) - g.origin) / g.res   # in cells, as g.cell
+    d = b - a
+    rows, cols = np.nonzero(occ)
+    lo = np.column_stack([cols, rows]).astype(float)                   # (n, 2) cell corners (x, y)
+    hi = lo + 1.0
+    t0, t1 = np.zeros(len(lo)), np.ones(len(lo))
+    for k in range(2):
+        if abs(d[k]) < 1e-15:
+            outside = (a[k] < lo[:, k]) | (a[k] >= hi[:, k])
+            t1[outside] = -1.0
+            continue
+        ta, tb = (lo[:, k] - a[k]) / d[k], (hi[:, k] - a[k]) / d[k]
+        t0, t1 = np.maximum(t0, np.minimum(ta, tb)), np.minimum(t1, np.maximum(ta, tb))
+    clip = t1 - t0                                                     # the length (in t) inside each cell
+    assume(not np.any(np.abs(clip) <= 1e-9))      # grazing a cell's corner or edge: either answer is right
+    hit = bool(np.any(clip > 0))
+    assert segment_free(g, np.array(pts[:2]), np.array(pts[2:])) == (not hit)
 
 
 @pytest.mark.parametrize("config", [1, 3, 4])
