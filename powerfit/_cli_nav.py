@@ -82,7 +82,7 @@ def nav_cmd(
     mode: str = typer.Option("power", "--mode", help="With a power model: power (thesis: w·ΣP) or energy (energy per metre of progress)."),
     avoid: str = typer.Option("potential", "--avoid", help="Obstacle avoidance: potential (thesis potential field) or replan (stop and rerun RRT*)."),
     solver: str = typer.Option("ipopt", "--solver", help="NLP solver: ipopt, fatrop or sqpmethod."),
-    jit: bool = typer.Option(False, "--jit", help="Compile the NMPC with gcc first (a few seconds; about 2x faster solves)."),
+    jit: bool = typer.Option(False, "--jit", help="Compile the NMPC to C with gcc (cached per machine in ~/.cache/powerfit or $POWERFIT_CACHE_DIR; the first build takes seconds; 1.5-3x faster solves)."),
     robot: str = typer.Option("sim", "--robot", help="Robot: sim (the simulator, in-process), ros1 (rospy: a TurtleBot3 or `powerfit simulate robot --ros1`), ros2 (rclpy, where ROS 2 is sourced)."),
     odom_topic: str = typer.Option("/odom", "--odom-topic", help="ROS robots: odometry topic."),
     scan_topic: str = typer.Option("/scan", "--scan-topic", help="ROS robots: lidar scan topic."),

@@ -78,7 +78,7 @@ class NMPCSettings:
     rk4_steps: int = 4
     solver: str = "ipopt"
     max_iter: int = 100
-    jit: bool = False                       # compile the NLP's functions with gcc (a few seconds once; ~2x faster solves)
+    jit: bool = False                       # compile the NLP's functions to C with gcc (cached per machine; ~2x faster solves)
     seed_levels: tuple[int, int] | None = (3, 5)   # (v, ω) grid of seeds scored before each solve; None: warm start only
 
     def __post_init__(self) -> None:
@@ -130,17 +130,6 @@ class Solution:
     terms: dict[str, float] = field(default_factory=dict)
     predicted: np.ndarray | None = None        # (N + 1, nx) states
     inputs: np.ndarray | None = None           # (Nc, nu) free moves
-
-
-def _solver_options(name: str, max_iter: int, jit: bool = False) -> dict[str, Any]:
-    extra: dict[str, Any] = {}
-    if jit:
-        import shutil
-
-        if shutil.which("gcc") is None:
-            raise ConfigError("jit: no C compiler (gcc) on PATH; install gcc or drop --jit")
-        extra = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}}
-    return {**_base_options(name, max_iter), **extra}
 
 
 def _base_options(name: str, max_iter: int) -> dict[str, Any]:
@@ -289,7 +278,7 @@ class ShootingMPC:
         gx = ca.vertcat(*g)
         self._lbg, self._ubg = lbg, ubg
         nlp = {"x": w, "p": P, "f": J, "g": gx}
-        opts = _solver_options(solver, max_iter, jit)
+        opts = _base_options(solver, max_iter)
         if self.multiple:
             opts["equality"] = eq
         elif solver == "fatrop":      # one stage, no states: the unstructured interface
@@ -308,6 +297,13 @@ class ShootingMPC:
             Jss = sum(wt * ss_terms[n] for n, wt in zip(self.names, self.weights) if wt != 0)
             viol = ca.sum1(ca.fmax(0, ca.vertcat(*ss_g))) if ss_g else ca.SX(0)
             self._score = ca.Function("score", [ca.vec(U), P], [Jss + 1e3 * viol]).map(len(self._targets) + 1)
+        if jit:               # the NLP's functions and the helpers, compiled to C once per machine
+            from powerfit.nav.compiled import compiled_functions, compiled_nlpsol
+
+            self._solver = compiled_nlpsol("mpc", solver, self._solver, opts)
+            names = ["_terms"] + (["_score"] if self._targets is not None else []) + (["_lift"] if self.multiple else [])
+            for attr, f in zip(names, compiled_functions("mpc_aux", [getattr(self, a) for a in names])):
+                setattr(self, attr, f)
         self.seeded = 0                       # solves that started from a seed, not the warm start
         self.reset()
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from powerfit.errors import ControlError
+from powerfit.errors import ConfigError, ControlError
 from powerfit.export import load_power_function
 from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, FAST, NMPC, THESIS, ShootingMPC, cruise_energy_per_m, guard_points, replace
 from powerfit.sim import Simulator, bundled_world, default_robot
@@ -151,3 +151,30 @@ def test_guard_points_keep_the_nearest_return_per_sector() -> None:
     g = guard_points(scan, np.zeros(2), 4)
     assert {tuple(p) for p in g} == {(0.5, 0.0), (0.0, 0.7), (-0.3, 0.0), (0.0, -0.9)}
     assert guard_points(np.zeros((0, 2)), np.zeros(2), 6).shape == (0, 2)
+
+
+def test_jit_compiles_once_and_solves_the_same(power, tmp_path, monkeypatch) -> None:
+    """--jit: the NLP's functions compiled to C give the interpreted solution; the library is
+    cached under the hash of its source, so a second controller compiles nothing."""
+    import shutil
+
+    if shutil.which("gcc") is None:
+        pytest.skip("no gcc on PATH")
+    monkeypatch.setenv("POWERFIT_CACHE_DIR", str(tmp_path))
+    state, goal = np.array([0.0, 0.0, 0.1, 0.9]), np.array([0.6, 0.3])
+    plain = NMPC(THESIS, power=power).solve(state, goal, u_prev=(0.1, 0.0))
+    first = NMPC(replace(THESIS, jit=True), power=power)
+    libs = sorted((tmp_path / "casadi").glob("*.so"))
+    assert len(libs) == 2                                      # the NLP, and the helpers (terms, seed scores)
+    stamps = [p.stat().st_mtime_ns for p in libs]
+    again = NMPC(replace(THESIS, jit=True), power=power)
+    assert sorted((tmp_path / "casadi").glob("*.so")) == libs and [p.stat().st_mtime_ns for p in libs] == stamps
+    for ctrl in (first, again):
+        s = ctrl.solve(state, goal, u_prev=(0.1, 0.0))
+        assert s.success and np.allclose([s.v_mps, s.omega_radps], [plain.v_mps, plain.omega_radps], atol=1e-8)
+
+
+def test_jit_without_a_compiler_is_refused(power, monkeypatch) -> None:
+    monkeypatch.setenv("PATH", "/nonexistent")
+    with pytest.raises(ConfigError, match="gcc"):
+        NMPC(replace(THESIS, jit=True), power=power)
