@@ -2,10 +2,12 @@
 
 For each configuration: plan the reference path once, then drive the simulated TurtleBot3 with
 the sample power model in each controller variant — thesis profile (N 4, Nc 1, dt 1.8 s) with
-Ipopt and with fatrop, fast profile (N 10, dt 0.2 s) with Ipopt, plain and compiled (``jit``).
-Reported: solve time (median, p95) and simulated seconds per wall-clock second. Baseline in
-the same run: real time (1x). Targets: solve median <= 2 ms (thesis), <= 5 ms (fast);
-a scenario >= 50x real time.
+Ipopt and with fatrop; fast profile (ten moves of 0.4 s, re-solved every 0.2 s) with Ipopt,
+Ipopt compiled (``--jit``) and fatrop compiled (multiple shooting). Reported: solve time
+(median, p95) and simulated seconds per wall-clock second. Baseline in the same run: real
+time (1x). Targets: solve median <= 2 ms (thesis), <= 5 ms (fast); a scenario >= 50x real
+time. Compiled variants use the cache (``powerfit.nav.compiled``): the first run on a machine
+compiles, which the "built in" time shows.
 
 Run: ``python benchmarks/nav.py``.
 """
@@ -26,7 +28,7 @@ from powerfit.sim import Simulator, default_robot, render_map, thesis_world
 
 MODEL = Path(__file__).resolve().parents[1] / "models" / "burger_power.json"
 VARIANTS = [("thesis", "ipopt", False, 2.0), ("thesis", "fatrop", False, 2.0), ("fast", "ipopt", False, 5.0),
-            ("fast", "ipopt", True, 5.0)]
+            ("fast", "ipopt", True, 5.0), ("fast", "fatrop", True, 5.0)]
 
 
 def main() -> None:

@@ -135,7 +135,10 @@ def obstacle_activation(scan_xy: np.ndarray, xy: np.ndarray, path_ahead: np.ndar
     if d[k] > s.activation_range_m or path_ahead.size == 0:
         return False, scan_xy[k], float(d[k])
     near = scan_xy[d <= 1.0]
-    dist_to_path = np.min(np.linalg.norm(near[:, None, :] - path_ahead[None, :, :], axis=-1), axis=1)
+    ahead = path_ahead[np.linalg.norm(path_ahead - xy, axis=1) <= 1.0 + s.corridor_m]   # the rest cannot meet them
+    if not len(near) or not len(ahead):
+        return False, scan_xy[k], float(d[k])
+    dist_to_path = np.min(np.linalg.norm(near[:, None, :] - ahead[None, :, :], axis=-1), axis=1)
     return bool(np.any(dist_to_path <= s.corridor_m)), scan_xy[k], float(d[k])
 
 
