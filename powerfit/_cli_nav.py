@@ -91,6 +91,7 @@ def nav_cmd(
     wait: float = typer.Option(10.0, "--wait", help="ROS robots: seconds to wait for each topic at start."),
     seed: int = typer.Option(0, "--seed", help="Seed of sensor noise and the planner."),
     time_limit: float = typer.Option(300.0, "--time-limit", help="Give up after this many simulated seconds."),
+    recover_after: float = typer.Option(10.0, "--recover-after", help="Potential field: no progress along the path for this many seconds -> stop and replan from here (0: never)."),
     force: bool = typer.Option(False, "--force", help="Replace an existing run folder."),
 ) -> None:
     """Drive the robot to a goal: RRT* reference path, then the energy-aware NMPC with potential-field avoidance."""
@@ -112,6 +113,8 @@ def nav_cmd(
         raise ConfigError(f"--avoid {avoid!r}: choose {', '.join(AVOID)}")
     if robot not in ("sim", "ros1", "ros2"):
         raise ConfigError(f"--robot {robot!r}: choose sim, ros1 or ros2")
+    if not recover_after >= 0:
+        raise ConfigError(f"--recover-after {recover_after}: must be >= 0 seconds (0: never)")
     check_output(output, force=force)
     w = resolve_world(world)
     params = default_robot()
@@ -148,10 +151,10 @@ def nav_cmd(
             from powerfit.ros.ros2 import Ros2Robot
 
             bot = Ros2Robot(params, topics, wait_s=wait, origin=st)
-    replanner = Replanner(m, inflation, robot_radius_m=params.geometry.robot_radius_m, seed=seed) if avoid == "replan" else None
+    replanner = Replanner(m, inflation, robot_radius_m=params.geometry.robot_radius_m, seed=seed)   # replan, or recover
     with sigterm_interrupts():
-        res = run_navigation(bot, ref.path, gl, ctrl, settings=NavSettings(time_limit_s=time_limit), avoid=avoid,
-                             replanner=replanner)
+        res = run_navigation(bot, ref.path, gl, ctrl, settings=NavSettings(time_limit_s=time_limit, stall_s=recover_after),
+                             avoid=avoid, replanner=replanner)
     summary = {**res.summary, "world": world, "start": list(st), "goal": list(gl), "robot": robot, "profile": profile,
                "mode": mode if power is not None else "no_power", "avoid": avoid, "solver": solver,
                "power_term": power is not None, "model": str(model or DEFAULT_MODEL) if power is not None else None,

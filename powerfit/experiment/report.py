@@ -41,6 +41,7 @@ DIFFERENCES = [
 
 def _agg(g: pd.DataFrame) -> pd.Series:
     return pd.Series({"runs": len(g), "success": int(g["success"].sum()), "collisions": int(g["collisions"].sum()),
+                      "recoveries": int(g["recoveries"].sum()) if "recoveries" in g else 0,
                       "time_s": g["time_s"].mean(), "time_sd": g["time_s"].std(ddof=0),
                       "energy_j": g["energy_j"].mean(), "energy_sd": g["energy_j"].std(ddof=0),
                       "compute_s": g["compute_s"].mean(), "bound_ratio": (g["energy_j"] / g["lower_bound_j"]).mean(),

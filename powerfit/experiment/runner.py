@@ -98,9 +98,8 @@ def run_one(spec: RunSpec, reference: np.ndarray, model_path: str, time_limit_s:
     settings = profile(spec.profile, mode="power" if spec.mode == "no_power" else spec.mode)
     ctrl = NMPC(settings, power=power)
     inflation = params.geometry.robot_radius_m + REFERENCE_INFLATION_M
-    replanner = (Replanner(render_map(w.without(hidden=True), 0.05), inflation,
-                           robot_radius_m=params.geometry.robot_radius_m, seed=spec.seed)
-                 if spec.avoid == "replan" else None)
+    replanner = Replanner(render_map(w.without(hidden=True), 0.05), inflation,     # replans, or recovers a stall
+                          robot_radius_m=params.geometry.robot_radius_m, seed=spec.seed)
     sim = Simulator(params, w, start=start, seed=1000 * spec.scenario + spec.seed)
     t = time.perf_counter()
     res = run_navigation(SimRobot(sim, seed=spec.seed), reference, w.goals[0], ctrl,
@@ -124,7 +123,8 @@ def run_one(spec: RunSpec, reference: np.ndarray, model_path: str, time_limit_s:
                            "compute_s": s["compute_s"], "wall_s": wall, "path_length_m": s["path_length_m"],
                            "min_clearance_m": s["min_clearance_m"], "solve_ms_median": s["solve_ms_median"],
                            "solve_ms_p95": s["solve_ms_p95"], "failed_solves": s["failed_solves"],
-                           "replans": s["replans"], "replan_s": s["replan_s"], "driven_bound_j": driven_bound_j,
+                           "replans": s["replans"], "replan_s": s["replan_s"], "recoveries": s["recoveries"],
+                           "driven_bound_j": driven_bound_j,
                            "prediction_mape_pct": float(np.mean(np.abs(pred[ok] - true[ok]) / true[ok]) * 100)
                            if ok.any() else float("nan")}
     if keep_log:

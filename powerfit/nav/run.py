@@ -15,6 +15,13 @@ from where the robot stands — the robot waits, idle, for as long as planning r
 Tracking a replanned path the local goal is pulled back until the chord to it clears the known
 obstacles (robot radius + 0.01 m), so that the field-free controller does not cut a corner into
 the obstacle it replanned around.
+
+Stall recovery (``avoid="potential"`` with a :class:`Replanner`): a potential field has local
+minima — a goal just behind an obstacle, a gap the field pushes the robot out of — where the
+robot circles or parks. When the robot has made no progress along its path (``progress_points``
+further on) for ``stall_s`` seconds, it stops and replans from where it stands on the map with
+what its lidar has seen, as the recovery behaviour of a navigation stack would; the field stays
+on. The summary counts these ``recoveries``.
 """
 
 from __future__ import annotations
@@ -45,6 +52,8 @@ class NavSettings:
     corridor_m: float = 0.105 + 0.01
     goal_tolerance_m: float = 0.05
     time_limit_s: float = 300.0
+    stall_s: float = 10.0          # potential field: no progress along the path this long -> replan (0: never)
+    progress_points: int = 5       # what counts as progress: this many path points further on (0.1 m)
 
 
 class Replanner:
@@ -157,6 +166,7 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
     replanned: list[np.ndarray] = []
     goal_xy = np.asarray(goal, float)
     last, u = 0, (0.0, 0.0)
+    best, t_progress, recoveries = 0, 0.0, 0          # progress along the path, for the stall recovery
     t_wall = time.perf_counter()
     status = "timeout"
     sim = robot.sim if isinstance(robot, SimRobot) else None
@@ -177,17 +187,30 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
             # the path still ahead, plus the chord the NMPC will actually drive toward the local goal
             chord = xy + np.linspace(0.0, 1.0, 15)[:, None] * (path[gi] - xy)
             active, obs, d_obs = obstacle_activation(ob.scan_xy, xy, np.vstack([path[last:], chord]), s)
-            if avoid == "replan":
-                if replanner.update(ob.scan_xy, xy, path[last:], s):
-                    robot.stop()
-                    t_plan = replanner.plan_s
+            if last >= best + s.progress_points:
+                best, t_progress = last, ob.t_s
+            blocked = replanner.update(ob.scan_xy, xy, path[last:], s) if replanner is not None else False
+            stalled = (avoid == "potential" and replanner is not None and s.stall_s > 0
+                       and ob.t_s - t_progress > s.stall_s)
+            if (avoid == "replan" and blocked) or stalled:
+                robot.stop()
+                t_plan = replanner.plan_s
+                try:
                     path = replanner.replan(xy, (float(goal_xy[0]), float(goal_xy[1])))
-                    replanned.append(path)
-                    waited = replanner.plan_s - t_plan
-                    robot.command(0.0, 0.0, waited)          # the robot waits while RRT* runs
-                    u, last = (0.0, 0.0), 0
-                    rows.append(_row(ob, (0.0, 0.0), None, False, d_obs, path[0], waited * 1e3, "replanned", True))
+                except PlanningError:
+                    if not stalled:
+                        raise
+                    t_progress = ob.t_s                      # no way round from here: keep trying the field
                     continue
+                replanned.append(path)
+                recoveries += stalled
+                waited = replanner.plan_s - t_plan
+                robot.command(0.0, 0.0, waited)          # the robot waits while RRT* runs
+                u, last, best, t_progress = (0.0, 0.0), 0, 0, ob.t_s + waited
+                rows.append(_row(ob, (0.0, 0.0), None, False, d_obs, path[0], waited * 1e3,
+                                 "recovery replan" if stalled else "replanned", True))
+                continue
+            if avoid == "replan":
                 while gi > last + 1 and not replanner.chord_free(xy, path[gi]):
                     gi -= 1
                 active = False
@@ -221,14 +244,15 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
         summary["min_clearance_m"] = float("nan")
         summary["sensor_holds"] = int(getattr(robot, "holds", 0))
     if len(log):
-        solves = log[log["solver_status"] != "replanned"]
+        solves = log[~log["solver_status"].isin(["replanned", "recovery replan"])]
         summary["solve_ms_median"] = float(solves["solve_ms"].median())
         summary["solve_ms_p95"] = float(solves["solve_ms"].quantile(0.95))
         summary["failed_solves"] = int((~solves["solver_ok"]).sum())
         summary["oa_active_fraction"] = float(log["oa_active"].mean())
         summary["compute_s"] = float(log["solve_ms"].sum() / 1e3)
-    summary["replans"] = replanner.count if replanner is not None and avoid == "replan" else 0
-    summary["replan_s"] = replanner.plan_s if replanner is not None and avoid == "replan" else 0.0
+    summary["replans"] = replanner.count if replanner is not None else 0
+    summary["replan_s"] = replanner.plan_s if replanner is not None else 0.0
+    summary["recoveries"] = recoveries
     return RunResult(log, summary, replanned)
 
 

@@ -140,3 +140,43 @@ def test_nav_refuses_unsafe_and_malicious_models(tmp_path: Path) -> None:
     (tmp_path / "evil.json").write_text(json.dumps(evil))
     r = cli("nav", "-o", "run", "--model", "evil.json", cwd=tmp_path)
     assert r.returncode == 1 and "refused to load" in r.stderr and not (tmp_path / "MARKER").exists()
+
+
+class _BlockedRobot:
+    """A robot whose wheels do not turn: commands pass the time, the pose never changes."""
+
+    def __init__(self) -> None:
+        self.t, self.stops, self.commands = 0.0, 0, []
+
+    def observe(self):
+        from powerfit.nav.robot import Observation
+
+        return Observation(self.t, 0.0, 0.0, 0.0, 0.0, 0.0, np.zeros((0, 2)), 12.0, 0.5, 0.9)
+
+    def command(self, v: float, w: float, duration: float) -> None:
+        self.commands.append((v, w))
+        self.t += duration
+
+    def stop(self) -> None:
+        self.stops += 1
+
+
+def test_a_stalled_potential_field_run_recovers_by_replanning() -> None:
+    """No progress along the path for stall_s seconds: the robot is stopped and RRT* plans again
+    from where it stands (the recovery behaviour); without a stall limit it never replans."""
+    from powerfit.nav.run import NavSettings
+
+    world = bundled_world("open_room")
+    m = render_map(world.without(hidden=True), 0.05)
+    path = np.column_stack([np.linspace(0.0, 1.2, 61), np.zeros(61)])
+    for stall_s, allowed in ((2.0, (2, 3)), (0.0, (0, 0))):      # 7 s: a replan every 2 s plus planning time
+        robot = _BlockedRobot()
+        res = run_navigation(robot, path, (1.2, 0.0), NMPC(THESIS), avoid="potential", replanner=Replanner(m, 0.16),
+                             settings=NavSettings(time_limit_s=7.0, stall_s=stall_s))
+        s = res.summary
+        expected = s["recoveries"]
+        assert s["status"] == "timeout" and allowed[0] <= expected <= allowed[1], s
+        assert (res.log["solver_status"] == "recovery replan").sum() == expected
+        assert len(res.replanned) == expected and robot.stops >= expected + 1    # stopped for each, and at the end
+        for p in res.replanned:
+            assert np.allclose(p[0], (0.0, 0.0), atol=0.03) and np.allclose(p[-1], (1.2, 0.0))
