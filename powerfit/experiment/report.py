@@ -35,6 +35,8 @@ DIFFERENCES = [
     "start each solve from the better of the shifted last solution and a small grid of seeds, which keeps the "
     "thesis's cost from parking the robot at v = 0 facing away from the goal. The energy mode (Dinkelbach's form of energy per metre) "
     "is powerfit's.",
+    "A potential-field run that makes no progress along its path for 10 s stops and replans from where it stands, "
+    "as a navigation stack's recovery behaviour would (the 'recoveries' column counts them); the thesis had none.",
     "Runs: N seeds per combination with sensor noise and a ±1 cm start jitter; the thesis averaged 'a few' real runs.",
 ]
 
