@@ -169,6 +169,12 @@ class ShootingMPC:
     u_k; each stage's constraints begin with closing the gap z_{k+1} = F(z_k, u_k), then its
     limits, then (after the control horizon) u_k = u_{k−1}; z_0 is pinned by its bounds.
 
+    Warm start: the last solution and its multipliers, shifted by ``shift`` of a move — the
+    fraction of a move that passes between solves (the fast profile re-solves every 0.2 s with
+    moves of 0.4 s: half a move; shifting a whole move started Ipopt 0.2 s in the future and
+    cost it about half again as many iterations). fatrop's multiple-shooting start always shifts
+    a whole move (from interpolated states it failed more often).
+
     Seeding (``seed_levels``, one count per input, with ``max_step`` the largest change of each
     input from one move to the next): besides the shifted previous solution, candidate move
     sequences that ramp from u_prev, as fast as ``max_step`` allows, to each target on a grid
@@ -183,13 +189,14 @@ class ShootingMPC:
                  terminal: Callable[..., dict[str, Any]] | None = None,
                  constraints: Callable[..., list[Any]] | None = None, solver: str = "ipopt", max_iter: int = 100,
                  jit: bool = False, seed_levels: tuple[int, ...] | None = None,
-                 max_step: np.ndarray | None = None) -> None:
+                 max_step: np.ndarray | None = None, shift: float = 1.0) -> None:
         import casadi as ca
 
         if solver not in SOLVERS:
             raise ConfigError(f"solver {solver!r}: choose {', '.join(SOLVERS)}")
         self.nx, self.nu, self.N, self.Nc = nx, nu, horizon, control_horizon
         self.solver_name = solver
+        self.shift = float(np.clip(shift, 0.0, 1.0))     # fraction of a move that passes between solves
         # fatrop: multiple shooting when there is more than one free move; one free move is one stage
         self.multiple = solver == "fatrop" and control_horizon > 1
         self.names = list(weights)
@@ -372,13 +379,14 @@ class ShootingMPC:
         u = np.clip(w[self._u_index], np.tile(self._lbu, len(self._u_index) // nu),
                     np.tile(self._ubu, len(self._u_index) // nu))       # interior-point slack off the bounds
         moves = u[:self.Nc * nu]
-        self._moves = _shift(moves, nu)                         # shifted warm start, multipliers too
+        r = 1.0 if self.multiple else self.shift     # fatrop fails more from interpolated states: a whole move
+        self._moves = _shift(moves, nu, r)                      # shifted warm start, multipliers too
         if self.multiple:
-            self._guess = _shift(w, self.nx + 2 * nu)
-        self._lam_x = _shift(np.asarray(sol["lam_x"]).ravel(), self.nx + 2 * nu if self.multiple else nu)
+            self._guess = _shift(w, self.nx + 2 * nu, r)
+        self._lam_x = _shift(np.asarray(sol["lam_x"]).ravel(), self.nx + 2 * nu if self.multiple else nu, r)
         lam_g = np.asarray(sol["lam_g"]).ravel()
         uniform = len(set(self._g_blocks)) == 1
-        self._lam_g = _shift(lam_g, self._g_blocks[0]) if uniform else np.zeros_like(lam_g)
+        self._lam_g = _shift(lam_g, self._g_blocks[0], r) if uniform else np.zeros_like(lam_g)
         terms, xs = self._terms(w, p)
         terms = np.asarray(terms).ravel()
         named = {n: float(v) for n, v in zip(self.names, terms)}
@@ -386,9 +394,11 @@ class ShootingMPC:
                         float(self.weights @ terms), named, np.asarray(xs), moves.reshape(-1, nu))
 
 
-def _shift(z: np.ndarray, block: int) -> np.ndarray:
-    """Drop the first ``block`` entries and repeat the last ``block`` (the receding horizon's shift)."""
-    return np.concatenate([z[block:], z[-block:]]) if block and z.size > block else z.copy()
+def _shift(z: np.ndarray, block: int, fraction: float = 1.0) -> np.ndarray:
+    """The receding horizon's shift by ``fraction`` of a move: 1 drops the first ``block`` entries
+    and repeats the last ``block``; less interpolates between the sequence and its full shift."""
+    full = np.concatenate([z[block:], z[-block:]]) if block and z.size > block else z.copy()
+    return full if fraction >= 1.0 else (1.0 - fraction) * z + fraction * full
 
 
 def _power_inputs(power: Any, v: Any, w: Any, acc: Any, alpha: Any, soc: Any, volt: Any, R: float, L: float) -> list[Any]:
@@ -511,7 +521,8 @@ class NMPC:
                                constraints=constraints, solver=s.solver, max_iter=s.max_iter, jit=s.jit,
                                seed_levels=s.seed_levels,
                                max_step=np.array([[s.accel_max_mps2 * interval(k), s.alpha_max_radps2 * interval(k)]
-                                                  for k in range(s.control_horizon)]))
+                                                  for k in range(s.control_horizon)]),
+                               shift=h0 / dt)
         self.uses_power = uses_power
         self._power = power
         self._dims = (R, L, h0)

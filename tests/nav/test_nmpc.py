@@ -10,7 +10,7 @@ import pytest
 
 from powerfit.errors import ConfigError, ControlError
 from powerfit.export import load_power_function
-from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, FAST, NMPC, THESIS, ShootingMPC, cruise_energy_per_m, guard_points, replace
+from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, FAST, NMPC, THESIS, ShootingMPC, _shift, cruise_energy_per_m, guard_points, replace
 from powerfit.sim import Simulator, bundled_world, default_robot
 from tests.export.test_export import model_doc
 
@@ -64,7 +64,7 @@ def test_power_inputs_must_be_predictable(tmp_path: Path) -> None:
         NMPC(THESIS, power=f)
 
 
-@pytest.mark.parametrize("settings", [THESIS, FAST], ids=["thesis", "fast"])
+@pytest.mark.parametrize("settings", [THESIS, FAST, replace(FAST, control_horizon=4)], ids=["thesis", "fast", "fast-Nc4"])
 def test_fatrop_and_ipopt_agree(power, settings) -> None:
     """Single shooting (Ipopt; fatrop with one free move) and fatrop's multiple-shooting layout
     (the fast profile) are the same problem: the same moves, and the same predicted path."""
@@ -178,3 +178,11 @@ def test_jit_without_a_compiler_is_refused(power, monkeypatch) -> None:
     monkeypatch.setenv("PATH", "/nonexistent")
     with pytest.raises(ConfigError, match="gcc"):
         NMPC(replace(THESIS, jit=True), power=power)
+
+
+def test_warm_start_shifts_by_the_time_that_passed() -> None:
+    z = np.array([1.0, 10.0, 2.0, 20.0, 3.0, 30.0])             # three moves of two inputs
+    assert np.allclose(_shift(z, 2), [2, 20, 3, 30, 3, 30])     # a whole move
+    assert np.allclose(_shift(z, 2, 0.5), [1.5, 15, 2.5, 25, 3, 30])
+    assert np.allclose(_shift(z, 2, 0.0), z)
+    assert NMPC(FAST).mpc.shift == pytest.approx(0.5) and NMPC(THESIS).mpc.shift == 1.0
