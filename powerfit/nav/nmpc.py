@@ -292,6 +292,7 @@ class ShootingMPC:
             opts.update({"structure_detection": "manual", "nx": [0], "nu": [w.shape[0]], "ng": [gx.shape[0]], "N": 0})
         self._solver = ca.nlpsol("mpc", solver, nlp, opts)
         self._nw, self._ng = w.shape[0], gx.shape[0]
+        self._g_block = self._g_blocks[0] if len(set(self._g_blocks)) == 1 else 0
         self._targets = None
         if seed_levels is not None:
             if len(seed_levels) != nu or min(seed_levels) < 1:
@@ -385,8 +386,8 @@ class ShootingMPC:
             self._guess = _shift(w, self.nx + 2 * nu, r)
         self._lam_x = _shift(np.asarray(sol["lam_x"]).ravel(), self.nx + 2 * nu if self.multiple else nu, r)
         lam_g = np.asarray(sol["lam_g"]).ravel()
-        uniform = len(set(self._g_blocks)) == 1
-        self._lam_g = _shift(lam_g, self._g_blocks[0], r) if uniform else np.zeros_like(lam_g)
+        # the constraint multipliers shift stage by stage when every stage has as many constraints
+        self._lam_g = _shift(lam_g, self._g_block, r) if self._g_block else np.zeros_like(lam_g)
         terms, xs = self._terms(w, p)
         terms = np.asarray(terms).ravel()
         named = {n: float(v) for n, v in zip(self.names, terms)}
