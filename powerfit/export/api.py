@@ -188,9 +188,14 @@ def export_model(model_path: Path | str, target: Target | str, output: Path | st
     return [output]
 
 
-def compile_c(c_file: Path, lib: Path) -> None:
+def compile_c(c_file: Path, lib: Path, *, optimise: str = "-O2") -> None:
     """Compile generated C into a shared library (gcc), for ``casadi.external``."""
-    r = subprocess.run(["gcc", "-O2", "-shared", "-fPIC", str(c_file), "-o", str(lib), "-lm"],
-                       capture_output=True, text=True)
+    import shutil
+
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        raise ExportError(f"{c_file}: no C compiler (gcc) on PATH; install gcc")
+    r = subprocess.run([gcc, optimise, "-shared", "-fPIC", str(c_file), "-o", str(lib), "-lm"],
+                       check=False, capture_output=True, text=True)
     if r.returncode != 0:
         raise ExportError(f"{c_file}: gcc failed: {r.stderr.strip().splitlines()[-1] if r.stderr.strip() else r.returncode}")

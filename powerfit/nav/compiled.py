@@ -13,17 +13,15 @@ from __future__ import annotations
 
 import hashlib
 import os
-import shutil
-import subprocess
 import tempfile
 from pathlib import Path
 from typing import Any
 
-from powerfit.errors import ConfigError
+from powerfit.errors import ConfigError, ExportError
 
 __all__ = ["cache_dir", "compile_source", "compiled_functions", "compiled_nlpsol"]
 
-FLAGS = ("-O1", "-shared", "-fPIC")
+OPTIMISE = "-O1"          # -O2 takes twice as long to compile the fast profile's Hessian for little gain
 
 
 def cache_dir() -> Path:
@@ -35,10 +33,9 @@ def compile_source(source: str, stem: str) -> Path:
     """The shared library of C ``source`` from the cache, compiling it (gcc) the first time."""
     import casadi as ca
 
-    gcc = shutil.which("gcc")
-    if gcc is None:
-        raise ConfigError("jit: no C compiler (gcc) on PATH; install gcc or drop --jit")
-    key = hashlib.sha256("\0".join([source, ca.__version__, *FLAGS]).encode()).hexdigest()[:20]
+    from powerfit.export.api import compile_c
+
+    key = hashlib.sha256(f"{source}\0{ca.__version__}\0{OPTIMISE}".encode()).hexdigest()[:20]
     folder = cache_dir()
     lib = folder / f"{stem}_{key}.so"
     if lib.exists():
@@ -51,11 +48,10 @@ def compile_source(source: str, stem: str) -> Path:
     with tempfile.TemporaryDirectory(dir=folder) as tmp:
         src, out = Path(tmp) / f"{stem}.c", Path(tmp) / f"{stem}.so"
         src.write_text(source)
-        run = subprocess.run([gcc, *FLAGS, str(src), "-o", str(out), "-lm"], check=False, capture_output=True,
-                             text=True)
-        if run.returncode != 0:
-            first = (run.stderr.strip().splitlines() or ["(no message)"])[0]
-            raise ConfigError(f"jit: gcc failed on the generated NMPC code ({first}); drop --jit")
+        try:
+            compile_c(src, out, optimise=OPTIMISE)
+        except ExportError as err:
+            raise ConfigError(f"jit: {err}; or drop --jit") from err
         os.replace(out, lib)
     return lib
 

@@ -21,8 +21,8 @@ Without a power model both terms are 0 (``no_power``).
 
 The power term takes any CasADi function whose inputs are canonical column names (``v_mps``,
 ``omega_radps``, wheel speeds, accelerations, ``soc``, ``voltage_v``). The transcription is
-:class:`ShootingMPC` (single shooting, built once with parameters, warm-started from the
-shifted previous solution). An iteration limit that ends on a feasible iterate uses it (and
+:class:`ShootingMPC` (single shooting for Ipopt, multiple shooting for fatrop; built once with
+parameters; warm-started from the shifted previous solution or a better seed). An iteration limit that ends on a feasible iterate uses it (and
 says so); any other failed solve returns a stop command and its status.
 """
 
@@ -162,7 +162,8 @@ class ShootingMPC:
     later ones repeat the last.
 
     Transcription: Ipopt and sqpmethod get *single shooting* (the moves are the only unknowns,
-    the states are a symbolic rollout). fatrop gets *multiple shooting* in its stage-wise
+    the states are a symbolic rollout), and so does fatrop with one free move (one stage). With
+    more, fatrop gets *multiple shooting* in its stage-wise
     layout, which its Riccati-based solver exploits: the unknowns are, stage by stage, the
     state z_k = [x_k, u_{k−1}] (the previous move is carried in the state so that input rates,
     acceleration limits and the power model's accelerations stay within one stage) and the move
@@ -196,20 +197,20 @@ class ShootingMPC:
             raise ConfigError(f"solver {solver!r}: choose {', '.join(SOLVERS)}")
         self.nx, self.nu, self.N, self.Nc = nx, nu, horizon, control_horizon
         self.solver_name = solver
-        self.shift = float(np.clip(shift, 0.0, 1.0))     # fraction of a move that passes between solves
         # fatrop: multiple shooting when there is more than one free move; one free move is one stage
         self.multiple = solver == "fatrop" and control_horizon > 1
+        # the fraction of a move that passes between solves (fatrop fails more from interpolated states)
+        self.shift = 1.0 if self.multiple else float(np.clip(shift, 0.0, 1.0))
         self.names = list(weights)
         self.weights = np.array([weights[n] for n in self.names], float)
         lbu, ubu = np.asarray(lbu, float), np.asarray(ubu, float)
         self._lbu, self._ubu = lbu, ubu
         P = ca.SX.sym("P", nx + nu + n_extra)
         x0, u_prev = P[0:nx], P[nx:nx + nu]
-        totals: dict[str, Any] = {name: 0 for name in weights}
 
-        def add(terms: dict[str, Any]) -> None:
+        def add(into: dict[str, Any], terms: dict[str, Any]) -> None:
             for name, term in terms.items():
-                totals[name] = totals[name] + term
+                into[name] = into[name] + term
 
         # the single-shooting rollout of the free moves: the NLP for Ipopt, the seeds' lift for fatrop
         U = ca.SX.sym("U", nu, control_horizon)
@@ -221,17 +222,15 @@ class ShootingMPC:
         for k in range(horizon):
             u, before = move(k), (u_prev if k == 0 else move(k - 1))
             x, aux = step(k, x, u, before, P)
-            for name, term in stage(k, x, u, before, P, aux).items():
-                ss_terms[name] = ss_terms[name] + term
+            add(ss_terms, stage(k, x, u, before, P, aux))
             rollout.append(x)
         if terminal is not None:
-            for name, term in terminal(x, x0, P).items():
-                ss_terms[name] = ss_terms[name] + term
+            add(ss_terms, terminal(x, x0, P))
         ss_g = []
         if constraints is not None:
             for k in range(control_horizon):
                 ss_g += constraints(k, U[:, k], u_prev if k == 0 else U[:, k - 1], P)
-        self._n_path = len(ss_g) // control_horizon
+        n_path = len(ss_g) // control_horizon
 
         if not self.multiple:
             w, totals, g = ca.vec(U), ss_terms, ss_g
@@ -239,16 +238,16 @@ class ShootingMPC:
             lbg, ubg = -np.inf * np.ones(len(g)), np.zeros(len(g))
             self._lbw, self._ubw = np.tile(lbu, control_horizon), np.tile(ubu, control_horizon)
             self._u_index = np.arange(nu * control_horizon)
-            self._g_blocks = [self._n_path] * control_horizon
+            self._g_blocks = [n_path] * control_horizon
         else:
-            nz = nx + nu
+            nz, totals = nx + nu, {name: 0 for name in weights}
             Z = [ca.SX.sym(f"z{k}", nz) for k in range(horizon + 1)]
             Us = [ca.SX.sym(f"u{k}", nu) for k in range(horizon)]
             parts, g, lbg_l, ubg_l, eq, self._g_blocks = [], [], [], [], [], []
             for k in range(horizon):
                 xk, before, u = Z[k][0:nx], Z[k][nx:], Us[k]
                 x_next, aux = step(k, xk, u, before, P)
-                add(stage(k, x_next, u, before, P, aux))
+                add(totals, stage(k, x_next, u, before, P, aux))
                 parts += [Z[k], Us[k]]
                 block = [Z[k + 1] - ca.vertcat(x_next, u)]
                 lo, hi, e = [0.0] * nz, [0.0] * nz, [True] * nz
@@ -266,7 +265,7 @@ class ShootingMPC:
                 self._g_blocks.append(len(lo))
             parts.append(Z[horizon])
             if terminal is not None:
-                add(terminal(Z[horizon][0:nx], x0, P))
+                add(totals, terminal(Z[horizon][0:nx], x0, P))
             w = ca.vertcat(*parts)
             g = [ca.vertcat(*g)]
             lbg, ubg = np.array(lbg_l), np.array(ubg_l)
@@ -277,7 +276,7 @@ class ShootingMPC:
             self._lbw[self._u_index], self._ubw[self._u_index] = np.tile(lbu, horizon), np.tile(ubu, horizon)
             # the lift: a move sequence's rollout laid out as w (the seeds; the first guess)
             zs = [ca.vertcat(rollout[0], u_prev)] + [ca.vertcat(rollout[k + 1], move(k)) for k in range(horizon)]
-            lifted = sum(([zs[k], move(k)] for k in range(horizon)), []) + [zs[horizon]]
+            lifted = [e for k in range(horizon) for e in (zs[k], move(k))] + [zs[horizon]]
             self._lift = ca.Function("lift", [ca.vec(U), P], [ca.vertcat(*lifted)])
         J = sum(wt * totals[n] for n, wt in zip(self.names, self.weights) if wt != 0)
         terms = ca.vertcat(*[ca.SX(totals[n]) if isinstance(totals[n], (int, float)) else totals[n] for n in self.names])
@@ -380,7 +379,7 @@ class ShootingMPC:
         u = np.clip(w[self._u_index], np.tile(self._lbu, len(self._u_index) // nu),
                     np.tile(self._ubu, len(self._u_index) // nu))       # interior-point slack off the bounds
         moves = u[:self.Nc * nu]
-        r = 1.0 if self.multiple else self.shift     # fatrop fails more from interpolated states: a whole move
+        r = self.shift
         self._moves = _shift(moves, nu, r)                      # shifted warm start, multipliers too
         if self.multiple:
             self._guess = _shift(w, self.nx + 2 * nu, r)

@@ -174,7 +174,8 @@ def test_jit_compiles_once_and_solves_the_same(power, tmp_path, monkeypatch) -> 
         assert s.success and np.allclose([s.v_mps, s.omega_radps], [plain.v_mps, plain.omega_radps], atol=1e-8)
 
 
-def test_jit_without_a_compiler_is_refused(power, monkeypatch) -> None:
+def test_jit_without_a_compiler_is_refused(power, tmp_path, monkeypatch) -> None:
+    monkeypatch.setenv("POWERFIT_CACHE_DIR", str(tmp_path))       # nothing cached: it must compile
     monkeypatch.setenv("PATH", "/nonexistent")
     with pytest.raises(ConfigError, match="gcc"):
         NMPC(replace(THESIS, jit=True), power=power)
