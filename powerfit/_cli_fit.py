@@ -18,19 +18,31 @@ def _short(text: str, n: int = 90) -> str:
     return text if len(text) <= n else text[: n - 1] + "…"
 
 
+def _num(x: Any, width: int, digits: int) -> str:
+    """A metric right-aligned in ``width``; a missing (JSON null) or non-finite one as a dash or ±inf."""
+    if x is None:
+        return f"{'—':>{width}}"
+    return f"{float(x):>{width}.{digits}f}"
+
+
 def front_table(doc: dict[str, Any], width: int = 90) -> str:
-    """The front as Eureqa's solution table (plain text), the selected member marked."""
+    """The front as Eureqa's solution table (plain text), the selected member marked.
+
+    A member whose expression overflows on the validation rows has non-finite metrics, written
+    to the model file as null; it is shown with dashes rather than refused.
+    """
     lines = [f"  {'#':>3} {'size':>4} {'val R²':>8} {'val MAE':>8} {'max err':>8} {'MAPE %':>7} {'ns/pt':>7} safe  expression"]
+
+    def cells(v: dict[str, Any], ns: Any) -> str:
+        return (f"{_num(v.get('r2'), 8, 4)} {_num(v.get('mae'), 8, 4)} {_num(v.get('max_error'), 8, 3)} "
+                f"{_num(v.get('mape'), 7, 2)} {_num(ns, 7, 1)}")
+
     for k, m in enumerate(doc["front"]):
         mark = "*" if k == doc.get("selected") else " "
-        v = m["val"]
-        lines.append(f"{mark} {k:>3} {m['complexity']:>4} {v['r2']:>8.4f} {v['mae']:>8.4f} {v['max_error']:>8.3f} "
-                     f"{v['mape']:>7.2f} {m['eval_ns_per_point']:>7.1f} {'yes ' if m['safety']['safe'] else 'NO  '}  "
-                     f"{_short(m['expression'], width)}")
+        lines.append(f"{mark} {k:>3} {m['complexity']:>4} {cells(m['val'], m.get('eval_ns_per_point'))} "
+                     f"{'yes ' if m['safety']['safe'] else 'NO  '}  {_short(m['expression'], width)}")
     for b in doc.get("baselines", []):
-        v = b["val"]
-        lines.append(f"  {'-':>3} {'-':>4} {v['r2']:>8.4f} {v['mae']:>8.4f} {v['max_error']:>8.3f} {v['mape']:>7.2f} "
-                     f"{b['eval_ns_per_point']:>7.1f}  -    [baseline] {b['name']}")
+        lines.append(f"  {'-':>3} {'-':>4} {cells(b['val'], b.get('eval_ns_per_point'))}  -    [baseline] {b['name']}")
     return "\n".join(lines)
 
 

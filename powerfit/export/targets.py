@@ -125,6 +125,9 @@ def header_lines(model: PowerModel, source: Path | str, sha256: str) -> list[str
              f"envelope: {env}"]
     if m:
         v = m["val"]
-        lines.append(f"validation: R2 {v['r2']:.4f}, MSE {v['mse']:.4g}, MAE {v['mae']:.4g}, max error {v['max_error']:.4g}, "
-                     f"MAPE {v['mape']:.3g} %; complexity {m['complexity']}")
+        def g(key: str, spec: str) -> str:  # null in the file = not finite when fitted
+            return "n/a" if v.get(key) is None else format(float(v[key]), spec)
+
+        lines.append(f"validation: R2 {g('r2', '.4f')}, MSE {g('mse', '.4g')}, MAE {g('mae', '.4g')}, "
+                     f"max error {g('max_error', '.4g')}, MAPE {g('mape', '.3g')} %; complexity {m['complexity']}")
     return lines

@@ -141,3 +141,16 @@ def test_ctrl_c_keeps_the_front(tmp_path: Path) -> None:
     doc = json.loads((tmp_path / "m.json").read_text())
     assert doc["search"]["interrupted"] and doc["front"] and doc["search"]["seconds"] < 50
     assert "interrupted" in out
+
+
+def test_show_lists_members_whose_metrics_are_null(workdir: Path) -> None:
+    """A member that overflowed on the validation rows has null metrics in the file; show still lists it."""
+    doc = json.loads((workdir / "m.json").read_text())
+    k = 0 if doc["selected"] != 0 else 1
+    doc["front"][k]["val"] = {key: None for key in doc["front"][k]["val"]}
+    doc["baselines"][0]["val"]["mape"] = None
+    (workdir / "null.json").write_text(json.dumps(doc))
+    r = cli("show", "null.json", cwd=workdir)
+    assert r.returncode == 0, r.stderr
+    row = next(line for line in r.stdout.splitlines() if line[2:].split()[:1] == [str(k)])
+    assert row.split()[2:6] == ["—"] * 4, row
