@@ -2,9 +2,10 @@
 
 For each configuration: plan the reference path once, then drive the simulated TurtleBot3 with
 the sample power model in each controller variant — thesis profile (N 4, Nc 1, dt 1.8 s) with
-Ipopt and with fatrop; fast profile (ten moves of 0.4 s, re-solved every 0.2 s) with Ipopt,
-Ipopt compiled (``--jit``) and fatrop compiled (multiple shooting). Reported: solve time
-(median, p95) and simulated seconds per wall-clock second. Baseline in the same run: real
+Ipopt and with fatrop; fast profile (ten moves of 0.4 s, re-solved every 0.2 s) with Ipopt and
+fatrop, each interpreted and compiled (``--jit``), and fatrop compiled in multiple shooting
+(``--shooting multiple``). As ``powerfit nav`` does, each run has a replanner for the stall
+recovery. Reported: solve time (median, p95) and simulated seconds per wall-clock second. Baseline in the same run: real
 time (1x). Targets: solve median <= 2 ms (thesis), <= 5 ms (fast); a scenario >= 50x real
 time. Compiled variants use the cache (``powerfit.nav.compiled``): the first run on a machine
 compiles, which the "built in" time shows.
@@ -23,12 +24,16 @@ from powerfit.export import load_power_function
 from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, NMPC, profile
 from powerfit.nav.planning import REFERENCE_ITERATIONS, plan_path
 from powerfit.nav.robot import SimRobot
-from powerfit.nav.run import run_navigation
+from powerfit.nav.planning import REFERENCE_INFLATION_M
+from powerfit.nav.run import Replanner, run_navigation
 from powerfit.sim import Simulator, default_robot, render_map, thesis_world
 
 MODEL = Path(__file__).resolve().parents[1] / "models" / "burger_power.json"
-VARIANTS = [("thesis", "ipopt", False, 2.0), ("thesis", "fatrop", False, 2.0), ("fast", "ipopt", False, 5.0),
-            ("fast", "ipopt", True, 5.0), ("fast", "fatrop", True, 5.0)]
+#: (profile, solver, jit, transcription, target solve median in ms)
+VARIANTS = [("thesis", "ipopt", False, "single", 2.0), ("thesis", "fatrop", False, "single", 2.0),
+            ("fast", "ipopt", False, "single", 5.0), ("fast", "ipopt", True, "single", 5.0),
+            ("fast", "fatrop", False, "single", 5.0), ("fast", "fatrop", True, "single", 5.0),
+            ("fast", "fatrop", True, "multiple", 5.0)]
 
 
 def main() -> None:
@@ -38,27 +43,32 @@ def main() -> None:
         w = thesis_world(c)
         refs[c] = plan_path(render_map(w.without(hidden=True), 0.05), (0.0, 0.0), w.goals[0], seed=0, inflation_m=0.16,
                             iterations=REFERENCE_ITERATIONS).path
-    for prof, solver, jit, target_ms in VARIANTS:
+    params = default_robot()
+    for prof, solver, jit, transcription, target_ms in VARIANTS:
+        name = f"{prof}/{solver}{'+jit' if jit else ''}{' multiple shooting' if transcription == 'multiple' else ''}"
         medians, speedups, ok = [], [], 0
         t_build = time.perf_counter()
-        ctrl = NMPC(profile(prof, solver=solver, jit=jit), power=power)
+        ctrl = NMPC(profile(prof, solver=solver, jit=jit, transcription=transcription), power=power)
         build = time.perf_counter() - t_build
         for c in range(1, 6):
             w = thesis_world(c)
             ctrl.mpc.reset()
-            sim = Simulator(default_robot(), w, seed=c)
+            sim = Simulator(params, w, seed=c)
+            replanner = Replanner(render_map(w.without(hidden=True), 0.05),
+                                  params.geometry.robot_radius_m + REFERENCE_INFLATION_M,
+                                  robot_radius_m=params.geometry.robot_radius_m, seed=0)
             t = time.perf_counter()
-            res = run_navigation(SimRobot(sim, seed=c), refs[c], w.goals[0], ctrl)
+            res = run_navigation(SimRobot(sim, seed=c), refs[c], w.goals[0], ctrl, replanner=replanner)
             wall = time.perf_counter() - t
             s = res.summary
             ok += s["success"] and s["collisions"] == 0
             medians.append(s["solve_ms_median"])
             speedups.append(s["time_s"] / wall)
-            print(f"  {prof}/{solver}{'+jit' if jit else ''} config {c}: {s['status']:<8s} {s['time_s']:5.1f} s, "
-                  f"{s['energy_j']:4.0f} J, failed solves {s['failed_solves']}; solve median {s['solve_ms_median']:.2f} ms, "
+            print(f"  {name} config {c}: {s['status']:<8s} {s['time_s']:5.1f} s, "
+                  f"{s['energy_j']:4.0f} J, failed solves {s['failed_solves']}, recoveries {s['recoveries']}; solve median {s['solve_ms_median']:.2f} ms, "
                   f"p95 {s['solve_ms_p95']:.2f} ms; {s['time_s'] / wall:4.0f}x real time")
         med = float(np.median(medians))
-        print(f"{prof}/{solver}{'+jit' if jit else ''} (built in {build:.1f} s): {ok}/5 reached; solve median "
+        print(f"{name} (built in {build:.1f} s): {ok}/5 reached; solve median "
               f"{med:.2f} ms (target <= {target_ms:g} ms: {'met' if med <= target_ms else 'MISSED'}); "
               f"slowest scenario {min(speedups):.0f}x real time (target >= 50x: {'met' if min(speedups) >= 50 else 'MISSED'})")
 

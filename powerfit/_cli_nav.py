@@ -82,6 +82,7 @@ def nav_cmd(
     mode: str = typer.Option("power", "--mode", help="With a power model: power (thesis: w·ΣP) or energy (energy per metre of progress)."),
     avoid: str = typer.Option("potential", "--avoid", help="Obstacle avoidance: potential (thesis potential field) or replan (stop and rerun RRT*)."),
     solver: str = typer.Option("ipopt", "--solver", help="NLP solver: ipopt, fatrop or sqpmethod."),
+    shooting: str = typer.Option("single", "--shooting", help="Transcription: single (the moves are the unknowns; fastest for these horizons) or multiple (fatrop's stage-wise layout, for long horizons)."),
     jit: bool = typer.Option(False, "--jit", help="Compile the NMPC to C with gcc (cached per machine in ~/.cache/powerfit or $POWERFIT_CACHE_DIR; the first build takes seconds; 1.5-3x faster solves)."),
     robot: str = typer.Option("sim", "--robot", help="Robot: sim (the simulator, in-process), ros1 (rospy: a TurtleBot3 or `powerfit simulate robot --ros1`), ros2 (rclpy, where ROS 2 is sourced)."),
     odom_topic: str = typer.Option("/odom", "--odom-topic", help="ROS robots: odometry topic."),
@@ -108,7 +109,7 @@ def nav_cmd(
     from powerfit.nav.run import AVOID, NavSettings, Replanner, run_navigation
     from powerfit.sim import Simulator, VectorWorld, default_robot, render_map, resolve_world
 
-    settings = nmpc_profile(profile, mode=mode, solver=solver, jit=jit)
+    settings = nmpc_profile(profile, mode=mode, solver=solver, jit=jit, transcription=shooting)
     if avoid not in AVOID:
         raise ConfigError(f"--avoid {avoid!r}: choose {', '.join(AVOID)}")
     if robot not in ("sim", "ros1", "ros2"):
@@ -157,6 +158,7 @@ def nav_cmd(
                              avoid=avoid, replanner=replanner)
     summary = {**res.summary, "world": world, "start": list(st), "goal": list(gl), "robot": robot, "profile": profile,
                "mode": mode if power is not None else "no_power", "avoid": avoid, "solver": solver,
+               "shooting": shooting, "jit": jit,
                "power_term": power is not None, "model": str(model or DEFAULT_MODEL) if power is not None else None,
                "reference_path_m": ref.length_m, "plan_s": ref.solve_s, "plan_inflation_m": inflation}
     with atomic_path(output, force=force) as tmp:

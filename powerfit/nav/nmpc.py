@@ -21,7 +21,8 @@ Without a power model both terms are 0 (``no_power``).
 
 The power term takes any CasADi function whose inputs are canonical column names (``v_mps``,
 ``omega_radps``, wheel speeds, accelerations, ``soc``, ``voltage_v``). The transcription is
-:class:`ShootingMPC` (single shooting for Ipopt, multiple shooting for fatrop; built once with
+:class:`ShootingMPC` (single shooting by default — for a few free moves the dense problem is
+cheapest for every solver — or fatrop's stage-wise multiple shooting; built once with
 parameters; warm-started from the shifted previous solution or a better seed). An iteration limit that ends on a feasible iterate uses it (and
 says so); any other failed solve returns a stop command and its status.
 """
@@ -47,6 +48,7 @@ __all__ = ["NMPCSettings", "NMPC", "ShootingMPC", "Solution", "THESIS", "FAST", 
 CONTROLLER_SMOOTH_ABS = 0.01
 
 SOLVERS = ("ipopt", "sqpmethod", "fatrop")
+TRANSCRIPTIONS = ("single", "multiple")
 MODES = ("power", "energy")
 
 
@@ -77,6 +79,7 @@ class NMPCSettings:
     alpha_max_radps2: float = 2.0
     rk4_steps: int = 4
     solver: str = "ipopt"
+    transcription: str = "single"           # or "multiple": fatrop's stage-wise layout (long horizons)
     max_iter: int = 100
     jit: bool = False                       # compile the NLP's functions to C with gcc (cached per machine; ~2x faster solves)
     seed_levels: tuple[int, int] | None = (3, 5)   # (v, ω) grid of seeds scored before each solve; None: warm start only
@@ -90,6 +93,11 @@ class NMPCSettings:
             raise ConfigError(f"control_period_s = {self.control_period_s}: must be in (0, dt_s = {self.dt_s}]")
         if self.solver not in SOLVERS:
             raise ConfigError(f"solver {self.solver!r}: choose {', '.join(SOLVERS)}")
+        if self.transcription not in TRANSCRIPTIONS:
+            raise ConfigError(f"transcription {self.transcription!r}: choose {', '.join(TRANSCRIPTIONS)}")
+        if self.transcription == "multiple" and self.solver != "fatrop":
+            raise ConfigError(f"multiple shooting (--shooting multiple) is for fatrop's stage-wise layout, not {self.solver}: "
+                              "use --solver fatrop, or --shooting single")
         if self.mode not in MODES:
             raise ConfigError(f"mode {self.mode!r}: choose {', '.join(MODES)}")
         if not (self.v_max_mps > 0 and self.omega_max_radps > 0 and self.v_min_mps <= 0 <= self.v_max_mps):
@@ -112,11 +120,12 @@ FAST = NMPCSettings(horizon=10, control_horizon=10, dt_s=0.4, control_period_s=0
 PROFILES = {"thesis": THESIS, "fast": FAST}
 
 
-def profile(name: str, *, mode: str = "power", solver: str = "ipopt", jit: bool = False) -> NMPCSettings:
-    """A named profile (``thesis`` or ``fast``) in a mode, with a solver."""
+def profile(name: str, *, mode: str = "power", solver: str = "ipopt", jit: bool = False,
+            transcription: str = "single") -> NMPCSettings:
+    """A named profile (``thesis`` or ``fast``) in a mode, with a solver and transcription."""
     if name not in PROFILES:
         raise ConfigError(f"profile {name!r}: choose {', '.join(PROFILES)}")
-    return replace(PROFILES[name], mode=mode, solver=solver, jit=jit)
+    return replace(PROFILES[name], mode=mode, solver=solver, jit=jit, transcription=transcription)
 
 
 @dataclass(frozen=True)
@@ -130,6 +139,7 @@ class Solution:
     terms: dict[str, float] = field(default_factory=dict)
     predicted: np.ndarray | None = None        # (N + 1, nx) states
     inputs: np.ndarray | None = None           # (Nc, nu) free moves
+    first_aux: float = float("nan")            # what ``step`` carried for the first move (NMPC: its predicted power, W)
 
 
 def _base_options(name: str, max_iter: int) -> dict[str, Any]:
@@ -146,8 +156,11 @@ def _base_options(name: str, max_iter: int) -> dict[str, Any]:
         return {"print_time": False, "print_header": False, "print_iteration": False, "print_status": False,
                 "qpsol": "qrqp", "max_iter": max_iter, "error_on_fail": False, "convexify_strategy": "regularize",
                 "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False}}
+    # fatrop does not take the multipliers of a warm start; a small initial barrier still halves its
+    # iterations from the shifted primal start (41 -> 22 in the fast profile), and a tolerance of
+    # 1e-5 cuts them to 14 (the moves agree with 1e-6's to 5e-4)
     return {"print_time": False, "structure_detection": "auto", "fatrop.print_level": 0, "fatrop.max_iter": max_iter,
-            "fatrop.tol": 1e-6}
+            "fatrop.tol": 1e-5, "fatrop.mu_init": 1e-5}
 
 
 class ShootingMPC:
@@ -155,16 +168,21 @@ class ShootingMPC:
 
     ``step(k, x, u, u_before, p) -> (x_next, aux)`` and ``stage(k, x_next, u, u_before, p, aux) ->
     {name: term}`` build CasADi SX expressions (``aux`` carries what both need, such as the
-    predicted power, so it is built once); ``terminal(x_N, x_0, p)`` adds named terms on the
+    predicted power, so it is built once; a solution reports the first move's as ``first_aux``);
+    ``terminal(x_N, x_0, p)`` adds named terms on the
     last state. The cost is Σ weights[name]·term. ``constraints(k, u, u_before, p)`` lists
-    expressions that must be ≤ 0 for each free move. The parameter vector is
+    ``(expression, lower, upper)`` for each free move, the bounds numbers (two-sided bounds give
+    Ipopt one slack where two one-sided constraints gave it two; scale a parameter-dependent
+    limit into the expression). The parameter vector is
     [x0 (nx), u_prev (nu), extra (n_extra)]. The first ``control_horizon`` moves are free,
     later ones repeat the last.
 
-    Transcription: Ipopt and sqpmethod get *single shooting* (the moves are the only unknowns,
-    the states are a symbolic rollout), and so does fatrop with one free move (one stage). With
-    more, fatrop gets *multiple shooting* in its stage-wise
-    layout, which its Riccati-based solver exploits: the unknowns are, stage by stage, the
+    Transcription: *single shooting* by default (the moves are the only unknowns, the states are
+    a symbolic rollout; fatrop gets it as one dense stage). For the profiles' few free moves this
+    is the cheapest for every solver (fast profile, fatrop compiled: 1.2 ms against 5 ms in
+    multiple shooting, which took 20–45 iterations). ``multiple=True`` (fatrop only, for long
+    horizons) gives fatrop *multiple shooting* in its stage-wise layout, which its Riccati-based
+    solver exploits: the unknowns are, stage by stage, the
     state z_k = [x_k, u_{k−1}] (the previous move is carried in the state so that input rates,
     acceleration limits and the power model's accelerations stay within one stage) and the move
     u_k; each stage's constraints begin with closing the gap z_{k+1} = F(z_k, u_k), then its
@@ -190,15 +208,17 @@ class ShootingMPC:
                  terminal: Callable[..., dict[str, Any]] | None = None,
                  constraints: Callable[..., list[Any]] | None = None, solver: str = "ipopt", max_iter: int = 100,
                  jit: bool = False, seed_levels: tuple[int, ...] | None = None,
-                 max_step: np.ndarray | None = None, shift: float = 1.0) -> None:
+                 max_step: np.ndarray | None = None, shift: float = 1.0, multiple: bool = False) -> None:
         import casadi as ca
 
         if solver not in SOLVERS:
             raise ConfigError(f"solver {solver!r}: choose {', '.join(SOLVERS)}")
         self.nx, self.nu, self.N, self.Nc = nx, nu, horizon, control_horizon
         self.solver_name = solver
-        # fatrop: multiple shooting when there is more than one free move; one free move is one stage
-        self.multiple = solver == "fatrop" and control_horizon > 1
+        if multiple and solver != "fatrop":
+            raise ConfigError(f"multiple shooting is for fatrop's stage-wise layout, not {solver}: use solver='fatrop', "
+                              "or multiple=False")
+        self.multiple = multiple and control_horizon > 1          # one free move is one stage either way
         # the fraction of a move that passes between solves (fatrop fails more from interpolated states)
         self.shift = 1.0 if self.multiple else float(np.clip(shift, 0.0, 1.0))
         self.names = list(weights)
@@ -212,30 +232,41 @@ class ShootingMPC:
             for name, term in terms.items():
                 into[name] = into[name] + term
 
-        # the single-shooting rollout of the free moves: the NLP for Ipopt, the seeds' lift for fatrop
+        # the single-shooting rollout of the free moves: the NLP, or the seeds' lift for multiple shooting
         U = ca.SX.sym("U", nu, control_horizon)
 
         def move(k: int) -> Any:
             return U[:, min(k, control_horizon - 1)]
 
+        def scalar(aux: Any) -> Any:
+            try:
+                return ca.SX(aux) if aux is not None else ca.SX(np.nan)
+            except (NotImplementedError, TypeError, RuntimeError):
+                return ca.SX(np.nan)
+
         x, rollout, ss_terms = x0, [x0], {name: 0 for name in weights}
         for k in range(horizon):
             u, before = move(k), (u_prev if k == 0 else move(k - 1))
             x, aux = step(k, x, u, before, P)
+            if k == 0:
+                first_aux = scalar(aux)
             add(ss_terms, stage(k, x, u, before, P, aux))
             rollout.append(x)
         if terminal is not None:
             add(ss_terms, terminal(x, x0, P))
-        ss_g = []
+        ss_g, ss_lo, ss_hi = [], [], []
         if constraints is not None:
             for k in range(control_horizon):
-                ss_g += constraints(k, U[:, k], u_prev if k == 0 else U[:, k - 1], P)
+                for e, lo, hi in constraints(k, U[:, k], u_prev if k == 0 else U[:, k - 1], P):
+                    ss_g.append(e)
+                    ss_lo.append(lo)
+                    ss_hi.append(hi)
         n_path = len(ss_g) // control_horizon
 
         if not self.multiple:
             w, totals, g = ca.vec(U), ss_terms, ss_g
             states = ca.horzcat(*rollout).T
-            lbg, ubg = -np.inf * np.ones(len(g)), np.zeros(len(g))
+            lbg, ubg = np.array(ss_lo, float), np.array(ss_hi, float)
             self._lbw, self._ubw = np.tile(lbu, control_horizon), np.tile(ubu, control_horizon)
             self._u_index = np.arange(nu * control_horizon)
             self._g_blocks = [n_path] * control_horizon
@@ -247,14 +278,17 @@ class ShootingMPC:
             for k in range(horizon):
                 xk, before, u = Z[k][0:nx], Z[k][nx:], Us[k]
                 x_next, aux = step(k, xk, u, before, P)
+                if k == 0:
+                    first_aux = scalar(aux)
                 add(totals, stage(k, x_next, u, before, P, aux))
                 parts += [Z[k], Us[k]]
                 block = [Z[k + 1] - ca.vertcat(x_next, u)]
                 lo, hi, e = [0.0] * nz, [0.0] * nz, [True] * nz
                 if k < control_horizon:
                     path = constraints(k, u, before, P) if constraints is not None else []
-                    block += path
-                    lo, hi, e = lo + [-np.inf] * len(path), hi + [0.0] * len(path), e + [False] * len(path)
+                    block += [c[0] for c in path]
+                    lo, hi = lo + [c[1] for c in path], hi + [c[2] for c in path]
+                    e = e + [c[1] == c[2] for c in path]
                 else:
                     block.append(u - before)
                     lo, hi, e = lo + [0.0] * nu, hi + [0.0] * nu, e + [True] * nu
@@ -280,7 +314,7 @@ class ShootingMPC:
             self._lift = ca.Function("lift", [ca.vec(U), P], [ca.vertcat(*lifted)])
         J = sum(wt * totals[n] for n, wt in zip(self.names, self.weights) if wt != 0)
         terms = ca.vertcat(*[ca.SX(totals[n]) if isinstance(totals[n], (int, float)) else totals[n] for n in self.names])
-        self._terms = ca.Function("terms", [w, P], [terms, states])
+        self._terms = ca.Function("terms", [w, P], [terms, states, first_aux[0] if first_aux.numel() else ca.SX(np.nan)])
         gx = ca.vertcat(*g)
         self._lbg, self._ubg = lbg, ubg
         nlp = {"x": w, "p": P, "f": J, "g": gx}
@@ -302,7 +336,8 @@ class ShootingMPC:
             step_limit = np.full(nu, np.inf) if max_step is None else np.asarray(max_step, float)
             self._reach = np.cumsum(np.broadcast_to(step_limit, (control_horizon, nu)), axis=0)   # (Nc, nu)
             Jss = sum(wt * ss_terms[n] for n, wt in zip(self.names, self.weights) if wt != 0)
-            viol = ca.sum1(ca.fmax(0, ca.vertcat(*ss_g))) if ss_g else ca.SX(0)
+            gs = ca.vertcat(*ss_g) if ss_g else ca.SX(0, 1)
+            viol = ca.sum1(ca.fmax(0, gs - ca.DM(ss_hi)) + ca.fmax(0, ca.DM(ss_lo) - gs)) if ss_g else ca.SX(0)
             self._score = ca.Function("score", [ca.vec(U), P], [Jss + 1e3 * viol]).map(len(self._targets) + 1)
         if jit:               # the NLP's functions and the helpers, compiled to C once per machine
             from powerfit.nav.compiled import compiled_functions, compiled_nlpsol
@@ -362,7 +397,7 @@ class ShootingMPC:
             ok = bool(stats.get("success", False))
             status = str(stats.get("return_status", "unknown"))
             if self.solver_name == "fatrop":       # fatrop's return codes
-                status = {"0": "Solve_Succeeded", "1": "Solved_To_Acceptable_Level"}.get(status, f"fatrop status {status}")
+                status = {"0": "Solve_Succeeded", "1": "Maximum_Iterations_Exceeded"}.get(status, f"fatrop status {status}")
             w = np.asarray(sol["x"]).ravel()
             gv = np.asarray(sol["g"]).ravel()
             viol = float(np.max(np.r_[gv - self._ubg, self._lbg - gv, 0.0]))
@@ -387,11 +422,11 @@ class ShootingMPC:
         lam_g = np.asarray(sol["lam_g"]).ravel()
         # the constraint multipliers shift stage by stage when every stage has as many constraints
         self._lam_g = _shift(lam_g, self._g_block, r) if self._g_block else np.zeros_like(lam_g)
-        terms, xs = self._terms(w, p)
+        terms, xs, aux0 = self._terms(w, p)
         terms = np.asarray(terms).ravel()
         named = {n: float(v) for n, v in zip(self.names, terms)}
         return Solution(float(moves[0]), float(moves[1]) if nu > 1 else 0.0, status, True, ms,
-                        float(self.weights @ terms), named, np.asarray(xs), moves.reshape(-1, nu))
+                        float(self.weights @ terms), named, np.asarray(xs), moves.reshape(-1, nu), float(aux0))
 
 
 def _shift(z: np.ndarray, block: int, fraction: float = 1.0) -> np.ndarray:
@@ -504,12 +539,13 @@ class NMPC:
             progress = ca.dot(xN[0:2] - x0[0:2], to_goal) / ca.sqrt(ca.sumsqr(to_goal) + 1e-6)
             return {"energy": -self.energy_price_jpm * progress}
 
-        def constraints(k: int, u: Any, before: Any, p: Any) -> list[Any]:
+        def constraints(k: int, u: Any, before: Any, p: Any) -> list[tuple[Any, float, float]]:
+            # each wheel's speed and each acceleration as a fraction of its limit, within ±1
             wl, wr = (2 * u[0] - u[1] * L) / (2 * R), (2 * u[0] + u[1] * L) / (2 * R)
             h = interval(k)
-            return [wr - p[WLIM], -wr - p[WLIM], wl - p[WLIM], -wl - p[WLIM],
-                    (u[0] - before[0]) / h - s.accel_max_mps2, (before[0] - u[0]) / h - s.accel_max_mps2,
-                    (u[1] - before[1]) / h - s.alpha_max_radps2, (before[1] - u[1]) / h - s.alpha_max_radps2]
+            return [(wr / p[WLIM], -1.0, 1.0), (wl / p[WLIM], -1.0, 1.0),
+                    ((u[0] - before[0]) / (h * s.accel_max_mps2), -1.0, 1.0),
+                    ((u[1] - before[1]) / (h * s.alpha_max_radps2), -1.0, 1.0)]
 
         uses_power = power is not None
         weights = {"goal": s.w_goal, "power": s.w_power if uses_power and s.mode == "power" else 0.0,
@@ -519,7 +555,7 @@ class NMPC:
                                control_horizon=s.control_horizon, lbu=np.array([s.v_min_mps, -s.omega_max_radps]),
                                ubu=np.array([s.v_max_mps, s.omega_max_radps]), terminal=terminal,
                                constraints=constraints, solver=s.solver, max_iter=s.max_iter, jit=s.jit,
-                               seed_levels=s.seed_levels,
+                               seed_levels=s.seed_levels, multiple=s.transcription == "multiple",
                                max_step=np.array([[s.accel_max_mps2 * interval(k), s.alpha_max_radps2 * interval(k)]
                                                   for k in range(s.control_horizon)]),
                                shift=h0 / dt)

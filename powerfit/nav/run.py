@@ -66,26 +66,29 @@ class Replanner:
         self.check_m = robot_radius_m + CHECK_INFLATION_M
         self.reach_m = reach_m
         self.seen = np.zeros(known.shape, bool)
-        self._check = _Grid(inflate(known, self.check_m), known)
+        self._known_occupied = known.occupied
+        self._check_grid: _Grid | None = _Grid(inflate(known, self.check_m), known)
+        self._cell_grid = self._check_grid              # cell lookup: the same geometry throughout
         self.count = 0
         self.plan_s = 0.0
 
     def _cells(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        rr, cc = self._check.cell(pts)
+        rr, cc = self._cell_grid.cell(pts)
         ok = (rr >= 0) & (rr < self.seen.shape[0]) & (cc >= 0) & (cc < self.seen.shape[1])
         return rr[ok], cc[ok]
 
-    def update(self, scan_xy: np.ndarray, xy: np.ndarray, path_ahead: np.ndarray, s: NavSettings) -> bool:
+    def update(self, scan_xy: np.ndarray, xy: np.ndarray, path_ahead: np.ndarray, s: NavSettings, *,
+               check: bool = True) -> bool:
         """Add what the lidar shows within ``reach_m`` to the map; does an obstacle the planner did not
-        know lie in the corridor of the path ahead and within the activation range?"""
+        know lie in the corridor of the path ahead and within the activation range? (``check=False``:
+        only grow the map — the potential field's stall recovery needs the map, not the answer.)"""
         if scan_xy.size:
             rr, cc = self._cells(scan_xy[np.linalg.norm(scan_xy - xy, axis=1) <= self.reach_m])
-            fresh = ~self.known.occupied[rr, cc] & ~self.seen[rr, cc]
+            fresh = ~self._known_occupied[rr, cc] & ~self.seen[rr, cc]
             if fresh.any():
                 self.seen[rr[fresh], cc[fresh]] = True
-                m = self.map()
-                self._check = _Grid(inflate(m, self.check_m), m)
-        if path_ahead.size == 0 or not self.seen.any():
+                self._check_grid = None                 # inflated again when a check needs it
+        if not check or path_ahead.size == 0 or not self.seen.any():
             return False
         rows, cols = np.nonzero(self.seen)
         m = self.known
@@ -116,6 +119,14 @@ class Replanner:
         finally:
             self.plan_s += time.perf_counter() - t
         return res.path
+
+    @property
+    def _check(self) -> _Grid:
+        """The map with what was seen, inflated by the check margin (rebuilt after new cells)."""
+        if self._check_grid is None:
+            m = self.map()
+            self._check_grid = _Grid(inflate(m, self.check_m), m)
+        return self._check_grid
 
     def chord_free(self, a: np.ndarray, b: np.ndarray) -> bool:
         return segment_free(self._check, a, b)
@@ -189,7 +200,8 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
             active, obs, d_obs = obstacle_activation(ob.scan_xy, xy, np.vstack([path[last:], chord]), s)
             if last >= best + s.progress_points:
                 best, t_progress = last, ob.t_s
-            blocked = replanner.update(ob.scan_xy, xy, path[last:], s) if replanner is not None else False
+            blocked = (replanner.update(ob.scan_xy, xy, path[last:], s, check=avoid == "replan")
+                       if replanner is not None else False)
             stalled = (avoid == "potential" and replanner is not None and s.stall_s > 0
                        and ob.t_s - t_progress > s.stall_s)
             if (avoid == "replan" and blocked) or stalled:
@@ -222,8 +234,11 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
             n0 = len(sim.trace) if sim is not None else 0
             robot.command(*u, s.control_period_s)
             true_p = float(np.mean(sim.trace["power_w"][n0:])) if sim is not None else float("nan")
+            # the solve already evaluated the power model on the move it returns; a stop is evaluated here
+            predicted = sol.first_aux if sol.success and ctrl.uses_power else ctrl.predicted_power(u, prev, ob.soc,
+                                                                                                   ob.voltage_v)
             rows.append(_row(ob, u, sol, active, d_obs, path[gi], sol.solve_ms, sol.status, sol.success, true_p,
-                             ctrl.predicted_power(u, prev, ob.soc, ob.voltage_v)))
+                             predicted))
     finally:
         robot.stop()
     log = pd.DataFrame(rows)

@@ -64,14 +64,16 @@ def test_power_inputs_must_be_predictable(tmp_path: Path) -> None:
         NMPC(THESIS, power=f)
 
 
+@pytest.mark.parametrize("transcription", ["single", "multiple"])
 @pytest.mark.parametrize("settings", [THESIS, FAST, replace(FAST, control_horizon=4)], ids=["thesis", "fast", "fast-Nc4"])
-def test_fatrop_and_ipopt_agree(power, settings) -> None:
-    """Single shooting (Ipopt; fatrop with one free move) and fatrop's multiple-shooting layout
-    (the fast profile) are the same problem: the same moves, and the same predicted path."""
+def test_fatrop_and_ipopt_agree(power, settings, transcription) -> None:
+    """Ipopt (single shooting) and fatrop, in one dense stage or in its stage-wise multiple-shooting
+    layout, solve the same problem: the same moves, and the same predicted path."""
     first, paths = [], []
     for solver in ("ipopt", "fatrop"):
-        ctrl, u = NMPC(replace(settings, solver=solver), power=power), (0.0, 0.0)
-        assert ctrl.mpc.multiple == (solver == "fatrop" and settings.control_horizon > 1)
+        t = transcription if solver == "fatrop" else "single"
+        ctrl, u = NMPC(replace(settings, solver=solver, transcription=t), power=power), (0.0, 0.0)
+        assert ctrl.mpc.multiple == (t == "multiple" and settings.control_horizon > 1)
         for _ in range(3):
             s = ctrl.solve(np.array([0.0, 0.0, 0.0, 0.9]), np.array([0.5, 0.1]), u_prev=u)
             u = (s.v_mps, s.omega_radps)
@@ -97,8 +99,9 @@ def test_seeds_leave_a_parked_local_minimum(power) -> None:
     assert seeded.cost < 0.9 * parked.cost and seeded_ctrl.mpc.seeded == 1
 
 
-@pytest.mark.parametrize("solver", ["ipopt", "fatrop"])
-def test_receding_horizon_matches_lqr_on_a_linear_problem(solver) -> None:
+@pytest.mark.parametrize(("solver", "multiple"), [("ipopt", False), ("fatrop", False), ("fatrop", True)],
+                         ids=["ipopt", "fatrop", "fatrop-multiple"])
+def test_receding_horizon_matches_lqr_on_a_linear_problem(solver, multiple) -> None:
     """Lateral error of a unicycle at 0.2 m/s, linearised: e_y' = v·e_θ, e_θ' = ω. Unconstrained,
     quadratic cost: the receding-horizon controller (the NMPC's transcription, horizon 20) must
     land within 1.2x of the infinite-horizon LQR cost, from the same start."""
@@ -121,7 +124,7 @@ def test_receding_horizon_matches_lqr_on_a_linear_problem(solver) -> None:
         return {"x": ca.bilin(ca.DM(Q), x, x), "u": ca.bilin(ca.DM(R), u, u)}
 
     mpc = ShootingMPC(2, 1, 0, step, stage, {"x": 1.0, "u": 1.0}, horizon=20, control_horizon=20,
-                      lbu=np.array([-1e3]), ubu=np.array([1e3]), solver=solver)
+                      lbu=np.array([-1e3]), ubu=np.array([1e3]), solver=solver, multiple=multiple)
     x, cost = x0.copy(), 0.0
     for _ in range(200):
         s = mpc.solve(np.concatenate([x, [0.0]]))
@@ -187,3 +190,20 @@ def test_warm_start_shifts_by_the_time_that_passed() -> None:
     assert np.allclose(_shift(z, 2, 0.5), [1.5, 15, 2.5, 25, 3, 30])
     assert np.allclose(_shift(z, 2, 0.0), z)
     assert NMPC(FAST).mpc.shift == pytest.approx(0.5) and NMPC(THESIS).mpc.shift == 1.0
+
+
+def test_multiple_shooting_is_refused_for_other_solvers() -> None:
+    with pytest.raises(ConfigError, match="multiple shooting .* is for fatrop"):
+        replace(FAST, transcription="multiple")
+    with pytest.raises(ConfigError, match="transcription 'double'"):
+        replace(FAST, solver="fatrop", transcription="double")
+
+
+def test_solution_reports_the_power_model_on_its_first_move(power) -> None:
+    """The log's predicted power comes from the solve (the stage-0 power the cost used): it must be
+    what the power model gives for the returned move after u_prev, at that SoC and voltage."""
+    ctrl = NMPC(FAST, power=power)
+    s = ctrl.solve(np.array([0.0, 0.0, 0.0, 0.8]), np.array([0.5, 0.2]), u_prev=(0.05, 0.1), voltage_v=11.6)
+    assert s.success
+    expected = ctrl.predicted_power((s.v_mps, s.omega_radps), (0.05, 0.1), 0.8, 11.6)
+    assert np.isfinite(expected) and abs(s.first_aux - expected) < 1e-6 * max(1.0, abs(expected))
