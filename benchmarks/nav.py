@@ -2,7 +2,7 @@
 
 For each configuration: plan the reference path once, then drive the simulated TurtleBot3 with
 the sample power model in each controller variant — thesis profile (N 4, Nc 1, dt 1.8 s) with
-Ipopt and with fatrop; fast profile (ten moves of 0.4 s, re-solved every 0.2 s) with Ipopt and
+Ipopt (interpreted and compiled) and with fatrop; fast profile (ten moves of 0.4 s, re-solved every 0.2 s) with Ipopt and
 fatrop, each interpreted and compiled (``--jit``), and fatrop compiled in multiple shooting
 (``--shooting multiple``). As ``powerfit nav`` does, each run has a replanner for the stall
 recovery. Reported: solve time (median, p95) and simulated seconds per wall-clock second. Baseline in the same run: real
@@ -30,7 +30,8 @@ from powerfit.sim import Simulator, default_robot, render_map, thesis_world
 
 MODEL = Path(__file__).resolve().parents[1] / "models" / "burger_power.json"
 #: (profile, solver, jit, transcription, target solve median in ms)
-VARIANTS = [("thesis", "ipopt", False, "single", 2.0), ("thesis", "fatrop", False, "single", 2.0),
+VARIANTS = [("thesis", "ipopt", False, "single", 2.0), ("thesis", "ipopt", True, "single", 2.0),
+            ("thesis", "fatrop", False, "single", 2.0),
             ("fast", "ipopt", False, "single", 5.0), ("fast", "ipopt", True, "single", 5.0),
             ("fast", "fatrop", False, "single", 5.0), ("fast", "fatrop", True, "single", 5.0),
             ("fast", "fatrop", True, "multiple", 5.0)]

@@ -81,7 +81,7 @@ def nav_cmd(
     profile: str = typer.Option("thesis", "--profile", help="NMPC profile: thesis (N 4, Nc 1, dt 1.8 s) or fast (N 10, dt 0.4 s re-solved every 0.2 s, safety guard)."),
     mode: str = typer.Option("power", "--mode", help="With a power model: power (thesis: w·ΣP) or energy (energy per metre of progress)."),
     avoid: str = typer.Option("potential", "--avoid", help="Obstacle avoidance: potential (thesis potential field) or replan (stop and rerun RRT*)."),
-    solver: str = typer.Option("ipopt", "--solver", help="NLP solver: ipopt, fatrop or sqpmethod."),
+    solver: str = typer.Option("ipopt", "--solver", help="NLP solver: ipopt (interior point, MUMPS) or fatrop (interior point, BLASFEO; about 2x faster here)."),
     shooting: str = typer.Option("single", "--shooting", help="Transcription: single (the moves are the unknowns; fastest for these horizons) or multiple (fatrop's stage-wise layout, for long horizons)."),
     jit: bool = typer.Option(False, "--jit", help="Compile the NMPC to C with gcc (cached per machine in ~/.cache/powerfit or $POWERFIT_CACHE_DIR; the first build takes seconds; 1.5-3x faster solves)."),
     robot: str = typer.Option("sim", "--robot", help="Robot: sim (the simulator, in-process), ros1 (rospy: a TurtleBot3 or `powerfit simulate robot --ros1`), ros2 (rclpy, where ROS 2 is sourced)."),

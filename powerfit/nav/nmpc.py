@@ -47,9 +47,20 @@ __all__ = ["NMPCSettings", "NMPC", "ShootingMPC", "Solution", "THESIS", "FAST", 
 #: everywhere, and the difference is at most eps per |.| term (~0.02 W for fitted models).
 CONTROLLER_SMOOTH_ABS = 0.01
 
-SOLVERS = ("ipopt", "sqpmethod", "fatrop")
+SOLVERS = ("ipopt", "fatrop")
+#: Solvers tried and withdrawn, with why (said when one is asked for).
+WITHDRAWN = {"sqpmethod": "CasADi's SQP (qrqp or qpOASES) does not converge on this cost — with the clamped power "
+                          "model's kinks it stalls on tiny steps: thesis configuration 3 timed out and configuration 4 "
+                          "collided"}
 TRANSCRIPTIONS = ("single", "multiple")
 MODES = ("power", "energy")
+
+
+def _check_solver(name: str) -> None:
+    if name in WITHDRAWN:
+        raise ConfigError(f"solver {name!r}: {WITHDRAWN[name]}; choose {' or '.join(SOLVERS)}")
+    if name not in SOLVERS:
+        raise ConfigError(f"solver {name!r}: choose {' or '.join(SOLVERS)}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -91,8 +102,7 @@ class NMPCSettings:
             raise ConfigError(f"dt_s = {self.dt_s}: must be > 0")
         if self.control_period_s is not None and not 0 < self.control_period_s <= self.dt_s:
             raise ConfigError(f"control_period_s = {self.control_period_s}: must be in (0, dt_s = {self.dt_s}]")
-        if self.solver not in SOLVERS:
-            raise ConfigError(f"solver {self.solver!r}: choose {', '.join(SOLVERS)}")
+        _check_solver(self.solver)
         if self.transcription not in TRANSCRIPTIONS:
             raise ConfigError(f"transcription {self.transcription!r}: choose {', '.join(TRANSCRIPTIONS)}")
         if self.transcription == "multiple" and self.solver != "fatrop":
@@ -152,10 +162,6 @@ def _base_options(name: str, max_iter: int) -> dict[str, Any]:
                 "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_mult_bound_push": 1e-6,
                 "ipopt.warm_start_slack_bound_push": 1e-6, "ipopt.warm_start_slack_bound_frac": 1e-6,
                 "ipopt.warm_start_bound_frac": 1e-6, "ipopt.max_soc": 0}
-    if name == "sqpmethod":
-        return {"print_time": False, "print_header": False, "print_iteration": False, "print_status": False,
-                "qpsol": "qrqp", "max_iter": max_iter, "error_on_fail": False, "convexify_strategy": "regularize",
-                "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False}}
     # fatrop does not take the multipliers of a warm start; a small initial barrier still halves its
     # iterations from the shifted primal start (41 -> 22 in the fast profile), and a tolerance of
     # 1e-5 cuts them to 14 (the moves agree with 1e-6's to 5e-4)
@@ -211,8 +217,7 @@ class ShootingMPC:
                  max_step: np.ndarray | None = None, shift: float = 1.0, multiple: bool = False) -> None:
         import casadi as ca
 
-        if solver not in SOLVERS:
-            raise ConfigError(f"solver {solver!r}: choose {', '.join(SOLVERS)}")
+        _check_solver(solver)
         self.nx, self.nu, self.N, self.Nc = nx, nu, horizon, control_horizon
         self.solver_name = solver
         if multiple and solver != "fatrop":

@@ -207,3 +207,8 @@ def test_solution_reports_the_power_model_on_its_first_move(power) -> None:
     assert s.success
     expected = ctrl.predicted_power((s.v_mps, s.omega_radps), (0.05, 0.1), 0.8, 11.6)
     assert np.isfinite(expected) and abs(s.first_aux - expected) < 1e-6 * max(1.0, abs(expected))
+
+
+def test_withdrawn_solver_is_refused_with_the_reason() -> None:
+    with pytest.raises(ConfigError, match="sqpmethod.*does not converge.*choose ipopt or fatrop"):
+        replace(THESIS, solver="sqpmethod")
