@@ -81,7 +81,7 @@ class SimRobot:
             ok = np.isfinite(r)
             self._scan = np.column_stack([self._pose[0] + r[ok] * np.cos(ang[ok]), self._pose[1] + r[ok] * np.sin(ang[ok])])
             self._last_scan_t = sim.t_s
-        cur = float(counts_to_current(p, adc_counts(p, np.array([sim.trace["current_a"][-1] if len(sim.trace) else 0.5]),
+        cur = float(counts_to_current(p, adc_counts(p, np.array([sim.current_a]),
                                                     self.rng))[0])
         return Observation(sim.t_s, *self._pose, *self._twist, self._scan, sim.voltage_v, cur, sim.soc)
 

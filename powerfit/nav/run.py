@@ -231,9 +231,8 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
                              wheel_limit_radps=limit, voltage_v=ob.voltage_v, u_prev=u,
                              guard=guard_points(ob.scan_xy, xy, ctrl.s.guard_points) if ctrl.s.w_clear > 0 else None)
             prev, u = u, (sol.v_mps, sol.omega_radps)
-            n0 = len(sim.trace) if sim is not None else 0
             robot.command(*u, s.control_period_s)
-            true_p = float(np.mean(sim.trace["power_w"][n0:])) if sim is not None else float("nan")
+            true_p = sim.step_power_w if sim is not None else float("nan")
             # the solve already evaluated the power model on the move it returns; a stop is evaluated here
             predicted = sol.first_aux if sol.success and ctrl.uses_power else ctrl.predicted_power(u, prev, ob.soc,
                                                                                                    ob.voltage_v)

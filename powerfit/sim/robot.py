@@ -10,7 +10,7 @@ by the true power of :mod:`powerfit.sim.power`. Everything is kept in a :class:`
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -51,29 +51,40 @@ class Collision:
     y: float
 
 
-@dataclass
 class Trace:
-    """The simulator's ground truth at every physics substep (arrays grow in chunks)."""
+    """The simulator's ground truth at every physics substep.
 
-    chunks: dict[str, list[np.ndarray]] = field(default_factory=lambda: {k: [] for k in TRACE_FIELDS})
-    _cache: dict[str, np.ndarray] | None = None
+    Stored in buffers that double when full, so appending a step is amortised O(step) and
+    reading a field is a read-only view — the ROS node reads it every 20 ms tick for hours, and
+    joining every chunk on each read grew with the length of the run.
+    """
+
+    def __init__(self) -> None:
+        self._buf: dict[str, np.ndarray] = {k: np.zeros(0) for k in TRACE_FIELDS}
+        self._n = 0
 
     def append(self, **arrays: np.ndarray) -> None:
+        m = len(arrays["t_s"])
+        if self._n + m > len(self._buf["t_s"]):
+            cap = max(1024, 2 * len(self._buf["t_s"]), self._n + m)
+            for k, b in self._buf.items():
+                grown = np.empty(cap)
+                grown[:self._n] = b[:self._n]
+                self._buf[k] = grown
         for k in TRACE_FIELDS:
-            self.chunks[k].append(arrays[k])
-        self._cache = None
+            self._buf[k][self._n:self._n + m] = arrays[k]
+        self._n += m
 
     def arrays(self) -> dict[str, np.ndarray]:
-        if self._cache is None:
-            self._cache = {k: (np.concatenate(v) if v else np.zeros(0)) for k, v in self.chunks.items()}
-            self.chunks = {k: [a] for k, a in self._cache.items()}
-        return self._cache
+        return {k: self[k] for k in TRACE_FIELDS}
 
     def __getitem__(self, key: str) -> np.ndarray:
-        return self.arrays()[key]
+        view = self._buf[key][:self._n]
+        view.flags.writeable = False
+        return view
 
     def __len__(self) -> int:
-        return int(sum(len(c) for c in self.chunks["t_s"]))
+        return self._n
 
 
 class Simulator:
@@ -106,6 +117,9 @@ class Simulator:
         self.collisions: list[Collision] = []
         self.depleted = False
         self.trace = Trace()
+        # the last step at a glance (reading them from the trace would join it all, every step)
+        self.current_a = 0.5                 # pack current at the end of the last step (A); idle before any
+        self.step_power_w = float("nan")     # mean terminal power over the last step (W)
 
     # -- physics -----------------------------------------------------------------------
     def step(self, v_mps: float, omega_radps: float, duration_s: float) -> None:
@@ -170,6 +184,7 @@ class Simulator:
         self.wl, self.wr = float(wl[-1]), float(wr[-1])
         self.phi_l, self.phi_r = float(phi_l[-1]), float(phi_r[-1])
         self.soc, self.voltage_v = float(soc[-1]), float(voltage[-1])
+        self.current_a, self.step_power_w = float(current[-1]), float(np.mean(power))
         if self.voltage_v <= bat.cutoff_v:
             self.depleted = True
 

@@ -98,3 +98,21 @@ def test_full_discharge_goes_from_12_3_to_11_2_v() -> None:
     tr = run.sim.trace
     assert tr["voltage_v"][0] > 12.1
     assert 11.0 < np.median(tr["voltage_v"][-200:]) <= 11.25
+
+
+def test_trace_grows_by_appending_and_reads_back_every_step() -> None:
+    """The trace's buffers double as they fill; what comes back is every appended step, in order,
+    read-only, and the last step's current and mean power are kept on the simulator."""
+    sim = Simulator(P, bundled_world("open_room"), start=(0.0, 0.0, 0.0), seed=3)
+    steps = []
+    for k in range(300):                                   # 300 × 0.2 s = 12 000 physics steps
+        n0 = len(sim.trace)
+        sim.step(0.1 + 0.0002 * k, 0.3, 0.2)
+        steps.append(sim.trace["power_w"][n0:].copy())
+        assert sim.step_power_w == pytest.approx(float(np.mean(steps[-1])))
+        assert sim.current_a == sim.trace["current_a"][-1]
+    pw = sim.trace["power_w"]
+    assert len(sim.trace) == pw.size == 12_000 and np.array_equal(pw, np.concatenate(steps))
+    assert np.all(np.diff(sim.trace["t_s"]) > 0)
+    with pytest.raises(ValueError):
+        pw[0] = 0.0
