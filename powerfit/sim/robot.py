@@ -118,6 +118,7 @@ class Simulator:
         self.depleted = False
         self.trace = Trace()
         # the last step at a glance (reading them from the trace would join it all, every step)
+        self._clear_at = (np.nan, np.nan, np.nan)   # (x, y, clearance there)
         self.current_a = 0.5                 # pack current at the end of the last step (A); idle before any
         self.step_power_w = float("nan")     # mean terminal power over the last step (W)
 
@@ -146,7 +147,7 @@ class Simulator:
         y = self.y + np.cumsum(v * np.sin(mid)) * dt
         # collisions: a substep that brings the body closer to an obstacle than its radius
         clear = self.world.clearance(np.stack([x, y], axis=-1))
-        prev = np.concatenate([[float(self.world.clearance(np.array([self.x, self.y])))], clear[:-1]])
+        prev = np.concatenate([[self._clearance_here()], clear[:-1]])
         bad = np.flatnonzero((clear < g.robot_radius_m) & (clear < prev - 1e-12))
         if bad.size:
             i = int(bad[0])
@@ -181,12 +182,20 @@ class Simulator:
                           cmd_v=np.full(n, v_mps), cmd_omega=np.full(n, omega_radps))
         self.t_s = float(t[-1])
         self.x, self.y, self.theta = float(x[-1]), float(y[-1]), float(theta[-1])
+        if not bad.size:                     # the next step starts here: its clearance is known
+            self._clear_at = (self.x, self.y, float(clear[-1]))
         self.wl, self.wr = float(wl[-1]), float(wr[-1])
         self.phi_l, self.phi_r = float(phi_l[-1]), float(phi_r[-1])
         self.soc, self.voltage_v = float(soc[-1]), float(voltage[-1])
         self.current_a, self.step_power_w = float(current[-1]), float(np.mean(power))
         if self.voltage_v <= bat.cutoff_v:
             self.depleted = True
+
+    def _clearance_here(self) -> float:
+        """Clearance at the present position (kept from the step that ended here)."""
+        if self._clear_at[:2] != (self.x, self.y):
+            self._clear_at = (self.x, self.y, float(self.world.clearance(np.array([self.x, self.y]))))
+        return self._clear_at[2]
 
     # -- conveniences ---------------------------------------------------------------------
     @property
