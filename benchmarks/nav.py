@@ -22,9 +22,8 @@ import numpy as np
 
 from powerfit.export import load_power_function
 from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, NMPC, profile
-from powerfit.nav.planning import REFERENCE_ITERATIONS, plan_path
+from powerfit.nav.planning import REFERENCE_INFLATION_M, REFERENCE_ITERATIONS, plan_path
 from powerfit.nav.robot import SimRobot
-from powerfit.nav.planning import REFERENCE_INFLATION_M
 from powerfit.nav.run import Replanner, run_navigation
 from powerfit.sim import Simulator, default_robot, render_map, thesis_world
 

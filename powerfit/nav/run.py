@@ -37,7 +37,15 @@ from powerfit import columns as C
 from powerfit.errors import ConfigError, PlanningError
 from powerfit.maps import OccupancyMap
 from powerfit.nav.nmpc import NMPC, guard_points
-from powerfit.nav.planning import CHECK_INFLATION_M, REFERENCE_ITERATIONS, Planner, _Grid, inflate, plan_path, segment_free
+from powerfit.nav.planning import (
+    CHECK_INFLATION_M,
+    REFERENCE_ITERATIONS,
+    Planner,
+    _Grid,
+    inflate,
+    plan_path,
+    segment_free,
+)
 from powerfit.nav.robot import Robot, SimRobot
 
 __all__ = ["NavSettings", "RunResult", "Replanner", "run_navigation", "local_goal_index", "obstacle_activation"]

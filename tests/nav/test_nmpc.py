@@ -10,7 +10,17 @@ import pytest
 
 from powerfit.errors import ConfigError, ControlError
 from powerfit.export import load_power_function
-from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, FAST, NMPC, THESIS, ShootingMPC, _shift, cruise_energy_per_m, guard_points, replace
+from powerfit.nav.nmpc import (
+    CONTROLLER_SMOOTH_ABS,
+    FAST,
+    NMPC,
+    THESIS,
+    ShootingMPC,
+    _shift,
+    cruise_energy_per_m,
+    guard_points,
+    replace,
+)
 from powerfit.sim import Simulator, bundled_world, default_robot
 from tests.export.test_export import model_doc
 
