@@ -185,8 +185,9 @@ class ShootingMPC:
 
     Transcription: *single shooting* by default (the moves are the only unknowns, the states are
     a symbolic rollout; fatrop gets it as one dense stage). For the profiles' few free moves this
-    is the cheapest for every solver (fast profile, fatrop compiled: 1.2 ms against 5 ms in
-    multiple shooting, which took 20–45 iterations). ``multiple=True`` (fatrop only, for long
+    is the cheapest for every solver (fast profile, fatrop compiled: a solve median of 1.2–1.7 ms
+    against 1.7–2.3 ms in multiple shooting, which needs more iterations from its lifted start).
+    ``multiple=True`` (fatrop only, for long
     horizons) gives fatrop *multiple shooting* in its stage-wise layout, which its Riccati-based
     solver exploits: the unknowns are, stage by stage, the
     state z_k = [x_k, u_{k−1}] (the previous move is carried in the state so that input rates,
