@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from scipy.spatial.distance import cdist
 
 from powerfit import columns as C
 from powerfit.errors import ConfigError, PlanningError
@@ -104,8 +105,7 @@ class Replanner:
         pts = pts[np.linalg.norm(pts - xy, axis=1) <= s.activation_range_m]
         if not len(pts):
             return False
-        d = np.min(np.linalg.norm(pts[:, None, :] - path_ahead[None, :, :], axis=-1), axis=1)
-        return bool(np.any(d <= s.corridor_m))
+        return bool((cdist(pts, path_ahead, "sqeuclidean") <= s.corridor_m ** 2).any())
 
     def map(self) -> OccupancyMap:
         prob = np.where(self.seen, 1.0, self.known.prob)
@@ -166,8 +166,8 @@ def obstacle_activation(scan_xy: np.ndarray, xy: np.ndarray, path_ahead: np.ndar
     ahead = path_ahead[np.linalg.norm(path_ahead - xy, axis=1) <= 1.0 + s.corridor_m]   # the rest cannot meet them
     if not len(near) or not len(ahead):
         return False, scan_xy[k], float(d[k])
-    dist_to_path = np.min(np.linalg.norm(near[:, None, :] - ahead[None, :, :], axis=-1), axis=1)
-    return bool(np.any(dist_to_path <= s.corridor_m)), scan_xy[k], float(d[k])
+    meets = bool((cdist(near, ahead, "sqeuclidean") <= s.corridor_m ** 2).any())
+    return meets, scan_xy[k], float(d[k])
 
 
 def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ctrl: NMPC, *,
