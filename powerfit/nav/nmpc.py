@@ -245,10 +245,7 @@ class ShootingMPC:
             return U[:, min(k, control_horizon - 1)]
 
         def scalar(aux: Any) -> Any:
-            try:
-                return ca.SX(aux) if aux is not None else ca.SX(np.nan)
-            except (NotImplementedError, TypeError, RuntimeError):
-                return ca.SX(np.nan)
+            return ca.SX(np.nan) if aux is None else ca.SX(aux)
 
         x, rollout, ss_terms = x0, [x0], {name: 0 for name in weights}
         for k in range(horizon):
@@ -320,7 +317,7 @@ class ShootingMPC:
             self._lift = ca.Function("lift", [ca.vec(U), P], [ca.vertcat(*lifted)])
         J = sum(wt * totals[n] for n, wt in zip(self.names, self.weights) if wt != 0)
         terms = ca.vertcat(*[ca.SX(totals[n]) if isinstance(totals[n], (int, float)) else totals[n] for n in self.names])
-        self._terms = ca.Function("terms", [w, P], [terms, states, first_aux[0] if first_aux.numel() else ca.SX(np.nan)])
+        self._terms = ca.Function("terms", [w, P], [terms, states, first_aux])
         gx = ca.vertcat(*g)
         self._lbg, self._ubg = lbg, ubg
         nlp = {"x": w, "p": P, "f": J, "g": gx}

@@ -284,6 +284,6 @@ def _row(ob: Any, u: tuple[float, float], sol: Any, active: bool, d_obs: float, 
     return {"t_s": ob.t_s, "x": ob.x, "y": ob.y, "theta": ob.theta, C.V: u[0], C.OMEGA: u[1],
             "power_true_w": true_p, "power_predicted_w": predicted_p, "power_measured_w": ob.voltage_v * ob.current_a,
             C.SOC: ob.soc, C.VOLTAGE: ob.voltage_v, "cost": sol.cost if sol is not None else float("nan"),
-            **{f"cost_{k}": float(terms.get(k, np.nan)) for k in ("goal", "power", "energy", "obstacle", "rate", "guard", "heading")},
+            **{f"cost_{k}": float(terms.get(k, np.nan)) for k in ("goal", "power", "energy", "obstacle", "rate", "guard")},
             "oa_active": active, "nearest_obstacle_m": d_obs, "local_goal_x": float(local_goal[0]),
             "local_goal_y": float(local_goal[1]), "solve_ms": ms, "solver_status": status, "solver_ok": ok}

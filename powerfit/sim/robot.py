@@ -117,7 +117,7 @@ class Simulator:
         self.collisions: list[Collision] = []
         self.depleted = False
         self.trace = Trace()
-        # the last step at a glance (reading them from the trace would join it all, every step)
+        # the last step at a glance, for the control loop and the sensors
         self._clear_at = (np.nan, np.nan, np.nan)   # (x, y, clearance there)
         self.current_a = 0.5                 # pack current at the end of the last step (A); idle before any
         self.step_power_w = float("nan")     # mean terminal power over the last step (W)
