@@ -124,7 +124,7 @@ def run_one(spec: RunSpec, reference: np.ndarray, model_path: str, time_limit_s:
                            "min_clearance_m": s["min_clearance_m"], "solve_ms_median": s["solve_ms_median"],
                            "solve_ms_p95": s["solve_ms_p95"], "failed_solves": s["failed_solves"],
                            "replans": s["replans"], "replan_s": s["replan_s"], "recoveries": s["recoveries"],
-                           "driven_bound_j": driven_bound_j,
+                           "monitor_limited": s["monitor_limited"], "driven_bound_j": driven_bound_j,
                            "prediction_mape_pct": float(np.mean(np.abs(pred[ok] - true[ok]) / true[ok]) * 100)
                            if ok.any() else float("nan")}
     if keep_log:

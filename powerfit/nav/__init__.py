@@ -1,8 +1,10 @@
 """Navigation: RRT* reference paths and the thesis's energy-aware NMPC.
 
-``plan_path`` (OMPL, exact grid motion checks) and ``NMPC`` (CasADi) are in place; the
-closed-loop ``powerfit nav`` runner (local goal selection, lidar-triggered potential field,
-replanning baseline, run logs and plots) is the next step (issue 6).
+``plan_path`` (OMPL, exact grid motion checks, :mod:`.planning`), ``NMPC`` (CasADi,
+:mod:`.nmpc`), the closed loop behind ``powerfit nav`` (local goal, lidar-triggered potential
+field, replanning baseline, stall recovery, run log: :mod:`.run`), the collision monitor that
+checks every command (:mod:`.monitor`), occupancy-grid mapping (:mod:`.mapping`) and the
+``Robot`` seam (:mod:`.robot`).
 """
 
 from __future__ import annotations

@@ -4,8 +4,9 @@ Each control period (0.2 s by default): observe; take the local goal 29 path poi
 the path point nearest the robot (thesis section 3.6); switch the potential field on when a
 lidar return lies within the robot's radius plus 0.01 m of the path still ahead — or of the
 straight chord to the local goal, which is what the NMPC drives — *and* the nearest return
-is within 0.45 m (thesis section 4.4); solve the NMPC; command the robot.
-A failed solve sends a stop for that period and is logged; reaching the goal (5 cm), a
+is within 0.45 m (thesis section 4.4); solve the NMPC; let the collision monitor
+(:mod:`powerfit.nav.monitor`) slow the move if its arc would come within ``monitor_margin_m``
+of a return; command the robot. A failed solve sends a stop for that period and is logged; reaching the goal (5 cm), a
 collision, or the time limit ends the run; the robot is always stopped at the end.
 
 ``avoid="replan"`` is the thesis's baseline (table 4.2): no potential field; whenever the
@@ -37,6 +38,7 @@ from scipy.spatial.distance import cdist
 from powerfit import columns as C
 from powerfit.errors import ConfigError, PlanningError
 from powerfit.maps import OccupancyMap
+from powerfit.nav.monitor import MonitorSettings, limit_speed
 from powerfit.nav.nmpc import NMPC, guard_points
 from powerfit.nav.planning import (
     CHECK_INFLATION_M,
@@ -49,7 +51,7 @@ from powerfit.nav.planning import (
 )
 from powerfit.nav.robot import Robot, SimRobot
 
-__all__ = ["NavSettings", "RunResult", "Replanner", "run_navigation", "local_goal_index", "obstacle_activation"]
+__all__ = ["NavSettings", "Replanner", "RunResult", "local_goal_index", "obstacle_activation", "run_navigation"]
 AVOID = ("potential", "replan")
 
 
@@ -63,6 +65,7 @@ class NavSettings:
     time_limit_s: float = 300.0
     stall_s: float = 10.0          # potential field: no progress along the path this long -> replan (0: never)
     progress_points: int = 5       # what counts as progress: this many path points further on (0.1 m)
+    monitor_margin_m: float | None = 0.01   # collision monitor's margin beyond the robot's radius (None: off)
 
 
 class Replanner:
@@ -190,6 +193,10 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
     status = "timeout"
     sim = robot.sim if isinstance(robot, SimRobot) else None
     params = sim.p if sim is not None else getattr(robot, "p", None)
+    monitor = (MonitorSettings(radius_m=params.geometry.robot_radius_m if params is not None else 0.105,
+                               margin_m=s.monitor_margin_m, decel_mps2=ctrl.s.accel_max_mps2)
+               if s.monitor_margin_m is not None else None)
+    limited_periods = 0
     try:
         while True:
             ob = robot.observe()
@@ -239,13 +246,20 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
                              wheel_limit_radps=limit, voltage_v=ob.voltage_v, u_prev=u,
                              guard=guard_points(ob.scan_xy, xy, ctrl.s.guard_points) if ctrl.s.w_clear > 0 else None)
             prev, u = u, (sol.v_mps, sol.omega_radps)
+            limited = False
+            if monitor is not None:
+                v_safe, limited = limit_speed(ob.scan_xy, np.array([ob.x, ob.y, ob.theta]), u[0], u[1],
+                                              s.control_period_s, monitor)
+                u = (v_safe, u[1])
+                limited_periods += limited
             robot.command(*u, s.control_period_s)
             true_p = sim.step_power_w if sim is not None else float("nan")
-            # the solve already evaluated the power model on the move it returns; a stop is evaluated here
-            predicted = sol.first_aux if sol.success and ctrl.uses_power else ctrl.predicted_power(u, prev, ob.soc,
-                                                                                                   ob.voltage_v)
+            # the solve already evaluated the power model on the move it returns; a stop or a cut move is
+            # evaluated here
+            predicted = (sol.first_aux if sol.success and ctrl.uses_power and not limited
+                         else ctrl.predicted_power(u, prev, ob.soc, ob.voltage_v))
             rows.append(_row(ob, u, sol, active, d_obs, path[gi], sol.solve_ms, sol.status, sol.success, true_p,
-                             predicted))
+                             predicted, limited))
     finally:
         robot.stop()
     log = pd.DataFrame(rows)
@@ -275,15 +289,18 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
     summary["replans"] = replanner.count if replanner is not None else 0
     summary["replan_s"] = replanner.plan_s if replanner is not None else 0.0
     summary["recoveries"] = recoveries
+    summary["monitor_limited"] = limited_periods
     return RunResult(log, summary, replanned)
 
 
 def _row(ob: Any, u: tuple[float, float], sol: Any, active: bool, d_obs: float, local_goal: np.ndarray, ms: float,
-         status: str, ok: bool, true_p: float = float("nan"), predicted_p: float = float("nan")) -> dict[str, Any]:
+         status: str, ok: bool, true_p: float = float("nan"), predicted_p: float = float("nan"),
+         limited: bool = False) -> dict[str, Any]:
     terms = sol.terms if sol is not None else {}
     return {"t_s": ob.t_s, "x": ob.x, "y": ob.y, "theta": ob.theta, C.V: u[0], C.OMEGA: u[1],
             "power_true_w": true_p, "power_predicted_w": predicted_p, "power_measured_w": ob.voltage_v * ob.current_a,
             C.SOC: ob.soc, C.VOLTAGE: ob.voltage_v, "cost": sol.cost if sol is not None else float("nan"),
             **{f"cost_{k}": float(terms.get(k, np.nan)) for k in ("goal", "power", "energy", "obstacle", "rate", "guard")},
             "oa_active": active, "nearest_obstacle_m": d_obs, "local_goal_x": float(local_goal[0]),
-            "local_goal_y": float(local_goal[1]), "solve_ms": ms, "solver_status": status, "solver_ok": ok}
+            "local_goal_y": float(local_goal[1]), "solve_ms": ms, "solver_status": status, "solver_ok": ok,
+            "monitor_limited": limited}

@@ -7,7 +7,10 @@ older than ``stale_s`` (measured on the wall clock, so a frozen simulated clock 
 it publishes zero velocity and holds until both are fresh again; ``stop()`` — which the
 navigator calls at the end of a run, on Ctrl-C, SIGTERM or a crash — publishes zero.
 Energy is the integral of voltage × current from the battery topic. Odometry starts at zero
-where the robot started; ``origin`` (the start pose) puts it in the map.
+where the robot started; ``origin`` (the start pose) puts it in the map. A scan is placed in
+the map with the odometry pose at the scan's stamp (interpolated in the last seconds of
+odometry), not the latest pose: the LDS-01 scans at 5 Hz, and 0.2 s of turning at 1 rad/s
+would swing a return 0.4 m away by 8 cm.
 :class:`RosRobotCore` holds what ROS 1 and ROS 2 (:mod:`powerfit.ros.ros2`) share.
 """
 
@@ -16,6 +19,7 @@ from __future__ import annotations
 import math
 import threading
 import time
+from collections import deque
 from dataclasses import dataclass
 from typing import Any
 
@@ -26,7 +30,7 @@ from powerfit.nav.robot import Observation
 from powerfit.ros import import_rospy
 from powerfit.sim.params import RobotParams
 
-__all__ = ["RosTopics", "RosRobotCore", "Ros1Robot", "to_map", "to_odom"]
+__all__ = ["Ros1Robot", "RosRobotCore", "RosTopics", "pose_at", "to_map", "to_odom"]
 
 
 def to_map(origin: tuple[float, ...], x: float, y: float, yaw: float) -> tuple[float, float, float]:
@@ -40,6 +44,26 @@ def to_odom(origin: tuple[float, ...], x: float, y: float, yaw: float) -> tuple[
     c, s = math.cos(origin[2]), math.sin(origin[2])
     dx, dy = x - origin[0], y - origin[1]
     return c * dx + s * dy, -s * dx + c * dy, yaw - origin[2]
+
+
+ODOM_HISTORY = 200        # odometry poses kept to place scans (TurtleBot3: 30 Hz, so about 7 s)
+
+
+def _odom_pose(msg: Any) -> tuple[float, float, float]:
+    p, q = msg.pose.pose.position, msg.pose.pose.orientation
+    return float(p.x), float(p.y), math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+
+
+def pose_at(history: np.ndarray, t_s: float) -> tuple[float, float, float]:
+    """The odometry pose at ``t_s`` from rows (stamp, x, y, yaw): linear in x, y and the unwrapped
+    yaw; outside the rows, the nearest row. Rows before a stamp that went backwards (a restarted
+    clock, a bag played again) are dropped."""
+    back = np.nonzero(np.diff(history[:, 0]) <= 0)[0]
+    if len(back):
+        history = history[back[-1] + 1:]
+    t = history[:, 0]
+    yaw = np.unwrap(history[:, 3])
+    return float(np.interp(t_s, t, history[:, 1])), float(np.interp(t_s, t, history[:, 2])), float(np.interp(t_s, t, yaw))
 
 
 @dataclass(frozen=True, slots=True)
@@ -68,6 +92,7 @@ class RosRobotCore:
         self.holds = 0
         self._last_bat: tuple[float, float] | None = None
         self._t0 = 0.0
+        self._odom_history: deque[tuple[float, float, float, float]] = deque(maxlen=ODOM_HISTORY)
 
     # -- provided by ROS 1 / ROS 2 -------------------------------------------------------
     def _now(self) -> float:
@@ -85,6 +110,9 @@ class RosRobotCore:
             with self._lock:
                 self._latest[key] = msg
                 self._wall[key] = time.monotonic()
+                if key == "odom":
+                    x, y, yaw = _odom_pose(msg)
+                    self._odom_history.append((self._stamp_s(msg), x, y, yaw))
                 if key == "battery":
                     t = self._stamp_s(msg)
                     pw = float(msg.voltage) * -float(msg.current)        # ROS: current < 0 while discharging
@@ -120,13 +148,13 @@ class RosRobotCore:
                 time.sleep(0.05)
         with self._lock:
             od, sc, bat = self._latest["odom"], self._latest["scan"], self._latest["battery"]
-        q = od.pose.pose.orientation
-        x, y, yaw = to_map(self.origin, od.pose.pose.position.x, od.pose.pose.position.y,
-                           math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z)))
+            history = np.array(self._odom_history)
+        x, y, yaw = to_map(self.origin, *_odom_pose(od))
+        sx, sy, syaw = to_map(self.origin, *pose_at(history, self._stamp_s(sc)))
         r = np.asarray(sc.ranges, float)
-        ang = sc.angle_min + np.arange(r.size) * sc.angle_increment + yaw
+        ang = sc.angle_min + np.arange(r.size) * sc.angle_increment + syaw
         ok = np.isfinite(r) & (r >= sc.range_min) & (r <= sc.range_max)
-        scan_xy = np.column_stack([x + r[ok] * np.cos(ang[ok]), y + r[ok] * np.sin(ang[ok])])
+        scan_xy = np.column_stack([sx + r[ok] * np.cos(ang[ok]), sy + r[ok] * np.sin(ang[ok])])
         volt = float(bat.voltage)
         return Observation(self._now() - self._t0, x, y, yaw, od.twist.twist.linear.x, od.twist.twist.angular.z,
                            scan_xy, volt, -float(bat.current), float(self.p.battery.soc_at_ocv(volt)))

@@ -56,3 +56,21 @@ def test_ci_installs_the_packages_the_bridge_names() -> None:
     ci = (Path(__file__).resolve().parents[2] / ".ci" / "run").read_text()
     line = next(x for x in ci.splitlines() if x.startswith("ROS1_PACKAGES="))
     assert line.split("=", 1)[1].strip('"').split() == list(ros.ROS1_DEBIAN_PACKAGES)
+
+
+def test_a_scan_is_placed_with_the_pose_at_its_stamp() -> None:
+    """Odometry rows (stamp, x, y, yaw): the pose between two rows is interpolated, across the ±π
+    seam the short way round; before the first or after the last row it is the nearest row; rows
+    before a clock that went backwards are not used."""
+    import numpy as np
+
+    from powerfit.ros.robot import pose_at
+
+    h = np.array([[10.0, 0.0, 0.0, 3.0], [10.1, 0.02, 0.0, -3.0], [10.2, 0.04, 0.01, -2.9]])
+    x, y, yaw = pose_at(h, 10.05)
+    assert np.isclose(x, 0.01) and np.isclose(y, 0.0)
+    assert np.isclose(np.cos(yaw), np.cos(np.pi)) and abs(np.sin(yaw)) < 0.01     # via π, not via 0
+    assert pose_at(h, 9.0) == (0.0, 0.0, 3.0)
+    assert np.allclose(pose_at(h, 11.0), (0.04, 0.01, -2.9 + 2 * np.pi))
+    restarted = np.vstack([h, [[0.0, 5.0, 5.0, 0.0], [0.1, 5.1, 5.0, 0.0]]])
+    assert np.allclose(pose_at(restarted, 0.05), (5.05, 5.0, 0.0))

@@ -25,6 +25,7 @@ from powerfit.ros import ros1_available
 pytestmark = pytest.mark.skipif(shutil.which("roscore") is None or not ros1_available(),
                                 reason="ROS 1 is not installed (apt-get install ros-core python3-rospy ...; see .ci/run)")
 TOPICS = ["/odom", "/joint_states", "/battery_state", "/imu", "/scan", "/cmd_vel", "/tf"]
+_SPAWNED: list[subprocess.Popen] = []       # killed when the test ends, passed or failed
 
 
 def _free_port() -> int:
@@ -48,6 +49,14 @@ def ros(tmp_path: Path) -> Iterator[dict[str, str]]:
     try:
         yield env
     finally:
+        while _SPAWNED:                              # a failed test leaves no node running into the next
+            p = _SPAWNED.pop()
+            if p.poll() is None:
+                if os.getpgid(p.pid) == p.pid:           # its own session (rosbag record): the whole group
+                    os.killpg(p.pid, signal.SIGKILL)
+                else:
+                    p.kill()
+            p.communicate()
         os.killpg(core.pid, signal.SIGINT)
         try:
             core.wait(10)
@@ -55,24 +64,37 @@ def ros(tmp_path: Path) -> Iterator[dict[str, str]]:
             os.killpg(core.pid, signal.SIGKILL)
 
 
+def spawn(cmd: list[str], **kw) -> subprocess.Popen:
+    p = subprocess.Popen(cmd, **kw)
+    _SPAWNED.append(p)
+    return p
+
+
 def powerfit(*args: str, env: dict[str, str], cwd: Path, **kw) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "powerfit", *args], env=env, cwd=cwd, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, **kw)
+    kw = {"stdout": subprocess.PIPE, "stderr": subprocess.PIPE, **kw}
+    return spawn([sys.executable, "-m", "powerfit", *args], env=env, cwd=cwd, text=True, **kw)
 
 
 def sim_node(env: dict[str, str], cwd: Path, *args: str) -> subprocess.Popen:
-    p = powerfit("simulate", "robot", "--ros1", "--truth", "truth.parquet", *args, env=env, cwd=cwd)
+    """The sim node, its output in files (a pipe nobody reads would block it once full)."""
+    with open(cwd / "node.out", "w") as out, open(cwd / "node.err", "w") as err:
+        p = powerfit("simulate", "robot", "--ros1", "--truth", "truth.parquet", *args, env=env, cwd=cwd,
+                     stdout=out, stderr=err)
+    p.log_dir = cwd  # type: ignore[attr-defined]
     deadline = time.monotonic() + 30
     while "/scan" not in subprocess.run(["rostopic", "list"], env=env, capture_output=True, text=True).stdout:
-        assert p.poll() is None, p.communicate()
+        assert p.poll() is None, (cwd / "node.err").read_text()
         assert time.monotonic() < deadline, "sim node did not come up"
         time.sleep(0.3)
     return p
 
 
 def stop(p: subprocess.Popen, sig: int = signal.SIGINT, timeout: float = 30) -> tuple[int, str, str]:
+    """Signal, wait: (exit code, stdout, stderr); a sim node's from its files."""
     p.send_signal(sig)
     out, err = p.communicate(timeout=timeout)
+    if hasattr(p, "log_dir"):
+        out, err = (p.log_dir / "node.out").read_text(), (p.log_dir / "node.err").read_text()
     return p.returncode, out, err
 
 
@@ -88,7 +110,7 @@ def test_nav_over_ros1_reaches_the_goal_of_configuration_1(ros, tmp_path: Path) 
     node = sim_node(ros, tmp_path, "--world", "thesis_config1", "--speed", "4")
     nav = powerfit("nav", "--robot", "ros1", "-o", "run", env=ros, cwd=tmp_path)
     out, err = nav.communicate(timeout=240)
-    assert nav.returncode == 0, err
+    assert nav.returncode == 0, out + err
     code, _, err = stop(node)
     assert code == 0, err
     s = json.loads((tmp_path / "run" / "summary.json").read_text())
@@ -104,7 +126,7 @@ def test_nav_over_ros1_reaches_the_goal_of_configuration_1(ros, tmp_path: Path) 
 def test_stale_sensors_hold_and_a_killed_nav_leaves_zero(ros, tmp_path: Path) -> None:
     node = sim_node(ros, tmp_path)                      # real time: no /clock, the wall clock rules
     with open(tmp_path / "cmd.csv", "w") as f:
-        echo = subprocess.Popen(["rostopic", "echo", "-p", "/cmd_vel"], env=ros, stdout=f, stderr=subprocess.DEVNULL)
+        echo = spawn(["rostopic", "echo", "-p", "/cmd_vel"], env=ros, stdout=f, stderr=subprocess.DEVNULL)
         nav = powerfit("nav", "--robot", "ros1", "--world", "open_room", "--goal", "1.2,0.0", "--no-power", "-o", "run",
                        env=ros, cwd=tmp_path)
         deadline = time.monotonic() + 60
@@ -138,8 +160,8 @@ def test_stale_sensors_hold_and_a_killed_nav_leaves_zero(ros, tmp_path: Path) ->
 @pytest.mark.slow
 def test_rosbag_record_of_teleop_ingests_within_1_percent_of_truth(ros, tmp_path: Path) -> None:
     node = sim_node(ros, tmp_path, "--speed", "4")
-    rec = subprocess.Popen(["rosbag", "record", "-O", "teleop.bag", *TOPICS], env=ros, cwd=tmp_path,
-                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    rec = spawn(["rosbag", "record", "-O", "teleop.bag", *TOPICS], env=ros, cwd=tmp_path,
+                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     deadline = time.monotonic() + 20
     while "/record" not in subprocess.run(["rosnode", "list"], env=ros, capture_output=True, text=True).stdout:
         assert time.monotonic() < deadline, "rosbag record did not start"

@@ -1,0 +1,78 @@
+"""Collision monitor: the last check between the controller and the wheels.
+
+The NMPC's obstacle terms are costs, not constraints. The thesis's potential field is
+evaluated at predicted states 1.8 s apart, which can straddle the one lidar return it is
+built on, and a local minimum of the field can leave the optimiser driving at full speed
+into a wall it sees. On the simulator a collision ends the run; a real robot, or the ROS
+sim node, would push against the obstacle until the time limit.
+
+So, like Nav2's ``collision_monitor`` in its "approach" mode, every command is checked
+before it is sent: follow the commanded arc for one control period, then a stop at
+``decel_mps2`` with the turn rate held, and measure how close the robot's disc comes to any
+lidar return. An arc that comes closer than ``radius_m + margin_m`` — and closer than the
+robot is now, so that a robot already close may still move away — is refused, and the
+forward speed is cut to the largest fraction in ``scales`` whose arc is clear (0 at worst).
+The turn rate is kept: a round robot turning on the spot cannot hit anything. The check
+is a few microseconds of numpy and does nothing while the way ahead is clear.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.distance import cdist
+
+from powerfit.errors import ConfigError
+
+__all__ = ["MonitorSettings", "limit_speed"]
+
+
+@dataclass(frozen=True, slots=True)
+class MonitorSettings:
+    radius_m: float = 0.105                # the robot's footprint (a disc)
+    margin_m: float = 0.01                 # kept free around it: the lidar's noise is 5 mm (1 sigma)
+    decel_mps2: float = 0.3                # braking assumed after the period (the NMPC's limit)
+    samples: int = 10                      # points along each arc
+    scales: tuple[float, ...] = (1.0, 0.8, 0.6, 0.4, 0.2, 0.0)
+
+    def __post_init__(self) -> None:
+        if not (self.radius_m > 0 and self.margin_m >= 0 and self.decel_mps2 > 0 and self.samples >= 2):
+            raise ConfigError("collision monitor: need radius > 0, margin >= 0, deceleration > 0, samples >= 2")
+        if not self.scales or self.scales[0] != 1.0 or self.scales[-1] != 0.0:
+            raise ConfigError("collision monitor: scales must run from 1.0 down to 0.0")
+
+
+def _arcs(pose: np.ndarray, v: np.ndarray, omega: float, period_s: float, m: MonitorSettings) -> np.ndarray:
+    """(len(v), samples, 2): positions along each arc — speed v[i] for the period, then braking."""
+    t_end = period_s + v / m.decel_mps2                                    # (S,)
+    t = np.linspace(0.0, 1.0, m.samples + 1)[None, :] * t_end[:, None]    # (S, n+1)
+    coast = np.clip(t - period_s, 0.0, None)
+    dist = v[:, None] * t - 0.5 * m.decel_mps2 * coast ** 2
+    heading = pose[2] + omega * 0.5 * (t[:, 1:] + t[:, :-1])               # midpoint heading of each piece
+    ds = np.diff(dist, axis=1)
+    xy = np.cumsum(np.stack([ds * np.cos(heading), ds * np.sin(heading)], axis=-1), axis=1)
+    return pose[:2] + xy
+
+
+def limit_speed(scan_xy: np.ndarray, pose: np.ndarray, v_mps: float, omega_radps: float, period_s: float,
+                m: MonitorSettings) -> tuple[float, bool]:
+    """(forward speed to send, whether it was cut). ``scan_xy``: lidar returns in the pose's frame."""
+    if v_mps <= 0.0 or scan_xy.size == 0:
+        return v_mps, False
+    pose = np.asarray(pose, float)
+    keep = m.radius_m + m.margin_m
+    reach = v_mps * (period_s + v_mps / (2 * m.decel_mps2)) + keep        # the longest arc, plus the body
+    d2 = np.sum((scan_xy - pose[:2]) ** 2, axis=1)
+    near = scan_xy[d2 <= reach ** 2]
+    if not len(near):
+        return v_mps, False
+    floor = min(keep, float(np.sqrt(d2.min()))) ** 2                       # closer than now is never allowed
+    moving = np.array([s for s in m.scales if s > 0.0]) * v_mps
+    pts = _arcs(pose, moving, omega_radps, period_s, m)
+    closest = cdist(pts.reshape(-1, 2), near, "sqeuclidean").min(axis=1).reshape(len(moving), -1).min(axis=1)
+    clear = np.nonzero(closest >= floor - 1e-12)[0]
+    if not len(clear):
+        return 0.0, True
+    k = int(clear[0])
+    return float(moving[k]), k > 0

@@ -1,0 +1,96 @@
+"""The collision monitor: commands that would bring the robot's disc into a lidar return are cut."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from powerfit.errors import ConfigError
+from powerfit.nav.monitor import MonitorSettings, _arcs, limit_speed
+from powerfit.nav.nmpc import THESIS, Solution
+from powerfit.nav.robot import SimRobot
+from powerfit.nav.run import NavSettings, run_navigation
+from powerfit.sim import Simulator, bundled_world, default_robot
+
+M = MonitorSettings()                     # radius 0.105 m + 0.01 m, braking at 0.3 m/s²
+PERIOD = 0.2
+
+
+def wall(x: float, half_width: float = 0.5) -> np.ndarray:
+    """Lidar returns along a wall x = const, every 5 mm."""
+    y = np.arange(-half_width, half_width + 1e-9, 0.005)
+    return np.column_stack([np.full_like(y, x), y])
+
+
+def closest_on_arc(scan: np.ndarray, pose, v: float, w: float) -> float:
+    pts = _arcs(np.asarray(pose, float), np.array([v]), w, PERIOD, M)[0]
+    return float(np.min(np.linalg.norm(pts[:, None, :] - scan[None], axis=-1)))
+
+
+def test_a_clear_way_ahead_is_left_alone() -> None:
+    for scan in (wall(1.0), wall(-0.2), np.zeros((0, 2))):     # far ahead, just behind, nothing
+        assert limit_speed(scan, np.zeros(3), 0.2, 0.3, PERIOD, M) == (0.2, False)
+    assert limit_speed(wall(0.15), np.zeros(3), 0.0, 1.0, PERIOD, M) == (0.0, False)   # turning on the spot
+
+
+@pytest.mark.parametrize("x_wall", [0.12, 0.17, 0.21])
+def test_speed_is_cut_so_that_the_arc_and_the_stop_after_it_stay_clear(x_wall: float) -> None:
+    """Full speed would reach within 0.115 m of the wall (0.04 m in the period + 0.067 m braking);
+    the speed sent keeps the whole arc, stop included, at least 0.115 m away."""
+    scan = wall(x_wall)
+    assert closest_on_arc(scan, (0, 0, 0), 0.2, 0.0) < 0.115
+    v, cut = limit_speed(scan, np.zeros(3), 0.2, 0.0, PERIOD, M)
+    assert cut and 0.0 <= v < 0.2
+    if v > 0:
+        assert closest_on_arc(scan, (0, 0, 0), v, 0.0) >= 0.115 - 1e-9
+    assert (v == 0.0) == (x_wall == 0.12)            # right at the margin: only a stop is clear
+
+
+def test_turning_away_is_judged_on_the_arc_not_the_heading() -> None:
+    """Heading at the wall but turning hard: the arc bends away, so more speed is allowed than straight on."""
+    scan = wall(0.3)
+    straight, _ = limit_speed(scan, np.zeros(3), 0.2, 0.0, PERIOD, M)
+    turning, _ = limit_speed(scan, np.zeros(3), 0.2, 1.0, PERIOD, M)
+    assert turning >= straight
+
+
+def test_a_robot_already_too_close_may_move_away_but_not_closer() -> None:
+    scan = wall(0.11)                                  # 5 mm inside the margin
+    assert limit_speed(scan, np.array([0, 0, np.pi]), 0.2, 0.0, PERIOD, M) == (0.2, False)   # backing off: heading away
+    assert limit_speed(scan, np.zeros(3), 0.2, 0.0, PERIOD, M) == (0.0, True)
+
+
+def test_settings_are_checked() -> None:
+    with pytest.raises(ConfigError):
+        MonitorSettings(margin_m=-0.01)
+    with pytest.raises(ConfigError):
+        MonitorSettings(scales=(1.0, 0.5))
+
+
+class _Headlong:
+    """A controller that always drives straight on at full speed (it ignores every obstacle)."""
+
+    s = THESIS
+    uses_power = False
+
+    def solve(self, *args, **kwargs) -> Solution:
+        return Solution(0.2, 0.0, "Solve_Succeeded", True, 0.0, 0.0)
+
+    def predicted_power(self, *args) -> float:
+        return float("nan")
+
+
+@pytest.mark.parametrize("margin, collides", [(0.01, False), (None, True)])
+def test_in_the_loop_the_monitor_stops_a_headlong_controller_short_of_the_wall(margin, collides) -> None:
+    """A goal beyond the room's wall, a controller that does not look: with the monitor the robot
+    stops within a few centimetres of the margin and never touches; without it, it hits the wall."""
+    sim = Simulator(default_robot(), bundled_world("open_room"), seed=0)
+    path = np.column_stack([np.linspace(0.0, 3.0, 151), np.zeros(151)])
+    res = run_navigation(SimRobot(sim, seed=0), path, (3.0, 0.0), _Headlong(),
+                         settings=NavSettings(time_limit_s=20.0, monitor_margin_m=margin))
+    s = res.summary
+    assert (s["status"] == "collision") == collides and (s["collisions"] > 0) == collides, s
+    if not collides:
+        assert s["status"] == "timeout" and s["monitor_limited"] > 0 and res.log["monitor_limited"].any()
+        gap = 2.0 - 0.025 - sim.x - 0.105                  # inner face of the wall, minus the body
+        assert 0.0 < gap < 0.05, gap
