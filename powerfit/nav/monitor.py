@@ -12,8 +12,14 @@ before it is sent: follow the commanded arc for one control period, then a stop 
 lidar return. An arc that comes closer than ``radius_m + margin_m`` — and closer than the
 robot is now, so that a robot already close may still move away — is refused, and the
 forward speed is cut to the largest fraction in ``scales`` whose arc is clear (0 at worst).
-The turn rate is kept: a round robot turning on the spot cannot hit anything. The check
-is a few microseconds of numpy and does nothing while the way ahead is clear.
+The turn rate is kept: a round robot turning on the spot cannot hit anything.
+
+The LDS-01 sees nothing nearer than 0.12 m, 15 mm beyond the TurtleBot3's radius: an obstacle
+the robot has come that close to drops out of the scan. So :class:`CollisionMonitor` keeps
+the returns of the last ``memory_s`` seconds near the robot and checks against those too,
+as a costmap's obstacle layer remembers what it saw, and the default margin (2 cm) keeps
+the robot out of that blind zone. The check costs a few microseconds of numpy while the way
+ahead is clear and about 0.1 ms when something is near.
 """
 
 from __future__ import annotations
@@ -25,20 +31,24 @@ from scipy.spatial.distance import cdist
 
 from powerfit.errors import ConfigError
 
-__all__ = ["MonitorSettings", "limit_speed"]
+__all__ = ["CollisionMonitor", "MonitorSettings", "limit_speed"]
 
 
 @dataclass(frozen=True, slots=True)
 class MonitorSettings:
     radius_m: float = 0.105                # the robot's footprint (a disc)
-    margin_m: float = 0.01                 # kept free around it: the lidar's noise is 5 mm (1 sigma)
+    margin_m: float = 0.02                 # kept free around it: past the lidar's 0.12 m blind zone
     decel_mps2: float = 0.3                # braking assumed after the period (the NMPC's limit)
     samples: int = 10                      # points along each arc
     scales: tuple[float, ...] = (1.0, 0.8, 0.6, 0.4, 0.2, 0.0)
+    memory_s: float = 2.0                  # returns remembered this long (0: the latest scan only)
+    memory_reach_m: float = 0.6            # ... within this distance of the robot
 
     def __post_init__(self) -> None:
-        if not (self.radius_m > 0 and self.margin_m >= 0 and self.decel_mps2 > 0 and self.samples >= 2):
-            raise ConfigError("collision monitor: need radius > 0, margin >= 0, deceleration > 0, samples >= 2")
+        if not (self.radius_m > 0 and self.margin_m >= 0 and self.decel_mps2 > 0 and self.samples >= 2
+                and self.memory_s >= 0 and self.memory_reach_m > 0):
+            raise ConfigError("collision monitor: need radius > 0, margin >= 0, deceleration > 0, samples >= 2, "
+                              "memory >= 0 s, memory reach > 0")
         if not self.scales or self.scales[0] != 1.0 or self.scales[-1] != 0.0:
             raise ConfigError("collision monitor: scales must run from 1.0 down to 0.0")
 
@@ -76,3 +86,29 @@ def limit_speed(scan_xy: np.ndarray, pose: np.ndarray, v_mps: float, omega_radps
         return 0.0, True
     k = int(clear[0])
     return float(moving[k]), k > 0
+
+
+class CollisionMonitor:
+    """:func:`limit_speed` against the latest scan and the returns of the last ``memory_s`` seconds."""
+
+    def __init__(self, settings: MonitorSettings) -> None:
+        self.s = settings
+        self._memory: list[tuple[float, np.ndarray]] = []
+        self._last: np.ndarray | None = None
+        self.limited = 0                                   # periods whose command was cut
+
+    def observe(self, t_s: float, scan_xy: np.ndarray, xy: np.ndarray) -> None:
+        if scan_xy is not self._last:                      # a robot may hand the same scan out twice
+            self._last = scan_xy
+            near = scan_xy[np.sum((scan_xy - xy) ** 2, axis=1) <= self.s.memory_reach_m ** 2] if scan_xy.size else scan_xy
+            self._memory.append((t_s, near))
+        self._memory = [(t, pts) for t, pts in self._memory if t_s - t <= self.s.memory_s]
+
+    def points(self) -> np.ndarray:
+        pts = [p for _, p in self._memory if len(p)]
+        return np.vstack(pts) if pts else np.zeros((0, 2))
+
+    def limit(self, pose: np.ndarray, v_mps: float, omega_radps: float, period_s: float) -> tuple[float, bool]:
+        v, cut = limit_speed(self.points(), pose, v_mps, omega_radps, period_s, self.s)
+        self.limited += cut
+        return v, cut

@@ -6,7 +6,7 @@ lidar return lies within the robot's radius plus 0.01 m of the path still ahead 
 straight chord to the local goal, which is what the NMPC drives — *and* the nearest return
 is within 0.45 m (thesis section 4.4); solve the NMPC; let the collision monitor
 (:mod:`powerfit.nav.monitor`) slow the move if its arc would come within ``monitor_margin_m``
-of a return; command the robot. A failed solve sends a stop for that period and is logged; reaching the goal (5 cm), a
+of a return seen in the last two seconds; command the robot. A failed solve sends a stop for that period and is logged; reaching the goal (5 cm), a
 collision, or the time limit ends the run; the robot is always stopped at the end.
 
 ``avoid="replan"`` is the thesis's baseline (table 4.2): no potential field; whenever the
@@ -38,7 +38,7 @@ from scipy.spatial.distance import cdist
 from powerfit import columns as C
 from powerfit.errors import ConfigError, PlanningError
 from powerfit.maps import OccupancyMap
-from powerfit.nav.monitor import MonitorSettings, limit_speed
+from powerfit.nav.monitor import CollisionMonitor, MonitorSettings
 from powerfit.nav.nmpc import NMPC, guard_points
 from powerfit.nav.planning import (
     CHECK_INFLATION_M,
@@ -65,7 +65,7 @@ class NavSettings:
     time_limit_s: float = 300.0
     stall_s: float = 10.0          # potential field: no progress along the path this long -> replan (0: never)
     progress_points: int = 5       # what counts as progress: this many path points further on (0.1 m)
-    monitor_margin_m: float | None = 0.01   # collision monitor's margin beyond the robot's radius (None: off)
+    monitor_margin_m: float | None = 0.02   # collision monitor's margin beyond the robot's radius (None: off)
 
 
 class Replanner:
@@ -193,14 +193,15 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
     status = "timeout"
     sim = robot.sim if isinstance(robot, SimRobot) else None
     params = sim.p if sim is not None else getattr(robot, "p", None)
-    monitor = (MonitorSettings(radius_m=params.geometry.robot_radius_m if params is not None else 0.105,
-                               margin_m=s.monitor_margin_m, decel_mps2=ctrl.s.accel_max_mps2)
+    monitor = (CollisionMonitor(MonitorSettings(radius_m=params.geometry.robot_radius_m if params is not None else 0.105,
+                                                margin_m=s.monitor_margin_m, decel_mps2=ctrl.s.accel_max_mps2))
                if s.monitor_margin_m is not None else None)
-    limited_periods = 0
     try:
         while True:
             ob = robot.observe()
             xy = np.array([ob.x, ob.y])
+            if monitor is not None:
+                monitor.observe(ob.t_s, ob.scan_xy, xy)
             if np.linalg.norm(xy - goal_xy) <= s.goal_tolerance_m:
                 status = "reached"
                 break
@@ -248,10 +249,8 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
             prev, u = u, (sol.v_mps, sol.omega_radps)
             limited = False
             if monitor is not None:
-                v_safe, limited = limit_speed(ob.scan_xy, np.array([ob.x, ob.y, ob.theta]), u[0], u[1],
-                                              s.control_period_s, monitor)
+                v_safe, limited = monitor.limit(np.array([ob.x, ob.y, ob.theta]), u[0], u[1], s.control_period_s)
                 u = (v_safe, u[1])
-                limited_periods += limited
             robot.command(*u, s.control_period_s)
             true_p = sim.step_power_w if sim is not None else float("nan")
             # the solve already evaluated the power model on the move it returns; a stop or a cut move is
@@ -289,7 +288,7 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
     summary["replans"] = replanner.count if replanner is not None else 0
     summary["replan_s"] = replanner.plan_s if replanner is not None else 0.0
     summary["recoveries"] = recoveries
-    summary["monitor_limited"] = limited_periods
+    summary["monitor_limited"] = monitor.limited if monitor is not None else 0
     return RunResult(log, summary, replanned)
 
 

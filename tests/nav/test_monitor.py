@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 
 from powerfit.errors import ConfigError
-from powerfit.nav.monitor import MonitorSettings, _arcs, limit_speed
+from powerfit.nav.monitor import CollisionMonitor, MonitorSettings, _arcs, limit_speed
 from powerfit.nav.nmpc import THESIS, Solution
 from powerfit.nav.robot import SimRobot
 from powerfit.nav.run import NavSettings, run_navigation
 from powerfit.sim import Simulator, bundled_world, default_robot
 
-M = MonitorSettings()                     # radius 0.105 m + 0.01 m, braking at 0.3 m/s²
+M = MonitorSettings()                     # radius 0.105 m + 0.02 m, braking at 0.3 m/s²
 PERIOD = 0.2
 
 
@@ -33,17 +33,17 @@ def test_a_clear_way_ahead_is_left_alone() -> None:
     assert limit_speed(wall(0.15), np.zeros(3), 0.0, 1.0, PERIOD, M) == (0.0, False)   # turning on the spot
 
 
-@pytest.mark.parametrize("x_wall", [0.12, 0.17, 0.21])
+@pytest.mark.parametrize("x_wall", [0.13, 0.18, 0.22])
 def test_speed_is_cut_so_that_the_arc_and_the_stop_after_it_stay_clear(x_wall: float) -> None:
-    """Full speed would reach within 0.115 m of the wall (0.04 m in the period + 0.067 m braking);
-    the speed sent keeps the whole arc, stop included, at least 0.115 m away."""
+    """Full speed would reach within 0.125 m of the wall (0.04 m in the period + 0.067 m braking);
+    the speed sent keeps the whole arc, stop included, at least 0.125 m away."""
     scan = wall(x_wall)
-    assert closest_on_arc(scan, (0, 0, 0), 0.2, 0.0) < 0.115
+    assert closest_on_arc(scan, (0, 0, 0), 0.2, 0.0) < 0.125
     v, cut = limit_speed(scan, np.zeros(3), 0.2, 0.0, PERIOD, M)
     assert cut and 0.0 <= v < 0.2
     if v > 0:
-        assert closest_on_arc(scan, (0, 0, 0), v, 0.0) >= 0.115 - 1e-9
-    assert (v == 0.0) == (x_wall == 0.12)            # right at the margin: only a stop is clear
+        assert closest_on_arc(scan, (0, 0, 0), v, 0.0) >= 0.125 - 1e-9
+    assert (v == 0.0) == (x_wall == 0.13)            # right at the margin: only a stop is clear
 
 
 def test_turning_away_is_judged_on_the_arc_not_the_heading() -> None:
@@ -55,9 +55,25 @@ def test_turning_away_is_judged_on_the_arc_not_the_heading() -> None:
 
 
 def test_a_robot_already_too_close_may_move_away_but_not_closer() -> None:
-    scan = wall(0.11)                                  # 5 mm inside the margin
+    scan = wall(0.12)                                  # 5 mm inside the margin
     assert limit_speed(scan, np.array([0, 0, np.pi]), 0.2, 0.0, PERIOD, M) == (0.2, False)   # backing off: heading away
     assert limit_speed(scan, np.zeros(3), 0.2, 0.0, PERIOD, M) == (0.0, True)
+
+
+def test_returns_that_fall_into_the_lidars_blind_zone_are_remembered_for_a_while() -> None:
+    """Seen at 0.2 m, then gone from the scan (nearer than the LDS-01's 0.12 m minimum): the
+    monitor still stops the robot; after memory_s without a sighting it lets it go."""
+    mon = CollisionMonitor(M)
+    mon.observe(0.0, wall(0.13), np.zeros(2))
+    empty = np.zeros((0, 2))
+    mon.observe(1.0, empty, np.zeros(2))
+    assert mon.limit(np.zeros(3), 0.2, 0.0, PERIOD) == (0.0, True)
+    mon.observe(2.5, np.zeros((0, 2)), np.zeros(2))
+    assert mon.limit(np.zeros(3), 0.2, 0.0, PERIOD) == (0.2, False)
+    assert mon.limited == 1
+    far = CollisionMonitor(M)
+    far.observe(0.0, wall(1.0), np.zeros(2))                    # beyond memory_reach_m: not kept
+    assert len(far.points()) == 0
 
 
 def test_settings_are_checked() -> None:
@@ -80,7 +96,7 @@ class _Headlong:
         return float("nan")
 
 
-@pytest.mark.parametrize("margin, collides", [(0.01, False), (None, True)])
+@pytest.mark.parametrize("margin, collides", [(0.02, False), (None, True)])
 def test_in_the_loop_the_monitor_stops_a_headlong_controller_short_of_the_wall(margin, collides) -> None:
     """A goal beyond the room's wall, a controller that does not look: with the monitor the robot
     stops within a few centimetres of the margin and never touches; without it, it hits the wall."""
@@ -93,4 +109,4 @@ def test_in_the_loop_the_monitor_stops_a_headlong_controller_short_of_the_wall(m
     if not collides:
         assert s["status"] == "timeout" and s["monitor_limited"] > 0 and res.log["monitor_limited"].any()
         gap = 2.0 - 0.025 - sim.x - 0.105                  # inner face of the wall, minus the body
-        assert 0.0 < gap < 0.05, gap
+        assert 0.01 < gap < 0.06, gap
