@@ -74,3 +74,46 @@ def test_a_scan_is_placed_with_the_pose_at_its_stamp() -> None:
     assert np.allclose(pose_at(h, 11.0), (0.04, 0.01, -2.9 + 2 * np.pi))
     restarted = np.vstack([h, [[0.0, 5.0, 5.0, 0.0], [0.1, 5.1, 5.0, 0.0]]])
     assert np.allclose(pose_at(restarted, 0.05), (5.05, 5.0, 0.0))
+
+
+def test_the_robot_core_places_a_scan_with_the_pose_it_was_taken_from() -> None:
+    """The robot turns at 1 rad/s; a scan stamped 0.2 s before the latest odometry sees a wall
+    0.4 m straight ahead of the pose it was taken from. Placed with the latest pose it would lie
+    0.2 rad off (8 cm); placed with the pose at its stamp it lies where the wall is."""
+    import math
+    from types import SimpleNamespace as NS
+
+    import numpy as np
+
+    from powerfit.ros.robot import RosRobotCore, RosTopics
+    from powerfit.sim import default_robot
+
+    def stamped(t: float) -> NS:
+        return NS(header=NS(stamp=t))
+
+    def odom(t: float, yaw: float) -> NS:
+        q = NS(x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2))
+        return NS(header=NS(stamp=t), pose=NS(pose=NS(position=NS(x=0.0, y=0.0), orientation=q)),
+                  twist=NS(twist=NS(linear=NS(x=0.0), angular=NS(z=1.0))))
+
+    class Core(RosRobotCore):
+        def _now(self) -> float:
+            return 10.3
+
+        def _publish(self, v: float, w: float) -> None:
+            pass
+
+        def _stamp_s(self, msg) -> float:
+            return float(msg.header.stamp)
+
+    core = Core(default_robot(), RosTopics(), wait_s=1.0, stale_s=10.0, origin=(1.0, 2.0, 0.0))
+    for k in range(11):                                   # 10.0 ... 10.3 s, yaw = t - 10
+        core._keep("odom")(odom(10.0 + 0.03 * k, 0.03 * k))
+    ranges = np.full(360, np.inf)
+    ranges[0] = 0.4                                       # beam 0: straight ahead of the scanning pose
+    core._keep("scan")(NS(header=NS(stamp=10.1), ranges=list(ranges), angle_min=0.0,
+                          angle_increment=2 * math.pi / 360, range_min=0.12, range_max=3.5))
+    core._keep("battery")(NS(header=NS(stamp=10.3), voltage=12.0, current=-0.5))
+    ob = core.observe()
+    assert math.isclose(ob.theta, 0.3, abs_tol=1e-9)
+    assert np.allclose(ob.scan_xy, [[1.0 + 0.4 * math.cos(0.1), 2.0 + 0.4 * math.sin(0.1)]], atol=1e-9)
