@@ -93,6 +93,7 @@ def nav_cmd(
     seed: int = typer.Option(0, "--seed", help="Seed of sensor noise and the planner."),
     time_limit: float = typer.Option(300.0, "--time-limit", help="Give up after this many simulated seconds."),
     recover_after: float = typer.Option(10.0, "--recover-after", help="Potential field: no progress along the path for this many seconds -> stop and replan from here (0: never)."),
+    monitor_margin: float = typer.Option(0.02, "--monitor-margin", help="Collision monitor: slow any command whose arc and stop would come this close (m, beyond the robot's radius) to a lidar return seen in the last 2 s; negative: monitor off."),
     force: bool = typer.Option(False, "--force", help="Replace an existing run folder."),
 ) -> None:
     """Drive the robot to a goal: RRT* reference path, then the energy-aware NMPC with potential-field avoidance."""
@@ -110,6 +111,10 @@ def nav_cmd(
     from powerfit.sim import Simulator, VectorWorld, default_robot, render_map, resolve_world
 
     settings = nmpc_profile(profile, mode=mode, solver=solver, jit=jit, transcription=shooting)
+    if not np.isfinite(monitor_margin):
+        raise ConfigError(f"--monitor-margin {monitor_margin}: give metres beyond the robot's radius (default 0.02), "
+                          "or a negative number to turn the monitor off")
+    margin = monitor_margin if monitor_margin >= 0 else None
     if avoid not in AVOID:
         raise ConfigError(f"--avoid {avoid!r}: choose {', '.join(AVOID)}")
     if robot not in ("sim", "ros1", "ros2"):
@@ -154,11 +159,12 @@ def nav_cmd(
             bot = Ros2Robot(params, topics, wait_s=wait, origin=st)
     replanner = Replanner(m, inflation, robot_radius_m=params.geometry.robot_radius_m, seed=seed)   # replan, or recover
     with sigterm_interrupts():
-        res = run_navigation(bot, ref.path, gl, ctrl, settings=NavSettings(time_limit_s=time_limit, stall_s=recover_after),
+        res = run_navigation(bot, ref.path, gl, ctrl, settings=NavSettings(time_limit_s=time_limit, stall_s=recover_after,
+                                                                  monitor_margin_m=margin),
                              avoid=avoid, replanner=replanner)
     summary = {**res.summary, "world": world, "start": list(st), "goal": list(gl), "robot": robot, "profile": profile,
                "mode": mode if power is not None else "no_power", "avoid": avoid, "solver": solver,
-               "shooting": shooting, "jit": jit,
+               "shooting": shooting, "jit": jit, "monitor_margin_m": margin,
                "power_term": power is not None, "model": str(model or DEFAULT_MODEL) if power is not None else None,
                "reference_path_m": ref.length_m, "plan_s": ref.solve_s, "plan_inflation_m": inflation}
     with atomic_path(output, force=force) as tmp:

@@ -115,6 +115,7 @@ def test_nav_cli_default_run(tmp_path: Path) -> None:
     for png in ("path.png", "timeseries.png"):
         assert (tmp_path / "run" / png).read_bytes()[:4] == b"\x89PNG"
     assert s["profile"] == "thesis" and s["mode"] == "power" and s["avoid"] == "potential"
+    assert s["monitor_margin_m"] == 0.02 and s["monitor_limited"] == 0 and not log["monitor_limited"].any()
 
 
 def test_nav_cli_fast_energy_and_bad_options(tmp_path: Path) -> None:
@@ -125,7 +126,7 @@ def test_nav_cli_fast_energy_and_bad_options(tmp_path: Path) -> None:
     assert s["success"] and (s["profile"], s["mode"]) == ("fast", "energy")
     assert np.isfinite(pd.read_parquet(tmp_path / "run" / "log.parquet")["power_predicted_w"]).all()
     for bad, word in ((["--profile", "turbo"], "turbo"), (["--mode", "eco"], "eco"), (["--avoid", "pray"], "pray"),
-                      (["--solver", "cplex"], "cplex")):
+                      (["--solver", "cplex"], "cplex"), (["--monitor-margin", "nan"], "--monitor-margin")):
         r = cli("nav", "-o", "bad", *bad, cwd=tmp_path)
         assert r.returncode == 1 and word in r.stderr and "Traceback" not in r.stderr and not (tmp_path / "bad").exists()
 
