@@ -93,7 +93,7 @@ def nav_cmd(
     seed: int = typer.Option(0, "--seed", help="Seed of sensor noise and the planner."),
     time_limit: float = typer.Option(300.0, "--time-limit", help="Give up after this many simulated seconds."),
     recover_after: float = typer.Option(10.0, "--recover-after", help="Potential field: no progress along the path for this many seconds -> stop and replan from here (0: never)."),
-    monitor_margin: float = typer.Option(0.02, "--monitor-margin", help="Collision monitor: slow any command whose arc and stop would come this close (m, beyond the robot's radius) to a lidar return seen in the last 2 s; negative: monitor off."),
+    monitor_margin: float = typer.Option(0.01, "--monitor-margin", help="Collision monitor: slow any command whose arc and stop would come this close (m, beyond the robot's radius) to a lidar return seen in the last 2 s, or still in the lidar's blind zone; negative: monitor off."),
     force: bool = typer.Option(False, "--force", help="Replace an existing run folder."),
 ) -> None:
     """Drive the robot to a goal: RRT* reference path, then the energy-aware NMPC with potential-field avoidance."""
@@ -112,7 +112,7 @@ def nav_cmd(
 
     settings = nmpc_profile(profile, mode=mode, solver=solver, jit=jit, transcription=shooting)
     if not np.isfinite(monitor_margin):
-        raise ConfigError(f"--monitor-margin {monitor_margin}: give metres beyond the robot's radius (default 0.02), "
+        raise ConfigError(f"--monitor-margin {monitor_margin}: give metres beyond the robot's radius (default 0.01), "
                           "or a negative number to turn the monitor off")
     margin = monitor_margin if monitor_margin >= 0 else None
     if avoid not in AVOID:

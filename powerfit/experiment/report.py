@@ -38,7 +38,7 @@ DIFFERENCES = [
     "A potential-field run that makes no progress along its path for 10 s stops and replans from where it stands, "
     "as a navigation stack's recovery behaviour would (the 'recoveries' column counts them); the thesis had none.",
     "A collision monitor checks every command against the lidar before it is sent, as Nav2's collision_monitor does: a "
-    "move whose arc, and the stop after it, would bring the robot within 2 cm of a return seen in the last 2 s is slowed, to a stop at worst "
+    "move whose arc, and the stop after it, would bring the robot within 1 cm of a return seen in the last 2 s (or still in the lidar's 0.12 m blind zone) is slowed, to a stop at worst "
     "(the 'monitor_limited' column counts such periods); the thesis had none.",
     "Runs: N seeds per combination with sensor noise and a ±1 cm start jitter; the thesis averaged 'a few' real runs.",
 ]

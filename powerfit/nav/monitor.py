@@ -16,10 +16,12 @@ The turn rate is kept: a round robot turning on the spot cannot hit anything.
 
 The LDS-01 sees nothing nearer than 0.12 m, 15 mm beyond the TurtleBot3's radius: an obstacle
 the robot has come that close to drops out of the scan. So :class:`CollisionMonitor` keeps
-the returns of the last ``memory_s`` seconds near the robot and checks against those too,
-as a costmap's obstacle layer remembers what it saw, and the default margin (2 cm) keeps
-the robot out of that blind zone. The check costs a few microseconds of numpy while the way
-ahead is clear and about 0.1 ms when something is near.
+the returns of the last ``memory_s`` seconds near the robot, and beyond that those still
+inside the blind zone (``blind_m``), where no scan can confirm or clear them — as a
+costmap's obstacle layer remembers what it saw. The margin (1 cm by default) sits inside
+the fast profile's safety guard (2 cm), so that the two do not fight: the guard keeps the
+planned moves clear, the monitor catches what the costs let through. The check costs a few
+microseconds of numpy while the way ahead is clear and about 0.1 ms when something is near.
 """
 
 from __future__ import annotations
@@ -37,16 +39,17 @@ __all__ = ["CollisionMonitor", "MonitorSettings", "limit_speed"]
 @dataclass(frozen=True, slots=True)
 class MonitorSettings:
     radius_m: float = 0.105                # the robot's footprint (a disc)
-    margin_m: float = 0.02                 # kept free around it: past the lidar's 0.12 m blind zone
+    margin_m: float = 0.01                 # kept free around it
     decel_mps2: float = 0.3                # braking assumed after the period (the NMPC's limit)
     samples: int = 10                      # points along each arc
     scales: tuple[float, ...] = (1.0, 0.8, 0.6, 0.4, 0.2, 0.0)
     memory_s: float = 2.0                  # returns remembered this long (0: the latest scan only)
     memory_reach_m: float = 0.6            # ... within this distance of the robot
+    blind_m: float = 0.12                  # the lidar's minimum range: returns nearer are kept until left behind
 
     def __post_init__(self) -> None:
         if not (self.radius_m > 0 and self.margin_m >= 0 and self.decel_mps2 > 0 and self.samples >= 2
-                and self.memory_s >= 0 and self.memory_reach_m > 0):
+                and self.memory_s >= 0 and self.memory_reach_m > 0 and self.blind_m >= 0):
             raise ConfigError("collision monitor: need radius > 0, margin >= 0, deceleration > 0, samples >= 2, "
                               "memory >= 0 s, memory reach > 0")
         if not self.scales or self.scales[0] != 1.0 or self.scales[-1] != 0.0:
@@ -102,7 +105,13 @@ class CollisionMonitor:
             self._last = scan_xy
             near = scan_xy[np.sum((scan_xy - xy) ** 2, axis=1) <= self.s.memory_reach_m ** 2] if scan_xy.size else scan_xy
             self._memory.append((t_s, near))
-        self._memory = [(t, pts) for t, pts in self._memory if t_s - t <= self.s.memory_s]
+        kept = []
+        for t, pts in self._memory:
+            if t_s - t > self.s.memory_s:                  # old: only what the lidar cannot see now
+                pts = pts[np.sum((pts - xy) ** 2, axis=1) < self.s.blind_m ** 2] if len(pts) else pts
+            if t_s - t <= self.s.memory_s or len(pts):
+                kept.append((t, pts))
+        self._memory = kept
 
     def points(self) -> np.ndarray:
         pts = [p for _, p in self._memory if len(p)]

@@ -6,7 +6,7 @@ lidar return lies within the robot's radius plus 0.01 m of the path still ahead 
 straight chord to the local goal, which is what the NMPC drives — *and* the nearest return
 is within 0.45 m (thesis section 4.4); solve the NMPC; let the collision monitor
 (:mod:`powerfit.nav.monitor`) slow the move if its arc would come within ``monitor_margin_m``
-of a return seen in the last two seconds; command the robot. A failed solve sends a stop for that period and is logged; reaching the goal (5 cm), a
+of a return seen in the last two seconds (or still in the lidar's blind zone); command the robot. A failed solve sends a stop for that period and is logged; reaching the goal (5 cm), a
 collision, or the time limit ends the run; the robot is always stopped at the end.
 
 ``avoid="replan"`` is the thesis's baseline (table 4.2): no potential field; whenever the
@@ -65,7 +65,7 @@ class NavSettings:
     time_limit_s: float = 300.0
     stall_s: float = 10.0          # potential field: no progress along the path this long -> replan (0: never)
     progress_points: int = 5       # what counts as progress: this many path points further on (0.1 m)
-    monitor_margin_m: float | None = 0.02   # collision monitor's margin beyond the robot's radius (None: off)
+    monitor_margin_m: float | None = 0.01   # collision monitor's margin beyond the robot's radius (None: off)
 
 
 class Replanner:

@@ -12,7 +12,7 @@ from powerfit.nav.robot import SimRobot
 from powerfit.nav.run import NavSettings, run_navigation
 from powerfit.sim import Simulator, bundled_world, default_robot
 
-M = MonitorSettings()                     # radius 0.105 m + 0.02 m, braking at 0.3 m/s²
+M = MonitorSettings(margin_m=0.02)        # radius 0.105 m + 0.02 m, braking at 0.3 m/s²
 PERIOD = 0.2
 
 
@@ -71,6 +71,13 @@ def test_returns_that_fall_into_the_lidars_blind_zone_are_remembered_for_a_while
     mon.observe(2.5, np.zeros((0, 2)), np.zeros(2))
     assert mon.limit(np.zeros(3), 0.2, 0.0, PERIOD) == (0.2, False)
     assert mon.limited == 1
+    blind = CollisionMonitor(M)                                  # nearer than 0.12 m: kept until left behind
+    blind.observe(0.0, np.array([[0.118, 0.0], [0.3, 0.0]]), np.zeros(2))
+    blind.observe(5.0, empty, np.zeros(2))
+    assert np.allclose(blind.points(), [[0.118, 0.0]])
+    assert blind.limit(np.zeros(3), 0.2, 0.0, PERIOD) == (0.0, True)
+    blind.observe(6.0, empty, np.array([-0.1, 0.0]))             # backed off: now 0.218 m away, visible again
+    assert len(blind.points()) == 0
     far = CollisionMonitor(M)
     far.observe(0.0, wall(1.0), np.zeros(2))                    # beyond memory_reach_m: not kept
     assert len(far.points()) == 0
@@ -96,7 +103,7 @@ class _Headlong:
         return float("nan")
 
 
-@pytest.mark.parametrize("margin, collides", [(0.02, False), (None, True)])
+@pytest.mark.parametrize("margin, collides", [(0.01, False), (None, True)])
 def test_in_the_loop_the_monitor_stops_a_headlong_controller_short_of_the_wall(margin, collides) -> None:
     """A goal beyond the room's wall, a controller that does not look: with the monitor the robot
     stops within a few centimetres of the margin and never touches; without it, it hits the wall."""
@@ -109,4 +116,4 @@ def test_in_the_loop_the_monitor_stops_a_headlong_controller_short_of_the_wall(m
     if not collides:
         assert s["status"] == "timeout" and s["monitor_limited"] > 0 and res.log["monitor_limited"].any()
         gap = 2.0 - 0.025 - sim.x - 0.105                  # inner face of the wall, minus the body
-        assert 0.01 < gap < 0.06, gap
+        assert 0.0 < gap < 0.05, gap

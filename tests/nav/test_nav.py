@@ -115,7 +115,7 @@ def test_nav_cli_default_run(tmp_path: Path) -> None:
     for png in ("path.png", "timeseries.png"):
         assert (tmp_path / "run" / png).read_bytes()[:4] == b"\x89PNG"
     assert s["profile"] == "thesis" and s["mode"] == "power" and s["avoid"] == "potential"
-    assert s["monitor_margin_m"] == 0.02 and s["monitor_limited"] == 0 and not log["monitor_limited"].any()
+    assert s["monitor_margin_m"] == 0.01 and s["monitor_limited"] == 0 and not log["monitor_limited"].any()
 
 
 def test_nav_cli_fast_energy_and_bad_options(tmp_path: Path) -> None:
