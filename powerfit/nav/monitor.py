@@ -51,7 +51,7 @@ class MonitorSettings:
         if not (self.radius_m > 0 and self.margin_m >= 0 and self.decel_mps2 > 0 and self.samples >= 2
                 and self.memory_s >= 0 and self.memory_reach_m > 0 and self.blind_m >= 0):
             raise ConfigError("collision monitor: need radius > 0, margin >= 0, deceleration > 0, samples >= 2, "
-                              "memory >= 0 s, memory reach > 0")
+                              "memory >= 0 s, memory reach > 0, blind zone >= 0")
         if not self.scales or self.scales[0] != 1.0 or self.scales[-1] != 0.0:
             raise ConfigError("collision monitor: scales must run from 1.0 down to 0.0")
 

@@ -6,7 +6,8 @@ lidar return lies within the robot's radius plus 0.01 m of the path still ahead 
 straight chord to the local goal, which is what the NMPC drives — *and* the nearest return
 is within 0.45 m (thesis section 4.4); solve the NMPC; let the collision monitor
 (:mod:`powerfit.nav.monitor`) slow the move if its arc would come within ``monitor_margin_m``
-of a return seen in the last two seconds (or still in the lidar's blind zone); command the robot. A failed solve sends a stop for that period and is logged; reaching the goal (5 cm), a
+of a return seen in the last two seconds (or still in the lidar's blind zone); command the
+robot. A failed solve sends a stop for that period and is logged; reaching the goal (5 cm), a
 collision, or the time limit ends the run; the robot is always stopped at the end.
 
 ``avoid="replan"`` is the thesis's baseline (table 4.2): no potential field; whenever the
