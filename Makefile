@@ -1,4 +1,4 @@
-# make test  -- set up .venv (once) and run the tests
+# make test  -- set up .venv (once), lint (ruff), type-check (mypy) and run the tests
 # make demo  -- set up .venv (once) and run the whole pipeline on the simulated TurtleBot3
 PYTHON ?= python3
 VENV   := .venv
@@ -17,13 +17,15 @@ $(STAMP): pyproject.toml constraints.txt
 	touch $(STAMP)
 
 test: $(STAMP)
+	$(PY) -m ruff check powerfit tests benchmarks
+	$(PY) -m mypy powerfit
 	$(PY) -m pytest -q
 
 demo: $(STAMP)
 	$(VENV)/bin/powerfit demo -o $(DEMO) --force
 
 cli-doc: $(STAMP)
-	$(PY) -m powerfit._clidoc > cli.md
+	$(PY) -m powerfit.cli.clidoc > cli.md
 
 bench: $(STAMP)
 	for b in benchmarks/*.py; do $(PY) $$b || exit 1; done

@@ -3,7 +3,7 @@
 Targets measured in the same run on the same expression (a fitted-model-sized expression
 of v, ω and SoC): the CasADi SX function (``Function.map``), the generated C compiled with
 gcc and loaded by ``casadi.external``, and the NumPy module; the baseline is powerfit's own
-tree evaluator (``powerfit.expr.evaluate``). Prints evaluations per second and ratios.
+tree evaluator (``powerfit.model.expr.evaluate``). Prints evaluations per second and ratios.
 
 Run: ``python benchmarks/export.py``.
 """
@@ -22,7 +22,7 @@ import numpy as np
 
 from powerfit.export import export_model, load_power_function, power_jacobian
 from powerfit.export.api import compile_c
-from powerfit.expr import evaluate, parse
+from powerfit.model.expr import evaluate, parse
 
 N = 1_000_000
 INPUTS = ["v_mps", "omega_radps", "soc"]

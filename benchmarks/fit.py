@@ -24,14 +24,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from powerfit import columns as C
+from powerfit.core import columns as C
+from powerfit.core.table import Table
 from powerfit.fit import FitSettings, fit_model
-from powerfit.expr import evaluate, parse
 from powerfit.fit.metrics import metrics
 from powerfit.ingest import ingest
 from powerfit.ingest.resample import Series, resample_mean
-from powerfit.ingest.table import Table
-from powerfit.modelfile import model_from_dict
+from powerfit.model.expr import evaluate, parse
+from powerfit.model.modelfile import model_from_dict
 from powerfit.sim import simulate_teleop, write_log
 from powerfit.sim.logs import EPOCH0_NS
 

@@ -16,18 +16,16 @@ Run: ``python benchmarks/nav.py``.
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
 import numpy as np
 
 from powerfit.export import load_power_function
+from powerfit.model.modelfile import DEFAULT_MODEL as MODEL
 from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, NMPC, profile
-from powerfit.nav.planning import REFERENCE_INFLATION_M, REFERENCE_ITERATIONS, plan_path
-from powerfit.nav.robot import SimRobot
+from powerfit.nav.planning import reference_path
 from powerfit.nav.run import Replanner, run_navigation
-from powerfit.sim import Simulator, default_robot, render_map, thesis_world
+from powerfit.sim import SimRobot, Simulator, default_platform, known_map, thesis_world
 
-MODEL = Path(__file__).resolve().parents[1] / "models" / "burger_power.json"
 #: (profile, solver, jit, transcription, target solve median in ms)
 VARIANTS = [("thesis", "ipopt", False, "single", 2.0), ("thesis", "ipopt", True, "single", 2.0),
             ("thesis", "fatrop", False, "single", 2.0),
@@ -38,25 +36,22 @@ VARIANTS = [("thesis", "ipopt", False, "single", 2.0), ("thesis", "ipopt", True,
 
 def main() -> None:
     power = load_power_function(MODEL, clamp=True, smooth_abs=CONTROLLER_SMOOTH_ABS)
+    params = default_platform()
     refs = {}
     for c in range(1, 6):
         w = thesis_world(c)
-        refs[c] = plan_path(render_map(w.without(hidden=True), 0.05), (0.0, 0.0), w.goals[0], seed=0, inflation_m=0.16,
-                            iterations=REFERENCE_ITERATIONS).path
-    params = default_robot()
+        refs[c] = reference_path(known_map(w), (0.0, 0.0), w.goals[0], params).path
     for prof, solver, jit, transcription, target_ms in VARIANTS:
         name = f"{prof}/{solver}{'+jit' if jit else ''}{' multiple shooting' if transcription == 'multiple' else ''}"
         medians, speedups, ok = [], [], 0
         t_build = time.perf_counter()
-        ctrl = NMPC(profile(prof, solver=solver, jit=jit, transcription=transcription), power=power)
+        ctrl = NMPC(profile(prof, solver=solver, jit=jit, transcription=transcription), power=power, platform=params)
         build = time.perf_counter() - t_build
         for c in range(1, 6):
             w = thesis_world(c)
             ctrl.mpc.reset()
             sim = Simulator(params, w, seed=c)
-            replanner = Replanner(render_map(w.without(hidden=True), 0.05),
-                                  params.geometry.robot_radius_m + REFERENCE_INFLATION_M,
-                                  robot_radius_m=params.geometry.robot_radius_m, seed=0)
+            replanner = Replanner(known_map(w), params, seed=0)
             t = time.perf_counter()
             res = run_navigation(SimRobot(sim, seed=c), refs[c], w.goals[0], ctrl, replanner=replanner)
             wall = time.perf_counter() - t

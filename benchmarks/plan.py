@@ -43,7 +43,7 @@ def main() -> None:
     cases.append(("10 m maze", w, s, g))
     worst_t, worst_r = 0.0, 0.0
     for name, world, start, goal in cases:
-        m = render_map(world, 0.05)
+        m = render_map(world)
         occ = inflate(m, 0.055)
         t = time.perf_counter()
         r = plan_path(m, start, goal, time_s=0.5, seed=0)

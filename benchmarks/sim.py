@@ -20,7 +20,7 @@ import numpy as np
 
 def main() -> None:
     minutes = float(sys.argv[1]) if len(sys.argv) > 1 else 60.0
-    from powerfit.sim import default_robot, simulate_teleop, thesis_world, write_log
+    from powerfit.sim import default_platform, simulate_teleop, thesis_world, write_log
     from powerfit.sim.sensors import lidar_scans
     from powerfit.sim.world import world_from_dict
 
@@ -37,7 +37,7 @@ def main() -> None:
     per_hour = total * 3600 / sim_s
     print(f"target: one hour in <= 60 s -> {per_hour:.1f} s per simulated hour -> {'met' if per_hour <= 60 else 'MISSED'}")
 
-    p = default_robot()
+    p = default_platform()
     rng = np.random.default_rng(0)
     base = thesis_world(5)
     # ~50 segments: the arena plus a ring of small boxes

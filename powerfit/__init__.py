@@ -1,17 +1,57 @@
-"""powerfit: data-driven power models and energy-aware NMPC for differential-drive robots.
+"""powerfit: data-driven power models and energy-aware NMPC for battery-powered wheeled robots.
 
 The pipeline flows one way; no stage imports a stage to its right::
 
     teleop logs ──ingest──▶ table ──fit──▶ power model ──export──▶ CasADi function ──nav──▶ robot
-    (.bag .db3 .mcap .csv)  (Parquet)      (JSON)                  (module / C)            (sim | ROS)
+    (.bag .db3 .mcap .csv)  (Parquet)      (JSON)                  (Function / C)          (sim | ROS)
 
-Stages live in subpackages: :mod:`powerfit.sim` (the simulated TurtleBot3 and its true
-physics), :mod:`powerfit.ingest`, :mod:`powerfit.fit`, :mod:`powerfit.export`,
-:mod:`powerfit.nav` and :mod:`powerfit.experiment`. Shared vocabulary lives in
-:mod:`powerfit.columns` (column names with units) and :mod:`powerfit.errors`.
+Stages live in subpackages — :mod:`powerfit.ingest`, :mod:`powerfit.fit`,
+:mod:`powerfit.export`, :mod:`powerfit.nav`, the simulator :mod:`powerfit.sim`, the ROS robots
+:mod:`powerfit.ros` and :mod:`powerfit.experiment` — over one shared core
+(:mod:`powerfit.core`: the robot description, errors, columns, maps, the table, the ``Robot``
+seam) and the model file (:mod:`powerfit.model`). The names below are the entry points a
+script imports; they load their stage on first use, so ``import powerfit`` stays light. (A name
+that is also a subpackage's, such as ``ingest``, is reached through its subpackage:
+``powerfit.ingest.ingest``.)
 """
 
 from __future__ import annotations
 
-__version__ = "0.1.0"
-__all__ = ["__version__"]
+import importlib
+from typing import Any
+
+from powerfit.core.version import __version__
+
+#: Public name -> the module that defines it.
+_ENTRY_POINTS = {
+    "load_platform": "powerfit.core.robot",
+    "RobotDescription": "powerfit.core.robot",
+    "PowerfitError": "powerfit.core.errors",
+    "simulate_teleop": "powerfit.sim",
+    "write_log": "powerfit.sim",
+    "IngestSettings": "powerfit.ingest",
+    "read_table": "powerfit.core.table",
+    "fit_model": "powerfit.fit",
+    "FitSettings": "powerfit.fit",
+    "load_model": "powerfit.model.modelfile",
+    "save_model": "powerfit.model.modelfile",
+    "export_model": "powerfit.export",
+    "load_power_function": "powerfit.export",
+    "navigate": "powerfit.mission",
+    "NavRequest": "powerfit.mission",
+    "write_run": "powerfit.mission",
+}
+
+__all__ = ["__version__", *_ENTRY_POINTS]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _ENTRY_POINTS:
+        value = getattr(importlib.import_module(_ENTRY_POINTS[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'powerfit' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from powerfit._clidoc import render
+from powerfit.cli.clidoc import render
 
 ROOT = Path(__file__).resolve().parents[1]
 

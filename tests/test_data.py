@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from powerfit._io import sha256_of
+from powerfit.core.outputs import sha256_of
 from powerfit.ingest import ingest
 from powerfit.sim import simulate_teleop, write_log
 

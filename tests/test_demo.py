@@ -15,7 +15,7 @@ def test_demo_end_to_end(tmp_path: Path) -> None:
                        cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     out = tmp_path / "d"
-    for name in ("teleop.bag", "table.parquet", "table.png", "model.json", "fit.png", "power_model.py", "report.md",
+    for name in ("teleop.bag", "table.parquet", "table.png", "model.json", "fit.png", "power_model.py", "power.casadi", "report.md",
                  "nav_power/summary.json", "nav_no_power/path.png"):
         assert (out / name).stat().st_size > 0, name
     report = (out / "report.md").read_text()

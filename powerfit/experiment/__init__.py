@@ -3,5 +3,12 @@
 from powerfit.experiment.bound import LowerBound, energy_lower_bound
 from powerfit.experiment.runner import ExperimentSettings, RunSpec, plan_specs, run_experiment, run_one
 
-__all__ = ["LowerBound", "energy_lower_bound", "ExperimentSettings", "RunSpec", "plan_specs", "run_experiment",
-           "run_one"]
+__all__ = [
+           "ExperimentSettings",
+           "LowerBound",
+           "RunSpec",
+           "energy_lower_bound",
+           "plan_specs",
+           "run_experiment",
+           "run_one",
+]

@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from powerfit.errors import ConfigError
-from powerfit.sim.params import RobotParams
+from powerfit.core.errors import ConfigError
+from powerfit.core.robot import RobotDescription
 from powerfit.sim.power import true_power_w
 
 __all__ = ["LowerBound", "energy_lower_bound"]
@@ -35,7 +35,7 @@ class LowerBound:
     length_m: float
 
 
-def energy_lower_bound(path: np.ndarray, params: RobotParams, *, voltage_v: float = 12.0, v_max_mps: float | None = None,
+def energy_lower_bound(path: np.ndarray, params: RobotDescription, *, voltage_v: float = 12.0, v_max_mps: float | None = None,
                        n_speeds: int = 41) -> LowerBound:
     path = np.asarray(path, float)
     if path.ndim != 2 or path.shape[1] != 2 or len(path) < 2:
@@ -59,7 +59,7 @@ def energy_lower_bound(path: np.ndarray, params: RobotParams, *, voltage_v: floa
     cost[0] = 0.0                                                        # at rest at the start
     choice = np.zeros((len(ds), n_speeds), int)
     times = np.zeros((len(ds), n_speeds))
-    for j, (d, k) in enumerate(zip(ds, kappa)):
+    for j, (d, k) in enumerate(zip(ds, kappa, strict=False)):
         a = (vo**2 - vi**2) / (2 * d)
         w = vbar * k
         alpha = np.where(vbar > 0, a * k, 0.0)

@@ -8,9 +8,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from powerfit._plot import figure, save_png
+from powerfit.core.plotting import figure, save_png
 
-__all__ = ["targets", "table_4_2", "table_4_3", "mode_table", "write_report", "DIFFERENCES"]
+__all__ = ["DIFFERENCES", "mode_table", "table_4_2", "table_4_3", "targets", "write_report"]
 
 THESIS_4_2 = {1: (712.14, 70.60), 3: (742.71, 73.1)}
 THESIS_4_3 = {1: (75.3, 515.7, 71.8, 490.9), 2: (68.7, 471.2, 65.5, 442.1), 3: (73.1, 494.1, 68.9, 467.1),
@@ -20,7 +20,7 @@ DIFFERENCES = [
     "Robot: the simulated TurtleBot3 Burger of `powerfit simulate` (first-principles power, LiPo battery, ACS712 "
     "current sensor, LDS-01 lidar by ray casting), not the thesis's hardware; energies are the simulator's true "
     "battery-side energy, not a current-sensor integral.",
-    "Power model: powerfit's symbolic-regression model `models/burger_power.json` (pyoperon), with |x| smoothed as "
+    "Power model: powerfit's symbolic-regression model `burger_power.json`, bundled with the package (pyoperon), with |x| smoothed as "
     "sqrt(x^2 + 0.01^2) for the solver, not the thesis's Eureqa eq. 3.8.",
     "Reference path: OMPL RRT* (0.5 s) with an exact grid motion check, inflated by the robot's radius + 0.055 m "
     "(the thesis inflated by 0.055 m alone, which let the NMPC clip visible obstacles with a 0.105 m robot); "

@@ -9,17 +9,19 @@ a run gives the same row on any worker. ``run_experiment`` sends them to a ``Loc
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
-__all__ = ["RunSpec", "ExperimentSettings", "plan_specs", "reference_paths", "run_one", "run_experiment", "MODES", "PROFILES"]
+__all__ = ["PROFILES", "RUN_MODES", "ExperimentSettings", "RunSpec", "plan_specs", "reference_paths", "run_experiment", "run_one"]
 
+#: The profiles the experiment compares, and its modes: the NMPC's modes and the run without a power term.
 PROFILES = ("thesis", "fast")
-MODES = ("no_power", "power", "energy")
+RUN_MODES = ("no_power", "power", "energy")
 REPLAN_CONFIGS = (1, 3)
 
 
@@ -37,7 +39,7 @@ class ExperimentSettings:
     runs: int = 3
     configs: tuple[int, ...] = (1, 2, 3, 4, 5)
     profiles: tuple[str, ...] = PROFILES
-    modes: tuple[str, ...] = MODES
+    modes: tuple[str, ...] = RUN_MODES
     replan_configs: tuple[int, ...] = REPLAN_CONFIGS
     time_limit_s: float = 300.0
     start_jitter_m: float = 0.01
@@ -48,15 +50,14 @@ def reference_paths(configs: tuple[int, ...] = (1, 2, 3, 4, 5)) -> dict[int, np.
     obstacles visible at the start, inflated by the robot's radius + 0.055 m, an iteration budget,
     all five in configuration order (whichever are asked for). OMPL seeds its generator once per
     process, so the same call in a fresh process gives the same paths."""
-    from powerfit.nav.planning import REFERENCE_INFLATION_M, REFERENCE_ITERATIONS, plan_path
-    from powerfit.sim import default_robot, render_map, thesis_world
+    from powerfit.nav.planning import reference_path
+    from powerfit.sim import default_platform, known_map, thesis_world
 
-    inflation = default_robot().geometry.robot_radius_m + REFERENCE_INFLATION_M
+    platform = default_platform()
     out = {}
     for c in range(1, 6):
         w = thesis_world(c)
-        out[c] = plan_path(render_map(w.without(hidden=True), 0.05), (w.start[0], w.start[1]), w.goals[0], seed=0,
-                           inflation_m=inflation, iterations=REFERENCE_ITERATIONS).path
+        out[c] = reference_path(known_map(w), (w.start[0], w.start[1]), w.goals[0], platform).path
     return {c: out[c] for c in configs}
 
 
@@ -84,22 +85,18 @@ def run_one(spec: RunSpec, reference: np.ndarray, model_path: str, time_limit_s:
             start_jitter_m: float = 0.01, keep_log: bool = False) -> dict[str, Any]:
     """Drive one run on the simulator; the row of results.csv (and the log when ``keep_log``)."""
     from powerfit.nav.nmpc import NMPC, profile
-    from powerfit.nav.planning import REFERENCE_INFLATION_M
-    from powerfit.nav.robot import SimRobot
     from powerfit.nav.run import NavSettings, Replanner, run_navigation
-    from powerfit.sim import Simulator, default_robot, render_map, thesis_world
+    from powerfit.sim import SimRobot, Simulator, default_platform, known_map, thesis_world
 
     w = thesis_world(spec.scenario)
-    params = default_robot()
+    params = default_platform()
     rng = np.random.default_rng([spec.scenario, spec.seed, 7])
     jitter = rng.uniform(-start_jitter_m, start_jitter_m, 2)
     start = (w.start[0] + jitter[0], w.start[1] + jitter[1], w.start[2])
     power = None if spec.mode == "no_power" else _power(model_path)
     settings = profile(spec.profile, mode="power" if spec.mode == "no_power" else spec.mode)
-    ctrl = NMPC(settings, power=power)
-    inflation = params.geometry.robot_radius_m + REFERENCE_INFLATION_M
-    replanner = Replanner(render_map(w.without(hidden=True), 0.05), inflation,     # replans, or recovers a stall
-                          robot_radius_m=params.geometry.robot_radius_m, seed=spec.seed)
+    ctrl = NMPC(settings, power=power, platform=params)
+    replanner = Replanner(known_map(w), params, seed=spec.seed)     # replans, or recovers a stall
     sim = Simulator(params, w, start=start, seed=1000 * spec.scenario + spec.seed)
     t = time.perf_counter()
     res = run_navigation(SimRobot(sim, seed=spec.seed), reference, w.goals[0], ctrl,

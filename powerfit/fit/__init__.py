@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from powerfit.fit.engines import DEFAULT_OPERATORS, OPERATORS, EngineName, parse_operators
 from powerfit.fit.search import SELECTION_RULE, ChunkReport, FitSettings, Normalize, fit_model, select
-from powerfit.modelfile import PowerModel, load_model, save_model
+from powerfit.model.modelfile import PowerModel, load_model, save_model
 
 __all__ = ["DEFAULT_OPERATORS", "OPERATORS", "SELECTION_RULE", "ChunkReport", "EngineName", "FitSettings", "Normalize",
            "PowerModel", "fit_model", "load_model", "parse_operators", "save_model", "select"]

@@ -7,6 +7,7 @@ report shows each one's accuracy and evaluation cost side by side.
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import numpy as np
@@ -42,5 +43,5 @@ def fit_baselines(Xtr: np.ndarray, ytr: np.ndarray, Xva: np.ndarray, yva: np.nda
             warnings.simplefilter("ignore", ConvergenceWarning)
             model.fit(Xtr, ytr)
         out.append({"name": name, "train": metrics(ytr, model.predict(Xtr)), "val": metrics(yva, model.predict(Xva)),
-                    "eval_ns_per_point": ns_per_point(lambda m=model: m.predict(bench), len(bench), repeat=2)})
+                    "eval_ns_per_point": ns_per_point(functools.partial(model.predict, bench), len(bench), repeat=2)})
     return out

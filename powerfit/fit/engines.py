@@ -11,16 +11,25 @@ from __future__ import annotations
 import difflib
 import re
 from dataclasses import dataclass
-from enum import Enum
+from enum import StrEnum
 from typing import Any, Protocol
 
 import numpy as np
 
-from powerfit.errors import ConfigError, FitError
-from powerfit.expr import Node, parse
+from powerfit.core.errors import ConfigError, FitError
+from powerfit.model.expr import Node, parse
 
-__all__ = ["Candidate", "Engine", "EngineName", "OperonEngine", "PySREngine", "make_engine", "OPERATORS",
-           "DEFAULT_OPERATORS", "parse_operators"]
+__all__ = [
+    "DEFAULT_OPERATORS",
+    "OPERATORS",
+    "Candidate",
+    "Engine",
+    "EngineName",
+    "OperonEngine",
+    "PySREngine",
+    "make_engine",
+    "parse_operators",
+]
 
 #: Building blocks (Eureqa's word) and their pyoperon symbol names.
 OPERATORS = {"add": "add", "sub": "sub", "mul": "mul", "div": "div", "square": "square", "pow": "pow",
@@ -43,7 +52,7 @@ def parse_operators(text: str | None) -> tuple[str, ...]:
     return ops
 
 
-class EngineName(str, Enum):
+class EngineName(StrEnum):
     operon = "operon"
     pysr = "pysr"
 
@@ -103,7 +112,7 @@ class OperonEngine:
             text = _XVAR.sub(lambda mm: self.features[int(mm.group(1)) - 1], m["model"])
             try:
                 node = parse(text, self.features)
-            except Exception as err:  # noqa: BLE001 - an engine string we cannot read is a bug to report
+            except Exception as err:
                 raise FitError(f"operon produced an expression powerfit cannot parse ({err}): {text[:120]}") from err
             out.append(Candidate(node, int(m["length"]), int(m["complexity"])))
         return out
@@ -122,7 +131,7 @@ class PySREngine:
             import pysr  # noqa: F401
 
             self.version = importlib.metadata.version("pysr")
-        except Exception as err:  # noqa: BLE001 - PySR fails in several ways without Julia
+        except Exception as err:
             raise FitError("--engine pysr needs PySR and a Julia installation (pip install 'powerfit[pysr]'; "
                            f"PySR then installs Julia, which needs network access): {type(err).__name__}; "
                            "use --engine operon") from err

@@ -7,10 +7,10 @@ from typing import Any
 
 import numpy as np
 
-from powerfit import columns as C
-from powerfit._plot import figure, save_png
-from powerfit.ingest.table import Table
-from powerfit.modelfile import model_from_dict
+from powerfit.core import columns as C
+from powerfit.core.plotting import figure, save_png
+from powerfit.core.table import Table
+from powerfit.model.modelfile import model_from_dict
 
 __all__ = ["plot_fit"]
 
@@ -29,7 +29,7 @@ def plot_fit(doc: dict[str, Any], table: Table, path: Path | str, *, force: bool
     if doc.get("selected") is not None:
         k = doc["selected"]
         ax.semilogy([comp[k]], [mse[k]], "*", color="gold", ms=18, mec="k", label=f"selected (complexity {comp[k]})")
-    for b, ls in zip(doc.get("baselines", []), ["--", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1))]):
+    for b, ls in zip(doc.get("baselines", []), ["--", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1))], strict=False):
         ax.axhline(b["val"]["mse"], ls=ls, lw=0.9, color="grey", label=f"{b['name']}")
     ax.set_xlabel("complexity")
     ax.set_ylabel("validation MSE [W²]")

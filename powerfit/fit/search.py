@@ -14,33 +14,35 @@
 from __future__ import annotations
 
 import datetime as _dt
+import functools
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
-from enum import Enum
+from enum import Enum, StrEnum
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from powerfit import __version__, columns as C
-from powerfit.errors import ConfigError, FitError
-from powerfit.expr import ExpressionError, Node, evaluate, from_sympy, to_string, to_sympy
+from powerfit.core import columns as C
+from powerfit.core.errors import ConfigError, FitError
+from powerfit.core.table import Split, Table, assign_split
+from powerfit.core.version import __version__
 from powerfit.fit.baselines import fit_baselines
 from powerfit.fit.engines import DEFAULT_OPERATORS, Candidate, EngineName, make_engine
 from powerfit.fit.metrics import metrics, ns_per_point
-from powerfit.ingest.table import Split, Table, assign_split
-from powerfit.modelfile import MODEL_SCHEMA_VERSION
-from powerfit.safety import check_safety, envelope_samples
+from powerfit.model.expr import ExpressionError, Node, evaluate, from_sympy, to_string, to_sympy
+from powerfit.model.modelfile import MODEL_SCHEMA_VERSION
+from powerfit.model.safety import check_safety, envelope_samples
 
-__all__ = ["FitSettings", "Normalize", "fit_model", "select", "ChunkReport", "SELECTION_RULE"]
+__all__ = ["SELECTION_RULE", "ChunkReport", "FitSettings", "Normalize", "fit_model", "select"]
 
 SELECTION_RULE = ("the simplest safe member whose validation error is not significantly worse than the best safe "
                   "member's: mean paired difference of squared errors <= 2 standard errors (a one-standard-error "
                   "rule on paired residuals); ties go to the lower validation MSE")
 
 
-class Normalize(str, Enum):
+class Normalize(StrEnum):
     minmax = "minmax"
     none = "none"
 
@@ -238,7 +240,7 @@ def select(members: list[dict[str, Any]], sq_errors: list[np.ndarray] | None = N
 
 def fit_model(table: Table, settings: FitSettings | None = None, *, source: str = "<table>",
               on_chunk: Callable[[ChunkReport], None] | None = None, sha256: str = "") -> dict[str, Any]:
-    """Fit a power model; returns the model document (see :mod:`powerfit.modelfile`)."""
+    """Fit a power model; returns the model document (see :mod:`powerfit.model.modelfile`)."""
     s = settings or FitSettings()
     t0 = time.perf_counter()
     d = _prepare(table, s, source)
@@ -303,7 +305,7 @@ def fit_model(table: Table, settings: FitSettings | None = None, *, source: str 
         "data": {"path": source, "sha256": sha256, "rows": d["rows"], "dropped_rows": d["dropped"],
                  "train_rows": int(tr.sum()), "val_rows": int(va.sum()), "split": d["split_note"]},
         "settings": {k: (v.value if isinstance(v, Enum) else v) for k, v in asdict(s).items()},
-        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "powerfit_version": __version__,
     }
 
@@ -340,6 +342,6 @@ def _score_front(front: list[Candidate], d: dict[str, Any],
         members.append({"expression": to_string(phys), "expression_normalized": key,
                         "expression_engine": engine_text, "complexity": cand.complexity,
                         "length": cand.length, "train": metrics(d["y"][tr], p_tr), "val": metrics(d["y"][va], p_va),
-                        "eval_ns_per_point": ns_per_point(lambda n=phys: evaluate(n, bench), nb, repeat=2),
+                        "eval_ns_per_point": ns_per_point(functools.partial(evaluate, phys, bench), nb, repeat=2),
                         "safety": rep.to_dict()})
     return members, sq

@@ -9,11 +9,11 @@ wheel speeds; split train/validation; record min–max scaling and provenance.
 
 from __future__ import annotations
 
+from powerfit.core.table import Split, Table, read_table
 from powerfit.ingest._formats import LogFile, TopicInfo, open_log
 from powerfit.ingest.inspect import TopicReport, inspect_log
 from powerfit.ingest.pipeline import IngestSettings, SocMethod, TimeBase, ingest
 from powerfit.ingest.roles import Role, assign_roles, parse_topic_overrides
-from powerfit.ingest.table import Split, Table, read_table
 
 __all__ = ["IngestSettings", "LogFile", "Role", "SocMethod", "Split", "Table", "TimeBase", "TopicInfo",
            "TopicReport", "assign_roles", "ingest", "inspect_log", "open_log", "parse_topic_overrides",

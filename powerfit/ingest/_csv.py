@@ -18,13 +18,17 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
 
-from powerfit.errors import FormatError
+from powerfit.core.errors import FormatError
 
-__all__ = ["CsvTopic", "open_csv", "read_csv_topic", "epoch_unit_scale"]
+if TYPE_CHECKING:
+    from powerfit.ingest._formats import LogFile
+
+__all__ = ["CsvTopic", "epoch_unit_scale", "open_csv", "read_csv_topic"]
 
 _TIME_NAMES = ("%time", "time", "Time", "timestamp", "Timestamp", "stamp", "t", "epoch", "time_s",
                "t_s", "time_ns", "time_ms", "time_us", "rosbagTimestamp")
@@ -193,7 +197,7 @@ def read_csv_topic(path: Path, *, strict: bool = True, warnings: list[str] | Non
     return CsvTopic(name, _infer_type(list(frame.columns)), path, frame, log_ns, dialect, unit)
 
 
-def open_csv(path: Path, *, strict: bool = True) -> "LogFile":  # noqa: F821 - forward ref
+def open_csv(path: Path, *, strict: bool = True) -> LogFile:
     from powerfit.ingest._formats import LogFile, TopicInfo
 
     files = sorted(path.glob("*.csv")) if path.is_dir() else [path]

@@ -42,6 +42,20 @@ class RawTopic:
             return self.typestore.deserialize_cdr(raw, self.msgtype)
         return self.typestore.deserialize_ros1(raw, self.msgtype)
 
+    def fields(self, paths: Sequence[str]) -> dict[str, np.ndarray]:
+        """Arrays of the named fields (dotted paths) of every message, decoded in bulk."""
+        return decode_fields(self, paths)
+
+    def header_ns(self) -> np.ndarray | None:
+        """Header stamps (ns) when the message type starts with a std_msgs/Header, else None."""
+        fields = self.typestore.fielddefs.get(self.msgtype, ((), ()))[1]
+        if not fields or fields[0][0] != "header":
+            return None
+        return decode_fields(self, ["header.stamp"])["header.stamp"]
+
+    def first_message(self) -> Any:
+        return self.deserialize(self.raws[0]) if self.raws else None
+
 
 def _layout(ts: Any, msgtype: str, msg: Any, cdr: bool) -> dict[str, tuple[int, str, int]]:
     """Offsets of every base-typed field: path -> (offset, dtype, count)."""
@@ -141,7 +155,7 @@ def decode_fields(topic: RawTopic, paths: Sequence[str]) -> dict[str, np.ndarray
     if n == 0:
         return {p: np.zeros(0) for p in paths}
     if topic.msgtype not in topic.typestore.fielddefs:
-        from powerfit.errors import FormatError
+        from powerfit.core.errors import FormatError
 
         raise FormatError(f"{topic.name}: type {topic.msgtype} has no definition in the log or the chosen "
                           "typestore; pass --typestore noetic, humble or jazzy")
@@ -201,24 +215,3 @@ def _is_time(msg: Any, path: str) -> bool:
     except AttributeError:
         return False
     return hasattr(value, "sec") and hasattr(value, "nanosec")
-
-
-def _fields(self: RawTopic, paths: Sequence[str]) -> dict[str, np.ndarray]:
-    return decode_fields(self, paths)
-
-
-def _header_ns(self: RawTopic) -> np.ndarray | None:
-    """Header stamps (ns) when the message type starts with a std_msgs/Header, else None."""
-    fields = self.typestore.fielddefs.get(self.msgtype, ((), ()))[1]
-    if not fields or fields[0][0] != "header":
-        return None
-    return decode_fields(self, ["header.stamp"])["header.stamp"]
-
-
-def _first(self: RawTopic) -> Any:
-    return self.deserialize(self.raws[0]) if self.raws else None
-
-
-RawTopic.fields = _fields  # type: ignore[attr-defined]
-RawTopic.header_ns = _header_ns  # type: ignore[attr-defined]
-RawTopic.first_message = _first  # type: ignore[attr-defined]

@@ -25,10 +25,10 @@ from typing import Any
 
 import numpy as np
 
-from powerfit.errors import FormatError
+from powerfit.core.errors import FormatError
 from powerfit.ingest._decode import RawTopic
 
-__all__ = ["LogFile", "TopicInfo", "open_log", "TYPESTORES"]
+__all__ = ["TYPESTORES", "LogFile", "TopicInfo", "open_log"]
 
 TYPESTORES = {"noetic": "ROS1_NOETIC", "humble": "ROS2_HUMBLE", "jazzy": "ROS2_JAZZY"}
 
@@ -86,7 +86,7 @@ def _typestore(name: str | None, ros2: bool) -> Any:
     return get_typestore(getattr(Stores, TYPESTORES[key]))
 
 
-def _register(ts: Any, defs: Iterable[tuple[str, str]], path: Path, fallback: str | None) -> list[str]:
+def _register(ts: Any, defs: Iterable[tuple[str, Any]], path: Path, fallback: str | None) -> list[str]:
     """Register message definitions carried by the log; report those that do not parse."""
     from rosbags.typesys import get_types_from_msg
 
@@ -98,7 +98,7 @@ def _register(ts: Any, defs: Iterable[tuple[str, str]], path: Path, fallback: st
             continue
         try:
             ts.register(get_types_from_msg(msgdef, msgtype))
-        except Exception:  # noqa: BLE001 - rosbags raises several types on odd definitions
+        except Exception:
             if msgtype not in ts.types:
                 bad.append(msgtype)
     return bad
@@ -113,7 +113,7 @@ def _open_ros1(path: Path, typestore: str | None) -> LogFile:
     except ReaderError as err:
         hint = "is it truncated or unindexed? run `rosbag reindex` on it, then try again"
         raise FormatError(f"{path}: cannot read this ROS 1 bag ({err}); {hint}") from err
-    except Exception as err:  # noqa: BLE001
+    except Exception as err:
         raise FormatError(f"{path}: corrupt ROS 1 bag ({err}); try `rosbag reindex`") from err
     ts = _typestore(typestore, ros2=False)
     defs = {(c.msgtype, c.msgdef.data if hasattr(c.msgdef, "data") else c.msgdef) for c in reader.connections}
@@ -131,7 +131,7 @@ def _open_ros1(path: Path, typestore: str | None) -> LogFile:
         conns = [c for c in reader.connections if c.topic in names]
         try:
             buckets = _ros1_read_indexed(reader, conns)
-        except Exception:  # noqa: BLE001 - anything unexpected: rosbags' own iterator decides
+        except Exception:
             buckets = {}
             for conn, t, raw in reader.messages(connections=conns):
                 b = buckets.setdefault(conn.topic, ([], []))
@@ -184,7 +184,7 @@ def _open_ros2(path: Path, typestore: str | None) -> LogFile:
     reader = Reader(path)
     try:
         reader.open()
-    except Exception as err:  # noqa: BLE001
+    except Exception as err:
         raise FormatError(f"{path}: cannot read this ROS 2 bag ({err}); check metadata.yaml and the "
                           "storage file beside it") from err
     ts = _typestore(typestore, ros2=True)
@@ -286,7 +286,7 @@ def _open_mcap(path: Path, typestore: str | None, recover: bool) -> LogFile:
                         b[1].append(rec.data)
                         b[2].append(rec.publish_time)
                         n += 1
-            except Exception as err:  # noqa: BLE001 - a truncated stream ends in any of several errors
+            except Exception as err:
                 note = str(err).splitlines()[0] if str(err) else type(err).__name__
         return channels, schemas, buckets, n, note
 

@@ -5,9 +5,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import savgol_filter
 
-__all__ = ["power_with_sign", "soc_from_percentage", "soc_coulomb", "soc_from_voltage",
-           "derivative", "wheel_speed_unit", "wheels_from_twist", "acs712_current",
-           "SOC_VOLTAGE_RANGES"]
+__all__ = ["SOC_VOLTAGE_RANGES", "derivative", "power_with_sign", "soc_coulomb", "soc_from_percentage",
+           "soc_from_voltage", "wheel_speed_unit"]
 
 #: Linear voltage→SoC maps: the thesis's runs (12.3 V full, 11.2 V end) and the ROS 2 node.
 SOC_VOLTAGE_RANGES = {"thesis": (11.2, 12.3), "ros2": (10.5, 12.3)}
@@ -24,13 +23,6 @@ def power_with_sign(voltage_v: np.ndarray, current_a: np.ndarray) -> tuple[np.nd
     if med < 0:
         return -voltage_v * current_a, -current_a, "discharge negative (ROS BatteryState convention); flipped"
     return voltage_v * current_a, current_a, "discharge positive; kept"
-
-
-def acs712_current(counts: np.ndarray, vcc_v: float = 5.0, bits: int = 10,
-                   sensitivity_v_per_a: float = 0.1) -> np.ndarray:
-    """Thesis eq. 2.1–2.3: I = (VCC/1023·raw − VCC/2) / sensitivity."""
-    full = 2**bits - 1
-    return (vcc_v / full * np.asarray(counts, float) - vcc_v / 2) / sensitivity_v_per_a
 
 
 def soc_from_percentage(pct: np.ndarray, voltage_v: np.ndarray) -> tuple[np.ndarray | None, str]:
@@ -70,7 +62,7 @@ def soc_coulomb(t_s: np.ndarray, current_a: np.ndarray, soc0: float, capacity_ah
 
 def derivative(y: np.ndarray, rate_hz: float, window_s: float = 0.5) -> np.ndarray:
     """Smoothed derivative (Savitzky–Golay, quadratic) of an evenly sampled signal."""
-    win = max(5, int(round(window_s * rate_hz)) | 1)
+    win = max(5, round(window_s * rate_hz) | 1)
     if y.size < win:
         return np.gradient(y, 1.0 / rate_hz) if y.size > 1 else np.zeros_like(y)
     return savgol_filter(y, win, 2, deriv=1, delta=1.0 / rate_hz, mode="interp")
@@ -89,11 +81,3 @@ def wheel_speed_unit(wheel_mean: np.ndarray, v_mps: np.ndarray, radius_m: float)
     if abs(k - 1.0) < abs(k - 1.0 / radius_m):
         return 1.0 / radius_m, f"m/s at the wheel (slope {k:.3g} against odometry; ROS 2 node); converted to rad/s"
     return 1.0, f"rad/s (slope {k:.3g} against odometry ≈ 1/R)"
-
-
-def wheels_from_twist(v_mps: np.ndarray, omega_radps: np.ndarray, radius_m: float,
-                      separation_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """Thesis eq. 3.5–3.6: wheel speeds (rad/s) from body twist."""
-    left = (2 * v_mps - omega_radps * separation_m) / (2 * radius_m)
-    right = (2 * v_mps + omega_radps * separation_m) / (2 * radius_m)
-    return left, right

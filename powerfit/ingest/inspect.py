@@ -41,7 +41,7 @@ def inspect_log(path: Path | str, *, typestore: str | None = None, recover: bool
         if t.size <= skip_large:
             try:
                 hdr = top.header_ns()
-            except Exception:  # noqa: BLE001 - a topic we cannot decode still gets its counts
+            except Exception:
                 hdr = None
             if hdr is not None and hdr.size:
                 offset = float(np.median(top.log_ns - hdr)) / 1e9

@@ -5,34 +5,36 @@ from __future__ import annotations
 import difflib
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
-from enum import Enum
+from enum import Enum, StrEnum
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from powerfit import __version__, columns as C
-from powerfit._io import sha256_of
-from powerfit.errors import ConfigError, IngestError, RoleError
+from powerfit.core import columns as C
+from powerfit.core.errors import ConfigError, IngestError, RoleError
+from powerfit.core.outputs import sha256_of
+from powerfit.core.robot import RobotDescription, default_platform
+from powerfit.core.table import TABLE_SCHEMA_VERSION, Split, Table, assign_split, minmax_scaler
+from powerfit.core.version import __version__
 from powerfit.ingest import derive
 from powerfit.ingest._formats import LogFile, TopicInfo, open_log
 from powerfit.ingest.resample import Series, clean, find_segments, grid_for, resample_hold, resample_mean
 from powerfit.ingest.roles import REQUIRED, Role, assign_roles
-from powerfit.ingest.table import TABLE_SCHEMA_VERSION, Split, Table, assign_split, minmax_scaler
 
-__all__ = ["IngestSettings", "TimeBase", "SocMethod", "ingest", "CLOCK_OFFSET_S"]
+__all__ = ["CLOCK_OFFSET_S", "IngestSettings", "SocMethod", "TimeBase", "ingest"]
 
 #: A topic whose header stamps differ from log time by more than this uses another clock.
 CLOCK_OFFSET_S = 1.0
 
 
-class TimeBase(str, Enum):
+class TimeBase(StrEnum):
     log = "log"
     header = "header"
 
 
-class SocMethod(str, Enum):
+class SocMethod(StrEnum):
     auto = "auto"
     percentage = "percentage"
     voltage = "voltage"
@@ -49,7 +51,7 @@ class IngestSettings:
     current_topic: str | None = None
     current_raw: bool = False
     soc: SocMethod = SocMethod.auto
-    capacity_ah: float = 1.8
+    capacity_ah: float | None = None          # None: the platform's pack
     soc_voltage_range: tuple[float, float] = derive.SOC_VOLTAGE_RANGES["thesis"]
     split: Split = Split.run
     val_frac: float = 0.3
@@ -57,8 +59,7 @@ class IngestSettings:
     max_gap_s: float = 0.5
     typestore: str | None = None
     recover: bool = False
-    wheel_radius_m: float = 0.033
-    wheel_separation_m: float = 0.160
+    platform: RobotDescription = field(default_factory=default_platform)
 
     def __post_init__(self) -> None:
         for name, enum in (("time", TimeBase), ("soc", SocMethod), ("split", Split)):
@@ -74,10 +75,7 @@ class IngestSettings:
             raise ConfigError(f"--val-frac {self.val_frac}: must be between 0 and 1")
         if not self.max_gap_s > 0:
             raise ConfigError(f"--max-gap {self.max_gap_s}: must be > 0 s")
-        if not (self.wheel_radius_m > 0 and self.wheel_separation_m > 0):
-            raise ConfigError(f"wheel radius {self.wheel_radius_m} m and separation {self.wheel_separation_m} m "
-                              "must be > 0")
-        if not self.capacity_ah > 0:
+        if self.capacity_ah is not None and not (np.isfinite(self.capacity_ah) and self.capacity_ah > 0):
             raise ConfigError(f"--capacity {self.capacity_ah}: must be > 0 Ah")
         if self.current_raw and not self.current_topic:
             raise ConfigError("--current-raw needs --current-topic NAME (the topic carrying ADC counts)")
@@ -156,7 +154,8 @@ def _read_run(run: _Run, roles: dict[Role, str], s: IngestSettings, warnings: li
     out: dict[str, Any] = {"where": where}
 
     def series(role: Role, paths: Sequence[str], optional: Sequence[str] = ()) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        ts, cols = [], {p: [] for p in [*paths, *optional]}
+        ts: list[np.ndarray] = []
+        cols: dict[str, list[np.ndarray]] = {p: [] for p in [*paths, *optional]}
         for topic in data[role]:
             t = _times(topic, s.time, warnings, clocks)
             ts.append(t)
@@ -180,7 +179,7 @@ def _read_run(run: _Run, roles: dict[Role, str], s: IngestSettings, warnings: li
         if Role.current not in data:
             raise RoleError(f"{where}: --current-topic {s.current_topic} is not in this run")
         ct, cf = series(Role.current, ["data"])
-        cur = derive.acs712_current(cf["data"]) if s.current_raw else cf["data"]
+        cur = s.platform.sensors.acs712_current(cf["data"]) if s.current_raw else cf["data"]
         out["current_src"] = f"{s.current_topic} ({'ACS712 counts, thesis eq. 2.1-2.3' if s.current_raw else 'A'})"
         cs = clean(ct, cur, s.current_topic or "current", warnings)
         vs = clean(t, f["voltage"], roles[Role.battery] + ".voltage", warnings)
@@ -222,7 +221,7 @@ def _read_run(run: _Run, roles: dict[Role, str], s: IngestSettings, warnings: li
 
 def _group_runs(logs: list[LogFile], spans: list[tuple[int, int] | None]) -> list[_Run]:
     """Logs whose time spans overlap (within 60 s) form one run."""
-    items = sorted((sp, lf) for sp, lf in zip(spans, logs) if sp is not None)
+    items = sorted((sp, lf) for sp, lf in zip(spans, logs, strict=False) if sp is not None)
     runs: list[_Run] = []
     for sp, lf in items:
         if runs and sp[0] <= runs[-1].span[1] + 60 * 10**9:
@@ -357,9 +356,10 @@ def _resample_run(run: _Run, roles: dict[Role, str], s: IngestSettings, warnings
                           f"({', '.join(f'{x.t[0]:.3f}..{x.t[-1]:.3f}' for x in cont)}); clock mismatch?")
     segs = find_segments(cont, start, end, s.max_gap_s)
     t0 = start
-    rows, seg_meta = [], []
+    rows: list[pd.DataFrame] = []
+    seg_meta: list[dict[str, Any]] = []
     notes: dict[str, Any] = {"current_sign": sign_note, "current_source": d["current_src"]}
-    for j, (a, b) in enumerate(segs):
+    for _j, (a, b) in enumerate(segs):
         g = grid_for(a, b, s.rate_hz)
         if g.size < 2:
             continue
@@ -371,11 +371,11 @@ def _resample_run(run: _Run, roles: dict[Role, str], s: IngestSettings, warnings
         row = pd.DataFrame({C.T: g - t0, C.SEGMENT: seg, "run": run_index, C.V: v, C.OMEGA: om})
         if wheels is not None:
             wl = resample_mean(wheels, g, s.rate_hz)
-            factor, unit_note = derive.wheel_speed_unit(wl.mean(axis=1), v, s.wheel_radius_m)
+            factor, unit_note = derive.wheel_speed_unit(wl.mean(axis=1), v, s.platform.geometry.wheel_radius_m)
             notes["joint_states_unit"] = unit_note
             row[C.WHEEL_L], row[C.WHEEL_R] = wl[:, 0] * factor, wl[:, 1] * factor
         else:
-            row[C.WHEEL_L], row[C.WHEEL_R] = derive.wheels_from_twist(v, om, s.wheel_radius_m, s.wheel_separation_m)
+            row[C.WHEEL_L], row[C.WHEEL_R] = s.platform.geometry.wheel_speeds(v, om)
             notes["joint_states_unit"] = "no joint_states: wheel speeds from v, omega (thesis eq. 3.5-3.6)"
         if imu is not None:
             ax = resample_mean(imu, g, s.rate_hz)
@@ -421,8 +421,9 @@ def _soc(row: pd.DataFrame, pct: Series | None, s: IngestSettings, notes: dict[s
         raise IngestError("--soc percentage: the battery topic carries no percentage; use --soc auto")
     if method in (SocMethod.auto, SocMethod.coulomb):
         soc0 = float(derive.soc_from_voltage(volt[: max(1, int(5 * s.rate_hz))], s.rate_hz, s.soc_voltage_range).mean())
-        notes["soc"] = (f"coulomb counting with capacity {s.capacity_ah} Ah from SoC {soc0:.3f} "
+        capacity = s.capacity_ah if s.capacity_ah is not None else s.platform.battery.capacity_ah
+        notes["soc"] = (f"coulomb counting with capacity {capacity} Ah from SoC {soc0:.3f} "
                         f"(voltage map {s.soc_voltage_range[0]}-{s.soc_voltage_range[1]} V at the start)")
-        return derive.soc_coulomb(g, row[C.CURRENT].to_numpy(), soc0, s.capacity_ah)
+        return derive.soc_coulomb(g, row[C.CURRENT].to_numpy(), soc0, capacity)
     notes["soc"] = f"voltage map {s.soc_voltage_range[0]}-{s.soc_voltage_range[1]} V (median-smoothed)"
     return derive.soc_from_voltage(volt, s.rate_hz, s.soc_voltage_range)

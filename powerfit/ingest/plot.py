@@ -6,9 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
-from powerfit import columns as C
-from powerfit._plot import figure, save_png
-from powerfit.ingest.table import Table
+from powerfit.core import columns as C
+from powerfit.core.plotting import figure, save_png
+from powerfit.core.table import Table
 
 __all__ = ["plot_table"]
 
@@ -25,7 +25,7 @@ def plot_table(table: Table, path: Path | str, *, force: bool = False) -> None:
     # break lines between segments
     seg = f[C.SEGMENT].to_numpy()
     brk = np.flatnonzero(np.diff(seg) != 0) + 1
-    for ax, (cols, label) in zip(axes, _PANELS):
+    for ax, (cols, label) in zip(axes, _PANELS, strict=False):
         for c in (cols if isinstance(cols, tuple) else (cols,)):
             if c not in f:
                 continue

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Series", "clean", "find_segments", "grid_for", "resample_mean", "resample_hold"]
+__all__ = ["Series", "clean", "find_segments", "grid_for", "resample_hold", "resample_mean"]
 
 
 @dataclass(frozen=True, slots=True)

@@ -9,15 +9,15 @@ from __future__ import annotations
 
 import difflib
 from collections.abc import Mapping
-from enum import Enum
+from enum import StrEnum
 
-from powerfit.errors import ConfigError, RoleError
+from powerfit.core.errors import ConfigError, RoleError
 from powerfit.ingest._formats import TopicInfo
 
-__all__ = ["Role", "REQUIRED", "ROLE_TYPES", "assign_roles", "parse_topic_overrides"]
+__all__ = ["REQUIRED", "ROLE_TYPES", "Role", "assign_roles", "parse_topic_overrides"]
 
 
-class Role(str, Enum):
+class Role(StrEnum):
     battery = "battery"
     odom = "odom"
     joint_states = "joint_states"

@@ -12,5 +12,15 @@ from __future__ import annotations
 from powerfit.nav.nmpc import NMPC, THESIS, NMPCSettings, Solution
 from powerfit.nav.planning import Planner, PlanResult, inflate, plan_path, resample_path, segment_free
 
-__all__ = ["NMPC", "NMPCSettings", "PlanResult", "Planner", "Solution", "THESIS", "inflate", "plan_path",
-           "resample_path", "segment_free"]
+__all__ = [
+           "NMPC",
+           "THESIS",
+           "NMPCSettings",
+           "PlanResult",
+           "Planner",
+           "Solution",
+           "inflate",
+           "plan_path",
+           "resample_path",
+           "segment_free",
+]

@@ -17,7 +17,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from powerfit.errors import ConfigError, ExportError
+from powerfit.core.errors import ConfigError, ToolchainError
 
 __all__ = ["cache_dir", "compile_source", "compiled_functions", "compiled_nlpsol"]
 
@@ -33,9 +33,9 @@ def compile_source(source: str, stem: str) -> Path:
     """The shared library of C ``source`` from the cache, compiling it (gcc) the first time."""
     import casadi as ca
 
-    from powerfit.export.api import compile_c
+    from powerfit.core.ccompile import compile_c
 
-    key = hashlib.sha256(f"{source}\0{ca.__version__}\0{OPTIMISE}".encode()).hexdigest()[:20]
+    key = hashlib.sha256(f"{source}\0{ca.CasadiMeta.version()}\0{OPTIMISE}".encode()).hexdigest()[:20]
     folder = cache_dir()
     lib = folder / f"{stem}_{key}.so"
     if lib.exists():
@@ -50,7 +50,7 @@ def compile_source(source: str, stem: str) -> Path:
         src.write_text(source)
         try:
             compile_c(src, out, optimise=OPTIMISE)
-        except ExportError as err:
+        except ToolchainError as err:
             raise ConfigError(f"jit: {err}; or drop --jit") from err
         os.replace(out, lib)
     return lib

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.distance import cdist
 
-from powerfit.errors import ConfigError
+from powerfit.core.errors import ConfigError
 
 __all__ = ["CollisionMonitor", "MonitorSettings", "limit_speed"]
 

@@ -32,35 +32,73 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from enum import StrEnum
 from typing import Any
 
 import numpy as np
 
-from powerfit import columns as C
-from powerfit.errors import ConfigError, ControlError
+from powerfit.core import columns as C
+from powerfit.core.errors import ConfigError, ControlError
+from powerfit.core.robot import Geometry, RobotDescription, default_platform
 
-__all__ = ["NMPCSettings", "NMPC", "ShootingMPC", "Solution", "THESIS", "FAST", "PROFILES", "MODES",
-           "CONTROLLER_SMOOTH_ABS", "cruise_energy_per_m", "guard_points", "profile"]
+__all__ = [
+    "CONTROLLER_SMOOTH_ABS",
+    "FAST",
+    "NMPC",
+    "PROFILES",
+    "THESIS",
+    "Mode",
+    "NMPCSettings",
+    "Profile",
+    "Shooting",
+    "ShootingMPC",
+    "Solution",
+    "Solver",
+    "cruise_energy_per_m",
+    "guard_points",
+    "profile",
+]
 
 #: The controller's copy of a power model replaces |x| by sqrt(x^2 + eps^2) with this eps
 #: (powerfit.export.load_power_function(..., smooth_abs=...)): Ipopt needs derivatives
 #: everywhere, and the difference is at most eps per |.| term (~0.02 W for fitted models).
 CONTROLLER_SMOOTH_ABS = 0.01
 
-SOLVERS = ("ipopt", "fatrop")
+class Profile(StrEnum):
+    """The NMPC's named settings (:data:`PROFILES`)."""
+
+    thesis = "thesis"
+    fast = "fast"
+
+
+class Mode(StrEnum):
+    """What the power term of the cost prices."""
+
+    power = "power"        # the thesis: w·ΣP over the horizon
+    energy = "energy"      # energy per metre of progress (Dinkelbach)
+
+
+class Solver(StrEnum):
+    ipopt = "ipopt"
+    fatrop = "fatrop"
+
+
+class Shooting(StrEnum):
+    single = "single"      # the moves are the unknowns
+    multiple = "multiple"  # fatrop's stage-wise layout, for long horizons
+
+
 #: Solvers tried and withdrawn, with why (said when one is asked for).
 WITHDRAWN = {"sqpmethod": "CasADi's SQP (qrqp or qpOASES) does not converge on this cost — with the clamped power "
                           "model's kinks it stalls on tiny steps: thesis configuration 3 timed out and configuration 4 "
                           "collided"}
-TRANSCRIPTIONS = ("single", "multiple")
-MODES = ("power", "energy")
 
 
 def _check_solver(name: str) -> None:
     if name in WITHDRAWN:
-        raise ConfigError(f"solver {name!r}: {WITHDRAWN[name]}; choose {' or '.join(SOLVERS)}")
-    if name not in SOLVERS:
-        raise ConfigError(f"solver {name!r}: choose {' or '.join(SOLVERS)}")
+        raise ConfigError(f"solver {name!r}: {WITHDRAWN[name]}; choose {' or '.join(Solver)}")
+    if name not in tuple(Solver):
+        raise ConfigError(f"solver {name!r}: choose {' or '.join(Solver)}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -78,7 +116,7 @@ class NMPCSettings:
     mu_goal: float = 12.0
     w_rate: float = 0.0
     w_clear: float = 0.0                    # safety guard on the nearest return per sector (0: off)
-    clearance_m: float = 0.105 + 0.02       # robot radius + margin
+    clearance_margin_m: float = 0.02        # the safety guard keeps the robot's radius plus this from returns
     guard_points: int = 6
     mode: str = "power"
     w_energy: float = 0.02                  # per joule, energy mode
@@ -103,13 +141,13 @@ class NMPCSettings:
         if self.control_period_s is not None and not 0 < self.control_period_s <= self.dt_s:
             raise ConfigError(f"control_period_s = {self.control_period_s}: must be in (0, dt_s = {self.dt_s}]")
         _check_solver(self.solver)
-        if self.transcription not in TRANSCRIPTIONS:
-            raise ConfigError(f"transcription {self.transcription!r}: choose {', '.join(TRANSCRIPTIONS)}")
+        if self.transcription not in tuple(Shooting):
+            raise ConfigError(f"transcription {self.transcription!r}: choose {', '.join(Shooting)}")
         if self.transcription == "multiple" and self.solver != "fatrop":
             raise ConfigError(f"multiple shooting (--shooting multiple) is for fatrop's stage-wise layout, not {self.solver}: "
                               "use --solver fatrop, or --shooting single")
-        if self.mode not in MODES:
-            raise ConfigError(f"mode {self.mode!r}: choose {', '.join(MODES)}")
+        if self.mode not in tuple(Mode):
+            raise ConfigError(f"mode {self.mode!r}: choose {', '.join(Mode)}")
         if not (self.v_max_mps > 0 and self.omega_max_radps > 0 and self.v_min_mps <= 0 <= self.v_max_mps):
             raise ConfigError("speed limits must satisfy v_min <= 0 < v_max and omega_max > 0")
 
@@ -127,15 +165,15 @@ THESIS = NMPCSettings()
 #: minutes, since within the horizon no move beat standing still.
 FAST = NMPCSettings(horizon=10, control_horizon=10, dt_s=0.4, control_period_s=0.2, w_rate=0.5, w_clear=500.0,
                     rk4_steps=1)
-PROFILES = {"thesis": THESIS, "fast": FAST}
+PROFILES = {Profile.thesis: THESIS, Profile.fast: FAST}
 
 
 def profile(name: str, *, mode: str = "power", solver: str = "ipopt", jit: bool = False,
             transcription: str = "single") -> NMPCSettings:
     """A named profile (``thesis`` or ``fast``) in a mode, with a solver and transcription."""
-    if name not in PROFILES:
-        raise ConfigError(f"profile {name!r}: choose {', '.join(PROFILES)}")
-    return replace(PROFILES[name], mode=mode, solver=solver, jit=jit, transcription=transcription)
+    if name not in tuple(Profile):
+        raise ConfigError(f"profile {name!r}: choose {', '.join(Profile)}")
+    return replace(PROFILES[Profile(name)], mode=mode, solver=solver, jit=jit, transcription=transcription)
 
 
 @dataclass(frozen=True)
@@ -315,7 +353,7 @@ class ShootingMPC:
             zs = [ca.vertcat(rollout[0], u_prev)] + [ca.vertcat(rollout[k + 1], move(k)) for k in range(horizon)]
             lifted = [e for k in range(horizon) for e in (zs[k], move(k))] + [zs[horizon]]
             self._lift = ca.Function("lift", [ca.vec(U), P], [ca.vertcat(*lifted)])
-        J = sum(wt * totals[n] for n, wt in zip(self.names, self.weights) if wt != 0)
+        J = sum(wt * totals[n] for n, wt in zip(self.names, self.weights, strict=False) if wt != 0)
         terms = ca.vertcat(*[ca.SX(totals[n]) if isinstance(totals[n], (int, float)) else totals[n] for n in self.names])
         self._terms = ca.Function("terms", [w, P], [terms, states, first_aux])
         gx = ca.vertcat(*g)
@@ -329,16 +367,16 @@ class ShootingMPC:
         self._solver = ca.nlpsol("mpc", solver, nlp, opts)
         self._nw, self._ng = w.shape[0], gx.shape[0]
         self._g_block = self._g_blocks[0] if len(set(self._g_blocks)) == 1 else 0
-        self._targets = None
+        self._targets: np.ndarray | None = None
         if seed_levels is not None:
             if len(seed_levels) != nu or min(seed_levels) < 1:
                 raise ConfigError(f"seed_levels {seed_levels}: need one count >= 1 per input ({nu})")
             axes = [np.linspace(lo, hi, n) if n > 1 else np.array([(lo + hi) / 2])
-                    for lo, hi, n in zip(lbu, ubu, seed_levels)]
+                    for lo, hi, n in zip(lbu, ubu, seed_levels, strict=False)]
             self._targets = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, nu)       # (K, nu)
             step_limit = np.full(nu, np.inf) if max_step is None else np.asarray(max_step, float)
             self._reach = np.cumsum(np.broadcast_to(step_limit, (control_horizon, nu)), axis=0)   # (Nc, nu)
-            Jss = sum(wt * ss_terms[n] for n, wt in zip(self.names, self.weights) if wt != 0)
+            Jss = sum(wt * ss_terms[n] for n, wt in zip(self.names, self.weights, strict=False) if wt != 0)
             gs = ca.vertcat(*ss_g) if ss_g else ca.SX(0, 1)
             viol = ca.sum1(ca.fmax(0, gs - ca.DM(ss_hi)) + ca.fmax(0, ca.DM(ss_lo) - gs)) if ss_g else ca.SX(0)
             self._score = ca.Function("score", [ca.vec(U), P], [Jss + 1e3 * viol]).map(len(self._targets) + 1)
@@ -347,7 +385,7 @@ class ShootingMPC:
 
             self._solver = compiled_nlpsol("mpc", solver, self._solver, opts)
             names = ["_terms"] + (["_score"] if self._targets is not None else []) + (["_lift"] if self.multiple else [])
-            for attr, f in zip(names, compiled_functions("mpc_aux", [getattr(self, a) for a in names])):
+            for attr, f in zip(names, compiled_functions("mpc_aux", [getattr(self, a) for a in names]), strict=False):
                 setattr(self, attr, f)
         self.seeded = 0                       # solves that started from a seed, not the warm start
         self.reset()
@@ -361,9 +399,10 @@ class ShootingMPC:
 
     def seeds(self, u_prev: np.ndarray) -> np.ndarray:
         """Candidate move sequences, (K, Nc·nu): ramps from ``u_prev`` to each grid target."""
-        delta = self._targets[:, None, :] - np.asarray(u_prev, float)[None, None, :]
+        targets = self._targets if self._targets is not None else np.zeros((0, len(u_prev)))
+        delta = targets[:, None, :] - np.asarray(u_prev, float)[None, None, :]
         ramp = np.asarray(u_prev, float) + np.clip(delta, -self._reach, self._reach)
-        return np.clip(ramp, self._lbu, self._ubu).reshape(len(self._targets), -1)
+        return np.clip(ramp, self._lbu, self._ubu).reshape(len(targets), -1)
 
     def _start(self, p: np.ndarray) -> np.ndarray:
         """The primal start: the warm start, or the best seed when that scores clearly better."""
@@ -427,7 +466,7 @@ class ShootingMPC:
         self._lam_g = _shift(lam_g, self._g_block, r) if self._g_block else np.zeros_like(lam_g)
         terms, xs, aux0 = self._terms(w, p)
         terms = np.asarray(terms).ravel()
-        named = {n: float(v) for n, v in zip(self.names, terms)}
+        named = {n: float(v) for n, v in zip(self.names, terms, strict=False)}
         return Solution(float(moves[0]), float(moves[1]) if nu > 1 else 0.0, status, True, ms,
                         float(self.weights @ terms), named, np.asarray(xs), moves.reshape(-1, nu), float(aux0))
 
@@ -439,9 +478,10 @@ def _shift(z: np.ndarray, block: int, fraction: float = 1.0) -> np.ndarray:
     return full if fraction >= 1.0 else (1.0 - fraction) * z + fraction * full
 
 
-def _power_inputs(power: Any, v: Any, w: Any, acc: Any, alpha: Any, soc: Any, volt: Any, R: float, L: float) -> list[Any]:
-    values = {C.V: v, C.OMEGA: w, C.WHEEL_L: (2 * v - w * L) / (2 * R), C.WHEEL_R: (2 * v + w * L) / (2 * R),
-              C.ACC: acc, C.ALPHA: alpha, C.SOC: soc, C.VOLTAGE: volt}
+def _power_inputs(power: Any, v: Any, w: Any, acc: Any, alpha: Any, soc: Any, volt: Any, geometry: Geometry) -> list[Any]:
+    wl, wr = geometry.wheel_speeds(v, w)
+    values = {C.V: v, C.OMEGA: w, C.WHEEL_L: wl, C.WHEEL_R: wr, C.ACC: acc, C.ALPHA: alpha, C.SOC: soc,
+              C.VOLTAGE: volt}
     args = []
     for i in range(power.n_in()):
         name = power.name_in(i)
@@ -468,31 +508,34 @@ def guard_points(scan_xy: np.ndarray, xy: np.ndarray, n: int, *, reach_m: float 
     return pts[order][first]
 
 
-def cruise_energy_per_m(power: Any, *, v_max_mps: float = 0.2, soc: float = 0.9, voltage_v: float = 12.0,
-                        wheel_radius_m: float = 0.033, wheel_separation_m: float = 0.160) -> float:
+def cruise_energy_per_m(power: Any, geometry: Geometry, *, v_max_mps: float = 0.2, soc: float = 0.9,
+                        voltage_v: float = 12.0) -> float:
     """Least energy per metre (J/m) of straight, steady driving at up to ``v_max_mps`` under ``power``."""
     v = np.linspace(0.1 * v_max_mps, v_max_mps, 64)
     z = np.zeros_like(v)
-    p = np.asarray(power(*_power_inputs(power, v, z, z, z, z + soc, z + voltage_v, wheel_radius_m,
-                                        wheel_separation_m))).ravel()
+    p = np.asarray(power(*_power_inputs(power, v, z, z, z, z + soc, z + voltage_v, geometry))).ravel()
     return float(np.min(p / v))
 
 
 class NMPC:
     """The navigation controller: :class:`ShootingMPC` with the thesis's cost, built once."""
 
-    def __init__(self, settings: NMPCSettings = THESIS, *, power: Any | None = None, wheel_radius_m: float = 0.033,
-                 wheel_separation_m: float = 0.160, capacity_ah: float = 1.8) -> None:
+    def __init__(self, settings: NMPCSettings = THESIS, *, power: Any | None = None,
+                 platform: RobotDescription | None = None) -> None:
         import casadi as ca
 
         s = self.s = settings
-        dt, R, L = s.dt_s, wheel_radius_m, wheel_separation_m
+        self.platform = platform = platform if platform is not None else default_platform()
+        geo, capacity_ah = platform.geometry, platform.battery.capacity_ah
+        clearance_m = geo.robot_radius_m + s.clearance_margin_m
+        dt = s.dt_s
         if power is not None:   # fail early, with the input's name
-            _power_inputs(power, *([ca.SX.sym("z")] * 6), R, L)
+            z = ca.SX.sym("z")
+            _power_inputs(power, z, z, z, z, z, z, geo)
         self.energy_price_jpm = 0.0
         if power is not None and s.mode == "energy":
             self.energy_price_jpm = s.energy_price_jpm if s.energy_price_jpm is not None else \
-                cruise_energy_per_m(power, v_max_mps=s.v_max_mps, wheel_radius_m=R, wheel_separation_m=L)
+                cruise_energy_per_m(power, geo, v_max_mps=s.v_max_mps)
         # extra parameters: local goal (2), obstacle (2), active, wheel limit, voltage, guard points (2 each)
         GOAL, OBS, ACTIVE, WLIM, VOLT = slice(6, 8), slice(8, 10), 10, 11, 12
         G0, n_guard = 13, s.guard_points
@@ -508,7 +551,7 @@ class NMPC:
                 return 0.0
             h = interval(k)
             return power(*_power_inputs(power, u[0], u[1], (u[0] - before[0]) / h, (u[1] - before[1]) / h, soc,
-                                        p[VOLT], R, L))
+                                        p[VOLT], geo))
 
         def f(x: Any, u: Any, p_w: Any, p: Any) -> Any:
             return ca.vertcat(u[0] * ca.cos(x[2]), u[0] * ca.sin(x[2]), u[1], -p_w / (p[VOLT] * capacity_ah * 3600.0))
@@ -533,7 +576,7 @@ class NMPC:
             guard = 0
             for j in range(n_guard):
                 d = ca.sqrt(ca.sumsqr(x[0:2] - p[G0 + 2 * j:G0 + 2 * j + 2]) + 1e-9)
-                guard += ca.fmax(0, s.clearance_m - d) ** 2
+                guard += ca.fmax(0, clearance_m - d) ** 2
             return {"goal": ca.sqrt(d2 + 1e-6), "power": p_w, "energy": p_w * dt, "obstacle": oa,
                     "rate": ca.sumsqr(u - before), "guard": guard}
 
@@ -544,7 +587,7 @@ class NMPC:
 
         def constraints(k: int, u: Any, before: Any, p: Any) -> list[tuple[Any, float, float]]:
             # each wheel's speed and each acceleration as a fraction of its limit, within ±1
-            wl, wr = (2 * u[0] - u[1] * L) / (2 * R), (2 * u[0] + u[1] * L) / (2 * R)
+            wl, wr = geo.wheel_speeds(u[0], u[1])
             h = interval(k)
             return [(wr / p[WLIM], -1.0, 1.0), (wl / p[WLIM], -1.0, 1.0),
                     ((u[0] - before[0]) / (h * s.accel_max_mps2), -1.0, 1.0),
@@ -564,21 +607,21 @@ class NMPC:
                                shift=h0 / dt)
         self.uses_power = uses_power
         self._power = power
-        self._dims = (R, L, h0)
+        self._h0 = h0
 
     def predicted_power(self, u: tuple[float, float], before: tuple[float, float], soc: float, voltage_v: float) -> float:
         """The power model's prediction (W) for the move u after ``before``; NaN without a model."""
         if self._power is None:
             return float("nan")
-        R, L, h0 = self._dims
+        h0 = self._h0
         args = _power_inputs(self._power, u[0], u[1], (u[0] - before[0]) / h0, (u[1] - before[1]) / h0, soc, voltage_v,
-                             R, L)
+                             self.platform.geometry)
         return float(self._power(*args))
 
     def solve(self, state: np.ndarray, goal: np.ndarray, *, obstacle: np.ndarray | None = None, active: bool = False,
               wheel_limit_radps: float = 6.0, voltage_v: float = 11.8, u_prev: tuple[float, float] = (0.0, 0.0),
               guard: np.ndarray | None = None, fail: bool = False) -> Solution:
-        """Best (v, ω) now. ``guard``: lidar returns the safety guard keeps ``clearance_m`` from
+        """Best (v, ω) now. ``guard``: lidar returns the safety guard keeps the robot's radius plus ``clearance_margin_m`` from
         (see :func:`guard_points`). ``fail=True`` injects a solver failure (for tests of the safe stop)."""
         obs = np.asarray(obstacle if obstacle is not None else (1e3, 1e3), float)
         g = np.full((self.s.guard_points, 2), 1e3)

@@ -10,17 +10,30 @@ resampled to even spacing (0.02 m by default) for the controller's local goal.
 from __future__ import annotations
 
 import gc
+import itertools
 import time
 from dataclasses import dataclass
-from enum import Enum
+from enum import StrEnum
 
 import numpy as np
 
-from powerfit.errors import ConfigError, PlanningError
-from powerfit.maps import OccupancyMap
+from powerfit.core.errors import ConfigError, PlanningError
+from powerfit.core.maps import OccupancyMap
+from powerfit.core.robot import RobotDescription
 
-__all__ = ["Planner", "PlanResult", "inflate", "segment_free", "plan_path", "resample_path", "path_length",
-           "REFERENCE_INFLATION_M", "CHECK_INFLATION_M"]
+__all__ = [
+    "CHECK_INFLATION_M",
+    "REFERENCE_INFLATION_M",
+    "PlanResult",
+    "Planner",
+    "inflate",
+    "path_length",
+    "plan_path",
+    "reference_inflation_m",
+    "reference_path",
+    "resample_path",
+    "segment_free",
+]
 
 #: Thesis section 4.3.1: obstacles inflated 0.055 m for the reference path, 0.01 m for later checks.
 REFERENCE_INFLATION_M = 0.055
@@ -33,7 +46,7 @@ CHECK_INFLATION_M = 0.01
 _SEEDED: int | None = None
 
 
-class Planner(str, Enum):
+class Planner(StrEnum):
     rrtstar = "rrtstar"
     informed = "informed"
     bitstar = "bitstar"
@@ -102,7 +115,7 @@ def resample_path(p: np.ndarray, spacing_m: float = 0.02) -> np.ndarray:
     """Points at most ``spacing_m`` apart, evenly spaced along each segment; vertices are kept,
     so the resampled path never cuts a corner the checked path did not."""
     out = [p[:1]]
-    for a, b in zip(p[:-1], p[1:]):
+    for a, b in itertools.pairwise(p):
         n = max(1, int(np.ceil(np.linalg.norm(b - a) / spacing_m - 1e-9)))
         t = np.arange(1, n + 1) / n
         out.append(a + t[:, None] * (b - a))
@@ -135,7 +148,9 @@ def plan_path(m: OccupancyMap, start: tuple[float, float], goal: tuple[float, fl
     the start: a robot that stands inside a margin drawn around an obstacle it has just seen
     can still plan its way out.
     """
-    from ompl import base as ob, geometric as og, util as ou
+    from ompl import base as ob
+    from ompl import geometric as og
+    from ompl import util as ou
 
     planner = Planner(planner)
     if not time_s > 0:
@@ -214,3 +229,18 @@ def plan_path(m: OccupancyMap, start: tuple[float, float], goal: tuple[float, fl
     short = _shortcut(grid, raw)
     path = resample_path(short, spacing_m)
     return PlanResult(path, raw, path_length(short), planner.value, solve_s, None)
+
+
+def reference_inflation_m(platform: RobotDescription) -> float:
+    """How far a reference path keeps from obstacles: the robot's radius plus the thesis's 0.055 m."""
+    return platform.geometry.robot_radius_m + REFERENCE_INFLATION_M
+
+
+def reference_path(known: OccupancyMap, start: tuple[float, float], goal: tuple[float, float],
+                   platform: RobotDescription, *, planner: Planner | str = Planner.rrtstar,
+                   seed: int = 0) -> PlanResult:
+    """The reference path every command drives: ``planner`` on the map the robot knows, inflated by
+    :func:`reference_inflation_m`, with the iteration budget :data:`REFERENCE_ITERATIONS` (so the
+    same call gives the same path under any load)."""
+    return plan_path(known, start, goal, planner=planner, seed=seed, inflation_m=reference_inflation_m(platform),
+                     iterations=REFERENCE_ITERATIONS)

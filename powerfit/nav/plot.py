@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from powerfit._plot import figure, save_png
-from powerfit.maps import OccupancyMap
+from powerfit.core.maps import OccupancyMap
+from powerfit.core.plotting import figure, save_png
 
 __all__ = ["plot_plan"]
 

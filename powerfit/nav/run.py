@@ -30,15 +30,19 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from enum import StrEnum
 from typing import Any
 
 import numpy as np
 import pandas as pd
 from scipy.spatial.distance import cdist
 
-from powerfit import columns as C
-from powerfit.errors import ConfigError, PlanningError
-from powerfit.maps import OccupancyMap
+from powerfit.core import columns as C
+from powerfit.core.errors import ConfigError, PlanningError
+from powerfit.core.interfaces import Robot
+from powerfit.core.maps import OccupancyMap
+from powerfit.core.robot import RobotDescription
+from powerfit.core.signals import StopFlag
 from powerfit.nav.monitor import CollisionMonitor, MonitorSettings
 from powerfit.nav.nmpc import NMPC, guard_points
 from powerfit.nav.planning import (
@@ -48,12 +52,18 @@ from powerfit.nav.planning import (
     _Grid,
     inflate,
     plan_path,
+    reference_inflation_m,
     segment_free,
 )
-from powerfit.nav.robot import Robot, SimRobot
 
-__all__ = ["NavSettings", "Replanner", "RunResult", "local_goal_index", "obstacle_activation", "run_navigation"]
-AVOID = ("potential", "replan")
+__all__ = ["Avoid", "NavSettings", "Replanner", "RunResult", "local_goal_index", "obstacle_activation", "run_navigation"]
+
+
+class Avoid(StrEnum):
+    """How the robot gets round an obstacle its map did not show."""
+
+    potential = "potential"    # the thesis's lidar-triggered potential field
+    replan = "replan"          # stop and plan again (thesis table 4.2's baseline)
 
 
 @dataclass(frozen=True, slots=True)
@@ -61,7 +71,7 @@ class NavSettings:
     control_period_s: float = 0.2
     lookahead_points: int = 29
     activation_range_m: float = 0.45
-    corridor_m: float = 0.105 + 0.01
+    corridor_margin_m: float = 0.01  # an obstacle meets the path within the robot's radius plus this
     goal_tolerance_m: float = 0.05
     time_limit_s: float = 300.0
     stall_s: float = 10.0          # potential field: no progress along the path this long -> replan (0: never)
@@ -72,11 +82,13 @@ class NavSettings:
 class Replanner:
     """The map the robot knows, grown by what its lidar shows, and RRT* on it."""
 
-    def __init__(self, known: OccupancyMap, inflation_m: float, *, robot_radius_m: float = 0.105,
+    def __init__(self, known: OccupancyMap, platform: RobotDescription, *, inflation_m: float | None = None,
                  iterations: int = REFERENCE_ITERATIONS, seed: int = 0, planner: Planner | str = Planner.rrtstar,
                  reach_m: float = 1.0) -> None:
-        self.known, self.inflation_m, self.iterations, self.seed, self.planner = known, inflation_m, iterations, seed, planner
-        self.check_m = robot_radius_m + CHECK_INFLATION_M
+        self.known, self.iterations, self.seed, self.planner = known, iterations, seed, planner
+        self.inflation_m = inflation_m if inflation_m is not None else reference_inflation_m(platform)
+        self.check_m = platform.geometry.robot_radius_m + CHECK_INFLATION_M
+        self.corridor_m = platform.geometry.robot_radius_m
         self.reach_m = reach_m
         self.seen = np.zeros(known.shape, bool)
         self._known_occupied = known.occupied
@@ -109,7 +121,7 @@ class Replanner:
         pts = pts[np.linalg.norm(pts - xy, axis=1) <= s.activation_range_m]
         if not len(pts):
             return False
-        return bool((cdist(pts, path_ahead, "sqeuclidean") <= s.corridor_m ** 2).any())
+        return bool((cdist(pts, path_ahead, "sqeuclidean") <= (self.corridor_m + s.corridor_margin_m) ** 2).any())
 
     def map(self) -> OccupancyMap:
         prob = np.where(self.seen, 1.0, self.known.prob)
@@ -158,8 +170,10 @@ def local_goal_index(path: np.ndarray, xy: np.ndarray, last: int, lookahead: int
     return near, min(near + lookahead, len(path) - 1)
 
 
-def obstacle_activation(scan_xy: np.ndarray, xy: np.ndarray, path_ahead: np.ndarray, s: NavSettings) -> tuple[bool, np.ndarray | None, float]:
-    """(active, nearest return, its distance): on when a return meets the path ahead and is close."""
+def obstacle_activation(scan_xy: np.ndarray, xy: np.ndarray, path_ahead: np.ndarray, s: NavSettings,
+                        corridor_m: float) -> tuple[bool, np.ndarray | None, float]:
+    """(active, nearest return, its distance): on when a return lies within ``corridor_m`` of the
+    path ahead and is close."""
     if scan_xy.size == 0:
         return False, None, float("inf")
     d = np.linalg.norm(scan_xy - xy, axis=1)
@@ -167,19 +181,25 @@ def obstacle_activation(scan_xy: np.ndarray, xy: np.ndarray, path_ahead: np.ndar
     if d[k] > s.activation_range_m or path_ahead.size == 0:
         return False, scan_xy[k], float(d[k])
     near = scan_xy[d <= 1.0]
-    ahead = path_ahead[np.linalg.norm(path_ahead - xy, axis=1) <= 1.0 + s.corridor_m]   # the rest cannot meet them
+    ahead = path_ahead[np.linalg.norm(path_ahead - xy, axis=1) <= 1.0 + corridor_m]   # the rest cannot meet them
     if not len(near) or not len(ahead):
         return False, scan_xy[k], float(d[k])
-    meets = bool((cdist(near, ahead, "sqeuclidean") <= s.corridor_m ** 2).any())
+    meets = bool((cdist(near, ahead, "sqeuclidean") <= corridor_m ** 2).any())
     return meets, scan_xy[k], float(d[k])
 
 
 def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ctrl: NMPC, *,
                    settings: NavSettings | None = None, avoid: str = "potential",
-                   replanner: Replanner | None = None) -> RunResult:
+                   replanner: Replanner | None = None, stop: StopFlag | None = None) -> RunResult:
+    """Drive ``robot`` along ``path`` to ``goal``; the run's log and summary.
+
+    ``stop``: the flag of :func:`powerfit.core.signals.stop_on_signals`; when a signal arrives
+    (even one a solver swallowed) the run ends within the control period with status
+    ``interrupted``, the robot stopped, and the log and summary of what was driven.
+    """
     s = settings or NavSettings()
-    if avoid not in AVOID:
-        raise ConfigError(f"--avoid {avoid!r}: choose {', '.join(AVOID)}")
+    if avoid not in tuple(Avoid):
+        raise ConfigError(f"--avoid {avoid!r}: choose {', '.join(Avoid)}")
     if avoid == "replan" and replanner is None:
         raise ConfigError("avoid='replan' needs a Replanner (the map the robot knows)")
     if ctrl.s.control_period_s is not None and abs(ctrl.s.control_period_s - s.control_period_s) > 1e-9:
@@ -192,13 +212,16 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
     best, t_progress, recoveries = 0, 0.0, 0          # progress along the path, for the stall recovery
     t_wall = time.perf_counter()
     status = "timeout"
-    sim = robot.sim if isinstance(robot, SimRobot) else None
-    params = sim.p if sim is not None else getattr(robot, "p", None)
-    monitor = (CollisionMonitor(MonitorSettings(radius_m=params.geometry.robot_radius_m if params is not None else 0.105,
+    params = robot.description
+    corridor_m = params.geometry.robot_radius_m + s.corridor_margin_m
+    monitor = (CollisionMonitor(MonitorSettings(radius_m=params.geometry.robot_radius_m,
                                                 margin_m=s.monitor_margin_m, decel_mps2=ctrl.s.accel_max_mps2))
                if s.monitor_margin_m is not None else None)
     try:
         while True:
+            if stop is not None and stop.raised:
+                status = "interrupted"
+                break
             ob = robot.observe()
             xy = np.array([ob.x, ob.y])
             if monitor is not None:
@@ -206,7 +229,8 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
             if np.linalg.norm(xy - goal_xy) <= s.goal_tolerance_m:
                 status = "reached"
                 break
-            if sim is not None and sim.collisions:
+            truth = robot.truth()
+            if truth is not None and truth.collided:
                 status = "collision"
                 break
             if ob.t_s >= s.time_limit_s:
@@ -214,14 +238,14 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
             last, gi = local_goal_index(path, xy, last, s.lookahead_points)
             # the path still ahead, plus the chord the NMPC will actually drive toward the local goal
             chord = xy + np.linspace(0.0, 1.0, 15)[:, None] * (path[gi] - xy)
-            active, obs, d_obs = obstacle_activation(ob.scan_xy, xy, np.vstack([path[last:], chord]), s)
+            active, obs, d_obs = obstacle_activation(ob.scan_xy, xy, np.vstack([path[last:], chord]), s, corridor_m)
             if last >= best + s.progress_points:
                 best, t_progress = last, ob.t_s
             blocked = (replanner.update(ob.scan_xy, xy, path[last:], s, check=avoid == "replan")
                        if replanner is not None else False)
             stalled = (avoid == "potential" and replanner is not None and s.stall_s > 0
                        and ob.t_s - t_progress > s.stall_s)
-            if (avoid == "replan" and blocked) or stalled:
+            if replanner is not None and ((avoid == "replan" and blocked) or stalled):
                 robot.stop()
                 t_plan = replanner.plan_s
                 try:
@@ -239,42 +263,47 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
                 rows.append(_row(ob, (0.0, 0.0), None, False, d_obs, path[0], waited * 1e3,
                                  "recovery replan" if stalled else "replanned", True))
                 continue
-            if avoid == "replan":
+            if avoid == "replan" and replanner is not None:
                 while gi > last + 1 and not replanner.chord_free(xy, path[gi]):
                     gi -= 1
                 active = False
-            limit = float(params.limits.wheel_limit(ob.voltage_v)) if params is not None else 5.97
+            limit = float(params.limits.wheel_limit(ob.voltage_v))
             sol = ctrl.solve(np.array([ob.x, ob.y, ob.theta, ob.soc]), path[gi], obstacle=obs, active=active,
                              wheel_limit_radps=limit, voltage_v=ob.voltage_v, u_prev=u,
                              guard=guard_points(ob.scan_xy, xy, ctrl.s.guard_points) if ctrl.s.w_clear > 0 else None)
+            if stop is not None and stop.raised:         # the solver swallowed the signal: stop, do not move
+                status = "interrupted"
+                break
             prev, u = u, (sol.v_mps, sol.omega_radps)
             limited = False
             if monitor is not None:
                 v_safe, limited = monitor.limit(np.array([ob.x, ob.y, ob.theta]), u[0], u[1], s.control_period_s)
                 u = (v_safe, u[1])
             robot.command(*u, s.control_period_s)
-            true_p = sim.step_power_w if sim is not None else float("nan")
+            after = robot.truth()
+            true_p = after.step_power_w if after is not None else float("nan")
             # the solve already evaluated the power model on the move it returns; a stop or a cut move is
             # evaluated here
             predicted = (sol.first_aux if sol.success and ctrl.uses_power and not limited
                          else ctrl.predicted_power(u, prev, ob.soc, ob.voltage_v))
             rows.append(_row(ob, u, sol, active, d_obs, path[gi], sol.solve_ms, sol.status, sol.success, true_p,
                              predicted, limited))
+    except KeyboardInterrupt:
+        status = "interrupted"
     finally:
         robot.stop()
     log = pd.DataFrame(rows)
+    run_truth = robot.run_truth()
     summary: dict[str, Any] = {"success": status == "reached", "status": status,
-                               "collisions": len(sim.collisions) if sim is not None else 0,
+                               "collisions": run_truth.collisions if run_truth is not None else 0,
                                "time_s": float(log["t_s"].iloc[-1] + s.control_period_s) if len(log) else 0.0,
                                "wall_s": time.perf_counter() - t_wall}
-    if sim is not None:
-        tr = sim.trace
-        summary["energy_j"] = sim.energy_j
-        xy = np.column_stack([tr["x"], tr["y"]])
-        summary["path_length_m"] = float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
-        summary["min_clearance_m"] = float(np.min(sim.world.clearance(xy[::10])) - sim.p.geometry.robot_radius_m)
+    if run_truth is not None:
+        summary["energy_j"] = run_truth.energy_j
+        summary["path_length_m"] = run_truth.path_length_m
+        summary["min_clearance_m"] = run_truth.min_clearance_m
     elif len(log):                 # a real robot: what its odometry and battery topic tell
-        summary["energy_j"] = float(getattr(robot, "energy_j", float("nan")))
+        summary["energy_j"] = float(robot.energy_j)
         xy = log[["x", "y"]].to_numpy()
         summary["path_length_m"] = float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
         summary["min_clearance_m"] = float("nan")

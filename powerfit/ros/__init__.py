@@ -17,9 +17,9 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
-from powerfit.errors import ConfigError
+from powerfit.core.errors import ConfigError
 
-__all__ = ["import_rospy", "ros1_available", "ROS1_DEBIAN_PACKAGES", "ros1_dist_packages"]
+__all__ = ["ROS1_DEBIAN_PACKAGES", "import_rospy", "ros1_available", "ros1_dist_packages"]
 
 ROS1_DEBIAN_PACKAGES = ("ros-core", "python3-rospy", "python3-rosbag", "python3-rostopic", "python3-sensor-msgs",
                         "python3-nav-msgs", "python3-geometry-msgs", "python3-tf2-msgs")

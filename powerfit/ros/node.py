@@ -23,13 +23,12 @@ from typing import Any
 
 import numpy as np
 
-from powerfit.nav.robot import SimRobot
 from powerfit.ros import import_rospy
 from powerfit.ros.robot import to_odom
-from powerfit.sim import Simulator, sensors
+from powerfit.sim import SimRobot, Simulator, sensors
 from powerfit.sim.logs import EPOCH0_NS
 
-__all__ = ["SimNodeSettings", "run_sim_node", "CMD_TIMEOUT_S"]
+__all__ = ["CMD_TIMEOUT_S", "SimNodeSettings", "run_sim_node"]
 
 CMD_TIMEOUT_S = 0.5          # turtlebot3_core's CONTROL_MOTOR_TIMEOUT
 TICK_S = 1.0 / 30.0
@@ -146,7 +145,7 @@ def run_sim_node(sim: Simulator, settings: SimNodeSettings, *, seed: int = 0,
             bs.current = -float(bat["current"][0])          # ROS: negative while discharging
             bs.charge = bs.capacity = float("nan")
             bs.design_capacity = p.battery.capacity_ah
-            bs.percentage = bs.voltage / 11.1                 # turtlebot3_core (ROS 1) convention
+            bs.percentage = float(p.firmware.battery_percentage(bs.voltage, ros2=False))   # turtlebot3_core
             bs.power_supply_status, bs.power_supply_health, bs.power_supply_technology = 2, 0, 3
             bs.present = True
             pubs["/battery_state"].publish(bs)
@@ -178,7 +177,7 @@ def run_sim_node(sim: Simulator, settings: SimNodeSettings, *, seed: int = 0,
 def _write_truth(sim: Simulator, path: Path, summary: dict[str, Any]) -> None:
     import pandas as pd
 
-    from powerfit._io import atomic_path
+    from powerfit.core.outputs import atomic_path
 
     tr = sim.trace
     frame = pd.DataFrame({"t_s": tr["t_s"], "stamp_s": summary["stamp0_s"] + tr["t_s"], "power_w": tr["power_w"],

@@ -25,10 +25,10 @@ from typing import Any
 
 import numpy as np
 
-from powerfit.errors import ControlError
-from powerfit.nav.robot import Observation
+from powerfit.core.errors import ControlError
+from powerfit.core.interfaces import Observation, RunTruth, TruthSample
+from powerfit.core.robot import RobotDescription
 from powerfit.ros import import_rospy
-from powerfit.sim.params import RobotParams
 
 __all__ = ["Ros1Robot", "RosRobotCore", "RosTopics", "pose_at", "to_map", "to_odom"]
 
@@ -81,9 +81,10 @@ class RosRobotCore:
     route each subscription through :meth:`_keep`, then call :meth:`_wait_for_topics`.
     """
 
-    def __init__(self, params: RobotParams, topics: RosTopics, wait_s: float, stale_s: float,
+    def __init__(self, params: RobotDescription, topics: RosTopics, wait_s: float, stale_s: float,
                  origin: tuple[float, ...]) -> None:
-        self.p, self.topics, self.wait_s, self.stale_s = params, topics, wait_s, stale_s
+        self.description = params
+        self.topics, self.wait_s, self.stale_s = topics, wait_s, stale_s
         self.origin = tuple(float(v) for v in origin)
         self._lock = threading.Lock()
         self._latest: dict[str, Any] = {}
@@ -93,6 +94,13 @@ class RosRobotCore:
         self._last_bat: tuple[float, float] | None = None
         self._t0 = 0.0
         self._odom_history: deque[tuple[float, float, float, float]] = deque(maxlen=ODOM_HISTORY)
+
+    def truth(self) -> TruthSample | None:
+        """A real robot knows no ground truth."""
+        return None
+
+    def run_truth(self) -> RunTruth | None:
+        return None
 
     # -- provided by ROS 1 / ROS 2 -------------------------------------------------------
     def _now(self) -> float:
@@ -157,7 +165,7 @@ class RosRobotCore:
         scan_xy = np.column_stack([sx + r[ok] * np.cos(ang[ok]), sy + r[ok] * np.sin(ang[ok])])
         volt = float(bat.voltage)
         return Observation(self._now() - self._t0, x, y, yaw, od.twist.twist.linear.x, od.twist.twist.angular.z,
-                           scan_xy, volt, -float(bat.current), float(self.p.battery.soc_at_ocv(volt)))
+                           scan_xy, volt, -float(bat.current), float(self.description.battery.soc_at_ocv(volt)))
 
     def command(self, v_mps: float, omega_radps: float, duration_s: float) -> None:
         """Publish the command and wait ``duration_s`` on the ROS clock; stale sensors cut it short with a stop."""
@@ -176,7 +184,7 @@ class RosRobotCore:
 
 
 class Ros1Robot(RosRobotCore):
-    def __init__(self, params: RobotParams, topics: RosTopics = RosTopics(), *, wait_s: float = 10.0,
+    def __init__(self, params: RobotDescription, topics: RosTopics = RosTopics(), *, wait_s: float = 10.0,
                  stale_s: float = 0.5, origin: tuple[float, ...] = (0.0, 0.0, 0.0),
                  node_name: str = "powerfit_nav") -> None:
         super().__init__(params, topics, wait_s, stale_s, origin)

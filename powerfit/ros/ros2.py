@@ -13,9 +13,9 @@ from __future__ import annotations
 import threading
 from typing import Any
 
-from powerfit.errors import ConfigError
+from powerfit.core.errors import ConfigError
+from powerfit.core.robot import RobotDescription
 from powerfit.ros.robot import RosRobotCore, RosTopics
-from powerfit.sim.params import RobotParams
 
 __all__ = ["Ros2Robot", "import_rclpy"]
 
@@ -30,7 +30,7 @@ def import_rclpy() -> Any:
 
 
 class Ros2Robot(RosRobotCore):
-    def __init__(self, params: RobotParams, topics: RosTopics = RosTopics(), *, wait_s: float = 10.0,
+    def __init__(self, params: RobotDescription, topics: RosTopics = RosTopics(), *, wait_s: float = 10.0,
                  stale_s: float = 0.5, origin: tuple[float, ...] = (0.0, 0.0, 0.0)) -> None:
         super().__init__(params, topics, wait_s, stale_s, origin)
         rclpy = import_rclpy()

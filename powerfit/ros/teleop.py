@@ -14,9 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from powerfit.errors import ControlError
+from powerfit.core.errors import ControlError
+from powerfit.core.robot import RobotDescription
 from powerfit.ros import import_rospy
-from powerfit.sim.params import RobotParams
 from powerfit.sim.teleop import CONTROL_PERIOD_S, TeleopDriver
 
 __all__ = ["drive_teleop_ros1"]
@@ -25,7 +25,7 @@ __all__ = ["drive_teleop_ros1"]
 class _RobotView:
     """What the teleop operator needs to know of the robot, from its scan: ``t_s``, ``clearance_ahead``, ``p``."""
 
-    def __init__(self, params: RobotParams) -> None:
+    def __init__(self, params: RobotDescription) -> None:
         self.p = params
         self.t_s = 0.0
         self.scan: Any = None
@@ -46,7 +46,7 @@ class _RobotView:
         return float(np.min(np.hypot(r[ok] * np.cos(a[ok]) - distance_m, r[ok] * np.sin(a[ok]))))
 
 
-def drive_teleop_ros1(params: RobotParams, minutes: float, *, seed: int = 0, cmd_topic: str = "/cmd_vel",
+def drive_teleop_ros1(params: RobotDescription, minutes: float, *, seed: int = 0, cmd_topic: str = "/cmd_vel",
                       scan_topic: str = "/scan", wait_s: float = 10.0, progress: Any = None) -> TeleopDriver:
     rospy = import_rospy()
     from geometry_msgs.msg import Twist

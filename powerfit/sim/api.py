@@ -7,22 +7,18 @@ from pathlib import Path
 
 import numpy as np
 
-from powerfit.errors import ConfigError
-from powerfit.maps import OccupancyMap
+from powerfit.core.errors import ConfigError
+from powerfit.core.maps import MAP_RESOLUTION_M, OccupancyMap
+from powerfit.core.robot import RobotDescription, default_platform
 from powerfit.sim.logs import SimRun
-from powerfit.sim.params import RobotParams, default_robot, load_robot
 from powerfit.sim.robot import Simulator
 from powerfit.sim.teleop import drive_teleop
 from powerfit.sim.world import BUNDLED_WORLDS, GridWorld, VectorWorld, World, bundled_world, load_world
 
-__all__ = ["simulate_teleop", "resolve_robot", "resolve_world", "render_map", "FULL_DISCHARGE_V"]
+__all__ = ["FULL_DISCHARGE_V", "known_map", "render_map", "resolve_world", "simulate_teleop"]
 
 #: The thesis's runs went from 12.3 V down to 11.2 V (section 3.5).
 FULL_DISCHARGE_V = (12.3, 11.2)
-
-
-def resolve_robot(robot: str | Path | None) -> RobotParams:
-    return default_robot() if robot is None else load_robot(robot)
 
 
 def resolve_world(world: str | Path | None, default: str = "open_room") -> World:
@@ -38,7 +34,7 @@ def resolve_world(world: str | Path | None, default: str = "open_room") -> World
     return load_world(path)
 
 
-def simulate_teleop(*, robot: RobotParams | None = None, world: World | None = None,
+def simulate_teleop(*, robot: RobotDescription | None = None, world: World | None = None,
                     minutes: float | None = None, full_discharge: bool = False, seed: int = 0,
                     start: tuple[float, float, float] | None = None,
                     progress: Callable[[float], None] | None = None) -> SimRun:
@@ -47,7 +43,7 @@ def simulate_teleop(*, robot: RobotParams | None = None, world: World | None = N
         raise ConfigError("give either --minutes M or --full-discharge")
     if minutes is not None and not minutes > 0:
         raise ConfigError(f"--minutes {minutes}: must be > 0")
-    robot = robot or default_robot()
+    robot = robot or default_platform()
     world = world or bundled_world("open_room")
     sim = Simulator(robot, world, start=start, voltage0_v=FULL_DISCHARGE_V[0], seed=seed)
     if full_discharge:
@@ -57,7 +53,7 @@ def simulate_teleop(*, robot: RobotParams | None = None, world: World | None = N
     return SimRun(sim, seed, sim.world.start if start is None else start)
 
 
-def render_map(world: World, resolution_m: float = 0.05, margin_m: float = 0.1) -> OccupancyMap:
+def render_map(world: World, resolution_m: float = MAP_RESOLUTION_M, margin_m: float = 0.1) -> OccupancyMap:
     """Rasterise a world into an occupancy map (a cell is occupied when an obstacle touches it)."""
     if not resolution_m > 0:
         raise ConfigError(f"resolution {resolution_m}: must be > 0")
@@ -73,3 +69,9 @@ def render_map(world: World, resolution_m: float = 0.05, margin_m: float = 0.1) 
     centres = np.stack(np.meshgrid(xs, ys), axis=-1)
     occ = world.clearance(centres) < resolution_m / 2
     return OccupancyMap(occ.astype(float), resolution_m, (float(x0), float(y0)))
+
+
+def known_map(world: World) -> OccupancyMap:
+    """The map the robot is given: the world without its hidden obstacles (those only the lidar
+    finds), rasterised at the thesis's resolution."""
+    return render_map(world.without(hidden=True) if isinstance(world, VectorWorld) else world)

@@ -19,20 +19,20 @@ from __future__ import annotations
 
 from collections.abc import Callable, Collection, Iterator
 from dataclasses import dataclass
-from enum import Enum
+from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from powerfit._io import atomic_path
-from powerfit.errors import ConfigError
+from powerfit.core.errors import ConfigError
+from powerfit.core.outputs import atomic_path
+from powerfit.core.robot import RobotDescription
 from powerfit.sim import sensors
-from powerfit.sim.params import RobotParams
 from powerfit.sim.robot import Simulator
 from powerfit.sim.world import World
 
-__all__ = ["LogFormat", "SimRun", "write_log", "message_streams", "EPOCH0_NS", "TOPICS"]
+__all__ = ["EPOCH0_NS", "TOPICS", "LogFormat", "SimRun", "message_streams", "write_log"]
 
 #: Simulated runs start at 2024-06-10 06:13:20 UTC (epoch ns), so logs carry epoch time.
 EPOCH0_NS = 1_718_000_000 * 10**9
@@ -51,7 +51,7 @@ TOPICS = {
 _TF_MSG = "geometry_msgs/TransformStamped[] transforms\n"
 
 
-class LogFormat(str, Enum):
+class LogFormat(StrEnum):
     bag = "bag"
     mcap = "mcap"
     db3 = "db3"
@@ -71,7 +71,7 @@ class SimRun:
     start: tuple[float, float, float]
 
     @property
-    def params(self) -> RobotParams:
+    def params(self) -> RobotDescription:
         return self.sim.p
 
     @property
@@ -185,18 +185,17 @@ class _Builder:
                 return T["tf2_msgs/msg/TFMessage"]([ts])
             return tf
         if s.topic == "/joint_states":
-            r = p.geometry.wheel_radius_m
-            scale = r if self.ros2 else 1.0            # ROS 2 node: m/s at the wheel
+            r, fw, ros2 = p.geometry.wheel_radius_m, p.firmware, self.ros2
             def js(i: int) -> Any:
                 return T["sensor_msgs/msg/JointState"](
                     self.header(i, s.stamp_ns[i], "base_link"), ["wheel_left_joint", "wheel_right_joint"],
                     np.array([c["pos_l"][i], c["pos_r"][i]]),
-                    np.array([c["vel_l"][i], c["vel_r"][i]]) * scale, np.zeros(2))
+                    fw.joint_velocity(np.array([c["vel_l"][i], c["vel_r"][i]]), r, ros2=ros2), np.zeros(2))
             return js
         if s.topic == "/battery_state":
             def bs(i: int) -> Any:
                 volt = float(c["voltage"][i])
-                pct = (float(np.clip((volt - 10.5) / (12.3 - 10.5), 0, 1)) * 100.0) if self.ros2 else volt / 11.1
+                pct = float(p.firmware.battery_percentage(volt, ros2=self.ros2))
                 return T["sensor_msgs/msg/BatteryState"](
                     self.header(i, s.stamp_ns[i], ""), volt, float("nan"), -float(c["current"][i]),
                     float("nan"), float("nan"), p.battery.capacity_ah, pct, 2, 0, 3, True,
@@ -230,18 +229,19 @@ def _in_log_order(streams: list[Stream]) -> Iterator[tuple[int, int]]:
     which = np.concatenate([np.full(s.log_ns.size, k) for k, s in enumerate(streams)])
     index = np.concatenate([np.arange(s.log_ns.size) for s in streams])
     order = np.argsort(np.concatenate([s.log_ns for s in streams]), kind="stable")
-    return zip(which[order].tolist(), index[order].tolist())
+    return zip(which[order].tolist(), index[order].tolist(), strict=False)
 
 
 def _write_bag(run: SimRun, streams: list[Stream], path: Path, fmt: LogFormat) -> int:
     b = _Builder(run, fmt.ros2)
     makers = [b.make(s) for s in streams]
     if fmt.ros2:
-        from rosbags.rosbag2 import StoragePlugin, Writer as W2
+        from rosbags.rosbag2 import StoragePlugin
+        from rosbags.rosbag2 import Writer as W2
 
         plugin = StoragePlugin.MCAP if fmt is LogFormat.mcap else StoragePlugin.SQLITE3
         writer: Any = W2(path, version=9, storage_plugin=plugin)
-        serialize = b.ts.serialize_cdr
+        serialize: Callable[[Any, str], Any] = b.ts.serialize_cdr
     else:
         from rosbags.rosbag1 import Writer as W1
 
@@ -290,7 +290,7 @@ def _csv_columns(run: SimRun, s: Stream) -> dict[str, Any]:
         out.update({"field.voltage": c["voltage"], "field.temperature": np.full(n, np.nan),
                     "field.current": -c["current"], "field.charge": np.full(n, np.nan),
                     "field.capacity": np.full(n, np.nan), "field.design_capacity": np.full(n, run.params.battery.capacity_ah),
-                    "field.percentage": c["voltage"] / 11.1, "field.power_supply_status": np.full(n, 2),
+                    "field.percentage": run.params.firmware.battery_percentage(c["voltage"], ros2=False), "field.power_supply_status": np.full(n, 2),
                     "field.power_supply_health": z.astype(int), "field.power_supply_technology": np.full(n, 3),
                     "field.present": ["True"] * n, "field.location": [""] * n, "field.serial_number": [""] * n})
     elif s.topic == "/battery_current_raw":

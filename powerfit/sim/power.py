@@ -25,19 +25,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from powerfit.sim.params import RobotParams
+from powerfit.core.robot import RobotDescription
 
-__all__ = ["wheel_power_w", "true_power_w", "idle_power_w"]
+__all__ = ["idle_power_w", "true_power_w", "wheel_power_w"]
 
 G_MPS2 = 9.81
 
 
-def idle_power_w(p: RobotParams, voltage_v: float | np.ndarray) -> np.ndarray:
+def idle_power_w(p: RobotDescription, voltage_v: float | np.ndarray) -> np.ndarray:
     """Power drawn with the robot at rest: electronics plus the servos' standby current."""
     return p.electronics.battery_side_w + 2.0 * p.motor.idle_current_a * np.asarray(voltage_v)
 
 
-def wheel_power_w(p: RobotParams, wheel_radps: np.ndarray, wheel_acc_radps2: np.ndarray,
+def wheel_power_w(p: RobotDescription, wheel_radps: np.ndarray, wheel_acc_radps2: np.ndarray,
                   force_n: np.ndarray) -> np.ndarray:
     """Battery-side power (W) of one wheel's servo, without its standby draw.
 
@@ -58,9 +58,9 @@ def wheel_power_w(p: RobotParams, wheel_radps: np.ndarray, wheel_acc_radps2: np.
     return np.maximum(p_elec, 0.0) / m.driver_efficiency
 
 
-def true_power_w(p: RobotParams, wheel_left_radps: np.ndarray, wheel_right_radps: np.ndarray,
+def true_power_w(p: RobotDescription, wheel_left_radps: np.ndarray, wheel_right_radps: np.ndarray,
                  wheel_left_acc: np.ndarray, wheel_right_acc: np.ndarray,
-                 voltage_v: np.ndarray) -> np.ndarray:
+                 voltage_v: float | np.ndarray) -> np.ndarray:
     """Total battery-side power (W) from wheel speeds and accelerations and the pack voltage."""
     g, d = p.geometry, p.drivetrain
     r, half = g.wheel_radius_m, g.wheel_separation_m / 2.0

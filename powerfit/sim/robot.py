@@ -14,19 +14,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from powerfit.errors import SimulationError
-from powerfit.sim.params import RobotParams
+from powerfit.core.errors import SimulationError
+from powerfit.core.robot import RobotDescription
 from powerfit.sim.power import true_power_w
 from powerfit.sim.world import World
 
-__all__ = ["Simulator", "Trace", "Collision", "wheel_targets", "TRACE_FIELDS"]
+__all__ = ["TRACE_FIELDS", "Collision", "Simulator", "Trace", "wheel_targets"]
 
 TRACE_FIELDS = ("t_s", "x", "y", "theta", "wl", "wr", "acc_l", "acc_r", "v", "omega", "a",
                 "alpha", "phi_l", "phi_r", "power_w", "voltage_v", "current_a", "soc",
                 "cmd_v", "cmd_omega")
 
 
-def wheel_targets(p: RobotParams, v_mps: float, omega_radps: float,
+def wheel_targets(p: RobotDescription, v_mps: float, omega_radps: float,
                   voltage_v: float) -> tuple[float, float]:
     """Wheel speed targets (rad/s) for a command, as the firmware computes them.
 
@@ -99,7 +99,7 @@ class Simulator:
         dt_s: physics step (≥ 100 Hz).
     """
 
-    def __init__(self, params: RobotParams, world: World, *, start: tuple[float, float, float] | None = None,
+    def __init__(self, params: RobotDescription, world: World, *, start: tuple[float, float, float] | None = None,
                  voltage0_v: float = 12.3, seed: int = 0, dt_s: float = 0.005) -> None:
         if not 0 < dt_s <= 0.01:
             raise SimulationError(f"dt_s = {dt_s}: the physics must run at 100 Hz or faster")
@@ -125,7 +125,7 @@ class Simulator:
     # -- physics -----------------------------------------------------------------------
     def step(self, v_mps: float, omega_radps: float, duration_s: float) -> None:
         """Hold the command (v, ω) for ``duration_s`` and advance the physics."""
-        n = max(1, int(round(duration_s / self.dt_s)))
+        n = max(1, round(duration_s / self.dt_s))
         p, dt = self.p, self.dt_s
         g, bat = p.geometry, p.battery
         if self.depleted:

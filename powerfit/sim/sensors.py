@@ -13,28 +13,17 @@ vectorised over the whole run:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from powerfit.sim.params import RobotParams
+from powerfit.core.robot import RobotDescription
 from powerfit.sim.robot import Trace
 from powerfit.sim.world import World
 
-__all__ = ["SensorStreams", "sample_times", "odometry", "imu", "battery", "lidar_scans",
-           "adc_counts", "counts_to_current", "DYNAMIXEL_VELOCITY_UNIT_RADPS"]
+__all__ = ["DYNAMIXEL_VELOCITY_UNIT_RADPS", "adc_counts", "battery", "imu", "lidar_scans", "odometry",
+           "sample_times"]
 
 #: XL430 'present velocity' resolution: 0.229 rpm.
 DYNAMIXEL_VELOCITY_UNIT_RADPS = 0.229 * 2 * np.pi / 60
-
-
-@dataclass(frozen=True, slots=True)
-class SensorStreams:
-    """Index arrays into the trace for each sensor's sample instants."""
-
-    odom: np.ndarray
-    imu: np.ndarray
-    scan: np.ndarray
 
 
 def sample_times(trace: Trace, rate_hz: float) -> np.ndarray:
@@ -48,7 +37,7 @@ def sample_times(trace: Trace, rate_hz: float) -> np.ndarray:
     return np.unique(idx)
 
 
-def odometry(p: RobotParams, trace: Trace, idx: np.ndarray) -> dict[str, np.ndarray]:
+def odometry(p: RobotDescription, trace: Trace, idx: np.ndarray) -> dict[str, np.ndarray]:
     """Wheel-encoder odometry at trace samples ``idx`` (firmware-style dead reckoning).
 
     Returns x, y, theta (odom frame = start pose), v, omega (from tick deltas), wheel
@@ -61,7 +50,7 @@ def odometry(p: RobotParams, trace: Trace, idx: np.ndarray) -> dict[str, np.ndar
     t = trace["t_s"][idx]
     dl = np.diff(pl, prepend=0.0) * g.wheel_radius_m
     dr = np.diff(pr, prepend=0.0) * g.wheel_radius_m
-    ds, dth = (dl + dr) / 2, (dr - dl) / g.wheel_separation_m
+    ds, dth = g.body_motion(dl, dr)
     theta = np.cumsum(dth)
     mid = theta - dth / 2
     x = np.cumsum(ds * np.cos(mid))
@@ -74,7 +63,7 @@ def odometry(p: RobotParams, trace: Trace, idx: np.ndarray) -> dict[str, np.ndar
             "vel_r": np.round(trace["wr"][idx] / unit) * unit}
 
 
-def imu(p: RobotParams, trace: Trace, idx: np.ndarray, rng: np.random.Generator) -> dict[str, np.ndarray]:
+def imu(p: RobotDescription, trace: Trace, idx: np.ndarray, rng: np.random.Generator) -> dict[str, np.ndarray]:
     """IMU samples: body-frame acceleration (x forward, y left, z up) and yaw rate, with noise."""
     s = p.sensors
     n = idx.size
@@ -88,7 +77,7 @@ def imu(p: RobotParams, trace: Trace, idx: np.ndarray, rng: np.random.Generator)
     return {"ax": ax, "ay": ay, "az": az, "gz": gz, "yaw": yaw}
 
 
-def adc_counts(p: RobotParams, current_a: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+def adc_counts(p: RobotDescription, current_a: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """ACS712 readings: 10-bit ADC counts of ``VCC/2 + sensitivity·I`` with sensor noise."""
     s = p.sensors
     full = 2**s.current_adc_bits - 1
@@ -97,24 +86,17 @@ def adc_counts(p: RobotParams, current_a: np.ndarray, rng: np.random.Generator) 
     return np.clip(np.round(vout * full / s.current_vcc_v), 0, full).astype(np.int64)
 
 
-def counts_to_current(p: RobotParams, counts: np.ndarray) -> np.ndarray:
-    """Thesis eq. 2.1–2.3: I = (VCC/1023·raw − VCC/2) / sensitivity (A, discharge positive)."""
-    s = p.sensors
-    full = 2**s.current_adc_bits - 1
-    return (s.current_vcc_v / full * np.asarray(counts, float) - s.current_vcc_v / 2) / s.current_sensitivity_v_per_a
-
-
-def battery(p: RobotParams, trace: Trace, idx: np.ndarray, rng: np.random.Generator) -> dict[str, np.ndarray]:
+def battery(p: RobotDescription, trace: Trace, idx: np.ndarray, rng: np.random.Generator) -> dict[str, np.ndarray]:
     """Battery samples: voltage (V), ADC counts, sensed current (A, discharge positive), true values."""
     s = p.sensors
     volt = trace["voltage_v"][idx] + s.voltage_noise_std_v * rng.standard_normal(idx.size)
     counts = adc_counts(p, trace["current_a"][idx], rng)
-    return {"voltage": volt, "counts": counts, "current": counts_to_current(p, counts),
+    return {"voltage": volt, "counts": counts, "current": p.sensors.acs712_current(counts),
             "true_current": trace["current_a"][idx], "true_power": trace["power_w"][idx],
             "soc": trace["soc"][idx]}
 
 
-def lidar_scans(p: RobotParams, world: World, poses: np.ndarray, rng: np.random.Generator,
+def lidar_scans(p: RobotDescription, world: World, poses: np.ndarray, rng: np.random.Generator,
                 batch: int = 256) -> np.ndarray:
     """LDS-01 scans from poses (K, 3): ranges (K, beams), beam i at angle 2π·i/beams (robot frame)."""
     s = p.sensors

@@ -12,12 +12,14 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
+from powerfit.core.robot import RobotDescription
 from powerfit.sim.robot import Simulator
 
-__all__ = ["TeleopDriver", "Manoeuvre", "drive_teleop", "CONTROL_PERIOD_S"]
+__all__ = ["CONTROL_PERIOD_S", "Manoeuvre", "TeleopDriver", "drive_teleop"]
 
 CONTROL_PERIOD_S = 0.1
 V_STEP, W_STEP = 0.01, 0.1
@@ -55,6 +57,15 @@ def _library(rng: np.random.Generator) -> list[Manoeuvre]:
     return lib
 
 
+class TeleopView(Protocol):
+    """What the operator sees of the robot: the time, the free distance ahead, the robot."""
+
+    t_s: float
+    p: RobotDescription
+
+    def clearance_ahead(self, distance_m: float) -> float: ...
+
+
 class TeleopDriver:
     """Closed-loop keyboard operator: ``command(sim)`` gives the next (v, ω) every 0.1 s."""
 
@@ -79,7 +90,7 @@ class TeleopDriver:
             v, w, hold = next(self._targets)
         self._target, self._hold_s = (round(v, 2), round(w, 1)), hold
 
-    def command(self, sim: Simulator) -> tuple[float, float]:
+    def command(self, sim: TeleopView) -> tuple[float, float]:
         dt = CONTROL_PERIOD_S
         blocked = sim.clearance_ahead(LOOKAHEAD_M * np.sign(self.v or 1.0)) < sim.p.geometry.robot_radius_m
         if self._turning_back > 0:

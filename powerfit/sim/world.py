@@ -25,6 +25,7 @@ obstacles this way); a test checks the claim by ray casting, the flag changes no
 from __future__ import annotations
 
 import difflib
+import itertools
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -34,10 +35,18 @@ import numpy as np
 import yaml
 from matplotlib.path import Path as MplPath
 
-from powerfit.errors import ConfigError
+from powerfit.core.errors import ConfigError
 
-__all__ = ["World", "VectorWorld", "GridWorld", "Obstacle", "load_world", "bundled_world",
-           "BUNDLED_WORLDS", "thesis_world"]
+__all__ = [
+    "BUNDLED_WORLDS",
+    "GridWorld",
+    "Obstacle",
+    "VectorWorld",
+    "World",
+    "bundled_world",
+    "load_world",
+    "thesis_world",
+]
 
 
 class World(Protocol):
@@ -74,7 +83,7 @@ def _rect(center: tuple[float, float], size: tuple[float, float], yaw: float) ->
 
 def _thick_polyline(points: np.ndarray, thickness: float) -> list[np.ndarray]:
     out = []
-    for p, q in zip(points[:-1], points[1:]):
+    for p, q in itertools.pairwise(points):
         d = q - p
         length = float(np.hypot(*d))
         if length == 0:
@@ -341,7 +350,7 @@ def world_from_dict(raw: Any, source: str = "<world>") -> VectorWorld:
 
 def load_map_world(path: Path) -> GridWorld:
     """A map_server map (YAML + PGM) as a world: its occupied cells are solid."""
-    from powerfit.maps import load_map
+    from powerfit.core.maps import load_map
 
     m = load_map(path)
     return GridWorld(path.stem, m.occupied, m.resolution_m, m.origin, source=str(path))
@@ -371,7 +380,7 @@ def bundled_world(name: str) -> VectorWorld:
         hint = difflib.get_close_matches(name, BUNDLED_WORLDS, n=1)
         more = f"; did you mean '{hint[0]}'?" if hint else f"; known: {', '.join(BUNDLED_WORLDS)}"
         raise ConfigError(f"world '{name}' is not bundled{more}")
-    text = resources.files("powerfit.sim").joinpath(f"data/worlds/{name}.yaml").read_text()
+    text = resources.files("powerfit").joinpath("data", "worlds", f"{name}.yaml").read_text()
     return world_from_dict(yaml.safe_load(text), f"{name}.yaml")
 
 

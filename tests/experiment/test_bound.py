@@ -5,14 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from powerfit.errors import ConfigError
+from powerfit.core.errors import ConfigError
 from powerfit.experiment.bound import energy_lower_bound
-from powerfit.sim import Simulator, bundled_world, default_robot
+from powerfit.sim import Simulator, bundled_world, default_platform
 from powerfit.sim.power import idle_power_w
 
 
 def test_straight_line_between_idle_floor_and_a_real_drive() -> None:
-    p = default_robot()
+    p = default_platform()
     line = np.column_stack([np.linspace(0.0, 2.0, 101), np.zeros(101)])
     b = energy_lower_bound(line, p, voltage_v=12.0, v_max_mps=0.2)
     floor = float(idle_power_w(p, 12.0)) * 2.0 / 0.2              # idle load for the fastest possible time
@@ -26,7 +26,7 @@ def test_straight_line_between_idle_floor_and_a_real_drive() -> None:
 
 
 def test_corners_cost_more_and_bad_paths_are_refused() -> None:
-    p = default_robot()
+    p = default_platform()
     straight = np.column_stack([np.linspace(0.0, 2.0, 101), np.zeros(101)])
     corner = np.vstack([np.column_stack([np.linspace(0.0, 1.0, 51), np.zeros(51)]),
                         np.column_stack([np.ones(50), np.linspace(0.02, 1.0, 50)])])

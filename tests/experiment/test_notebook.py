@@ -20,6 +20,6 @@ def test_quickstart_notebook_runs(tmp_path: Path, monkeypatch) -> None:
     nbclient.NotebookClient(nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}).execute()
     errors = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []) if o.get("output_type") == "error"]
     assert not errors
-    for name in ("teleop.bag", "table.parquet", "model.json", "power_model.py", "path.png", "timeseries.png"):
+    for name in ("teleop.bag", "table.parquet", "model.json", "power.casadi", "run1/path.png", "run1/timeseries.png"):
         assert (tmp_path / name).exists(), name
     assert any("'status': 'reached'" in o.get("text", "") for c in nb.cells for o in c.get("outputs", []))

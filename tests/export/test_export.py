@@ -13,10 +13,11 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from powerfit.core.ccompile import compile_c
+from powerfit.core.errors import ExportError
 from powerfit.export import export_model, load_power_function, power_jacobian, to_casadi
-from powerfit.export.api import compile_c
-from powerfit.expr import evaluate, parse
-from powerfit.modelfile import model_from_dict
+from powerfit.model.expr import evaluate, parse
+from powerfit.model.modelfile import model_from_dict
 
 INPUTS = ["v_mps", "omega_radps", "soc"]
 EXPR = "6.01 + 2.5 * v_mps + 21.3 * v_mps^2 + 1.2 * abs(omega_radps) * exp(-0.3 * soc) + 0.1 * tanh(3 * omega_radps) / (1.5 + soc)"
@@ -74,11 +75,13 @@ def test_casadi_module_is_standalone(model_file: Path, tmp_path: Path, rows) -> 
                         "f = m.power_function(); print(float(f(0.1, 0.5, 0.8)))"], capture_output=True, text=True)
     expected = float(evaluate(parse(EXPR, INPUTS), {"v_mps": 0.1, "omega_radps": 0.5, "soc": 0.8}))
     assert float(r.stdout) == pytest.approx(expected, rel=1e-12), r.stderr
-    f = load_power_function(out)
-    assert call(f, rows) == pytest.approx(reference(rows), rel=1e-9)
+    with pytest.raises(ExportError, match="is code and is never loaded"):    # a module is code: nav refuses it
+        load_power_function(out)
     spec = importlib.util.spec_from_file_location("pm", out)
     mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    spec.loader.exec_module(mod)                # the user's own choice, as a script would
+    f = mod.power_function()
+    assert call(f, rows) == pytest.approx(reference(rows), rel=1e-9)
     jac = mod.power_jacobian()
     x = [0.1, 0.5, 0.8]
     h = 1e-6
@@ -133,7 +136,7 @@ def test_matlab_function_file(model_file: Path, tmp_path: Path) -> None:
     export_model(model_file, "matlab", out)
     lines = out.read_text().splitlines()
     assert lines[0] == "function P = power_w(v_mps, omega_radps, soc)"
-    body = next(l for l in lines if l.startswith("P = "))
+    body = next(line for line in lines if line.startswith("P = "))
     assert body.replace(" ", "") == GOLDEN_MATLAB.replace(" ", "")
     assert lines[-1] == "end"
     if shutil.which("octave"):

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from powerfit import columns as C
+from powerfit.core import columns as C
 from tests.fit.test_fit import planted
 
 

@@ -2,20 +2,16 @@
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from powerfit import columns as C
-from powerfit.errors import FitError
+from powerfit.core import columns as C
+from powerfit.core.table import Table
 from powerfit.fit import FitSettings, fit_model, select
-from powerfit.ingest.table import Table
-from powerfit.modelfile import load_model, model_from_dict, save_model
+from powerfit.model.modelfile import load_model, model_from_dict, save_model
 
 
 def planted(n: int = 2000, noise: float = 0.005, seed: int = 0) -> tuple[pd.DataFrame, callable]:
@@ -57,7 +53,7 @@ def test_model_file_round_trip(planted_fit, tmp_path: Path) -> None:
     assert m.inputs == [C.V, C.OMEGA] and m.selected == doc["selected"]
     x = {C.V: np.array([0.1, 0.2]), C.OMEGA: np.array([0.5, -0.5])}
     # the physical expression equals the normalised one with the scaler applied
-    from powerfit.expr import evaluate, parse
+    from powerfit.model.expr import evaluate, parse
 
     norm = doc["normalization"]["columns"]
     xn = {k: (v - norm[k]["min"]) / (norm[k]["max"] - norm[k]["min"]) for k, v in x.items()}
@@ -119,7 +115,7 @@ def test_selection_rule() -> None:
 def test_csv_table_without_metadata(tmp_path: Path) -> None:
     frame, _ = planted(n=400)
     frame.drop(columns=[C.SPLIT]).to_csv(tmp_path / "t.csv", index=False)
-    from powerfit.ingest.table import read_table
+    from powerfit.core.table import read_table
 
     doc = fit_model(read_table(tmp_path / "t.csv"), FitSettings(features=(C.V, C.OMEGA), time_limit_s=4,
                                                                 baselines=False))

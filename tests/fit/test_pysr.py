@@ -14,9 +14,9 @@ pytestmark = pytest.mark.skipif(importlib.util.find_spec("pysr") is None or shut
 
 
 def test_pysr_fits_a_planted_formula() -> None:
-    from powerfit import columns as C
+    from powerfit.core import columns as C
+    from powerfit.core.table import Table
     from powerfit.fit import FitSettings, fit_model
-    from powerfit.ingest.table import Table
 
     frame, _ = planted(n=600)
     doc = fit_model(Table(frame, {}), FitSettings(features=(C.V, C.OMEGA), engine="pysr", time_limit_s=60, baselines=False))

@@ -75,7 +75,7 @@ def write_bag(path: Path, *, duration_s: float = 60.0, fmt: str = "bag", current
             for _ in range(reps if cb is not None else 0):
                 writer.write(cb, int(log_ns[k]), ser(msg, "sensor_msgs/msg/BatteryState"))
             if craw is not None:
-                counts = int(round((2.5 + 0.1 * s["cur"][k]) * 1023 / 5))
+                counts = round((2.5 + 0.1 * s["cur"][k]) * 1023 / 5)
                 writer.write(craw, int(log_ns[k]) + 1000, ser(T["std_msgs/msg/UInt16"](counts), "std_msgs/msg/UInt16"))
             if co is not None:
                 pose = T["geometry_msgs/msg/Pose"](Pt(0.0, 0.0, 0.0), Q(0.0, 0.0, 0.0, 1.0))

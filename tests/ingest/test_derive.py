@@ -16,12 +16,6 @@ def test_power_sign_convention_detected() -> None:
     assert np.allclose(p, 6.0) and "kept" in note
 
 
-def test_acs712_equations() -> None:
-    # thesis eq. 2.1-2.3: mid-scale is 0 A, one count is 5/1023/0.1 A
-    assert derive.acs712_current(np.array([511.5])) == pytest.approx([0.0])
-    assert derive.acs712_current(np.array([512.0])) - derive.acs712_current(np.array([511.0])) == pytest.approx([5 / 1023 / 0.1])
-
-
 def test_percentage_scales() -> None:
     volt = np.linspace(12.3, 12.0, 100)
     soc, why = derive.soc_from_percentage(volt / 11.1, volt)
@@ -44,12 +38,6 @@ def test_wheel_unit_detection() -> None:
     assert k == 1.0 and "rad/s" in note
     k, note = derive.wheel_speed_unit(v.copy(), v, 0.033)
     assert k == pytest.approx(1 / 0.033) and "m/s" in note
-
-
-def test_wheels_from_twist_inverts_eq_3_5() -> None:
-    wl, wr = derive.wheels_from_twist(np.array([0.1]), np.array([0.5]), 0.033, 0.16)
-    assert (wl + wr) / 2 * 0.033 == pytest.approx([0.1])
-    assert (wr - wl) * 0.033 / 0.16 == pytest.approx([0.5])
 
 
 def test_derivative_of_a_ramp() -> None:

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from powerfit import columns as C
+from powerfit.core import columns as C
 from powerfit.ingest import IngestSettings, ingest, read_table
 from tests.ingest.synth import signals, write_bag
 

@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from powerfit import columns as C
+from powerfit.core import columns as C
 from powerfit.ingest import IngestSettings, ingest, read_table
 
 
@@ -127,9 +127,8 @@ def test_mcap_with_ros1_profile(logs, tables, tmp_path) -> None:
 
     path = tmp_path / "ros1.mcap"
     _bag_to_ros1_mcap(logs["bag"], path)
-    with pytest.raises(Exception):          # rosbags refuses MCAP with the ros1 profile
-        with AnyReader([path]) as r:
-            list(r.messages())
+    with pytest.raises(Exception), AnyReader([path]) as r:  # noqa: B017 - rosbags refuses MCAP with the ros1 profile
+        list(r.messages())
     tb = ingest([path])
     assert tb.meta["sources"][0]["format"] == "mcap (ros1 profile)"
     pd.testing.assert_series_equal(tb.frame[C.POWER], tables["bag"].frame[C.POWER])

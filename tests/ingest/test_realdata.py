@@ -44,12 +44,12 @@ def test_sim_time_vs_epoch_is_reported(realdata: Path) -> None:
 
 
 def test_jackal_sim_time_bag_is_read(realdata: Path) -> None:
-    lf, reps = inspect_log(realdata / "robot_localization_test2_jackal.bag")
+    _lf, reps = inspect_log(realdata / "robot_localization_test2_jackal.bag")
     odom = next(r for r in reps if "odom" in r.topic)
     assert odom.start_ns is not None and odom.start_ns < 100 * 10**9        # starts at 47.58 s: sim time
     assert odom.rate_hz == pytest.approx(50, rel=0.05)
 
 
 def test_inspect_reports_short_csv_rows(realdata: Path) -> None:
-    lf, reps = inspect_log(realdata / "bagpy_gps_odom.csv")
+    lf, _reps = inspect_log(realdata / "bagpy_gps_odom.csv")
     assert any("fewer values" in w for w in lf.warnings)

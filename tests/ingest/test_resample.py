@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from powerfit.ingest.resample import Series, clean, find_segments, grid_for, resample_hold, resample_mean
 

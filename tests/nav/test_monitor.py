@@ -5,12 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from powerfit.errors import ConfigError
+from powerfit.core.errors import ConfigError
 from powerfit.nav.monitor import CollisionMonitor, MonitorSettings, _arcs, limit_speed
 from powerfit.nav.nmpc import THESIS, Solution
-from powerfit.nav.robot import SimRobot
 from powerfit.nav.run import NavSettings, run_navigation
-from powerfit.sim import Simulator, bundled_world, default_robot
+from powerfit.sim import SimRobot, Simulator, bundled_world, default_platform
 
 M = MonitorSettings(margin_m=0.02)        # radius 0.105 m + 0.02 m, braking at 0.3 m/s²
 PERIOD = 0.2
@@ -107,7 +106,7 @@ class _Headlong:
 def test_in_the_loop_the_monitor_stops_a_headlong_controller_short_of_the_wall(margin, collides) -> None:
     """A goal beyond the room's wall, a controller that does not look: with the monitor the robot
     stops within a few centimetres of the margin and never touches; without it, it hits the wall."""
-    sim = Simulator(default_robot(), bundled_world("open_room"), seed=0)
+    sim = Simulator(default_platform(), bundled_world("open_room"), seed=0)
     path = np.column_stack([np.linspace(0.0, 3.0, 151), np.zeros(151)])
     res = run_navigation(SimRobot(sim, seed=0), path, (3.0, 0.0), _Headlong(),
                          settings=NavSettings(time_limit_s=20.0, monitor_margin_m=margin))

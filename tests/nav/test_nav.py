@@ -13,15 +13,12 @@ import pandas as pd
 import pytest
 
 from powerfit.export import load_power_function
+from powerfit.model.modelfile import DEFAULT_MODEL as MODEL
 from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, FAST, NMPC, THESIS
-from powerfit.nav.planning import REFERENCE_ITERATIONS, plan_path
-from powerfit.nav.robot import SimRobot
+from powerfit.nav.planning import reference_path
 from powerfit.nav.run import Replanner, run_navigation
-from powerfit.sim import Simulator, bundled_world, default_robot, render_map, thesis_world
+from powerfit.sim import SimRobot, Simulator, bundled_world, default_platform, known_map, thesis_world
 from tests.export.test_export import THESIS_EQ_3_8, model_doc
-
-MODEL = Path(__file__).resolve().parents[2] / "models" / "burger_power.json"
-
 
 _REFERENCES: dict[int, np.ndarray] = {}
 
@@ -40,13 +37,13 @@ def reference(config: int) -> np.ndarray:
 
 
 def navigate(world, goal, power=None, seed: int = 0, settings=THESIS, avoid: str = "potential", config: int = 0):
-    m = render_map(world.without(hidden=True), 0.05)
+    m = known_map(world)
     if config:
         path = reference(config)
     else:
-        path = plan_path(m, tuple(world.start[:2]), goal, seed=seed, inflation_m=0.16, iterations=REFERENCE_ITERATIONS).path
-    sim = Simulator(default_robot(), world, seed=seed)
-    replanner = Replanner(m, 0.16, seed=seed) if avoid == "replan" else None
+        path = reference_path(m, tuple(world.start[:2]), goal, default_platform(), seed=seed).path
+    sim = Simulator(default_platform(), world, seed=seed)
+    replanner = Replanner(m, default_platform(), seed=seed) if avoid == "replan" else None
     return run_navigation(SimRobot(sim, seed=seed), path, goal, NMPC(settings, power=power), avoid=avoid,
                           replanner=replanner), sim
 
@@ -126,9 +123,16 @@ def test_nav_cli_fast_energy_and_bad_options(tmp_path: Path) -> None:
     assert s["success"] and (s["profile"], s["mode"]) == ("fast", "energy")
     assert np.isfinite(pd.read_parquet(tmp_path / "run" / "log.parquet")["power_predicted_w"]).all()
     for bad, word in ((["--profile", "turbo"], "turbo"), (["--mode", "eco"], "eco"), (["--avoid", "pray"], "pray"),
-                      (["--solver", "cplex"], "cplex"), (["--monitor-margin", "nan"], "--monitor-margin")):
+                      (["--solver", "cplex"], "cplex"), (["--robot", "ros3"], "ros3")):     # a choice: usage error
+        r = cli("nav", "-o", "bad", *bad, cwd=tmp_path)
+        assert r.returncode == 2 and word in r.stderr and "Traceback" not in r.stderr and not (tmp_path / "bad").exists()
+    for bad, word in ((["--monitor-margin", "nan"], "--monitor-margin"), (["--start", "a,b,c"], "--start"),
+                      (["--start", "1,2"], "--start"), (["--time-limit", "0"], "--time-limit"),
+                      (["--time-limit", "nan"], "--time-limit"), (["--goal", "0,0"], "goal tolerance"),
+                      (["--platform", "nosuchbot"], "--platform")):
         r = cli("nav", "-o", "bad", *bad, cwd=tmp_path)
         assert r.returncode == 1 and word in r.stderr and "Traceback" not in r.stderr and not (tmp_path / "bad").exists()
+        assert len(r.stderr.strip().splitlines()) == 1, r.stderr
 
 
 def test_nav_refuses_unsafe_and_malicious_models(tmp_path: Path) -> None:
@@ -146,11 +150,20 @@ def test_nav_refuses_unsafe_and_malicious_models(tmp_path: Path) -> None:
 class _BlockedRobot:
     """A robot whose wheels do not turn: commands pass the time, the pose never changes."""
 
+    description = default_platform()
+    energy_j = 0.0
+
     def __init__(self) -> None:
         self.t, self.stops, self.commands = 0.0, 0, []
 
+    def truth(self) -> None:
+        return None
+
+    def run_truth(self) -> None:
+        return None
+
     def observe(self):
-        from powerfit.nav.robot import Observation
+        from powerfit.core.interfaces import Observation
 
         return Observation(self.t, 0.0, 0.0, 0.0, 0.0, 0.0, np.zeros((0, 2)), 12.0, 0.5, 0.9)
 
@@ -168,11 +181,11 @@ def test_a_stalled_potential_field_run_recovers_by_replanning() -> None:
     from powerfit.nav.run import NavSettings
 
     world = bundled_world("open_room")
-    m = render_map(world.without(hidden=True), 0.05)
+    m = known_map(world)
     path = np.column_stack([np.linspace(0.0, 1.2, 61), np.zeros(61)])
     for stall_s, allowed in ((2.0, (2, 3)), (0.0, (0, 0))):      # 7 s: a replan every 2 s plus planning time
         robot = _BlockedRobot()
-        res = run_navigation(robot, path, (1.2, 0.0), NMPC(THESIS), avoid="potential", replanner=Replanner(m, 0.16),
+        res = run_navigation(robot, path, (1.2, 0.0), NMPC(THESIS), avoid="potential", replanner=Replanner(m, default_platform()),
                              settings=NavSettings(time_limit_s=7.0, stall_s=stall_s))
         s = res.summary
         expected = s["recoveries"]

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from powerfit.errors import ConfigError, ControlError
+from powerfit.core.errors import ConfigError, ControlError
 from powerfit.export import load_power_function
 from powerfit.nav.nmpc import (
     CONTROLLER_SMOOTH_ABS,
@@ -21,7 +21,7 @@ from powerfit.nav.nmpc import (
     guard_points,
     replace,
 )
-from powerfit.sim import Simulator, bundled_world, default_robot
+from powerfit.sim import Simulator, bundled_world, default_platform
 from tests.export.test_export import model_doc
 
 
@@ -34,7 +34,7 @@ def power(tmp_path_factory) -> object:
 
 def drive(ctrl: NMPC, goal: np.ndarray, start=(-1.5, 0.0, 0.3), steps: int = 400,
           period: float = THESIS.dt_s / 6) -> tuple[Simulator, list]:
-    sim = Simulator(default_robot(), bundled_world("open_room"), start=start)
+    sim = Simulator(default_platform(), bundled_world("open_room"), start=start)
     u, sols = (0.0, 0.0), []
     for _ in range(steps):
         s = ctrl.solve(np.array([sim.x, sim.y, sim.theta, sim.soc]), goal, u_prev=u, voltage_v=sim.voltage_v,
@@ -147,7 +147,7 @@ def test_receding_horizon_matches_lqr_on_a_linear_problem(solver, multiple) -> N
 
 
 def test_energy_mode_prices_progress(power) -> None:
-    lam = cruise_energy_per_m(power)
+    lam = cruise_energy_per_m(power, default_platform().geometry)
     assert 20 < lam < 80                          # ≈ 6–8 W over ≤ 0.2 m/s: tens of joules a metre
     goal = np.array([1.5, 0.0])
     e = {}
@@ -203,7 +203,7 @@ def test_warm_start_shifts_by_the_time_that_passed() -> None:
 
 
 def test_multiple_shooting_is_refused_for_other_solvers() -> None:
-    with pytest.raises(ConfigError, match="multiple shooting .* is for fatrop"):
+    with pytest.raises(ConfigError, match=r"multiple shooting .* is for fatrop"):
         replace(FAST, transcription="multiple")
     with pytest.raises(ConfigError, match="transcription 'double'"):
         replace(FAST, solver="fatrop", transcription="double")
@@ -220,5 +220,5 @@ def test_solution_reports_the_power_model_on_its_first_move(power) -> None:
 
 
 def test_withdrawn_solver_is_refused_with_the_reason() -> None:
-    with pytest.raises(ConfigError, match="sqpmethod.*does not converge.*choose ipopt or fatrop"):
+    with pytest.raises(ConfigError, match=r"sqpmethod.*does not converge.*choose ipopt or fatrop"):
         replace(THESIS, solver="sqpmethod")

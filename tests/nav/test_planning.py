@@ -8,10 +8,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings, strategies as st
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
-from powerfit.errors import PlanningError
-from powerfit.maps import OccupancyMap
+from powerfit.core.errors import PlanningError
+from powerfit.core.maps import OccupancyMap
 from powerfit.nav.planning import _Grid, inflate, path_length, plan_path, segment_free
 from powerfit.sim import render_map, thesis_world
 
@@ -68,7 +69,7 @@ def test_path_is_free_and_near_the_grid_optimum(config: int) -> None:
     r = plan_path(m, (0.0, 0.0), w.goals[0], time_s=0.5, seed=2)
     occ = inflate(m, 0.055)
     g = _Grid(occ, m)
-    assert all(segment_free(g, p, q) for p, q in zip(r.path[:-1], r.path[1:]))
+    assert all(segment_free(g, p, q) for p, q in zip(r.path[:-1], r.path[1:], strict=False))
     assert np.allclose(r.path[0], (0, 0)) and np.allclose(r.path[-1], w.goals[0])
     steps = np.linalg.norm(np.diff(r.path, axis=0), axis=1)
     assert steps.max() <= 0.02 + 1e-9 and steps.min() > 0 and np.median(steps) > 0.018
@@ -78,10 +79,10 @@ def test_path_is_free_and_near_the_grid_optimum(config: int) -> None:
 
 def test_refusals() -> None:
     w = thesis_world(1)
-    m = render_map(w, 0.05)
-    with pytest.raises(PlanningError, match="start .* in an obstacle"):
+    m = render_map(w)
+    with pytest.raises(PlanningError, match=r"start .* in an obstacle"):
         plan_path(m, (0.75, 0.75), (1.8, 1.8), time_s=0.1)
-    with pytest.raises(PlanningError, match="goal .* outside the map"):
+    with pytest.raises(PlanningError, match=r"goal .* outside the map"):
         plan_path(m, (0.0, 0.0), (9.0, 9.0), time_s=0.1)
     boxed = m.prob.copy()
     r0, c0 = int((1.8 - m.origin[1]) / 0.05), int((1.8 - m.origin[0]) / 0.05)

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 import powerfit.ros as ros
-from powerfit.errors import ConfigError
+from powerfit.core.errors import ConfigError
 
 
 def test_missing_rospy_says_what_to_install(monkeypatch) -> None:
@@ -29,7 +29,7 @@ def test_missing_rospy_says_what_to_install(monkeypatch) -> None:
 
 
 def test_powerfit_does_not_import_ros() -> None:
-    code = ("import sys, powerfit.cli as c; c._register(); import powerfit.nav.run, powerfit.experiment; "
+    code = ("import sys, powerfit.cli as c; c.register(); import powerfit.nav.run, powerfit.experiment; "
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('rospy', 'rclpy', 'rosbag')))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert r.stdout.strip() == "[]"
@@ -86,7 +86,7 @@ def test_the_robot_core_places_a_scan_with_the_pose_it_was_taken_from() -> None:
     import numpy as np
 
     from powerfit.ros.robot import RosRobotCore, RosTopics
-    from powerfit.sim import default_robot
+    from powerfit.sim import default_platform
 
     def stamped(t: float) -> NS:
         return NS(header=NS(stamp=t))
@@ -106,7 +106,7 @@ def test_the_robot_core_places_a_scan_with_the_pose_it_was_taken_from() -> None:
         def _stamp_s(self, msg) -> float:
             return float(msg.header.stamp)
 
-    core = Core(default_robot(), RosTopics(), wait_s=1.0, stale_s=10.0, origin=(1.0, 2.0, 0.0))
+    core = Core(default_platform(), RosTopics(), wait_s=1.0, stale_s=10.0, origin=(1.0, 2.0, 0.0))
     for k in range(11):                                   # 10.0 ... 10.3 s, yaw = t - 10
         core._keep("odom")(odom(10.0 + 0.03 * k, 0.03 * k))
     ranges = np.full(360, np.inf)

@@ -150,10 +150,11 @@ def test_stale_sensors_hold_and_a_killed_nav_leaves_zero(ros, tmp_path: Path) ->
         time.sleep(1.0)
         echo.send_signal(signal.SIGINT)
         echo.wait(10)
-    assert code == 130 and "interrupted" in err
+    assert code == 143 and "interrupted" in err          # 128 + SIGTERM
     last = cmd_log(tmp_path / "cmd.csv").iloc[-1]
     assert last["field.linear.x"] == 0 and last["field.angular.z"] == 0
-    assert not (tmp_path / "run").exists()             # nothing half-written
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())   # what was driven is kept
+    assert summary["status"] == "interrupted" and (tmp_path / "run" / "log.parquet").stat().st_size > 0
     stop(node)
 
 
@@ -179,8 +180,8 @@ def test_rosbag_record_of_teleop_ingests_within_1_percent_of_truth(ros, tmp_path
             subprocess.run(["rostopic", "echo", "-b", "teleop.bag", "-p", topic], env=ros, cwd=tmp_path, stdout=f,
                            check=True)
     truth = pd.read_parquet(tmp_path / "truth.parquet")
+    from powerfit.core.table import read_table
     from powerfit.ingest.resample import Series, resample_mean
-    from powerfit.ingest.table import read_table
 
     for src, table in (("teleop.bag", "bag.parquet"), ("csv", "csv.parquet")):
         r = subprocess.run([sys.executable, "-m", "powerfit", "ingest", src, "-o", table], env=ros, cwd=tmp_path,

@@ -28,7 +28,7 @@ def test_simulate_teleop_writes_a_bag(tmp_path: Path) -> None:
 ])
 def test_bad_robot_file(tmp_path: Path, content: str, needle: str) -> None:
     (tmp_path / "robot.yaml").write_text(content)
-    r = run("simulate", "teleop", "-o", "s.bag", "--minutes", "0.1", "--robot", "robot.yaml", cwd=tmp_path)
+    r = run("simulate", "teleop", "-o", "s.bag", "--minutes", "0.1", "--platform", "robot.yaml", cwd=tmp_path)
     assert r.returncode == 1
     assert needle in r.stderr and "robot.yaml" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr

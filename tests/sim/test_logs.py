@@ -8,8 +8,6 @@ import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
-from powerfit.sim.sensors import counts_to_current
-
 RATES = {"/odom": 30, "/joint_states": 30, "/battery_state": 30, "/imu": 200, "/scan": 5, "/tf": 30,
          "/battery_current_raw": 30}
 
@@ -51,7 +49,7 @@ def test_rostopic_csv_dialect(logs, teleop_run) -> None:
     raw = pd.read_csv(folder / "battery_current_raw.csv")
     bat = pd.read_csv(folder / "battery_state.csv")
     # the raw ADC counts convert by thesis eq. 2.1-2.3 to the published current
-    assert np.allclose(counts_to_current(teleop_run.params, raw["field.data"].to_numpy()),
+    assert np.allclose(teleop_run.params.sensors.acs712_current(raw["field.data"].to_numpy()),
                        -bat["field.current"].to_numpy(), atol=1e-6)
 
 
@@ -63,8 +61,8 @@ def test_measured_energy_matches_truth(logs, teleop_run) -> None:
 
 
 def test_same_seed_same_log(teleop_run, tmp_path) -> None:
+    from powerfit.core.outputs import sha256_of
     from powerfit.sim import write_log
-    from powerfit._io import sha256_of
 
     write_log(teleop_run, tmp_path / "a.bag", "bag")
     write_log(teleop_run, tmp_path / "b.bag", "bag")
@@ -72,7 +70,7 @@ def test_same_seed_same_log(teleop_run, tmp_path) -> None:
 
 
 def test_refuses_to_overwrite(teleop_run, tmp_path) -> None:
-    from powerfit.errors import OutputExistsError
+    from powerfit.core.errors import OutputExistsError
     from powerfit.sim import write_log
 
     target = tmp_path / "x.bag"

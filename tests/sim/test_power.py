@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from powerfit.sim import default_robot, true_power_w
+from powerfit.sim import default_platform, true_power_w
 from powerfit.sim.power import idle_power_w
 
-P = default_robot()
+P = default_platform()
 R, L = P.geometry.wheel_radius_m, P.geometry.wheel_separation_m
 
 

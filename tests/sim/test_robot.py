@@ -7,11 +7,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from powerfit.sim import Simulator, bundled_world, default_robot, simulate_teleop, wheel_targets
-from powerfit.sim.params import Battery, Geometry, RobotParams
+from powerfit.core.robot import Battery, Geometry, RobotDescription
+from powerfit.sim import Simulator, bundled_world, default_platform, simulate_teleop, wheel_targets
 from powerfit.sim.power import idle_power_w
 
-P = default_robot()
+P = default_platform()
 
 
 def test_charge_times_voltage_equals_energy(teleop_run) -> None:
@@ -72,7 +72,7 @@ def test_same_seed_same_run() -> None:
 
 
 def test_a_made_up_robot_runs() -> None:
-    heavy = RobotParams(name="heavy", geometry=Geometry(wheel_radius_m=0.05, wheel_separation_m=0.3,
+    heavy = RobotDescription(name="heavy", geometry=Geometry(wheel_radius_m=0.05, wheel_separation_m=0.3,
                                                        robot_radius_m=0.2, mass_kg=5.0, yaw_inertia_kgm2=0.1),
                         motor=dataclasses.replace(P.motor, coulomb_friction_nm=0.1),
                         battery=Battery(cells_series=4, capacity_ah=5.0), limits=P.limits,

@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from powerfit.errors import ConfigError
-from powerfit.maps import load_map, save_map
-from powerfit.sim import GridWorld, bundled_world, default_robot, load_world, render_map, thesis_world
+from powerfit.core.errors import ConfigError
+from powerfit.core.maps import load_map, save_map
+from powerfit.sim import GridWorld, bundled_world, default_platform, load_world, render_map, thesis_world
 from powerfit.sim.sensors import lidar_scans
 from powerfit.sim.world import world_from_dict
 
-P = default_robot()
+P = default_platform()
 
 
 def test_ranges_match_geometry() -> None:
@@ -57,7 +57,7 @@ def test_hidden_obstacle_invisible_from_start_visible_later(config: int) -> None
 
 def test_map_render_and_grid_world(tmp_path) -> None:
     w = thesis_world(1)
-    m = render_map(w, 0.05)
+    m = render_map(w)
     save_map(m, tmp_path / "m.yaml")
     back = load_map(tmp_path / "m.yaml")
     assert np.array_equal(back.occupied, m.occupied)

@@ -1,0 +1,111 @@
+"""The ``powerfit`` app, its command groups, and what every command shares: one error path,
+signals, progress bars.
+
+Every command exits 0 on success, 1 on bad input or a failed run (one line on stderr that
+names the file, the value and the fix), 2 on usage errors.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import Any, TypeVar
+
+import typer
+
+from powerfit.core.errors import PowerfitError
+from powerfit.core.version import __version__
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+app = typer.Typer(name="powerfit", add_completion=False, no_args_is_help=True,
+                  pretty_exceptions_enable=False,
+                  help="Data-driven power models and energy-aware NMPC for differential-drive robots.")
+simulate_app = typer.Typer(no_args_is_help=True, help="The simulated TurtleBot3: drive it, write real logs.")
+map_app = typer.Typer(no_args_is_help=True, help="Occupancy-grid maps (map_server YAML + PGM).")
+app.add_typer(simulate_app, name="simulate")
+app.add_typer(map_app, name="map")
+experiment_app = typer.Typer(no_args_is_help=True, help="Reproduce the thesis's chapter-4 experiments, and beat them.")
+app.add_typer(experiment_app, name="experiment")
+
+
+def _fail(message: str, code: int = 1) -> None:
+    typer.echo(f"powerfit: error: {message}", err=True)
+    raise typer.Exit(code)
+
+
+def cli_errors(fn: F) -> F:
+    """Turn library errors into one line on stderr and exit code 1; Ctrl-C into exit 130."""
+
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return fn(*args, **kwargs)
+        except PowerfitError as err:
+            _fail(str(err).splitlines()[0] if str(err) else type(err).__name__)
+        except KeyboardInterrupt:
+            _fail("interrupted; outputs already written were kept, none was left half-written", 130)
+
+    return wrapper  # type: ignore[return-value]
+
+
+@contextmanager
+def sigterm_interrupts() -> Iterator[None]:
+    """SIGTERM raises KeyboardInterrupt inside the block, so that ``finally`` clauses (a robot's
+    stop command, a fit's best front) run for ``kill`` as they do for Ctrl-C."""
+    import signal
+
+    def handler(_sig: int, _frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def interactive() -> bool:
+    return sys.stderr.isatty() and not os.environ.get("CI")
+
+
+@contextmanager
+def progress_bar(description: str, total: float | None) -> Iterator[Callable[[float], None]]:
+    """A rich progress bar on a terminal; silent in pipes and CI. Yields ``update(completed)``."""
+    if not interactive():
+        yield lambda _done: None
+        return
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.percentage:>3.0f}%"),
+                  TimeElapsedColumn(), TimeRemainingColumn(), transient=True) as prog:
+        task = prog.add_task(description, total=total)
+        yield lambda done: prog.update(task, completed=done)
+
+
+def version_callback(value: bool) -> None:
+    if value:
+        typer.echo(f"powerfit {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(version: bool = typer.Option(False, "--version", callback=version_callback, is_eager=True,
+                                       help="Print the version and exit.")) -> None:
+    """Data-driven power models and energy-aware NMPC for differential-drive robots."""
+
+
+def register() -> typer.Typer:
+    """Import the command modules (each registers its commands on import), in pipeline order."""
+    from powerfit.cli import demo, experiment, export, fit, ingest, nav, sim  # noqa: F401
+
+    return app
+
+
+def main() -> None:
+    register()
+    app()
+

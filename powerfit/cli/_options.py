@@ -1,0 +1,71 @@
+"""Option parsing every command shares: points, poses, lists, numbers, the platform."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import typer
+
+from powerfit.core.errors import ConfigError
+from powerfit.core.robot import DEFAULT_PLATFORM, RobotDescription, load_platform
+
+__all__ = ["PLATFORM_HELP", "finite", "int_list", "platform", "point", "pose", "positive"]
+
+PLATFORM_HELP = (f"Robot description: a bundled platform name (default {DEFAULT_PLATFORM}) or a robot "
+                 "YAML file (geometry, limits, battery, sensors, firmware).")
+
+
+def _floats(text: str, option: str, n: int, example: str) -> tuple[float, ...]:
+    try:
+        vals = tuple(float(v) for v in text.split(","))
+    except ValueError as err:
+        raise ConfigError(f"{option} {text!r}: expected {n} comma-separated numbers, e.g. {option} {example}") from err
+    if len(vals) != n or not all(math.isfinite(v) for v in vals):
+        raise ConfigError(f"{option} {text!r}: expected {n} finite comma-separated numbers, e.g. {option} {example}")
+    return vals
+
+
+def point(text: str, option: str) -> tuple[float, float]:
+    """``X,Y`` in metres."""
+    x, y = _floats(text, option, 2, "1.8,1.8")
+    return x, y
+
+
+def pose(text: str, option: str) -> tuple[float, float, float]:
+    """``X,Y,TH`` in metres and radians."""
+    x, y, th = _floats(text, option, 3, "0,0,0")
+    return x, y, th
+
+
+def int_list(text: str, option: str, allowed: range) -> tuple[int, ...]:
+    try:
+        vals = tuple(int(v) for v in text.split(","))
+    except ValueError as err:
+        raise ConfigError(f"{option} {text!r}: expected a comma-separated list of whole numbers, "
+                          f"e.g. {option} {allowed.start},{allowed.start + 1}") from err
+    bad = [v for v in vals if v not in allowed]
+    if bad:
+        raise ConfigError(f"{option} {text!r}: {bad[0]} is outside {allowed.start}..{allowed.stop - 1}")
+    return vals
+
+
+def positive(value: float, option: str, unit: str = "") -> float:
+    """A finite number > 0."""
+    if not (math.isfinite(value) and value > 0):
+        raise ConfigError(f"{option} {value}: must be a finite number > 0{' ' + unit if unit else ''}")
+    return value
+
+
+def finite(value: float, option: str) -> float:
+    if not math.isfinite(value):
+        raise ConfigError(f"{option} {value}: must be a finite number")
+    return value
+
+
+def platform(value: str | Path | None) -> RobotDescription:
+    return load_platform(value)
+
+
+def platform_option() -> str:
+    return typer.Option(DEFAULT_PLATFORM, "--platform", help=PLATFORM_HELP)

@@ -1,0 +1,103 @@
+"""CLI: ``powerfit demo`` — the pipeline on the embedded default (a simulated TurtleBot3)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from powerfit.cli._app import app, cli_errors, progress_bar
+
+
+@app.command("demo")
+@cli_errors
+def demo_cmd(
+    output: Path = typer.Option(Path("demo-out"), "-o", "--output", help="Folder for the demo's logs, table, model, code, plots and report."),
+    minutes: float = typer.Option(5.0, "--minutes", help="Simulated minutes of teleop to learn from."),
+    fit_seconds: float = typer.Option(30.0, "--fit-seconds", help="Budget of the symbolic-regression search."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the simulated session."),
+    force: bool = typer.Option(False, "--force", help="Replace an existing demo folder."),
+) -> None:
+    """Simulate teleop, ingest, fit a power model, export it to CasADi, drive thesis configuration 1 with and
+    without it, and report with plots."""
+    import numpy as np
+
+    from powerfit.core import columns as C
+    from powerfit.core.outputs import atomic_path
+    from powerfit.export import export_model, load_power_function
+    from powerfit.fit import FitSettings, fit_model
+    from powerfit.fit.metrics import metrics
+    from powerfit.fit.plot import plot_fit
+    from powerfit.ingest import IngestSettings, ingest
+    from powerfit.ingest.plot import plot_table
+    from powerfit.ingest.resample import Series, resample_mean
+    from powerfit.model.modelfile import save_model
+    from powerfit.sim import simulate_teleop, write_log
+    from powerfit.sim.logs import EPOCH0_NS
+
+    with atomic_path(output, force=force) as tmp:
+        tmp.mkdir()
+        with progress_bar("simulating teleop", minutes * 60) as update:
+            run = simulate_teleop(minutes=minutes, seed=seed, progress=update)
+        n = write_log(run, tmp / "teleop.bag", "bag")
+        typer.echo(f"[1/5] simulated {minutes:g} min of teleop: {n} messages -> {output / 'teleop.bag'}")
+        table = ingest([tmp / "teleop.bag"], IngestSettings())
+        table.write(tmp / "table.parquet")
+        plot_table(table, tmp / "table.png")
+        typer.echo(f"[2/5] ingested {len(table.frame)} rows -> {output / 'table.parquet'}, {output / 'table.png'}")
+        with progress_bar("fitting", fit_seconds) as update:
+            doc = fit_model(table, FitSettings(time_limit_s=fit_seconds, seed=seed), source=str(output / "table.parquet"),
+                            on_chunk=lambda r: update(r.elapsed_s))
+        save_model(doc, tmp / "model.json")
+        plot_fit(doc, table, tmp / "fit.png")
+        typer.echo(f"[3/5] fitted {len(doc['front'])} expressions in {doc['search']['seconds']:.0f} s -> "
+                   f"{output / 'model.json'}, {output / 'fit.png'}")
+        export_model(tmp / "model.json", "casadi", tmp / "power_model.py")
+        export_model(tmp / "model.json", "function", tmp / "power.casadi")
+        f = load_power_function(tmp / "power.casadi")
+        typer.echo(f"[4/5] exported to CasADi -> {output / 'power_model.py'} (module), {output / 'power.casadi'} "
+                   f"(Function file; {f.name()}: {f.n_in()} inputs)")
+        seg = table.meta["segments"][0]
+        grid = table.frame[C.T].to_numpy() + seg["epoch_start_s"] - seg["start_s"] - EPOCH0_NS / 1e9
+        tr = run.sim.trace
+        truth = resample_mean(Series(tr["t_s"], tr["power_w"]), grid, table.meta["rate_hz"])
+        cols = {i["name"]: table.frame[i["name"]].to_numpy() for i in doc["inputs"]}
+        sel = doc["selected"]
+        lines = ["# powerfit demo", "",
+                 f"A simulated TurtleBot3 Burger drove {minutes:g} minutes of the thesis's teleop programs; powerfit "
+                 "ingested the ROS 1 bag it wrote, fitted a power model by symbolic regression and exported it to CasADi.",
+                 "", "![training table](table.png)", "", "![fit](fit.png)", "",
+                 f"- true energy (simulator physics) {run.sim.energy_j:.0f} J; measured (ACS712) energy in the table "
+                 f"{table.frame[C.POWER].sum() / table.meta['rate_hz']:.0f} J"]
+        if sel is not None:
+            from powerfit.model.modelfile import model_from_dict
+
+            pred = model_from_dict(doc).predict(cols)
+            m = metrics(truth, pred)
+            lines += [f"- selected expression (complexity {doc['front'][sel]['complexity']}): "
+                      f"`{doc['target']['name']} = {doc['expression']}`",
+                      f"- against the simulator's true power on every row: MAPE {m['mape']:.2f} %, R² {m['r2']:.3f} "
+                      "(the thesis's Eureqa model: about 10 %)",
+                      f"- CasADi: `power_model.py` (`power_function()`, inputs {', '.join(cols)}); at the session's "
+                      f"median inputs it predicts {float(f(*[float(np.median(v)) for v in cols.values()])):.2f} W"]
+        lines += ["", "## Thesis configuration 1, with and without the power term", "",
+                  "| run | result | time [s] | energy [J] | min clearance [m] | NMPC solve, median [ms] |",
+                  "|---|---|---|---|---|---|"]
+        for label, use_power in (("power", True), ("no_power", False)):
+            summary = _drive_config1(tmp / f"nav_{label}", tmp / "model.json" if use_power else None, seed)
+            lines.append(f"| {label} | {summary['status']} | {summary['time_s']:.1f} | {summary['energy_j']:.0f} | "
+                         f"{summary['min_clearance_m']:.3f} | {summary['solve_ms_median']:.2f} |")
+        lines += ["", "![driven path with the power term](nav_power/path.png)", "",
+                  "The thesis's chapter-4 comparison over five configurations, every profile and mode, against the least "
+                  "energy each path allows: `powerfit experiment thesis -o report`."]
+        (tmp / "report.md").write_text("\n".join(lines) + "\n")
+        typer.echo(f"[5/5] drove thesis configuration 1 with and without the power term; report -> {output / 'report.md'}")
+
+
+def _drive_config1(out: Path, model_json: Path | None, seed: int) -> dict:
+    """One navigation run of thesis configuration 1, with its log, summary and plots in ``out``."""
+    from powerfit.mission import NavRequest, navigate, write_run
+
+    res = navigate(NavRequest(world="thesis_config1", model=model_json, power_term=model_json is not None, seed=seed))
+    write_run(res, out)
+    return res.summary

@@ -1,0 +1,184 @@
+"""CLI: ``powerfit fit`` and ``powerfit show``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import typer
+
+from powerfit.cli._app import app, cli_errors, interactive
+from powerfit.core import columns as C
+from powerfit.core.errors import ConfigError, FitError
+from powerfit.fit.engines import EngineName
+from powerfit.fit.search import Normalize
+
+
+def _short(text: str, n: int = 90) -> str:
+    return text if len(text) <= n else text[: n - 1] + "…"
+
+
+def _num(x: Any, width: int, digits: int) -> str:
+    """A metric right-aligned in ``width``; a missing (JSON null) or non-finite one as a dash or ±inf."""
+    if x is None:
+        return f"{'—':>{width}}"
+    return f"{float(x):>{width}.{digits}f}"
+
+
+def front_table(doc: dict[str, Any], width: int = 90) -> str:
+    """The front as Eureqa's solution table (plain text), the selected member marked.
+
+    A member whose expression overflows on the validation rows has non-finite metrics, written
+    to the model file as null; it is shown with dashes rather than refused.
+    """
+    lines = [f"  {'#':>3} {'size':>4} {'val R²':>8} {'val MAE':>8} {'max err':>8} {'MAPE %':>7} {'ns/pt':>7} safe  expression"]
+
+    def cells(v: dict[str, Any], ns: Any) -> str:
+        return (f"{_num(v.get('r2'), 8, 4)} {_num(v.get('mae'), 8, 4)} {_num(v.get('max_error'), 8, 3)} "
+                f"{_num(v.get('mape'), 7, 2)} {_num(ns, 7, 1)}")
+
+    for k, m in enumerate(doc["front"]):
+        mark = "*" if k == doc.get("selected") else " "
+        lines.append(f"{mark} {k:>3} {m['complexity']:>4} {cells(m['val'], m.get('eval_ns_per_point'))} "
+                     f"{'yes ' if m['safety']['safe'] else 'NO  '}  {_short(m['expression'], width)}")
+    for b in doc.get("baselines", []):
+        lines.append(f"  {'-':>3} {'-':>4} {cells(b['val'], b.get('eval_ns_per_point'))}  -    [baseline] {b['name']}")
+    return "\n".join(lines)
+
+
+@app.command("fit")
+@cli_errors
+def fit_cmd(
+    table: Path = typer.Argument(..., help="Training table (Parquet from `powerfit ingest`, or any Parquet/CSV with the columns)."),
+    output: Path = typer.Option(..., "-o", "--output", help="Model JSON to write."),
+    target: str = typer.Option(C.POWER, "--target", help="Column to model."),
+    features: str = typer.Option(None, "--features", help="Comma-separated input columns (default: the thesis's inputs that are present)."),
+    operators: str = typer.Option(None, "--operators", help="Building blocks, comma-separated (default add,sub,mul,div,square,abs,tanh,exp)."),
+    engine: EngineName = typer.Option(EngineName.operon, "--engine", help="Symbolic-regression engine."),
+    time_limit: float = typer.Option(60.0, "--time-limit", help="Wall-clock budget in seconds for the whole fit."),
+    max_complexity: int = typer.Option(40, "--max-complexity", help="Largest expression size (nodes)."),
+    max_evaluations: int = typer.Option(None, "--max-evaluations", help="Evaluation budget; with it, the same seed and threads give the same front."),
+    threads: int = typer.Option(2, "--threads", help="Search threads."),
+    seed: int = typer.Option(0, "--seed", help="Random seed."),
+    normalize: Normalize = typer.Option(Normalize.minmax, "--normalize", help="Scale inputs and target to 0..1 before the search (as the thesis)."),
+    baselines: bool = typer.Option(True, "--baselines/--no-baselines", help="Also fit linear, polynomial, MLP and boosting baselines."),
+    plot: Path = typer.Option(None, "--plot", help="Draw the Pareto front, predicted vs measured and residuals to this PNG."),
+    force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
+) -> None:
+    """Fit a power model by symbolic regression: a Pareto front, scored, safety-checked, one selected."""
+    from powerfit.core.outputs import check_output, sha256_of
+    from powerfit.core.table import read_table
+    from powerfit.fit.engines import parse_operators
+    from powerfit.fit.search import ChunkReport, FitSettings, fit_model
+    from powerfit.model.modelfile import save_model
+
+    check_output(output, force=force)
+    if plot is not None:
+        check_output(plot, force=force)
+    feats = tuple(x.strip() for x in features.split(",") if x.strip()) if features else None
+    if features is not None and not feats:
+        raise ConfigError("--features: give at least one column")
+    settings = FitSettings(target=target, features=feats, operators=parse_operators(operators), engine=engine,
+                           time_limit_s=time_limit, max_complexity=max_complexity, max_evaluations=max_evaluations,
+                           threads=threads, seed=seed, normalize=normalize, baselines=baselines)
+    tbl = read_table(table)
+    live = _LiveFront() if interactive() else None
+
+    def on_chunk(r: ChunkReport) -> None:
+        if live is not None:
+            live.update(r)
+        else:
+            best = max(r.front, key=lambda x: x[1]) if r.front else (0, float("nan"), "")
+            typer.echo(f"chunk {r.chunk}: {r.elapsed_s:.0f}/{r.budget_s:.0f} s, front of {len(r.front)}, "
+                       f"best val R² {best[1]:.4f} (size {best[0]})")
+
+    try:
+        doc = fit_model(tbl, settings, source=str(table), on_chunk=on_chunk, sha256=sha256_of(table))
+    finally:
+        if live is not None:
+            live.stop()
+    save_model(doc, output, force=force)
+    if plot is not None:
+        from powerfit.fit.plot import plot_fit
+
+        plot_fit(doc, tbl, plot, force=force)
+    typer.echo(front_table(doc))
+    s = doc["search"]
+    note = " (interrupted: the front so far was saved)" if s["interrupted"] else ""
+    typer.echo(f"wrote {output}{' and ' + str(plot) if plot else ''}: {len(doc['front'])} expressions, "
+               f"{s['chunks']} chunks in {s['seconds']:.1f} s{note}")
+    if doc["selected"] is None:
+        raise FitError(f"{output}: no expression on the front is safe for a controller (see the 'safe' column); "
+                       "the front was saved — try other --operators (e.g. without div) or pick one with "
+                       "`powerfit show --pick K --allow-unsafe`")
+    typer.echo(f"selected #{doc['selected']}: {doc['target']['name']} = {doc['expression']}")
+
+
+class _LiveFront:
+    """A rich live table of the current front, refreshed after each chunk."""
+
+    def __init__(self) -> None:
+        from rich.console import Console
+        from rich.live import Live
+
+        self._live = Live(console=Console(stderr=True), auto_refresh=False, transient=True)
+        self._live.start()
+
+    def update(self, r: Any) -> None:
+        from rich.table import Table
+
+        t = Table(title=f"chunk {r.chunk}: {r.elapsed_s:.0f} of {r.budget_s:.0f} s  (Ctrl-C stops and keeps this front)")
+        t.add_column("size", justify="right")
+        t.add_column("val R² (normalised)", justify="right")
+        t.add_column("expression")
+        for comp, r2, text in r.front[-15:]:
+            t.add_row(str(comp), f"{r2:.4f}", _short(text, 80))
+        self._live.update(t, refresh=True)
+
+    def stop(self) -> None:
+        self._live.stop()
+
+
+@app.command("show")
+@cli_errors
+def show_cmd(
+    model: Path = typer.Argument(..., help="Model JSON written by `powerfit fit`."),
+    pick: int = typer.Option(None, "--pick", help="Select front member K instead (needs -o)."),
+    output: Path = typer.Option(None, "-o", "--output", help="Where to write the model with the new selection."),
+    allow_unsafe: bool = typer.Option(False, "--allow-unsafe", help="Allow picking a member that failed the safety check."),
+    force: bool = typer.Option(False, "--force", help="Overwrite an existing output."),
+) -> None:
+    """Show the front as Eureqa's solution table; --pick K -o OUT selects another member."""
+    import copy
+
+    from powerfit.core.outputs import check_output
+    from powerfit.model.modelfile import load_model, save_model
+
+    m = load_model(model)
+    doc = m.doc
+    if pick is None:
+        if output is not None:
+            raise ConfigError("-o needs --pick K (which member to select)")
+        typer.echo(f"{model}: {doc['target']['name']} from {', '.join(m.inputs)}; engine {doc['engine']['name']} "
+                   f"{doc['engine']['version']}, {doc['data']['rows']} rows")
+        typer.echo(front_table(doc))
+        sel = doc.get("selected")
+        typer.echo(f"selected: #{sel}" if sel is not None else "selected: none")
+        return
+    if output is None:
+        raise ConfigError("--pick needs -o OUT.json (the original file is never modified)")
+    check_output(output, force=force)
+    if not 0 <= pick < len(doc["front"]):
+        raise ConfigError(f"--pick {pick}: the front has members 0..{len(doc['front']) - 1}")
+    member = doc["front"][pick]
+    if not member["safety"]["safe"] and not allow_unsafe:
+        raise FitError(f"{model}: member #{pick} is unsafe for a controller ({'; '.join(member['safety']['reasons'])}); "
+                       "pass --allow-unsafe to pick it anyway")
+    m.member_node(pick)
+    new = copy.deepcopy(doc)
+    new["selected"] = pick
+    new["expression"] = member["expression"]
+    new["expression_normalized"] = member["expression_normalized"]
+    new["selection"] = {**doc.get("selection", {}), "picked_by_user": True}
+    save_model(new, output, force=force)
+    typer.echo(f"wrote {output}: selected #{pick} ({member['complexity']}): {member['expression']}")

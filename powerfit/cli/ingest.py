@@ -1,0 +1,106 @@
+"""CLI: ``powerfit inspect`` and ``powerfit ingest``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+import typer
+
+from powerfit.cli._app import app, cli_errors
+from powerfit.cli._options import platform_option
+from powerfit.core import columns as C
+from powerfit.core.robot import load_platform
+from powerfit.core.table import Split
+from powerfit.ingest.pipeline import SocMethod, TimeBase
+
+
+def _ts(ns: int | None) -> str:
+    return "-" if ns is None else pd.Timestamp(ns, unit="ns").strftime("%Y-%m-%d %H:%M:%S.%f")[:-3]
+
+
+@app.command("inspect")
+@cli_errors
+def inspect_cmd(
+    logs: list[Path] = typer.Argument(..., help="Log files or folders (bag, ROS 2 bag folder, db3, mcap, CSV)."),
+    typestore: str = typer.Option(None, "--typestore", help="Message definitions for logs that lack them: noetic, humble or jazzy."),
+    recover: bool = typer.Option(False, "--recover", help="Read the readable prefix of a truncated MCAP."),
+) -> None:
+    """List each log's format, topics, types, counts, rates, time ranges and header-clock offsets."""
+    from powerfit.ingest.inspect import inspect_log
+
+    for path in logs:
+        lf, reports = inspect_log(path, typestore=typestore, recover=recover)
+        typer.echo(f"{path}: {lf.format}")
+        for w in lf.warnings:
+            typer.echo(f"  warning: {w}")
+        width = max((len(r.topic) for r in reports), default=5)
+        twidth = max((len(r.msgtype) for r in reports), default=4)
+        typer.echo(f"  {'topic':<{width}}  {'type':<{twidth}}  {'count':>7}  {'rate Hz':>8}  "
+                   f"{'first (UTC)':<23}  {'last (UTC)':<23}  log-header offset")
+        for r in reports:
+            if r.header_offset_s is None:
+                off = "no header"
+            else:
+                off = f"{r.header_offset_s * 1e3:+.3f} ms"
+                if abs(r.header_offset_s) > 1.0:
+                    off = f"{r.header_offset_s:+.6g} s  (other clock)"
+            typer.echo(f"  {r.topic:<{width}}  {r.msgtype:<{twidth}}  {r.count:>7}  {r.rate_hz:>8.2f}  "
+                       f"{_ts(r.start_ns):<23}  {_ts(r.end_ns):<23}  {off}")
+
+
+@app.command("ingest")
+@cli_errors
+def ingest_cmd(
+    logs: list[Path] = typer.Argument(..., help="Logs of one or more runs; files whose times overlap form one run."),
+    output: Path = typer.Option(..., "-o", "--output", help="Parquet table to write."),
+    rate: float = typer.Option(10.0, "--rate", help="Grid rate in Hz."),
+    time: TimeBase = typer.Option(TimeBase.log, "--time", help="Time base: record (log) time or header stamps."),
+    topic: list[str] = typer.Option([], "--topic", help="Role override ROLE=NAME (battery, odom, joint_states, imu, cmd_vel)."),
+    current_topic: str = typer.Option(None, "--current-topic", help="Topic carrying battery current (A) when BatteryState lacks it."),
+    current_raw: bool = typer.Option(False, "--current-raw", help="--current-topic carries ACS712 ADC counts (thesis eq. 2.1-2.3)."),
+    soc: SocMethod = typer.Option(SocMethod.auto, "--soc", help="State of charge: percentage, coulomb counting, voltage map, or auto."),
+    capacity: float = typer.Option(None, "--capacity", help="Battery capacity in Ah, for coulomb counting (default: the platform's pack)."),
+    split: Split = typer.Option(Split.run, "--split", help="Validation split: whole segments (run), time blocks, or random rows."),
+    val_frac: float = typer.Option(0.3, "--val-frac", help="Fraction of rows for validation."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the split."),
+    max_gap: float = typer.Option(0.5, "--max-gap", help="Longest gap (s) bridged by interpolation; longer gaps split segments."),
+    typestore: str = typer.Option(None, "--typestore", help="Message definitions for logs that lack them: noetic, humble or jazzy."),
+    recover: bool = typer.Option(False, "--recover", help="Read the readable prefix of a truncated MCAP."),
+    platform: str = platform_option(),
+    plot: Path = typer.Option(None, "--plot", help="Also draw the final input data (thesis fig. 3.8) to this PNG."),
+    csv: bool = typer.Option(False, "--csv", help="Also write the table as CSV beside the Parquet file."),
+    force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
+) -> None:
+    """Resample teleop logs onto one grid, derive power, SoC, accelerations and wheel speeds; write one table."""
+    from powerfit.core.outputs import check_output
+    from powerfit.ingest.pipeline import IngestSettings, ingest
+    from powerfit.ingest.roles import parse_topic_overrides
+
+    check_output(output, force=force)
+    if csv:
+        check_output(output.with_suffix(".csv"), force=force)
+    if plot is not None:
+        check_output(plot, force=force)
+    settings = IngestSettings(rate_hz=rate, time=time, topics=parse_topic_overrides(topic),
+                              current_topic=current_topic, current_raw=current_raw, soc=soc,
+                              capacity_ah=capacity, split=split, val_frac=val_frac, seed=seed,
+                              max_gap_s=max_gap, typestore=typestore, recover=recover,
+                              platform=load_platform(platform))
+    table = ingest(logs, settings)
+    written = table.write(output, force=force, csv=csv)
+    if plot is not None:
+        from powerfit.ingest.plot import plot_table
+
+        plot_table(table, plot, force=force)
+        written.append(plot)
+    m, f = table.meta, table.frame
+    typer.echo(f"wrote {', '.join(map(str, written))}")
+    typer.echo(f"  rows {len(f)} ({m['split']['train_rows']} train / {m['split']['val_rows']} val, split {m['split']['method']}), "
+               f"segments {len(m['segments'])}, {len(set(f['run']))} run(s), {m['rate_hz']} Hz, time base {m['time_base']}")
+    typer.echo(f"  roles: {', '.join(f'{k}={v}' for k, v in m['topics'].items())}")
+    typer.echo(f"  power: {m['current_source']}, sign {m['current_sign']}; mean {f[C.POWER].mean():.3f} W, "
+               f"energy {f[C.POWER].sum() / m['rate_hz']:.1f} J")
+    typer.echo(f"  soc: {m['soc']}; wheels: {m['joint_states_unit']}; a: {m['acceleration']}")
+    for w in m["warnings"]:
+        typer.echo(f"  warning: {w}")

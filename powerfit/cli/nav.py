@@ -1,0 +1,130 @@
+"""CLI: ``powerfit plan`` and ``powerfit nav``."""
+
+from __future__ import annotations
+
+import signal
+from pathlib import Path
+
+import typer
+
+from powerfit.cli._app import app, cli_errors
+from powerfit.cli._options import finite, platform_option, point, pose, positive
+from powerfit.core.errors import ConfigError
+from powerfit.core.robot import load_platform
+from powerfit.mission import RobotKind
+from powerfit.nav.nmpc import Mode, Profile, Shooting, Solver
+from powerfit.nav.planning import REFERENCE_INFLATION_M, Planner
+from powerfit.nav.run import Avoid
+
+
+@app.command("plan")
+@cli_errors
+def plan_cmd(
+    source: str = typer.Argument(..., help="map_server map YAML, world YAML, or a bundled world (e.g. thesis_config1)."),
+    start: str = typer.Option(..., "--start", help="Start X,Y in metres."),
+    goal: str = typer.Option(..., "--goal", help="Goal X,Y in metres."),
+    output: Path = typer.Option(..., "-o", "--output", help="Path CSV to write (x, y in metres); a PNG is drawn beside it."),
+    planner: Planner = typer.Option(Planner.rrtstar, "--planner", help="OMPL planner."),
+    time_s: float = typer.Option(0.5, "--time", help="Planning budget in seconds."),
+    iterations: int = typer.Option(None, "--iterations", help="Planning budget in RRT* iterations instead of seconds: the same path on any machine."),
+    seed: int = typer.Option(0, "--seed", help="Seed of OMPL's sampler."),
+    inflate: float = typer.Option(None, "--inflate", help=f"Obstacle inflation in metres (default: the platform's radius + {REFERENCE_INFLATION_M} m, as nav plans; the thesis inflated by {REFERENCE_INFLATION_M} m alone)."),
+    spacing: float = typer.Option(0.02, "--spacing", help="Spacing of the resampled path in metres."),
+    hide_hidden: bool = typer.Option(True, "--known-only/--all-obstacles", help="For worlds: plan on what is visible at the start (hidden obstacles left out), as the thesis."),
+    platform: str = platform_option(),
+    force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
+) -> None:
+    """Plan an RRT* reference path on an occupancy grid (exact grid motion checks), shortcut and resample it."""
+    import numpy as np
+
+    from powerfit.core.outputs import atomic_path, check_output
+    from powerfit.nav.planning import inflate as inflate_map
+    from powerfit.nav.planning import plan_path, reference_inflation_m
+    from powerfit.nav.plot import plot_plan
+    from powerfit.sim import known_map, render_map, resolve_world
+
+    png = output.with_suffix(".png")
+    check_output(output, force=force)
+    check_output(png, force=force)
+    s, g = point(start, "--start"), point(goal, "--goal")
+    positive(time_s, "--time", "seconds")
+    positive(spacing, "--spacing", "metres")
+    if iterations is not None and iterations < 1:
+        raise ConfigError(f"--iterations {iterations}: must be >= 1")
+    if inflate is None:
+        inflate = reference_inflation_m(load_platform(platform))
+    elif not (np.isfinite(inflate) and inflate >= 0):
+        raise ConfigError(f"--inflate {inflate}: must be a finite number of metres >= 0")
+    w = resolve_world(source)
+    m = known_map(w) if hide_hidden else render_map(w)
+    r = plan_path(m, s, g, planner=planner, time_s=time_s, seed=seed, inflation_m=inflate, spacing_m=spacing,
+                  iterations=iterations)
+    with atomic_path(output, force=force) as tmp:
+        np.savetxt(tmp, r.path, delimiter=",", header="x,y", comments="", fmt="%.6f")
+    plot_plan(m, inflate_map(m, inflate), r.path, s, g, png, force=force,
+              title=f"{r.planner}: {r.length_m:.3f} m in {r.solve_s:.2f} s (inflation {inflate} m)")
+    typer.echo(f"wrote {output} ({len(r.path)} points every {spacing} m) and {png}: {r.planner} path of "
+               f"{r.length_m:.3f} m, planned in {r.solve_s:.2f} s")
+
+
+@app.command("nav")
+@cli_errors
+def nav_cmd(
+    output: Path = typer.Option(..., "-o", "--output", help="Run folder: log.parquet, summary.json, path.png, timeseries.png."),
+    world: str = typer.Option("thesis_config1", "--world", help="World YAML, map_server map YAML, or a bundled world (default: thesis configuration 1)."),
+    start: str = typer.Option(None, "--start", help="Start X,Y,TH in metres and radians (default: the world's start)."),
+    goal: str = typer.Option(None, "--goal", help="Goal X,Y in metres (default: the world's first goal)."),
+    platform: str = platform_option(),
+    model: Path = typer.Option(None, "--model", help="Power model: a model JSON (from `powerfit fit`) or a CasADi Function file (`powerfit export --to function`); default: the bundled TurtleBot3 model."),
+    no_power: bool = typer.Option(False, "--no-power", help="Drop the power term (weight 0)."),
+    profile: Profile = typer.Option(Profile.thesis, "--profile", help="NMPC profile: thesis (N 4, Nc 1, dt 1.8 s) or fast (N 10, dt 0.4 s re-solved every 0.2 s, safety guard)."),
+    mode: Mode = typer.Option(Mode.power, "--mode", help="With a power model: power (thesis: w·ΣP) or energy (energy per metre of progress)."),
+    avoid: Avoid = typer.Option(Avoid.potential, "--avoid", help="Obstacle avoidance: potential (thesis potential field) or replan (stop and rerun RRT*)."),
+    solver: Solver = typer.Option(Solver.ipopt, "--solver", help="NLP solver: ipopt (interior point, MUMPS) or fatrop (interior point, BLASFEO; about 2x faster here)."),
+    shooting: Shooting = typer.Option(Shooting.single, "--shooting", help="Transcription: single (the moves are the unknowns; fastest for these horizons) or multiple (fatrop's stage-wise layout, for long horizons)."),
+    jit: bool = typer.Option(False, "--jit", help="Compile the NMPC to C with gcc (cached per machine in ~/.cache/powerfit or $POWERFIT_CACHE_DIR; the first build takes seconds; 1.5-3x faster solves)."),
+    robot: RobotKind = typer.Option(RobotKind.sim, "--robot", help="Robot: sim (the simulator, in-process), ros1 (rospy: a TurtleBot3 or `powerfit simulate robot --ros1`), ros2 (rclpy, where ROS 2 is sourced)."),
+    odom_topic: str = typer.Option("/odom", "--odom-topic", help="ROS robots: odometry topic."),
+    scan_topic: str = typer.Option("/scan", "--scan-topic", help="ROS robots: lidar scan topic."),
+    battery_topic: str = typer.Option("/battery_state", "--battery-topic", help="ROS robots: battery state topic (voltage, current)."),
+    cmd_topic: str = typer.Option("/cmd_vel", "--cmd-topic", help="ROS robots: velocity command topic."),
+    wait: float = typer.Option(10.0, "--wait", help="ROS robots: seconds to wait for the ROS master and each topic at start."),
+    seed: int = typer.Option(0, "--seed", help="Seed of sensor noise and the planner."),
+    time_limit: float = typer.Option(300.0, "--time-limit", help="Give up after this many seconds of driving (robot time)."),
+    recover_after: float = typer.Option(10.0, "--recover-after", help="Potential field: no progress along the path for this many seconds -> stop and replan from here (0: never)."),
+    monitor_margin: float = typer.Option(0.01, "--monitor-margin", help="Collision monitor: slow any command whose arc and stop would come this close (m, beyond the robot's radius) to a lidar return seen in the last 2 s, or still in the lidar's blind zone; negative: monitor off."),
+    force: bool = typer.Option(False, "--force", help="Replace an existing run folder."),
+) -> None:
+    """Drive the robot to a goal: RRT* reference path, then the energy-aware NMPC with potential-field avoidance."""
+    from powerfit.core.outputs import check_output
+    from powerfit.core.signals import stop_on_signals
+    from powerfit.mission import NavRequest, navigate, write_run
+    from powerfit.nav.nmpc import profile as nmpc_profile
+    from powerfit.nav.run import NavSettings
+
+    finite(monitor_margin, "--monitor-margin")
+    if not (recover_after >= 0 and recover_after < float("inf")):
+        raise ConfigError(f"--recover-after {recover_after}: must be a finite number >= 0 seconds (0: never)")
+    req = NavRequest(
+        world=world, start=pose(start, "--start") if start else None, goal=point(goal, "--goal") if goal else None,
+        platform=load_platform(platform), model=model, power_term=not no_power,
+        controller=nmpc_profile(profile, mode=mode, solver=solver, jit=jit, transcription=shooting),
+        profile_name=profile.value, avoid=avoid, robot=robot,
+        topics=(odom_topic, scan_topic, battery_topic, cmd_topic), wait_s=positive(wait, "--wait", "seconds"),
+        seed=seed, settings=NavSettings(time_limit_s=positive(time_limit, "--time-limit", "seconds"),
+                                        stall_s=recover_after,
+                                        monitor_margin_m=monitor_margin if monitor_margin >= 0 else None))
+    check_output(output, force=force)
+    with stop_on_signals() as stop:
+        out = navigate(req, stop=stop)
+        write_run(out, output, force=force)
+    s = out.summary
+    typer.echo(f"wrote {output}: {s['status']} in {s['time_s']:.1f} s, {s.get('energy_j', 0):.0f} J, "
+               f"{s['collisions']} collisions, min clearance {s.get('min_clearance_m', float('nan')):.3f} m, "
+               f"solve {s.get('solve_ms_median', float('nan')):.2f} ms median")
+    if stop.raised:
+        typer.echo(f"powerfit: interrupted by {signal.Signals(stop.signum or signal.SIGINT).name}; the robot was "
+                   f"sent a stop and the run so far is in {output}", err=True)
+        raise typer.Exit(stop.exit_code)
+    if not s["success"]:
+        raise typer.Exit(1)

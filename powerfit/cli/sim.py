@@ -1,0 +1,124 @@
+"""CLI: ``powerfit simulate …`` and ``powerfit map build``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from powerfit.cli._app import cli_errors, map_app, progress_bar, simulate_app
+from powerfit.cli._options import platform_option, pose, positive
+from powerfit.core.errors import ConfigError
+from powerfit.core.maps import MAP_RESOLUTION_M
+from powerfit.core.robot import load_platform
+from powerfit.sim.logs import LogFormat
+
+#: The longest teleop session ``simulate teleop`` drives (a day; a pack is empty within hours).
+MAX_MINUTES = 1440
+
+
+@simulate_app.command("teleop")
+@cli_errors
+def simulate_teleop_cmd(
+    output: Path = typer.Option(None, "-o", "--output", help="Log to write: a .bag file, or a folder for mcap/db3/csv (not with --ros1)."),
+    fmt: LogFormat = typer.Option(LogFormat.bag, "--format", help="ROS 1 bag, ROS 2 bag (mcap or sqlite3 db3), or rostopic-style CSVs."),
+    minutes: float = typer.Option(None, "--minutes", help="Simulated minutes of teleoperation."),
+    full_discharge: bool = typer.Option(False, "--full-discharge", help="Drive from 12.3 V down to 11.2 V, as the thesis's runs."),
+    platform: str = platform_option(),
+    world: str = typer.Option(None, "--world", help="World YAML, map YAML, or a bundled world name (default: open_room)."),
+    seed: int = typer.Option(0, "--seed", help="Seed for the operator's choices and sensor noise."),
+    force: bool = typer.Option(False, "--force", help="Overwrite an existing output."),
+    ros1: bool = typer.Option(False, "--ros1", help="Drive a running robot over ROS 1 (/cmd_vel; walls seen in /scan), e.g. `powerfit simulate robot --ros1`, recorded with `rosbag record`."),
+) -> None:
+    """Drive the simulated robot with the thesis's teleop programs and write real log files (or drive a robot over ROS 1)."""
+    from powerfit.core.outputs import check_output
+    from powerfit.sim.api import resolve_world, simulate_teleop
+    from powerfit.sim.logs import write_log
+
+    if minutes is not None and full_discharge:
+        raise ConfigError("give either --minutes M or --full-discharge, not both")
+    if minutes is None and not full_discharge:
+        minutes = 5.0
+    if minutes is not None and not (positive(minutes, "--minutes") <= MAX_MINUTES):
+        raise ConfigError(f"--minutes {minutes:g}: at most {MAX_MINUTES} (a day); for a whole battery use --full-discharge")
+    if ros1:
+        from powerfit.cli._app import sigterm_interrupts
+        from powerfit.ros.teleop import drive_teleop_ros1
+
+        if output is not None or full_discharge:
+            raise ConfigError("--ros1 drives a robot over ROS; record it with `rosbag record` instead of -o, and give "
+                              "--minutes instead of --full-discharge")
+        with sigterm_interrupts(), progress_bar("teleop over ROS 1", minutes * 60) as update:
+            driver = drive_teleop_ros1(load_platform(platform), minutes, seed=seed, progress=update)
+        typer.echo(f"drove {minutes:g} min of teleop over ROS 1: {len(driver.log)} manoeuvres")
+        return
+    if output is None:
+        raise ConfigError("-o/--output: name the log to write (a .bag file, or a folder for mcap/db3/csv)")
+    check_output(output, force=force)
+    params, w = load_platform(platform), resolve_world(world)
+    total = minutes * 60 if minutes else None
+    with progress_bar("simulating", total) as update:
+        run = simulate_teleop(robot=params, world=w, minutes=None if full_discharge else minutes,
+                              full_discharge=full_discharge, seed=seed, progress=update)
+    n = write_log(run, output, fmt, force=force)
+    sim = run.sim
+    typer.echo(f"wrote {output} ({fmt.value}): {n} messages, {sim.t_s:.0f} s simulated, "
+               f"{sim.energy_j:.0f} J, {sim.trace['voltage_v'][0]:.2f} -> {sim.voltage_v:.2f} V, "
+               f"{len(sim.collisions)} collisions")
+
+
+@simulate_app.command("robot")
+@cli_errors
+def simulate_robot_cmd(
+    ros1: bool = typer.Option(False, "--ros1", help="Run as a ROS 1 node (the only middleware for now)."),
+    world: str = typer.Option("open_room", "--world", help="World YAML, map YAML or bundled world (e.g. thesis_config1)."),
+    start: str = typer.Option(None, "--start", help="Start X,Y,TH (default: the world's start)."),
+    platform: str = platform_option(),
+    speed: float = typer.Option(1.0, "--speed", help="Times faster than real time; other than 1, the node owns /clock and sets /use_sim_time."),
+    duration: float = typer.Option(None, "--duration", help="Stop after this many simulated seconds (default: until Ctrl-C)."),
+    truth: Path = typer.Option(None, "--truth", help="On exit, write the true power at every physics step (Parquet) and a JSON summary beside it."),
+    seed: int = typer.Option(0, "--seed", help="Seed of slip and sensor noise."),
+) -> None:
+    """The simulated TurtleBot3 as a live robot: a ROS 1 node like turtlebot3_core (cmd_vel in; odom, joint_states, battery_state, imu, scan, tf out)."""
+    from powerfit.cli._app import sigterm_interrupts
+    from powerfit.ros.node import SimNodeSettings, run_sim_node
+    from powerfit.sim import Simulator
+    from powerfit.sim.api import resolve_world
+
+    if not ros1:
+        raise ConfigError("simulate robot: pass --ros1 (ROS 1 is the middleware this node speaks)")
+    positive(speed, "--speed")
+    w = resolve_world(world)
+    st = pose(start, "--start") if start else None
+    if duration is not None:
+        positive(duration, "--duration", "seconds")
+    sim = Simulator(load_platform(platform), w, start=st, seed=seed)
+    typer.echo(f"powerfit sim node on {world} at ({sim.x:.2f}, {sim.y:.2f}, {sim.theta:.2f}), {speed:g}x real time")
+    with sigterm_interrupts():
+        out = run_sim_node(sim, SimNodeSettings(speed=speed, duration_s=duration, truth=truth), seed=seed)
+    typer.echo(f"sim node stopped after {out['t_s']:.1f} s: {out['energy_j']:.0f} J, {out['collisions']} collisions")
+
+
+@map_app.command("build")
+@cli_errors
+def map_build_cmd(
+    source: Path = typer.Argument(..., help="World YAML or bundled world (rendered exactly), or a log with LaserScan and Odometry (log-odds mapping)."),
+    output: Path = typer.Option(..., "-o", "--output", help="Map YAML to write (its PGM is written beside it)."),
+    resolution: float = typer.Option(MAP_RESOLUTION_M, "--resolution", help="Cell size in metres (0.05 = 20 cells/m, the thesis's map)."),
+    force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
+) -> None:
+    """Build a map_server occupancy map (YAML + PGM): render a world, or map a recorded drive (log-odds)."""
+    from powerfit.core.maps import save_map
+    from powerfit.sim.api import render_map, resolve_world
+
+    positive(resolution, "--resolution", "metres")
+    if source.suffix in (".bag", ".mcap", ".db3", ".csv") or source.is_dir():
+        from powerfit.ingest.mapping import build_map
+
+        m = build_map([source], resolution_m=resolution)
+    else:
+        m = render_map(resolve_world(str(source)), resolution)
+    save_map(m, output, force=force)
+    rows, cols = m.shape
+    typer.echo(f"wrote {output} and {output.with_suffix('.pgm').name}: {cols}x{rows} cells at {resolution} m, "
+               f"{int(m.occupied.sum())} occupied")

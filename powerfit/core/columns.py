@@ -1,0 +1,75 @@
+"""Canonical column names of the training table, with their units.
+
+Every stage speaks these names; physical units are part of the name.
+"""
+
+from __future__ import annotations
+
+from typing import Final, NamedTuple
+
+__all__ = [
+    "ACC",
+    "ALPHA",
+    "COLUMNS",
+    "CURRENT",
+    "OMEGA",
+    "POWER",
+    "SEGMENT",
+    "SOC",
+    "SPLIT",
+    "THESIS_FEATURES",
+    "VOLTAGE",
+    "WHEEL_L",
+    "WHEEL_R",
+    "Column",
+    "T",
+    "V",
+    "unit_of",
+]
+
+
+class Column(NamedTuple):
+    name: str
+    unit: str
+    description: str
+
+
+T: Final = "t_s"
+SEGMENT: Final = "segment"
+SPLIT: Final = "split"
+V: Final = "v_mps"
+OMEGA: Final = "omega_radps"
+WHEEL_L: Final = "wheel_left_radps"
+WHEEL_R: Final = "wheel_right_radps"
+ACC: Final = "a_mps2"
+ALPHA: Final = "alpha_radps2"
+SOC: Final = "soc"
+VOLTAGE: Final = "voltage_v"
+CURRENT: Final = "current_a"
+POWER: Final = "power_w"
+
+COLUMNS: Final[tuple[Column, ...]] = (
+    Column(T, "s", "time since the first sample of the run"),
+    Column(SEGMENT, "", "index of the gap-free segment the row belongs to"),
+    Column(SPLIT, "", "'train' or 'val'"),
+    Column(V, "m/s", "linear velocity (odometry twist)"),
+    Column(OMEGA, "rad/s", "angular velocity (odometry twist)"),
+    Column(WHEEL_L, "rad/s", "left wheel angular speed"),
+    Column(WHEEL_R, "rad/s", "right wheel angular speed"),
+    Column(ACC, "m/s^2", "linear acceleration"),
+    Column(ALPHA, "rad/s^2", "angular acceleration"),
+    Column(SOC, "1", "state of charge, 0..1"),
+    Column(VOLTAGE, "V", "battery terminal voltage"),
+    Column(CURRENT, "A", "battery current, discharge positive"),
+    Column(POWER, "W", "electrical power drawn from the battery, discharge positive"),
+)
+
+#: Inputs of the thesis's Eureqa model (table 3.5), in its order.
+THESIS_FEATURES: Final = (V, OMEGA, WHEEL_L, WHEEL_R, ACC, ALPHA, SOC)
+
+_UNITS: Final = {c.name: c.unit for c in COLUMNS}
+
+
+def unit_of(name: str) -> str:
+    """Unit of a canonical column ('' for unitless, '?' for unknown names)."""
+    return _UNITS.get(name, "?")

@@ -1,0 +1,81 @@
+"""One error tree for the whole package.
+
+Every error a user can cause derives from :class:`PowerfitError`; the CLI catches it and
+prints its message as a single line on stderr (exit code 1). Messages name the file, the
+offending value and the way out.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "ConfigError",
+    "ControlError",
+    "ExportError",
+    "ExpressionError",
+    "FitError",
+    "FormatError",
+    "IngestError",
+    "OutputExistsError",
+    "PlanningError",
+    "PowerfitError",
+    "RobotError",
+    "RoleError",
+    "SimulationError",
+    "ToolchainError",
+]
+
+
+class PowerfitError(Exception):
+    """Base of every error powerfit raises on bad input or a failed run."""
+
+
+class ConfigError(PowerfitError, ValueError):
+    """A parameter file or a setting is invalid (robot YAML, world YAML, CLI option)."""
+
+
+class OutputExistsError(PowerfitError, FileExistsError):
+    """An output path exists and ``--force`` was not given."""
+
+
+class IngestError(PowerfitError):
+    """A log cannot be turned into a training table."""
+
+
+class FormatError(IngestError, ValueError):
+    """A file is not in a format powerfit reads, or is corrupt or truncated."""
+
+
+class RoleError(IngestError, LookupError):
+    """A required signal (battery, odometry, current, ...) is missing from the logs."""
+
+
+class SimulationError(PowerfitError):
+    """The simulator was asked for something it cannot do."""
+
+
+class FitError(PowerfitError):
+    """A power model cannot be fitted or loaded."""
+
+
+class ExportError(PowerfitError):
+    """A model cannot be exported (unsafe, malformed, unknown target)."""
+
+
+class PlanningError(PowerfitError):
+    """No reference path could be planned."""
+
+
+class ControlError(PowerfitError):
+    """The controller could not be built or run."""
+
+
+class RobotError(PowerfitError):
+    """A robot (simulated or over ROS) failed or is unreachable."""
+
+
+class ExpressionError(PowerfitError, ValueError):
+    """Text that is not an allowed expression."""
+
+
+class ToolchainError(PowerfitError):
+    """A build tool the command needs (the C compiler) is missing or failed."""

@@ -1,0 +1,403 @@
+"""The robot description: one frozen record per platform, loaded from YAML and validated.
+
+Every stage takes this record instead of constants: geometry and drive type, limits, the
+footprint (a disc of ``robot_radius_m``), the battery pack and its OCV curve, the sensors, and
+the firmware's conventions. The kinematics (thesis eq. 3.5-3.6) and the sensor conversions
+(ACS712, battery percentage, joint velocity units) are written here once.
+
+Descriptions ship as package data in ``powerfit/data/robots/NAME.yaml`` and are chosen with
+``--platform NAME|FILE.yaml``. The motor, drivetrain and electronics sections are the
+simulator's *true* physics (calibrated design targets for the Burger, see its YAML); nothing
+fitted reads them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import itertools
+from dataclasses import dataclass, field
+from enum import StrEnum
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from powerfit.core.errors import ConfigError
+
+__all__ = [
+    "DEFAULT_PLATFORM", "Battery", "Drive", "Drivetrain", "Electronics", "Firmware", "Geometry",
+    "Limits", "Motor", "RobotDescription", "Sensors", "WheelSpeedUnit", "bundled_platforms",
+    "default_platform", "load_platform", "robot_from_dict",
+]
+
+#: The platform every command uses unless ``--platform`` names another.
+DEFAULT_PLATFORM = "turtlebot3_burger"
+
+
+class Drive(StrEnum):
+    """How the wheels steer the body."""
+
+    differential = "differential"   # two driven wheels and casters (TurtleBot3)
+    skid_steer = "skid_steer"       # wheels on each side driven together, skidding when turning
+
+
+class WheelSpeedUnit(StrEnum):
+    """What a firmware reports as a wheel's joint velocity."""
+
+    radps = "radps"                 # rad/s of the wheel (TurtleBot3 ROS 1 firmware)
+    mps = "mps"                     # m/s at the tyre (TurtleBot3 ROS 2 node)
+
+
+def _positive(owner: str, **values: float) -> None:
+    for name, value in values.items():
+        if not (np.isfinite(value) and value > 0):
+            raise ConfigError(f"{owner}.{name} = {value!r}: must be a positive number")
+
+
+def _nonneg(owner: str, **values: float) -> None:
+    for name, value in values.items():
+        if not (np.isfinite(value) and value >= 0):
+            raise ConfigError(f"{owner}.{name} = {value!r}: must be zero or positive")
+
+
+@dataclass(frozen=True, slots=True)
+class Geometry:
+    """Wheels, track and footprint. ``effective_track_m`` is a skid-steer base's kinematic
+    track (wider than the wheel separation, since the wheels skid when turning); ``None`` for a
+    differential drive, whose track is the wheel separation."""
+
+    wheel_radius_m: float = 0.033
+    wheel_separation_m: float = 0.160
+    robot_radius_m: float = 0.105
+    mass_kg: float = 1.1
+    yaw_inertia_kgm2: float = 0.0075
+    drive: Drive = Drive.differential
+    effective_track_m: float | None = None
+
+    def __post_init__(self) -> None:
+        _positive("geometry", wheel_radius_m=self.wheel_radius_m, wheel_separation_m=self.wheel_separation_m,
+                  robot_radius_m=self.robot_radius_m, mass_kg=self.mass_kg,
+                  yaw_inertia_kgm2=self.yaw_inertia_kgm2)
+        try:
+            object.__setattr__(self, "drive", Drive(self.drive))
+        except ValueError as err:
+            raise ConfigError(f"geometry.drive = {self.drive!r}: choose "
+                              f"{', '.join(d.value for d in Drive)}") from err
+        if self.effective_track_m is not None:
+            _positive("geometry", effective_track_m=self.effective_track_m)
+
+    @property
+    def track_m(self) -> float:
+        """The track the kinematics use: the effective track of a skid-steer base, else the
+        wheel separation."""
+        return self.effective_track_m if self.effective_track_m is not None else self.wheel_separation_m
+
+    def wheel_speeds(self, v_mps: Any, omega_radps: Any) -> tuple[Any, Any]:
+        """(left, right) wheel speeds in rad/s for a body twist (thesis eq. 3.5-3.6)."""
+        r, sep = self.wheel_radius_m, self.track_m
+        return (2 * v_mps - omega_radps * sep) / (2 * r), (2 * v_mps + omega_radps * sep) / (2 * r)
+
+    def body_motion(self, left: Any, right: Any) -> tuple[Any, Any]:
+        """(linear, angular) body motion from the ground motion of the left and right wheels:
+        speeds in m/s give (m/s, rad/s), distances in m give (m, rad)."""
+        return (left + right) / 2, (right - left) / self.track_m
+
+    def twist(self, wheel_left_radps: Any, wheel_right_radps: Any) -> tuple[Any, Any]:
+        """(v, omega) in m/s and rad/s from wheel speeds in rad/s."""
+        r = self.wheel_radius_m
+        return self.body_motion(r * wheel_left_radps, r * wheel_right_radps)
+
+
+@dataclass(frozen=True, slots=True)
+class Limits:
+    """Command and wheel limits. ``wheel_limit_*`` is thesis table 3.7 (speed by supply voltage)."""
+
+    v_max_mps: float = 0.2108
+    omega_max_radps: float = 2.635
+    wheel_accel_max_radps2: float = 12.0
+    wheel_limit_voltage_v: tuple[float, ...] = (9.0, 11.1, 12.0)
+    wheel_limit_radps: tuple[float, ...] = (4.92, 5.97, 6.39)
+
+    def __post_init__(self) -> None:
+        _positive("limits", v_max_mps=self.v_max_mps, omega_max_radps=self.omega_max_radps,
+                  wheel_accel_max_radps2=self.wheel_accel_max_radps2)
+        vv, ww = self.wheel_limit_voltage_v, self.wheel_limit_radps
+        if len(vv) != len(ww) or len(vv) < 1 or any(b <= a for a, b in itertools.pairwise(vv)):
+            raise ConfigError("limits.wheel_limit_voltage_v must increase and match "
+                              f"limits.wheel_limit_radps in length (got {vv!r} and {ww!r})")
+        _positive("limits", **{f"wheel_limit_radps[{i}]": w for i, w in enumerate(ww)})
+
+    def wheel_limit(self, voltage_v: float | np.ndarray) -> np.ndarray:
+        """Wheel speed limit (rad/s) at a supply voltage, interpolated in table 3.7."""
+        return np.asarray(np.interp(voltage_v, self.wheel_limit_voltage_v, self.wheel_limit_radps))
+
+
+@dataclass(frozen=True, slots=True)
+class Motor:
+    """One wheel's servo, referred to the wheel (output) shaft."""
+
+    torque_constant_nm_per_a: float = 1.0
+    winding_resistance_ohm: float = 9.0
+    coulomb_friction_nm: float = 0.0678
+    viscous_friction_nms: float = 0.00724
+    gear_efficiency: float = 0.8
+    wheel_inertia_kgm2: float = 2.0e-4
+    idle_current_a: float = 0.048
+    driver_efficiency: float = 0.92
+
+    def __post_init__(self) -> None:
+        _positive("motor", torque_constant_nm_per_a=self.torque_constant_nm_per_a,
+                  winding_resistance_ohm=self.winding_resistance_ohm,
+                  gear_efficiency=self.gear_efficiency, driver_efficiency=self.driver_efficiency)
+        _nonneg("motor", coulomb_friction_nm=self.coulomb_friction_nm,
+                viscous_friction_nms=self.viscous_friction_nms,
+                wheel_inertia_kgm2=self.wheel_inertia_kgm2, idle_current_a=self.idle_current_a)
+        for name in ("gear_efficiency", "driver_efficiency"):
+            if getattr(self, name) > 1:
+                raise ConfigError(f"motor.{name} = {getattr(self, name)}: an efficiency is at most 1")
+
+
+@dataclass(frozen=True, slots=True)
+class Drivetrain:
+    """Ground contact: rolling resistance and the yaw scrub of tyres and caster when turning."""
+
+    rolling_resistance: float = 0.02
+    scrub_torque_nm: float = 0.2106
+    scrub_viscous_nms: float = 0.01
+    smoothing_radps: float = 0.05
+
+    def __post_init__(self) -> None:
+        _nonneg("drivetrain", rolling_resistance=self.rolling_resistance,
+                scrub_torque_nm=self.scrub_torque_nm, scrub_viscous_nms=self.scrub_viscous_nms)
+        _positive("drivetrain", smoothing_radps=self.smoothing_radps)
+
+
+@dataclass(frozen=True, slots=True)
+class Electronics:
+    """Constant-power loads (W, at their own rails) behind one regulator."""
+
+    loads_w: dict[str, float] = field(default_factory=lambda: {"sbc": 2.6, "lidar": 1.0, "opencr": 0.55})
+    regulator_efficiency: float = 0.85
+
+    def __post_init__(self) -> None:
+        _nonneg("electronics.loads_w", **self.loads_w)
+        _positive("electronics", regulator_efficiency=self.regulator_efficiency)
+        if self.regulator_efficiency > 1:
+            raise ConfigError(f"electronics.regulator_efficiency = {self.regulator_efficiency}: at most 1")
+
+    @property
+    def battery_side_w(self) -> float:
+        return sum(self.loads_w.values()) / self.regulator_efficiency
+
+
+@dataclass(frozen=True, slots=True)
+class Battery:
+    """Series LiPo pack; ``ocv_*`` is the open-circuit voltage of one cell against SoC."""
+
+    cells_series: int = 3
+    capacity_ah: float = 1.8
+    internal_resistance_ohm: float = 0.12
+    cutoff_v: float = 10.5
+    ocv_soc: tuple[float, ...] = (0.0, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
+    ocv_cell_v: tuple[float, ...] = (3.27, 3.61, 3.69, 3.73, 3.77, 3.80, 3.84, 3.87, 3.95, 4.02, 4.11, 4.20)
+
+    def __post_init__(self) -> None:
+        _positive("battery", cells_series=self.cells_series, capacity_ah=self.capacity_ah,
+                  cutoff_v=self.cutoff_v)
+        _nonneg("battery", internal_resistance_ohm=self.internal_resistance_ohm)
+        s, v = self.ocv_soc, self.ocv_cell_v
+        if len(s) != len(v) or len(s) < 2 or any(b <= a for a, b in itertools.pairwise(s)):
+            raise ConfigError("battery.ocv_soc must increase and match battery.ocv_cell_v in length")
+        if s[0] != 0.0 or s[-1] != 1.0:
+            raise ConfigError(f"battery.ocv_soc must run from 0 to 1 (got {s[0]}..{s[-1]})")
+        if any(b < a for a, b in itertools.pairwise(v)):
+            raise ConfigError("battery.ocv_cell_v must not decrease with SoC")
+
+    def ocv(self, soc: float | np.ndarray) -> np.ndarray:
+        """Open-circuit pack voltage (V) at a state of charge (0..1)."""
+        return np.asarray(self.cells_series * np.interp(soc, self.ocv_soc, self.ocv_cell_v))
+
+    def soc_at_ocv(self, pack_v: float) -> float:
+        """Inverse of :meth:`ocv` (for starting a run at a given voltage)."""
+        return float(np.interp(pack_v / self.cells_series, self.ocv_cell_v, self.ocv_soc))
+
+
+@dataclass(frozen=True, slots=True)
+class Sensors:
+    encoder_ticks_per_rev: int = 4096
+    slip_std: float = 0.004
+    imu_accel_noise_std: float = 0.02
+    imu_gyro_noise_std: float = 0.002
+    imu_accel_bias: float = 0.01
+    imu_gyro_bias: float = 0.001
+    lidar_beams: int = 360
+    lidar_range_min_m: float = 0.12
+    lidar_range_max_m: float = 3.5
+    lidar_noise_std_m: float = 0.005
+    lidar_rate_hz: float = 5.0
+    current_vcc_v: float = 5.0
+    current_adc_bits: int = 10
+    current_sensitivity_v_per_a: float = 0.1
+    current_noise_std_a: float = 0.03
+    voltage_noise_std_v: float = 0.005
+
+    def acs712_current(self, counts: Any) -> np.ndarray:
+        """Thesis eq. 2.1-2.3: I = (VCC/(2^bits - 1)·raw − VCC/2) / sensitivity (A, discharge positive)."""
+        full = 2 ** self.current_adc_bits - 1
+        return ((self.current_vcc_v / full * np.asarray(counts, float) - self.current_vcc_v / 2)
+                / self.current_sensitivity_v_per_a)
+
+    def __post_init__(self) -> None:
+        _positive("sensors", encoder_ticks_per_rev=self.encoder_ticks_per_rev,
+                  lidar_beams=self.lidar_beams, lidar_range_max_m=self.lidar_range_max_m,
+                  lidar_rate_hz=self.lidar_rate_hz, current_vcc_v=self.current_vcc_v,
+                  current_adc_bits=self.current_adc_bits,
+                  current_sensitivity_v_per_a=self.current_sensitivity_v_per_a)
+        if not 0 <= self.lidar_range_min_m < self.lidar_range_max_m:
+            raise ConfigError("sensors.lidar_range_min_m must lie in [0, lidar_range_max_m)")
+
+
+@dataclass(frozen=True, slots=True)
+class Firmware:
+    """What the robot's firmware publishes, and how (the conventions ingest and the ROS node share).
+
+    ``percentage_ros1_nominal_v``: the TurtleBot3 ROS 1 firmware reports ``voltage / 11.1`` as
+    ``BatteryState.percentage``; ``percentage_ros2_v``: the ROS 2 node maps this voltage range
+    linearly onto 0-100.
+    """
+
+    joint_velocity_ros1: WheelSpeedUnit = WheelSpeedUnit.radps
+    joint_velocity_ros2: WheelSpeedUnit = WheelSpeedUnit.mps
+    percentage_ros1_nominal_v: float = 11.1
+    percentage_ros2_v: tuple[float, float] = (10.5, 12.3)
+
+    def __post_init__(self) -> None:
+        for name in ("joint_velocity_ros1", "joint_velocity_ros2"):
+            try:
+                object.__setattr__(self, name, WheelSpeedUnit(getattr(self, name)))
+            except ValueError as err:
+                raise ConfigError(f"firmware.{name} = {getattr(self, name)!r}: choose "
+                                  f"{', '.join(u.value for u in WheelSpeedUnit)}") from err
+        _positive("firmware", percentage_ros1_nominal_v=self.percentage_ros1_nominal_v)
+        lo, hi = self.percentage_ros2_v
+        if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
+            raise ConfigError(f"firmware.percentage_ros2_v = {self.percentage_ros2_v!r}: "
+                              "must be two increasing positive voltages")
+
+    def battery_percentage(self, voltage_v: Any, *, ros2: bool) -> Any:
+        """``BatteryState.percentage`` as the firmware fills it: 0-100 over a voltage range (ROS 2)
+        or voltage over the nominal voltage (ROS 1, not a state of charge)."""
+        if ros2:
+            lo, hi = self.percentage_ros2_v
+            return np.clip((voltage_v - lo) / (hi - lo), 0, 1) * 100.0
+        return voltage_v / self.percentage_ros1_nominal_v
+
+    def joint_velocity(self, wheel_radps: Any, wheel_radius_m: float, *, ros2: bool) -> Any:
+        """A wheel's ``JointState.velocity`` as the firmware reports it."""
+        unit = self.joint_velocity_ros2 if ros2 else self.joint_velocity_ros1
+        return wheel_radps * wheel_radius_m if unit is WheelSpeedUnit.mps else wheel_radps
+
+
+@dataclass(frozen=True, slots=True)
+class RobotDescription:
+    name: str = DEFAULT_PLATFORM
+    geometry: Geometry = field(default_factory=Geometry)
+    limits: Limits = field(default_factory=Limits)
+    motor: Motor = field(default_factory=Motor)
+    drivetrain: Drivetrain = field(default_factory=Drivetrain)
+    electronics: Electronics = field(default_factory=Electronics)
+    battery: Battery = field(default_factory=Battery)
+    sensors: Sensors = field(default_factory=Sensors)
+    firmware: Firmware = field(default_factory=Firmware)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+_SECTION_TYPES: dict[str, type] = {
+    "geometry": Geometry, "limits": Limits, "motor": Motor, "drivetrain": Drivetrain,
+    "electronics": Electronics, "battery": Battery, "sensors": Sensors, "firmware": Firmware}
+
+
+def _build(source: str, section: str, cls: type, raw: Any) -> Any:
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{source}: section '{section}' must be a mapping, got {type(raw).__name__}")
+    names = {f.name for f in dataclasses.fields(cls)}
+    kwargs: dict[str, Any] = {}
+    for key, value in raw.items():
+        if key not in names:
+            hint = difflib.get_close_matches(str(key), names, n=1)
+            more = f"; did you mean '{hint[0]}'?" if hint else f"; known: {', '.join(sorted(names))}"
+            raise ConfigError(f"{source}: unknown key '{section}.{key}'{more}")
+        if isinstance(value, list):
+            value = tuple(value)
+        kwargs[key] = value
+    try:
+        return cls(**kwargs)
+    except ConfigError as err:
+        raise ConfigError(f"{source}: {err}") from err
+    except TypeError as err:
+        raise ConfigError(f"{source}: section '{section}': {err}") from err
+
+
+def robot_from_dict(raw: Any, source: str = "<robot>") -> RobotDescription:
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{source}: a robot file is a mapping of sections "
+                          f"({', '.join(_SECTION_TYPES)})")
+    kwargs: dict[str, Any] = {}
+    for key, value in raw.items():
+        if key == "name":
+            kwargs["name"] = str(value)
+        elif key in _SECTION_TYPES:
+            kwargs[key] = _build(source, key, _SECTION_TYPES[key], value or {})
+        else:
+            hint = difflib.get_close_matches(str(key), [*_SECTION_TYPES, "name"], n=1)
+            more = f"; did you mean '{hint[0]}'?" if hint else ""
+            raise ConfigError(f"{source}: unknown section '{key}'{more}")
+    return RobotDescription(**kwargs)
+
+
+def _robots_dir() -> Any:
+    return resources.files("powerfit").joinpath("data", "robots")
+
+
+def bundled_platforms() -> tuple[str, ...]:
+    """Names of the robot descriptions shipped with powerfit."""
+    return tuple(sorted(p.name[:-5] for p in _robots_dir().iterdir() if p.name.endswith(".yaml")))
+
+
+def load_platform(platform: str | Path | None = None) -> RobotDescription:
+    """A bundled robot description by name (``turtlebot3_burger``), or a YAML file by path.
+
+    Sections and keys a file leaves out take the Burger's values.
+    """
+    if platform is None:
+        platform = DEFAULT_PLATFORM
+    text = str(platform)
+    if text in bundled_platforms():
+        source = f"{text}.yaml"
+        raw_text = _robots_dir().joinpath(source).read_text()
+    else:
+        path = Path(platform)
+        if path.suffix.lower() not in (".yaml", ".yml") or not path.exists():
+            hint = difflib.get_close_matches(text, bundled_platforms(), n=1)
+            more = f"did you mean '{hint[0]}'?" if hint else f"bundled: {', '.join(bundled_platforms())}"
+            raise ConfigError(f"--platform {text}: no such robot description file or bundled platform; {more}")
+        source = str(path)
+        try:
+            raw_text = path.read_text()
+        except (OSError, UnicodeDecodeError) as err:
+            raise ConfigError(f"{path}: cannot read the robot description ({err})") from err
+    try:
+        raw = yaml.safe_load(raw_text)
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{source}: not valid YAML ({str(err).splitlines()[0]})") from err
+    return robot_from_dict(raw, source)
+
+
+def default_platform() -> RobotDescription:
+    """The TurtleBot3 Burger shipped with the package."""
+    return load_platform(DEFAULT_PLATFORM)

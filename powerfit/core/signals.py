@@ -1,0 +1,51 @@
+"""Stopping on SIGINT and SIGTERM in a way no library in between can swallow.
+
+CasADi catches a ``KeyboardInterrupt`` raised inside a solve (Ipopt's and fatrop's interrupt
+checks) and reports a failed solve instead, so a loop that waits for the exception drives on.
+:func:`stop_on_signals` records the signal in a :class:`StopFlag` *before* raising, and the
+loop checks the flag after every call that might have swallowed it.
+"""
+
+from __future__ import annotations
+
+import signal
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from types import FrameType
+
+__all__ = ["StopFlag", "stop_on_signals"]
+
+
+@dataclass
+class StopFlag:
+    """Set to the signal's number when SIGINT or SIGTERM arrived."""
+
+    signum: int | None = None
+
+    @property
+    def raised(self) -> bool:
+        return self.signum is not None
+
+    @property
+    def exit_code(self) -> int:
+        """The shell's convention: 128 + the signal (130 for SIGINT, 143 for SIGTERM)."""
+        return 128 + (self.signum or signal.SIGINT)
+
+
+@contextmanager
+def stop_on_signals() -> Iterator[StopFlag]:
+    """Inside the block SIGINT and SIGTERM set the flag and raise ``KeyboardInterrupt`` (so that
+    ``finally`` clauses run); outside it the previous handlers are back."""
+    flag = StopFlag()
+
+    def handler(signum: int, _frame: FrameType | None) -> None:
+        flag.signum = signum
+        raise KeyboardInterrupt
+
+    previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield flag
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)

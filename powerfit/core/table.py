@@ -1,0 +1,149 @@
+"""The training table: a DataFrame of canonical columns plus metadata, stored as Parquet.
+
+Metadata (JSON under the ``powerfit`` key of the Parquet schema metadata) records sources
+(path, sha256, format), topics per role, rate, time base, current sign convention, SoC
+method, segments, the min–max scaler (fitted on training rows), constant columns, split
+and warnings.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from enum import Enum, StrEnum
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from powerfit.core import columns as C
+from powerfit.core.errors import FormatError
+from powerfit.core.outputs import atomic_path, check_output
+
+__all__ = ["META_KEY", "TABLE_SCHEMA_VERSION", "Split", "Table", "assign_split", "minmax_scaler", "read_table"]
+
+META_KEY = b"powerfit"
+TABLE_SCHEMA_VERSION = 1
+_NOT_SCALED = {C.T, C.SEGMENT, C.SPLIT, "run"}
+
+
+class Split(StrEnum):
+    run = "run"
+    block = "block"
+    random = "random"
+
+
+@dataclass(frozen=True)
+class Table:
+    frame: pd.DataFrame
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def train(self) -> pd.DataFrame:
+        return self.frame[self.frame[C.SPLIT] == "train"]
+
+    @property
+    def val(self) -> pd.DataFrame:
+        return self.frame[self.frame[C.SPLIT] == "val"]
+
+    def write(self, path: Path | str, *, force: bool = False, csv: bool = False) -> list[Path]:
+        """Write Parquet (and optionally CSV beside it) atomically; refuse to overwrite without force."""
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        path = Path(path)
+        outs = [path] + ([path.with_suffix(".csv")] if csv else [])
+        for p in outs:
+            check_output(p, force=force)
+        tbl = pa.Table.from_pandas(self.frame, preserve_index=False)
+        md = dict(tbl.schema.metadata or {})
+        md[META_KEY] = json.dumps(self.meta, default=_jsonable).encode()
+        tbl = tbl.replace_schema_metadata(md)
+        with atomic_path(path, force=force) as tmp:
+            pq.write_table(tbl, tmp)
+        if csv:
+            with atomic_path(outs[1], force=force) as tmp:
+                self.frame.to_csv(tmp, index=False)
+        return outs
+
+
+def _jsonable(o: Any) -> Any:
+    if isinstance(o, (np.integer,)):
+        return int(o)
+    if isinstance(o, (np.floating,)):
+        return float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (Path, Enum)):
+        return str(o.value if isinstance(o, Enum) else o)
+    raise TypeError(type(o).__name__)
+
+
+def read_table(path: Path | str) -> Table:
+    """Read a powerfit Parquet table (or any Parquet/CSV table; metadata is then empty)."""
+    path = Path(path)
+    if not path.exists():
+        raise FormatError(f"{path}: no such table")
+    if path.suffix.lower() == ".csv":
+        try:
+            return Table(pd.read_csv(path), {})
+        except (pd.errors.ParserError, UnicodeDecodeError, pd.errors.EmptyDataError) as err:
+            raise FormatError(f"{path}: not a readable CSV table ({err})") from err
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    try:
+        tbl = pq.read_table(path)
+    except (pa.ArrowInvalid, OSError) as err:
+        raise FormatError(f"{path}: not a readable Parquet table ({err})") from err
+    raw = (tbl.schema.metadata or {}).get(META_KEY)
+    meta = json.loads(raw) if raw else {}
+    return Table(tbl.to_pandas(), meta)
+
+
+def minmax_scaler(frame: pd.DataFrame, train_mask: np.ndarray) -> tuple[dict[str, dict[str, float]], list[str]]:
+    """Min and max of every numeric column over the training rows; constant columns listed."""
+    scaler: dict[str, dict[str, float]] = {}
+    constant: list[str] = []
+    for col in frame.columns:
+        if col in _NOT_SCALED or not pd.api.types.is_numeric_dtype(frame[col]):
+            continue
+        vals = frame.loc[train_mask, col].to_numpy(float)
+        lo, hi = float(np.nanmin(vals)), float(np.nanmax(vals))
+        scaler[col] = {"min": lo, "max": hi}
+        if not hi > lo:
+            constant.append(col)
+    return scaler, constant
+
+
+def assign_split(segment: np.ndarray, t_s: np.ndarray, how: Split, val_frac: float, seed: int,
+                 block_s: float | None = None) -> tuple[np.ndarray, str]:
+    """'train'/'val' labels. ``run`` keeps whole segments together; ``block`` whole blocks of
+    ``block_s`` (default: a twentieth of the span, 5-60 s); ``random`` single rows. With fewer
+    than three segments, ``run`` falls back to ``block``."""
+    rng = np.random.default_rng(seed)
+    n = segment.size
+    if block_s is None:
+        block_s = float(np.clip((t_s.max() - t_s.min()) / 20 if n else 60.0, 5.0, 60.0))
+    note = how.value
+    if how is Split.random:
+        val = rng.random(n) < val_frac
+        return np.where(val, "val", "train"), note
+    if how is Split.run:
+        groups = segment
+        if np.unique(segment).size < 3:
+            how, note = Split.block, f"block (fewer than 3 segments: whole {block_s:.0f} s blocks instead of segments)"
+    if how is Split.block:
+        groups = segment * 100000 + np.floor((t_s - t_s.min()) / block_s).astype(int)
+    ids, counts = np.unique(groups, return_counts=True)
+    order = rng.permutation(ids.size)
+    val_ids, acc, target = [], 0, val_frac * n
+    for k in order:                      # take a group when it brings the count closer to the target
+        if abs(acc + counts[k] - target) < abs(acc - target):
+            val_ids.append(ids[k])
+            acc += counts[k]
+    if len(val_ids) == ids.size and ids.size > 1:      # keep at least one group for training
+        val_ids.pop()
+    val = np.isin(groups, val_ids)
+    return np.where(val, "val", "train"), note

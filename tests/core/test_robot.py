@@ -1,0 +1,83 @@
+"""The robot description: bundled platforms, validation, kinematics and sensor conversions."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from powerfit.core.errors import ConfigError
+from powerfit.core.robot import Drive, bundled_platforms, default_platform, load_platform
+
+BURGER = default_platform()
+
+
+def test_bundled_platforms_load_and_validate() -> None:
+    assert "turtlebot3_burger" in bundled_platforms()
+    for name in bundled_platforms():
+        d = load_platform(name)
+        assert d.name == name
+        assert d.geometry.track_m > 0 and d.battery.capacity_ah > 0
+
+
+def test_burger_values_are_the_robotis_ones() -> None:
+    g = BURGER.geometry
+    assert (g.wheel_radius_m, g.wheel_separation_m, g.robot_radius_m) == (0.033, 0.160, 0.105)
+    assert g.drive is Drive.differential and g.track_m == 0.160
+    assert BURGER.battery.cells_series == 3 and BURGER.battery.capacity_ah == 1.8
+
+
+def test_kinematics_round_trip_thesis_eq_3_5() -> None:
+    g = BURGER.geometry
+    wl, wr = g.wheel_speeds(np.array([0.1]), np.array([0.5]))
+    assert wr == pytest.approx((2 * 0.1 + 0.5 * 0.16) / (2 * 0.033))
+    v, w = g.twist(wl, wr)
+    assert v == pytest.approx([0.1]) and w == pytest.approx([0.5])
+
+
+def test_skid_steer_uses_its_effective_track(tmp_path: Path) -> None:
+    f = tmp_path / "skid.yaml"
+    f.write_text("name: skid\ngeometry: {drive: skid_steer, wheel_radius_m: 0.165, wheel_separation_m: 0.555,"
+                 " effective_track_m: 1.2, robot_radius_m: 0.5}\n")
+    d = load_platform(f)
+    assert d.geometry.drive is Drive.skid_steer and d.geometry.track_m == 1.2
+    wl, wr = d.geometry.wheel_speeds(0.0, 1.0)            # in-place turn: each side runs track/2 per rad
+    assert wr * 0.165 == pytest.approx(0.6) and wl == pytest.approx(-wr)
+
+
+def test_acs712_equations() -> None:
+    # thesis eq. 2.1-2.3: mid-scale is 0 A, one count is 5/1023/0.1 A
+    s = BURGER.sensors
+    assert s.acs712_current(np.array([511.5])) == pytest.approx([0.0])
+    assert s.acs712_current(np.array([512.0])) - s.acs712_current(np.array([511.0])) == pytest.approx([5 / 1023 / 0.1])
+
+
+def test_firmware_conventions() -> None:
+    fw = BURGER.firmware
+    assert fw.battery_percentage(11.1, ros2=False) == pytest.approx(1.0)        # voltage / 11.1
+    assert fw.battery_percentage(12.3, ros2=True) == pytest.approx(100.0)
+    assert fw.battery_percentage(10.0, ros2=True) == pytest.approx(0.0)
+    assert fw.joint_velocity(2.0, 0.033, ros2=False) == 2.0                      # rad/s
+    assert fw.joint_velocity(2.0, 0.033, ros2=True) == pytest.approx(0.066)      # m/s at the tyre
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("geometry: {wheel_radus_m: 0.1}\n", "did you mean 'wheel_radius_m'"),
+    ("geometry: {drive: tracked}\n", "geometry.drive = 'tracked'"),
+    ("battery: {capacity_ah: -1}\n", "battery.capacity_ah = -1"),
+    ("motors: {}\n", "did you mean 'motor'"),
+    ("- a\n- b\n", "a robot file is a mapping"),
+    ("geometry: [\n", "not valid YAML"),
+])
+def test_bad_descriptions_are_refused_in_one_line(tmp_path: Path, text: str, message: str) -> None:
+    f = tmp_path / "robot.yaml"
+    f.write_text(text)
+    with pytest.raises(ConfigError, match=message.replace("(", r"\(").replace("[", r"\[")) as err:
+        load_platform(f)
+    assert "\n" not in str(err.value)
+
+
+def test_unknown_platform_name_suggests_a_bundled_one() -> None:
+    with pytest.raises(ConfigError, match="did you mean 'turtlebot3_burger'"):
+        load_platform("turtlebot3_burgr")

@@ -1,0 +1,67 @@
+"""The whitelist expression parser: exact round trips, and code is never accepted."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from powerfit.model.expr import ExpressionError, Node, evaluate, from_sympy, interval, parse, to_string, to_sympy
+
+NAMES = ["v_mps", "omega_radps", "soc"]
+
+
+def nodes() -> st.SearchStrategy[Node]:
+    leaf = st.one_of(st.floats(-50, 50, allow_nan=False).filter(lambda v: abs(v) > 1e-3).map(lambda v: Node("num", value=v)),
+                     st.sampled_from(NAMES).map(lambda n: Node("var", name=n)))
+    return st.recursive(leaf, lambda kids: st.one_of(
+        st.tuples(st.sampled_from(["+", "-", "*", "/", "^"]), kids, kids).map(lambda t: Node(t[0], (t[1], t[2]))),
+        st.tuples(st.sampled_from(["exp", "tanh", "abs", "neg", "square"]), kids).map(lambda t: Node(t[0], (t[1],)))),
+        max_leaves=12)
+
+
+@settings(max_examples=200, deadline=None)
+@given(nodes())
+def test_round_trip_is_exact(node: Node) -> None:
+    assert parse(to_string(node), NAMES) == node
+
+
+@settings(max_examples=100, deadline=None)
+@given(nodes())
+def test_sympy_conversion_preserves_values(node: Node) -> None:
+    env = {n: np.array([0.13, -0.4, 0.9]) for n in NAMES}
+    a = np.broadcast_to(evaluate(node, env), (3,))
+    try:
+        back = from_sympy(to_sympy(node))
+    except ExpressionError:          # exact arithmetic left the reals (e.g. (-1)^0.5 = I): refused, not wrong
+        return
+    b = np.broadcast_to(evaluate(back, env), (3,))
+    ok = np.isfinite(a) & (np.abs(a) < 1e6)
+    assert np.allclose(a[ok], b[ok], rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("text", [
+    "__import__('os').system('touch /tmp/pwned')", "v_mps.__class__", "(lambda: 1)()", "open('x')",
+    "v_mps[0]", "eval('1')", "exec", "1 if v_mps else 2", "v_mps; 1", "globals()", "x + 1", "exp(v_mps, 2)",
+])
+def test_code_is_refused(text: str) -> None:
+    with pytest.raises(ExpressionError):
+        parse(text, NAMES)
+
+
+def test_operon_output_parses() -> None:
+    text = "(6.104998 + (0.182604 * ((((-0.388436) * v_mps) + ((-2.102970) * soc)) ^ 2)))"
+    node = parse(text, NAMES)
+    v = evaluate(node, {"v_mps": np.array(0.1), "soc": np.array(0.5)})
+    assert float(v) == pytest.approx(6.104998 + 0.182604 * (-0.388436 * 0.1 - 2.10297 * 0.5) ** 2)
+
+
+def test_interval_bounds_contain_samples() -> None:
+    node = parse("exp(v_mps) * soc - square(omega_radps) / (2 + soc)", NAMES)
+    box = {"v_mps": (-0.1, 0.2), "omega_radps": (-1.0, 1.0), "soc": (0.2, 1.0)}
+    lo, hi = interval(node, box)
+    rng = np.random.default_rng(0)
+    env = {k: rng.uniform(a, b, 5000) for k, (a, b) in box.items()}
+    vals = evaluate(node, env)
+    assert lo <= vals.min() and vals.max() <= hi

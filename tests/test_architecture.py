@@ -1,0 +1,66 @@
+"""The stages import one way (architecture.md): a walk over every import in the package, lazy
+ones inside functions included."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import powerfit
+
+ROOT = Path(powerfit.__file__).parent
+#: What each part of the package may import of powerfit (besides itself).
+ALLOWED: dict[str, set[str]] = {
+    "core": set(),
+    "model": {"core"},
+    "fit": {"core", "model"},
+    "export": {"core", "model"},
+    "ingest": {"core"},
+    "nav": {"core", "model"},
+    "sim": {"core"},
+    "ros": {"core", "sim"},
+    # composition layers: anything but the CLI
+    "experiment": {"core", "model", "fit", "export", "ingest", "nav", "sim", "ros", "mission"},
+    "mission": {"core", "model", "export", "nav", "sim", "ros"},
+    "__init__": {"core", "model", "fit", "export", "ingest", "nav", "sim", "ros", "mission", "experiment"},
+    "__main__": {"cli"},
+    "cli": {"core", "model", "fit", "export", "ingest", "nav", "sim", "ros", "mission", "experiment"},
+}
+
+
+def _part(module: str) -> str:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else "__init__"
+
+
+def _imports(path: Path) -> list[tuple[int, str]]:
+    out = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out += [(node.lineno, a.name) for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            out.append((node.lineno, node.module))
+            if node.module == "powerfit":             # from powerfit import x: x is the part
+                out += [(node.lineno, f"powerfit.{a.name}") for a in node.names]
+    return [(n, m) for n, m in out if m == "powerfit" or m.startswith("powerfit.")]
+
+
+def test_every_import_runs_the_allowed_way() -> None:
+    bad = []
+    for path in sorted(ROOT.rglob("*.py")):
+        rel = path.relative_to(ROOT)
+        here = rel.stem if len(rel.parts) == 1 else rel.parts[0]
+        assert here in ALLOWED, f"{rel}: a new part of the package; add it to ALLOWED with its imports"
+        for line, module in _imports(path):
+            if module == "powerfit":
+                continue
+            there = _part(module)
+            if there != here and there not in ALLOWED[here]:
+                bad.append(f"{rel}:{line} imports {module} ({here} -> {there})")
+    assert not bad, "\n".join(bad)
+
+
+def test_the_check_sees_a_forbidden_import(tmp_path: Path) -> None:
+    f = tmp_path / "x.py"
+    f.write_text("def f():\n    from powerfit.sim import Simulator\n")
+    assert _imports(f) == [(2, "powerfit.sim")] and "sim" not in ALLOWED["nav"]
