@@ -20,8 +20,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from powerfit.core.ccompile import compile_c
 from powerfit.export import export_model, load_power_function, power_jacobian
-from powerfit.export.api import compile_c
 from powerfit.model.expr import evaluate, parse
 
 N = 1_000_000

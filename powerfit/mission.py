@@ -17,11 +17,12 @@ import numpy as np
 
 from powerfit.core.errors import ConfigError
 from powerfit.core.interfaces import Robot
+from powerfit.core.maps import is_map_file, load_map
 from powerfit.core.outputs import atomic_path, check_output
-from powerfit.core.robot import RobotDescription, default_platform
+from powerfit.core.robot import DEFAULT_PLATFORM, RobotDescription, default_platform
 from powerfit.core.signals import StopFlag
 from powerfit.model.modelfile import DEFAULT_MODEL
-from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, NMPC, NMPCSettings, profile
+from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, NMPC, Mode, NMPCSettings, Profile, Shooting, Solver, profile
 from powerfit.nav.planning import PlanResult, inflate, reference_inflation_m, reference_path
 from powerfit.nav.run import Avoid, NavSettings, Replanner, RunResult, run_navigation
 
@@ -45,16 +46,35 @@ class NavRequest:
     start: tuple[float, float, float] | None = None      # default: the world's start
     goal: tuple[float, float] | None = None              # default: the world's first goal
     platform: RobotDescription = field(default_factory=default_platform)
-    model: Path | None = None
+    model: Path | str | None = None
     power_term: bool = True
-    controller: NMPCSettings = field(default_factory=lambda: profile("thesis"))
-    profile_name: str = "thesis"
+    profile: Profile = Profile.thesis
+    mode: Mode = Mode.power
+    solver: Solver = Solver.ipopt
+    shooting: Shooting = Shooting.single
+    jit: bool = False
     avoid: Avoid = Avoid.potential
     robot: RobotKind = RobotKind.sim
     topics: tuple[str, str, str, str] = ("/odom", "/scan", "/battery_state", "/cmd_vel")
     wait_s: float = 10.0
     seed: int = 0
     settings: NavSettings = field(default_factory=NavSettings)
+
+
+    def __post_init__(self) -> None:
+        for name, enum in (("profile", Profile), ("mode", Mode), ("solver", Solver), ("shooting", Shooting),
+                           ("avoid", Avoid), ("robot", RobotKind)):
+            value = getattr(self, name)
+            try:
+                object.__setattr__(self, name, enum(value))
+            except ValueError as err:
+                raise ConfigError(f"{name} {value!r}: choose {', '.join(enum)}") from err
+        if self.seed < 0:
+            raise ConfigError(f"seed {self.seed}: must be >= 0")
+
+    @property
+    def controller(self) -> NMPCSettings:
+        return profile(self.profile, mode=self.mode, solver=self.solver, jit=self.jit, transcription=self.shooting)
 
 
 @dataclass(frozen=True)
@@ -96,29 +116,32 @@ def navigate(req: NavRequest, *, stop: StopFlag | None = None) -> NavOutcome:
         raise ConfigError(f"goal ({goal[0]}, {goal[1]}) is within the goal tolerance of the start "
                           f"({req.settings.goal_tolerance_m} m): nothing to drive; pass another --goal")
     power = None
-    model = req.model or DEFAULT_MODEL
+    model = Path(req.model) if req.model is not None else DEFAULT_MODEL
     if req.power_term:
+        if req.model is None and req.platform.name != DEFAULT_PLATFORM:
+            raise ConfigError(f"the bundled power model is the {DEFAULT_PLATFORM}'s, not the {req.platform.name}'s; "
+                              "pass --model MODEL.json (from `powerfit fit` on its logs) or --no-power")
         if not model.exists():
             raise ConfigError(f"{model}: no power model; pass --model MODEL.json (from `powerfit fit`) or --no-power")
         power = load_power_function(model, clamp=True, smooth_abs=CONTROLLER_SMOOTH_ABS)
-    m = known_map(w)
+    m = load_map(req.world) if is_map_file(req.world) else known_map(w)   # a map keeps its unknown cells
     ref = reference_path(m, (start[0], start[1]), (float(goal[0]), float(goal[1])), req.platform, seed=req.seed)
-    ctrl = NMPC(req.controller, power=power, platform=req.platform)
+    settings = req.controller
+    ctrl = NMPC(settings, power=power, platform=req.platform)
     robot = _robot(req, w, start)
     replanner = Replanner(m, req.platform, seed=req.seed)           # replan, or recover a stall
     res = run_navigation(robot, ref.path, (float(goal[0]), float(goal[1])), ctrl, settings=req.settings,
                          avoid=req.avoid, replanner=replanner, stop=stop)
     summary = {**res.summary, "world": req.world, "platform": req.platform.name, "start": list(start),
-               "goal": list(goal), "robot": req.robot.value, "profile": req.profile_name,
-               "mode": str(req.controller.mode) if power is not None else "no_power", "avoid": req.avoid.value,
-               "solver": str(req.controller.solver), "shooting": str(req.controller.transcription),
-               "jit": req.controller.jit, "monitor_margin_m": req.settings.monitor_margin_m,
+               "goal": list(goal), "robot": req.robot.value, "profile": req.profile.value,
+               "mode": req.mode.value if power is not None else "no_power", "avoid": req.avoid.value,
+               "solver": req.solver.value, "shooting": req.shooting.value, "jit": req.jit, "monitor_margin_m": req.settings.monitor_margin_m,
                "power_term": power is not None, "model": str(model) if power is not None else None,
                "reference_path_m": ref.length_m, "plan_s": ref.solve_s,
                "plan_inflation_m": reference_inflation_m(req.platform)}
-    sim = getattr(robot, "sim", None)
+    truth = robot.run_truth()
     plot_args = {"known": m, "inflated": inflate(m, reference_inflation_m(req.platform)), "goal": goal,
-                 "true_xy": np.column_stack([sim.trace["x"], sim.trace["y"]]) if sim is not None else None,
+                 "true_xy": truth.xy if truth is not None else None,
                  "hidden": render_map(w).occupied & ~m.occupied if isinstance(w, VectorWorld) else None}
     return NavOutcome(res, summary, ref, plot_args)
 

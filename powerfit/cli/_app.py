@@ -38,34 +38,34 @@ def _fail(message: str, code: int = 1) -> None:
 
 
 def cli_errors(fn: F) -> F:
-    """Turn library errors into one line on stderr and exit code 1; Ctrl-C into exit 130."""
+    """Turn library errors, OS errors, undecodable text and input bombs into one line on stderr and
+    exit code 1; Ctrl-C into exit 130."""
 
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        try:
-            return fn(*args, **kwargs)
-        except PowerfitError as err:
-            _fail(str(err).splitlines()[0] if str(err) else type(err).__name__)
-        except KeyboardInterrupt:
-            _fail("interrupted; outputs already written were kept, none was left half-written", 130)
+        from powerfit.core.signals import stop_on_signals
+
+        # SIGTERM too raises KeyboardInterrupt, so that `finally` clauses (a robot's stop, temporary
+        # outputs removed) run for `kill` as for Ctrl-C; the exit code says which (130 or 143)
+        with stop_on_signals() as flag:
+            try:
+                return fn(*args, **kwargs)
+            except PowerfitError as err:
+                _fail(str(err).splitlines()[0] if str(err) else type(err).__name__)
+            except KeyboardInterrupt:
+                _fail("interrupted; outputs already written were kept, none was left half-written",
+                      flag.exit_code if flag.raised else 130)
+            except OSError as err:        # the disk, permissions, a path under a file: name the file
+                where = err.filename or "a file"
+                _fail(f"{where}: {err.strerror or type(err).__name__}; check the path, its permissions and free space")
+            except UnicodeError as err:
+                _fail(f"a text file is not UTF-8 ({err}); re-export it as UTF-8")
+            except RecursionError:
+                _fail("an input is nested too deeply to read (a JSON, YAML or expression bomb?); check the file")
+            except MemoryError:
+                _fail("out of memory; give smaller inputs (fewer rows, a coarser map resolution)")
 
     return wrapper  # type: ignore[return-value]
-
-
-@contextmanager
-def sigterm_interrupts() -> Iterator[None]:
-    """SIGTERM raises KeyboardInterrupt inside the block, so that ``finally`` clauses (a robot's
-    stop command, a fit's best front) run for ``kill`` as they do for Ctrl-C."""
-    import signal
-
-    def handler(_sig: int, _frame: Any) -> None:
-        raise KeyboardInterrupt
-
-    previous = signal.signal(signal.SIGTERM, handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
 
 
 def interactive() -> bool:

@@ -15,7 +15,7 @@ def demo_cmd(
     output: Path = typer.Option(Path("demo-out"), "-o", "--output", help="Folder for the demo's logs, table, model, code, plots and report."),
     minutes: float = typer.Option(5.0, "--minutes", help="Simulated minutes of teleop to learn from."),
     fit_seconds: float = typer.Option(30.0, "--fit-seconds", help="Budget of the symbolic-regression search."),
-    seed: int = typer.Option(0, "--seed", help="Seed of the simulated session."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed of the simulated session."),
     force: bool = typer.Option(False, "--force", help="Replace an existing demo folder."),
 ) -> None:
     """Simulate teleop, ingest, fit a power model, export it to CasADi, drive thesis configuration 1 with and

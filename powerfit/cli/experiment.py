@@ -9,6 +9,7 @@ import typer
 from powerfit.cli._app import cli_errors, experiment_app, progress_bar
 from powerfit.cli._options import int_list, positive
 from powerfit.core.errors import ConfigError
+from powerfit.nav.nmpc import Profile
 
 
 @experiment_app.command("thesis")
@@ -20,7 +21,7 @@ def thesis_cmd(
     scheduler: str = typer.Option(None, "--scheduler", help="Address of an existing dask scheduler (tcp://host:port) instead of a LocalCluster."),
     model: Path = typer.Option(None, "--model", help="Power model JSON (default: the bundled TurtleBot3 model)."),
     configs: str = typer.Option("1,2,3,4,5", "--configs", help="Thesis configurations to run."),
-    profiles: str = typer.Option("thesis,fast", "--profiles", help="NMPC profiles to compare."),
+    profiles: list[Profile] = typer.Option(list(Profile), "--profile", help="NMPC profile to compare; repeat the option for several (default: every profile)."),
     time_limit: float = typer.Option(300.0, "--time-limit", help="Simulated seconds before a run counts as failed."),
     force: bool = typer.Option(False, "--force", help="Replace an existing report folder."),
 ) -> None:
@@ -30,7 +31,7 @@ def thesis_cmd(
     from powerfit.core.outputs import atomic_path, check_output
     from powerfit.experiment.bound import energy_lower_bound
     from powerfit.experiment.report import write_report
-    from powerfit.experiment.runner import PROFILES, ExperimentSettings, plan_specs, reference_paths, run_experiment
+    from powerfit.experiment.runner import ExperimentSettings, plan_specs, reference_paths, run_experiment
     from powerfit.model.modelfile import DEFAULT_MODEL, load_model
     from powerfit.nav.planning import inflate, reference_inflation_m
     from powerfit.nav.plot import plot_run
@@ -40,10 +41,7 @@ def thesis_cmd(
     if runs < 1 or workers < 1:
         raise ConfigError(f"--runs {runs}, --workers {workers}: both must be >= 1")
     positive(time_limit, "--time-limit", "seconds")
-    profs = tuple(p.strip() for p in profiles.split(","))
-    for p in profs:
-        if p not in PROFILES:
-            raise ConfigError(f"--profiles {profiles!r}: {p!r} is not a profile; choose from {', '.join(PROFILES)}")
+    profs = tuple(dict.fromkeys(p.value for p in profiles))
     mpath = (model or DEFAULT_MODEL).resolve()
     if not mpath.exists():
         raise ConfigError(f"{mpath}: no power model; pass --model MODEL.json (from `powerfit fit`)")

@@ -14,7 +14,7 @@ from powerfit.export.api import Target
 @cli_errors
 def export_cmd(
     model: Path = typer.Argument(..., help="Model JSON written by `powerfit fit`."),
-    to: Target = typer.Option(..., "--to", help="Target: CasADi module, C (CasADi codegen, .c + .h), MATLAB, SymPy srepr, LaTeX, NumPy module."),
+    to: Target = typer.Option(..., "--to", help="Target: CasADi module, CasADi Function file (function: an expression graph `nav --model` loads as data), C (CasADi codegen, .c + .h), MATLAB, SymPy srepr, LaTeX, NumPy module."),
     output: Path = typer.Option(..., "-o", "--output", help="File to write (for c: the .c path; the .h goes beside it)."),
     clamp: bool = typer.Option(False, "--clamp", help="Saturate inputs to the model's envelope inside the function."),
     allow_unsafe: bool = typer.Option(False, "--allow-unsafe", help="Export even if the safety check finds a pole or non-finite values."),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 from pathlib import Path
 from typing import Any
 
@@ -59,22 +60,21 @@ def fit_cmd(
     max_complexity: int = typer.Option(40, "--max-complexity", help="Largest expression size (nodes)."),
     max_evaluations: int = typer.Option(None, "--max-evaluations", help="Evaluation budget; with it, the same seed and threads give the same front."),
     threads: int = typer.Option(2, "--threads", help="Search threads."),
-    seed: int = typer.Option(0, "--seed", help="Random seed."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Random seed."),
     normalize: Normalize = typer.Option(Normalize.minmax, "--normalize", help="Scale inputs and target to 0..1 before the search (as the thesis)."),
     baselines: bool = typer.Option(True, "--baselines/--no-baselines", help="Also fit linear, polynomial, MLP and boosting baselines."),
     plot: Path = typer.Option(None, "--plot", help="Draw the Pareto front, predicted vs measured and residuals to this PNG."),
     force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
 ) -> None:
     """Fit a power model by symbolic regression: a Pareto front, scored, safety-checked, one selected."""
-    from powerfit.core.outputs import check_output, sha256_of
+    from powerfit.core.outputs import all_or_nothing, check_outputs, sha256_of
+    from powerfit.core.signals import stop_on_signals
     from powerfit.core.table import read_table
     from powerfit.fit.engines import parse_operators
     from powerfit.fit.search import ChunkReport, FitSettings, fit_model
     from powerfit.model.modelfile import save_model
 
-    check_output(output, force=force)
-    if plot is not None:
-        check_output(plot, force=force)
+    check_outputs([output, plot], force=force, inputs=[table])
     feats = tuple(x.strip() for x in features.split(",") if x.strip()) if features else None
     if features is not None and not feats:
         raise ConfigError("--features: give at least one column")
@@ -92,21 +92,26 @@ def fit_cmd(
             typer.echo(f"chunk {r.chunk}: {r.elapsed_s:.0f}/{r.budget_s:.0f} s, front of {len(r.front)}, "
                        f"best val R² {best[1]:.4f} (size {best[0]})")
 
-    try:
-        doc = fit_model(tbl, settings, source=str(table), on_chunk=on_chunk, sha256=sha256_of(table))
-    finally:
-        if live is not None:
-            live.stop()
-    save_model(doc, output, force=force)
-    if plot is not None:
-        from powerfit.fit.plot import plot_fit
+    with stop_on_signals() as stop, all_or_nothing([output, plot]):   # a signal ends the search, keeping its front
+        try:
+            doc = fit_model(tbl, settings, source=str(table), on_chunk=on_chunk, sha256=sha256_of(table))
+        finally:
+            if live is not None:
+                live.stop()
+        save_model(doc, output, force=force)
+        if plot is not None:
+            from powerfit.fit.plot import plot_fit
 
-        plot_fit(doc, tbl, plot, force=force)
+            plot_fit(doc, tbl, plot, force=force)
     typer.echo(front_table(doc))
     s = doc["search"]
     note = " (interrupted: the front so far was saved)" if s["interrupted"] else ""
     typer.echo(f"wrote {output}{' and ' + str(plot) if plot else ''}: {len(doc['front'])} expressions, "
                f"{s['chunks']} chunks in {s['seconds']:.1f} s{note}")
+    if stop.raised:
+        typer.echo(f"powerfit: interrupted by {signal.Signals(stop.signum or signal.SIGINT).name}; the front found "
+                   f"so far is in {output}", err=True)
+        raise typer.Exit(stop.exit_code)
     if doc["selected"] is None:
         raise FitError(f"{output}: no expression on the front is safe for a controller (see the 'safe' column); "
                        "the front was saved — try other --operators (e.g. without div) or pick one with "
@@ -151,7 +156,7 @@ def show_cmd(
     """Show the front as Eureqa's solution table; --pick K -o OUT selects another member."""
     import copy
 
-    from powerfit.core.outputs import check_output
+    from powerfit.core.outputs import check_outputs
     from powerfit.model.modelfile import load_model, save_model
 
     m = load_model(model)
@@ -167,7 +172,7 @@ def show_cmd(
         return
     if output is None:
         raise ConfigError("--pick needs -o OUT.json (the original file is never modified)")
-    check_output(output, force=force)
+    check_outputs([output], force=force, inputs=[model])
     if not 0 <= pick < len(doc["front"]):
         raise ConfigError(f"--pick {pick}: the front has members 0..{len(doc['front']) - 1}")
     member = doc["front"][pick]

@@ -63,7 +63,7 @@ def ingest_cmd(
     capacity: float = typer.Option(None, "--capacity", help="Battery capacity in Ah, for coulomb counting (default: the platform's pack)."),
     split: Split = typer.Option(Split.run, "--split", help="Validation split: whole segments (run), time blocks, or random rows."),
     val_frac: float = typer.Option(0.3, "--val-frac", help="Fraction of rows for validation."),
-    seed: int = typer.Option(0, "--seed", help="Seed of the split."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed of the split."),
     max_gap: float = typer.Option(0.5, "--max-gap", help="Longest gap (s) bridged by interpolation; longer gaps split segments."),
     typestore: str = typer.Option(None, "--typestore", help="Message definitions for logs that lack them: noetic, humble or jazzy."),
     recover: bool = typer.Option(False, "--recover", help="Read the readable prefix of a truncated MCAP."),
@@ -73,27 +73,25 @@ def ingest_cmd(
     force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
 ) -> None:
     """Resample teleop logs onto one grid, derive power, SoC, accelerations and wheel speeds; write one table."""
-    from powerfit.core.outputs import check_output
+    from powerfit.core.outputs import all_or_nothing, check_outputs
     from powerfit.ingest.pipeline import IngestSettings, ingest
     from powerfit.ingest.roles import parse_topic_overrides
 
-    check_output(output, force=force)
-    if csv:
-        check_output(output.with_suffix(".csv"), force=force)
-    if plot is not None:
-        check_output(plot, force=force)
+    outputs = [output, output.with_suffix(".csv") if csv else None, plot]
+    check_outputs(outputs, force=force, inputs=logs)
     settings = IngestSettings(rate_hz=rate, time=time, topics=parse_topic_overrides(topic),
                               current_topic=current_topic, current_raw=current_raw, soc=soc,
                               capacity_ah=capacity, split=split, val_frac=val_frac, seed=seed,
                               max_gap_s=max_gap, typestore=typestore, recover=recover,
                               platform=load_platform(platform))
     table = ingest(logs, settings)
-    written = table.write(output, force=force, csv=csv)
-    if plot is not None:
-        from powerfit.ingest.plot import plot_table
+    with all_or_nothing(outputs):
+        written = table.write(output, force=force, csv=csv)
+        if plot is not None:
+            from powerfit.ingest.plot import plot_table
 
-        plot_table(table, plot, force=force)
-        written.append(plot)
+            plot_table(table, plot, force=force)
+            written.append(plot)
     m, f = table.meta, table.frame
     typer.echo(f"wrote {', '.join(map(str, written))}")
     typer.echo(f"  rows {len(f)} ({m['split']['train_rows']} train / {m['split']['val_rows']} val, split {m['split']['method']}), "

@@ -27,7 +27,7 @@ def plan_cmd(
     planner: Planner = typer.Option(Planner.rrtstar, "--planner", help="OMPL planner."),
     time_s: float = typer.Option(0.5, "--time", help="Planning budget in seconds."),
     iterations: int = typer.Option(None, "--iterations", help="Planning budget in RRT* iterations instead of seconds: the same path on any machine."),
-    seed: int = typer.Option(0, "--seed", help="Seed of OMPL's sampler."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed of OMPL's sampler."),
     inflate: float = typer.Option(None, "--inflate", help=f"Obstacle inflation in metres (default: the platform's radius + {REFERENCE_INFLATION_M} m, as nav plans; the thesis inflated by {REFERENCE_INFLATION_M} m alone)."),
     spacing: float = typer.Option(0.02, "--spacing", help="Spacing of the resampled path in metres."),
     hide_hidden: bool = typer.Option(True, "--known-only/--all-obstacles", help="For worlds: plan on what is visible at the start (hidden obstacles left out), as the thesis."),
@@ -37,32 +37,37 @@ def plan_cmd(
     """Plan an RRT* reference path on an occupancy grid (exact grid motion checks), shortcut and resample it."""
     import numpy as np
 
-    from powerfit.core.outputs import atomic_path, check_output
+    from powerfit.core.maps import is_map_file, load_map
+    from powerfit.core.outputs import all_or_nothing, atomic_path, check_outputs
     from powerfit.nav.planning import inflate as inflate_map
     from powerfit.nav.planning import plan_path, reference_inflation_m
     from powerfit.nav.plot import plot_plan
     from powerfit.sim import known_map, render_map, resolve_world
 
     png = output.with_suffix(".png")
-    check_output(output, force=force)
-    check_output(png, force=force)
+    check_outputs([output, png], force=force, inputs=[Path(source)] if Path(source).exists() else [])
     s, g = point(start, "--start"), point(goal, "--goal")
     positive(time_s, "--time", "seconds")
     positive(spacing, "--spacing", "metres")
     if iterations is not None and iterations < 1:
         raise ConfigError(f"--iterations {iterations}: must be >= 1")
+    robot = load_platform(platform)
     if inflate is None:
-        inflate = reference_inflation_m(load_platform(platform))
+        inflate = reference_inflation_m(robot)
     elif not (np.isfinite(inflate) and inflate >= 0):
         raise ConfigError(f"--inflate {inflate}: must be a finite number of metres >= 0")
-    w = resolve_world(source)
-    m = known_map(w) if hide_hidden else render_map(w)
+    if is_map_file(source):                   # map_server maps keep their unknown cells (planned as occupied)
+        m = load_map(source)
+    else:
+        w = resolve_world(source)
+        m = known_map(w) if hide_hidden else render_map(w)
     r = plan_path(m, s, g, planner=planner, time_s=time_s, seed=seed, inflation_m=inflate, spacing_m=spacing,
                   iterations=iterations)
-    with atomic_path(output, force=force) as tmp:
-        np.savetxt(tmp, r.path, delimiter=",", header="x,y", comments="", fmt="%.6f")
-    plot_plan(m, inflate_map(m, inflate), r.path, s, g, png, force=force,
-              title=f"{r.planner}: {r.length_m:.3f} m in {r.solve_s:.2f} s (inflation {inflate} m)")
+    with all_or_nothing([output, png]):
+        with atomic_path(output, force=force) as tmp:
+            np.savetxt(tmp, r.path, delimiter=",", header="x,y", comments="", fmt="%.6f")
+        plot_plan(m, inflate_map(m, inflate), r.path, s, g, png, force=force,
+                  title=f"{r.planner}: {r.length_m:.3f} m in {r.solve_s:.2f} s (inflation {inflate} m)")
     typer.echo(f"wrote {output} ({len(r.path)} points every {spacing} m) and {png}: {r.planner} path of "
                f"{r.length_m:.3f} m, planned in {r.solve_s:.2f} s")
 
@@ -89,17 +94,16 @@ def nav_cmd(
     battery_topic: str = typer.Option("/battery_state", "--battery-topic", help="ROS robots: battery state topic (voltage, current)."),
     cmd_topic: str = typer.Option("/cmd_vel", "--cmd-topic", help="ROS robots: velocity command topic."),
     wait: float = typer.Option(10.0, "--wait", help="ROS robots: seconds to wait for the ROS master and each topic at start."),
-    seed: int = typer.Option(0, "--seed", help="Seed of sensor noise and the planner."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed of sensor noise and the planner."),
     time_limit: float = typer.Option(300.0, "--time-limit", help="Give up after this many seconds of driving (robot time)."),
     recover_after: float = typer.Option(10.0, "--recover-after", help="Potential field: no progress along the path for this many seconds -> stop and replan from here (0: never)."),
     monitor_margin: float = typer.Option(0.01, "--monitor-margin", help="Collision monitor: slow any command whose arc and stop would come this close (m, beyond the robot's radius) to a lidar return seen in the last 2 s, or still in the lidar's blind zone; negative: monitor off."),
     force: bool = typer.Option(False, "--force", help="Replace an existing run folder."),
 ) -> None:
     """Drive the robot to a goal: RRT* reference path, then the energy-aware NMPC with potential-field avoidance."""
-    from powerfit.core.outputs import check_output
+    from powerfit.core.outputs import check_outputs
     from powerfit.core.signals import stop_on_signals
     from powerfit.mission import NavRequest, navigate, write_run
-    from powerfit.nav.nmpc import profile as nmpc_profile
     from powerfit.nav.run import NavSettings
 
     finite(monitor_margin, "--monitor-margin")
@@ -108,13 +112,13 @@ def nav_cmd(
     req = NavRequest(
         world=world, start=pose(start, "--start") if start else None, goal=point(goal, "--goal") if goal else None,
         platform=load_platform(platform), model=model, power_term=not no_power,
-        controller=nmpc_profile(profile, mode=mode, solver=solver, jit=jit, transcription=shooting),
-        profile_name=profile.value, avoid=avoid, robot=robot,
+        profile=profile, mode=mode, solver=solver, shooting=shooting, jit=jit, avoid=avoid, robot=robot,
         topics=(odom_topic, scan_topic, battery_topic, cmd_topic), wait_s=positive(wait, "--wait", "seconds"),
         seed=seed, settings=NavSettings(time_limit_s=positive(time_limit, "--time-limit", "seconds"),
                                         stall_s=recover_after,
                                         monitor_margin_m=monitor_margin if monitor_margin >= 0 else None))
-    check_output(output, force=force)
+    inputs = [p for p in (model, Path(world)) if p is not None and p.exists()]
+    check_outputs([output], force=force, inputs=inputs)
     with stop_on_signals() as stop:
         out = navigate(req, stop=stop)
         write_run(out, output, force=force)

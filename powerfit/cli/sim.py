@@ -26,12 +26,12 @@ def simulate_teleop_cmd(
     full_discharge: bool = typer.Option(False, "--full-discharge", help="Drive from 12.3 V down to 11.2 V, as the thesis's runs."),
     platform: str = platform_option(),
     world: str = typer.Option(None, "--world", help="World YAML, map YAML, or a bundled world name (default: open_room)."),
-    seed: int = typer.Option(0, "--seed", help="Seed for the operator's choices and sensor noise."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed for the operator's choices and sensor noise."),
     force: bool = typer.Option(False, "--force", help="Overwrite an existing output."),
     ros1: bool = typer.Option(False, "--ros1", help="Drive a running robot over ROS 1 (/cmd_vel; walls seen in /scan), e.g. `powerfit simulate robot --ros1`, recorded with `rosbag record`."),
 ) -> None:
     """Drive the simulated robot with the thesis's teleop programs and write real log files (or drive a robot over ROS 1)."""
-    from powerfit.core.outputs import check_output
+    from powerfit.core.outputs import check_outputs
     from powerfit.sim.api import resolve_world, simulate_teleop
     from powerfit.sim.logs import write_log
 
@@ -42,19 +42,18 @@ def simulate_teleop_cmd(
     if minutes is not None and not (positive(minutes, "--minutes") <= MAX_MINUTES):
         raise ConfigError(f"--minutes {minutes:g}: at most {MAX_MINUTES} (a day); for a whole battery use --full-discharge")
     if ros1:
-        from powerfit.cli._app import sigterm_interrupts
         from powerfit.ros.teleop import drive_teleop_ros1
 
         if output is not None or full_discharge:
             raise ConfigError("--ros1 drives a robot over ROS; record it with `rosbag record` instead of -o, and give "
                               "--minutes instead of --full-discharge")
-        with sigterm_interrupts(), progress_bar("teleop over ROS 1", minutes * 60) as update:
+        with progress_bar("teleop over ROS 1", minutes * 60) as update:
             driver = drive_teleop_ros1(load_platform(platform), minutes, seed=seed, progress=update)
         typer.echo(f"drove {minutes:g} min of teleop over ROS 1: {len(driver.log)} manoeuvres")
         return
     if output is None:
         raise ConfigError("-o/--output: name the log to write (a .bag file, or a folder for mcap/db3/csv)")
-    check_output(output, force=force)
+    check_outputs([output], force=force, inputs=[Path(world)] if world and Path(world).exists() else [])
     params, w = load_platform(platform), resolve_world(world)
     total = minutes * 60 if minutes else None
     with progress_bar("simulating", total) as update:
@@ -77,10 +76,9 @@ def simulate_robot_cmd(
     speed: float = typer.Option(1.0, "--speed", help="Times faster than real time; other than 1, the node owns /clock and sets /use_sim_time."),
     duration: float = typer.Option(None, "--duration", help="Stop after this many simulated seconds (default: until Ctrl-C)."),
     truth: Path = typer.Option(None, "--truth", help="On exit, write the true power at every physics step (Parquet) and a JSON summary beside it."),
-    seed: int = typer.Option(0, "--seed", help="Seed of slip and sensor noise."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed of slip and sensor noise."),
 ) -> None:
     """The simulated TurtleBot3 as a live robot: a ROS 1 node like turtlebot3_core (cmd_vel in; odom, joint_states, battery_state, imu, scan, tf out)."""
-    from powerfit.cli._app import sigterm_interrupts
     from powerfit.ros.node import SimNodeSettings, run_sim_node
     from powerfit.sim import Simulator
     from powerfit.sim.api import resolve_world
@@ -94,8 +92,7 @@ def simulate_robot_cmd(
         positive(duration, "--duration", "seconds")
     sim = Simulator(load_platform(platform), w, start=st, seed=seed)
     typer.echo(f"powerfit sim node on {world} at ({sim.x:.2f}, {sim.y:.2f}, {sim.theta:.2f}), {speed:g}x real time")
-    with sigterm_interrupts():
-        out = run_sim_node(sim, SimNodeSettings(speed=speed, duration_s=duration, truth=truth), seed=seed)
+    out = run_sim_node(sim, SimNodeSettings(speed=speed, duration_s=duration, truth=truth), seed=seed)
     typer.echo(f"sim node stopped after {out['t_s']:.1f} s: {out['energy_j']:.0f} J, {out['collisions']} collisions")
 
 
@@ -109,16 +106,20 @@ def map_build_cmd(
 ) -> None:
     """Build a map_server occupancy map (YAML + PGM): render a world, or map a recorded drive (log-odds)."""
     from powerfit.core.maps import save_map
+    from powerfit.core.outputs import all_or_nothing, check_outputs
     from powerfit.sim.api import render_map, resolve_world
 
     positive(resolution, "--resolution", "metres")
+    outputs = [output, output.with_suffix(".pgm")]
+    check_outputs(outputs, force=force, inputs=[source])
     if source.suffix in (".bag", ".mcap", ".db3", ".csv") or source.is_dir():
         from powerfit.ingest.mapping import build_map
 
         m = build_map([source], resolution_m=resolution)
     else:
         m = render_map(resolve_world(str(source)), resolution)
-    save_map(m, output, force=force)
+    with all_or_nothing(outputs):
+        save_map(m, output, force=force)
     rows, cols = m.shape
     typer.echo(f"wrote {output} and {output.with_suffix('.pgm').name}: {cols}x{rows} cells at {resolution} m, "
                f"{int(m.occupied.sum())} occupied")

@@ -27,7 +27,7 @@ class Observation:
     theta: float
     v_mps: float
     omega_radps: float
-    scan_xy: np.ndarray          # (n, 2) lidar returns in the robot's pose frame (finite ranges only)
+    scan_xy: np.ndarray          # (n, 2) lidar returns in the frame of (x, y, theta) (finite ranges only)
     voltage_v: float
     current_a: float             # discharge positive
     soc: float
@@ -52,6 +52,7 @@ class RunTruth:
     collisions: int
     path_length_m: float
     min_clearance_m: float
+    xy: np.ndarray               # (n, 2) the true path, every physics step
 
 
 class Robot(Protocol):

@@ -15,7 +15,7 @@ import yaml
 from powerfit.core.errors import ConfigError
 from powerfit.core.outputs import atomic_path, check_output
 
-__all__ = ["MAP_RESOLUTION_M", "OccupancyMap", "load_map", "save_map"]
+__all__ = ["MAP_RESOLUTION_M", "MAX_CELLS", "OccupancyMap", "is_map_file", "load_map", "save_map"]
 
 #: The thesis's map: a probabilistic occupancy grid of 20 cells/m.
 MAP_RESOLUTION_M = 0.05
@@ -52,8 +52,15 @@ class OccupancyMap:
         return (x0, x0 + cols * self.resolution_m, y0, y0 + rows * self.resolution_m)
 
 
+#: The largest map read: 10^8 cells (a 500 m square at 5 cm).
+MAX_CELLS = 100_000_000
+
+
 def _read_pgm(path: Path) -> np.ndarray:
+    """A binary (P5) or plain (P2) PGM as an array in 0..1; anything else refused in one line."""
     data = path.read_bytes()
+    if data[:2] not in (b"P5", b"P2"):
+        raise ConfigError(f"{path}: not a PGM image (it does not start with P5 or P2); map_server maps are PGM")
     tokens: list[bytes] = []
     pos = 0
     while len(tokens) < 4:
@@ -62,25 +69,52 @@ def _read_pgm(path: Path) -> np.ndarray:
         if pos >= len(data):
             raise ConfigError(f"{path}: truncated PGM header")
         if data[pos:pos + 1] == b"#":
-            pos = data.index(b"\n", pos) + 1
+            nl = data.find(b"\n", pos)
+            if nl < 0:
+                raise ConfigError(f"{path}: truncated PGM header (a comment runs to the end)")
+            pos = nl + 1
             continue
         end = pos
         while end < len(data) and not data[end:end + 1].isspace():
             end += 1
         tokens.append(data[pos:end])
         pos = end
-    magic, w, h, maxval = tokens[0], int(tokens[1]), int(tokens[2]), int(tokens[3])
+    try:
+        w, h, maxval = int(tokens[1]), int(tokens[2]), int(tokens[3])
+    except ValueError as err:
+        raise ConfigError(f"{path}: PGM header width, height and maximum must be whole numbers") from err
+    if not (w > 0 and h > 0 and 0 < maxval < 65536):
+        raise ConfigError(f"{path}: PGM header {w}x{h}, maximum {maxval}: width and height must be > 0 and the "
+                          "maximum in 1..65535")
+    if w * h > MAX_CELLS:
+        raise ConfigError(f"{path}: {w}x{h} = {w * h} cells; powerfit reads maps of at most {MAX_CELLS} cells")
     pos += 1
-    if magic == b"P5":
+    if tokens[0] == b"P5":
         dtype = np.dtype(np.uint8) if maxval < 256 else np.dtype(">u2")
         if len(data) - pos < w * h * dtype.itemsize:
             raise ConfigError(f"{path}: PGM image is truncated ({w}x{h} expected)")
         img = np.frombuffer(data, dtype=dtype, count=w * h, offset=pos).reshape(h, w)
-    elif magic == b"P2":
-        img = np.array(data[pos:].split(), dtype=int)[: w * h].reshape(h, w)
     else:
-        raise ConfigError(f"{path}: not a PGM image (magic {magic!r}); expected P5 or P2")
-    return img.astype(float) / maxval
+        try:
+            values = np.array(data[pos:].split()[: w * h], dtype=int)
+        except ValueError as err:
+            raise ConfigError(f"{path}: plain PGM pixels must be whole numbers") from err
+        if values.size < w * h:
+            raise ConfigError(f"{path}: PGM image is truncated ({w}x{h} expected, {values.size} pixels)")
+        img = values.reshape(h, w)
+    return np.clip(img.astype(float) / maxval, 0.0, 1.0)
+
+
+def is_map_file(source: Path | str) -> bool:
+    """Does ``source`` name a map_server map YAML (one with an ``image`` key)?"""
+    path = Path(source)
+    try:
+        if path.suffix.lower() not in (".yaml", ".yml") or not path.is_file():
+            return False
+        meta = yaml.safe_load(path.read_text())
+    except (OSError, ValueError, yaml.YAMLError, RecursionError):
+        return False
+    return isinstance(meta, dict) and "image" in meta
 
 
 def load_map(path: Path | str) -> OccupancyMap:
@@ -90,8 +124,10 @@ def load_map(path: Path | str) -> OccupancyMap:
         meta = yaml.safe_load(path.read_text())
     except FileNotFoundError as err:
         raise ConfigError(f"{path}: map file not found") from err
-    except yaml.YAMLError as err:
-        raise ConfigError(f"{path}: not valid YAML ({str(err).splitlines()[0]})") from err
+    except (yaml.YAMLError, UnicodeDecodeError, RecursionError) as err:
+        raise ConfigError(f"{path}: not valid YAML ({str(err).splitlines()[0] if str(err) else type(err).__name__})") from err
+    if not isinstance(meta, dict):
+        raise ConfigError(f"{path}: not a map_server map (a YAML mapping with image, resolution, origin)")
     try:
         image = path.parent / str(meta["image"])
         res, origin = float(meta["resolution"]), [float(v) for v in meta["origin"][:2]]
@@ -100,12 +136,26 @@ def load_map(path: Path | str) -> OccupancyMap:
         free_th = float(meta.get("free_thresh", 0.196))
         mode = str(meta.get("mode", "trinary"))
     except (KeyError, TypeError, ValueError, IndexError) as err:
-        raise ConfigError(f"{path}: not a map_server map (needs image, resolution, origin): {err!r}") from err
-    if not image.exists():
-        raise ConfigError(f"{path}: map image {image} not found")
-    if not res > 0:
-        raise ConfigError(f"{path}: resolution {res} must be > 0")
-    img = _read_pgm(image)
+        raise ConfigError(f"{path}: not a map_server map (needs image, resolution, origin; {type(err).__name__}: "
+                          f"{str(err)[:60]})") from err
+    try:
+        found = image.is_file()
+    except OSError:               # a name too long for the file system
+        found = False
+    if not found:
+        raise ConfigError(f"{path}: map image {str(image)[:200]} not found")
+    if not (np.isfinite(res) and 0 < res <= 10):
+        raise ConfigError(f"{path}: resolution {res} must be a finite cell size in (0, 10] m")
+    if len(origin) != 2 or not all(np.isfinite(origin)):
+        raise ConfigError(f"{path}: origin {meta['origin']!r} must start with two finite numbers x, y")
+    if not (0 <= free_th <= occ_th <= 1):
+        raise ConfigError(f"{path}: thresholds free {free_th}, occupied {occ_th} must satisfy 0 <= free <= occupied <= 1")
+    if mode not in ("trinary", "scale", "raw"):
+        raise ConfigError(f"{path}: mode {mode!r}: choose trinary, scale or raw")
+    try:
+        img = _read_pgm(image)
+    except OSError as err:
+        raise ConfigError(f"{path}: cannot read the map image {image} ({err.strerror})") from err
     p = img if negate else 1.0 - img
     if mode == "trinary":
         prob = np.where(p > occ_th, 1.0, np.where(p < free_th, 0.0, np.nan))
@@ -121,6 +171,7 @@ def save_map(m: OccupancyMap, path: Path | str, *, force: bool = False) -> None:
     path = Path(path)
     pgm = path.with_suffix(".pgm")
     check_output(pgm, force=force)
+    check_output(path, force=force)
     img = np.full(m.prob.shape, 205, np.uint8)
     img[np.nan_to_num(m.prob, nan=-1) >= 0] = 254
     img[m.occupied] = 0

@@ -1,4 +1,11 @@
-"""Atomic, no-clobber output helpers shared by every stage."""
+"""Atomic, no-clobber output helpers shared by every stage.
+
+The contract: an output is checked before any work starts (:func:`check_outputs`: it does not
+exist, or ``--force`` was given; its folder can take it; it is not one of the inputs nor another
+output); it appears at its final path only complete (:func:`atomic_path`: a temporary beside it,
+renamed over it); ``--force`` replaces a file, or a folder powerfit wrote (marked with
+:data:`MARKER`), never a folder it did not write; a symlink is never written through.
+"""
 
 from __future__ import annotations
 
@@ -7,18 +14,54 @@ import hashlib
 import os
 import shutil
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
-from powerfit.core.errors import OutputExistsError
+from powerfit.core.errors import ConfigError, OutputExistsError
 
-__all__ = ["atomic_path", "atomic_write_bytes", "atomic_write_text", "check_output", "sha256_of"]
+__all__ = ["MARKER", "all_or_nothing", "atomic_path", "atomic_write_bytes", "atomic_write_text", "check_output", "check_outputs",
+           "sha256_of"]
+
+#: An empty file in every folder powerfit writes (run folders, reports, bag folders): ``--force``
+#: replaces only folders that carry it.
+MARKER = ".powerfit-output"
 
 
 def check_output(path: Path, *, force: bool) -> None:
-    """Refuse to touch an existing output unless ``force`` is set."""
-    if path.exists() and not force:
-        raise OutputExistsError(f"{path}: output exists; pass --force to overwrite it")
+    """Refuse an output that exists (unless ``force``), that ``force`` would replace but must not
+    (a folder powerfit did not write, a symlink), or whose folder cannot take it."""
+    path = Path(path)
+    if path.is_symlink():
+        raise ConfigError(f"{path}: output is a symbolic link; powerfit never writes through one — name the target")
+    if path.exists():
+        if not force:
+            raise OutputExistsError(f"{path}: output exists; pass --force to overwrite it")
+        if path.is_dir() and not (path / MARKER).exists():
+            raise ConfigError(f"{path}: is a folder powerfit did not write; --force replaces only powerfit's outputs "
+                              "— remove it yourself or name another output")
+    parent = path.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise ConfigError(f"{path}: cannot be written, {parent} is a file, not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ConfigError(f"{path}: cannot be written, the folder {parent} is not writable; name another output")
+
+
+def check_outputs(outputs: Sequence[Path | None], *, force: bool, inputs: Sequence[Path] = ()) -> None:
+    """:func:`check_output` for each output (``None``s skipped), all before any work: no output
+    may be an input or another output."""
+    outs = [Path(o) for o in outputs if o is not None]
+    seen: dict[Path, Path] = {}
+    ins = {Path(i).resolve(): Path(i) for i in inputs}
+    for o in outs:
+        r = o.resolve()
+        if r in ins:
+            raise ConfigError(f"{o}: the output is an input ({ins[r]}); name another output")
+        if r in seen:
+            raise ConfigError(f"{o}: named for two outputs ({seen[r]} and {o}); give each its own path")
+        seen[r] = o
+        check_output(o, force=force)
 
 
 @contextlib.contextmanager
@@ -35,11 +78,32 @@ def atomic_path(path: Path, *, force: bool = False, suffix: str | None = None) -
     tmp = tmpdir / (path.name if suffix is None else path.stem + suffix)
     try:
         yield tmp
+        if tmp.is_dir():
+            (tmp / MARKER).touch()
         if path.is_dir() and not path.is_symlink():
             shutil.rmtree(path)
         os.replace(tmp, path)
     finally:
         shutil.rmtree(tmpdir, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def all_or_nothing(outputs: Sequence[Path | None]) -> Iterator[None]:
+    """A command's outputs appear together or not at all: when the block fails (a plot after
+    its table, Ctrl-C between two files), the outputs it created are removed again."""
+    paths = [Path(p) for p in outputs if p is not None]
+    existed = {p for p in paths if p.exists() or p.is_symlink()}
+    try:
+        yield
+    except BaseException:
+        for p in paths:
+            if p in existed or not p.exists() or p.is_symlink():
+                continue
+            if p.is_dir():
+                shutil.rmtree(p, ignore_errors=True)
+            else:
+                p.unlink(missing_ok=True)
+        raise
 
 
 def atomic_write_bytes(path: Path, data: bytes, *, force: bool = False) -> None:
@@ -55,7 +119,7 @@ def sha256_of(path: Path) -> str:
     """sha256 of a file, or of every file in a folder (sorted by relative name)."""
     h = hashlib.sha256()
     path = Path(path)
-    files = sorted(p for p in path.rglob("*") if p.is_file()) if path.is_dir() else [path]
+    files = sorted(p for p in path.rglob("*") if p.is_file() and p.name != MARKER) if path.is_dir() else [path]
     for f in files:
         if path.is_dir():
             h.update(str(f.relative_to(path)).encode())

@@ -382,10 +382,14 @@ def load_platform(platform: str | Path | None = None) -> RobotDescription:
         raw_text = _robots_dir().joinpath(source).read_text()
     else:
         path = Path(platform)
-        if path.suffix.lower() not in (".yaml", ".yml") or not path.exists():
+        try:
+            found = path.suffix.lower() in (".yaml", ".yml") and path.is_file()
+        except (OSError, ValueError):       # a name the file system cannot hold
+            found = False
+        if not found:
             hint = difflib.get_close_matches(text, bundled_platforms(), n=1)
             more = f"did you mean '{hint[0]}'?" if hint else f"bundled: {', '.join(bundled_platforms())}"
-            raise ConfigError(f"--platform {text}: no such robot description file or bundled platform; {more}")
+            raise ConfigError(f"--platform {text!r}: no such robot description file or bundled platform; {more}")
         source = str(path)
         try:
             raw_text = path.read_text()

@@ -35,11 +35,14 @@ class StopFlag:
 
 @contextmanager
 def stop_on_signals() -> Iterator[StopFlag]:
-    """Inside the block SIGINT and SIGTERM set the flag and raise ``KeyboardInterrupt`` (so that
-    ``finally`` clauses run); outside it the previous handlers are back."""
+    """Inside the block the first SIGINT or SIGTERM sets the flag and raises ``KeyboardInterrupt``
+    (so that ``finally`` clauses run); later ones are ignored, so that what the first one
+    interrupted can be saved; outside the block the previous handlers are back."""
     flag = StopFlag()
 
     def handler(signum: int, _frame: FrameType | None) -> None:
+        if flag.raised:          # a second signal while the first is handled (a fit saving its front): noted once
+            return
         flag.signum = signum
         raise KeyboardInterrupt
 

@@ -9,10 +9,11 @@ and warnings.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from enum import Enum, StrEnum
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 import pandas as pd
@@ -21,7 +22,7 @@ from powerfit.core import columns as C
 from powerfit.core.errors import FormatError
 from powerfit.core.outputs import atomic_path, check_output
 
-__all__ = ["META_KEY", "TABLE_SCHEMA_VERSION", "Split", "Table", "assign_split", "minmax_scaler", "read_table"]
+__all__ = ["META_KEY", "TABLE_SCHEMA_VERSION", "Split", "Table", "TableMeta", "assign_split", "minmax_scaler", "read_table"]
 
 META_KEY = b"powerfit"
 TABLE_SCHEMA_VERSION = 1
@@ -34,10 +35,36 @@ class Split(StrEnum):
     random = "random"
 
 
+class TableMeta(TypedDict, total=False):
+    """The training table's metadata (in the Parquet schema, under ``META_KEY``)."""
+
+    schema_version: int
+    powerfit_version: str
+    platform: str                                  # the robot description's name
+    sources: list[dict[str, Any]]                  # path, sha256, format of each log
+    topics: dict[str, str]                         # role -> topic
+    rate_hz: float
+    time_base: str
+    clock_offsets_s: dict[str, float]
+    segments: list[dict[str, Any]]                 # segment, run, start_s, end_s, rows, epoch_start_s
+    scaler: dict[str, dict[str, float]]            # column -> {min, max} over the training rows
+    constant_columns: list[str]
+    split: dict[str, Any]
+    settings: dict[str, Any]
+    warnings: list[str]
+    # how ingest read the signals, in words
+    current_sign: str
+    current_source: str
+    soc: str
+    soc_percentage_rejected: str
+    joint_states_unit: str
+    acceleration: str
+
+
 @dataclass(frozen=True)
 class Table:
     frame: pd.DataFrame
-    meta: dict[str, Any] = field(default_factory=dict)
+    meta: TableMeta = field(default_factory=lambda: TableMeta())
 
     @property
     def train(self) -> pd.DataFrame:
@@ -98,8 +125,31 @@ def read_table(path: Path | str) -> Table:
     except (pa.ArrowInvalid, OSError) as err:
         raise FormatError(f"{path}: not a readable Parquet table ({err})") from err
     raw = (tbl.schema.metadata or {}).get(META_KEY)
-    meta = json.loads(raw) if raw else {}
-    return Table(tbl.to_pandas(), meta)
+    try:
+        meta = json.loads(raw) if raw else {}
+    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as err:
+        raise FormatError(f"{path}: its powerfit metadata is not valid JSON ({type(err).__name__}); "
+                          "re-run `powerfit ingest`") from err
+    return Table(tbl.to_pandas(), _checked_meta(meta, path))
+
+
+def _checked_meta(meta: Any, path: Path) -> TableMeta:
+    """The metadata fields that fit reads, checked: a tampered table is refused in one line."""
+    def bad(what: str) -> FormatError:
+        return FormatError(f"{path}: metadata {what}; re-run `powerfit ingest` to rebuild the table")
+
+    if not isinstance(meta, dict):
+        raise bad("is not an object")
+    scaler = meta.get("scaler", {})
+    if not isinstance(scaler, dict) or not all(
+            isinstance(v, dict) and all(isinstance(v.get(k), int | float) and math.isfinite(v[k]) for k in ("min", "max"))
+            for v in scaler.values()):
+        raise bad("'scaler' must map columns to finite {min, max}")
+    if not isinstance(meta.get("constant_columns", []), list):
+        raise bad("'constant_columns' must be a list")
+    if not isinstance(meta.get("segments", []), list) or not all(isinstance(s, dict) for s in meta.get("segments", [])):
+        raise bad("'segments' must be a list of objects")
+    return meta  # type: ignore[return-value]
 
 
 def minmax_scaler(frame: pd.DataFrame, train_mask: np.ndarray) -> tuple[dict[str, dict[str, float]], list[str]]:

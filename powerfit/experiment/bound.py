@@ -48,7 +48,7 @@ def energy_lower_bound(path: np.ndarray, params: RobotDescription, *, voltage_v:
     turn = np.r_[0.0, np.angle(np.exp(1j * np.diff(heading)))]          # heading change entering each segment
     kappa = turn / ds
     g, lim = params.geometry, params.limits
-    R, L = g.wheel_radius_m, g.wheel_separation_m
+    R, L = g.wheel_radius_m, g.track_m
     vmax = min(lim.v_max_mps, v_max_mps if v_max_mps is not None else np.inf)
     wlim = float(lim.wheel_limit(voltage_v))
     acc_max = lim.wheel_accel_max_radps2 * R

@@ -22,7 +22,7 @@ DIFFERENCES = [
     "battery-side energy, not a current-sensor integral.",
     "Power model: powerfit's symbolic-regression model `burger_power.json`, bundled with the package (pyoperon), with |x| smoothed as "
     "sqrt(x^2 + 0.01^2) for the solver, not the thesis's Eureqa eq. 3.8.",
-    "Reference path: OMPL RRT* (0.5 s) with an exact grid motion check, inflated by the robot's radius + 0.055 m "
+    "Reference path: OMPL RRT* (an iteration budget, so the same path on any machine) with an exact grid motion check, inflated by the robot's radius + 0.055 m "
     "(the thesis inflated by 0.055 m alone, which let the NMPC clip visible obstacles with a 0.105 m robot); "
     "planned once per configuration on the obstacles visible at the start.",
     "Control period 0.2 s for every profile (the thesis re-solved while moving through its 1.8 s sample); the "

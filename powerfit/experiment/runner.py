@@ -17,6 +17,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from powerfit.core.errors import ConfigError
+
 __all__ = ["PROFILES", "RUN_MODES", "ExperimentSettings", "RunSpec", "plan_specs", "reference_paths", "run_experiment", "run_one"]
 
 #: The profiles the experiment compares, and its modes: the NMPC's modes and the run without a power term.
@@ -146,7 +148,11 @@ def run_experiment(settings: ExperimentSettings, references: dict[int, np.ndarra
                                silence_logs=40)
         client = Client(cluster)
     else:
-        client = Client(scheduler, timeout="10s")
+        try:
+            client = Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError, ValueError) as err:
+            raise ConfigError(f"--scheduler {scheduler}: no dask scheduler answers there within 10 s "
+                              f"({type(err).__name__}); start `dask scheduler` or leave --scheduler out") from err
     try:
         futures = [client.submit(run_one, spec, references[spec.scenario], model_path, settings.time_limit_s,
                                  settings.start_jitter_m, spec in keep_logs, pure=False) for spec in specs]

@@ -14,8 +14,8 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
-from powerfit.core.errors import ExportError
-from powerfit.core.outputs import atomic_path, check_output, sha256_of
+from powerfit.core.errors import ExportError, PowerfitError
+from powerfit.core.outputs import atomic_path, check_output, check_outputs, sha256_of
 from powerfit.export.targets import casadi_expr, header_lines, matlab_code, python_code
 from powerfit.model.expr import Node, to_sympy
 from powerfit.model.modelfile import PowerModel, load_model
@@ -81,42 +81,61 @@ def power_jacobian(f: Any) -> Any:
                        [f"d{f.name_out(0)}_d{f.name_in(i)}" for i in range(f.n_in())])
 
 
-#: CasADi classes whose deserialisation loads or compiles code (a shared library, a callback, a
-#: JIT compiler): a Function file that names one is refused before CasADi reads it.
-_CODE_BEARING = (b"External", b"Callback", b"Importer", b"Compiler", b"compiler", b"Jit", b"jit_options",
-                 b"DllLibrary", b"dll", b"plugin")
+#: The names a plain ``SXFunction.save`` file holds besides its inputs' and outputs': its class,
+#: and the default values of its (unused) JIT options.
+_PLAIN_TOKENS = {b"SXFunction", b"source", b"jit_tmp", b"shell", b"mtx"}
+#: The serialized JIT options start with two flags (jit, jit_cleanup) right before this string.
+_JIT_SERIALIZE = b"\x06\x00\x00\x00source"
 
 
-def _tokens(path: Path) -> list[bytes]:
-    """The names inside a ``casadi.Function.save`` file (its payload is hex-like text, low nibble first)."""
+def _decoded(path: Path) -> bytes:
+    """The payload of a ``casadi.Function.save`` file (hex-like text, low nibble first)."""
     data = path.read_bytes().strip()
-    if len(data) % 2 or any(not 97 <= c <= 112 for c in data):
+    if not data or len(data) % 2 or any(not 97 <= c <= 112 for c in data):
         raise ExportError(f"{path}: not a CasADi Function file (from `powerfit export --to function`)")
-    raw = bytes((data[i] - 97) | ((data[i + 1] - 97) << 4) for i in range(0, len(data), 2))
-    return re.findall(rb"[A-Za-z_][A-Za-z_0-9]{2,}", raw)
+    return bytes((data[i] - 97) | ((data[i + 1] - 97) << 4) for i in range(0, len(data), 2))
 
 
 def load_function_file(path: Path | str) -> Any:
-    """A serialized CasADi ``SXFunction`` (an expression graph, no code), checked before loading."""
+    """A serialized CasADi ``SXFunction`` — an expression graph — checked before CasADi reads it.
+
+    Deserialising can run code: an embedded ``External`` loads a shared library, and a Function
+    saved with ``jit`` compiles (and its ``compiler``/``linker`` options run commands) as it
+    loads. So the file must hold one SXFunction and nothing else — no embedded function of any
+    class, only the names of its inputs and outputs (identifiers) and the JIT options' defaults —
+    with its ``jit`` flag off.
+    """
     import casadi as ca
+
+    from powerfit.model.modelfile import check_name
 
     path = Path(path)
     if not path.is_file():
         raise ExportError(f"{path}: no such CasADi Function file")
-    toks = _tokens(path)
-    if not toks or toks[0] != b"SXFunction":
-        raise ExportError(f"{path}: not a CasADi SXFunction (first class {toks[0][:20]!r} if any); export one with "
-                          "`powerfit export MODEL.json --to function`" if toks else f"{path}: empty CasADi Function file")
-    bad = sorted({t.decode(errors="replace")[:30] for t in toks if any(k in t for k in _CODE_BEARING)})
-    if bad:
-        raise ExportError(f"{path}: refused — the Function would load or compile code ({', '.join(bad)}); "
-                          "nav takes a model JSON or a plain exported Function")
+    raw = _decoded(path)
+    toks = re.findall(rb"[A-Za-z_][A-Za-z_0-9]{2,}", raw)
+    if not toks or toks[0] != b"SXFunction" or raw.count(b"SXFunction") != 1:
+        raise ExportError(f"{path}: not a plain CasADi SXFunction; export one with "
+                          "`powerfit export MODEL.json --to function`")
+    where = raw.find(_JIT_SERIALIZE)
+    if where < 2 or raw.count(_JIT_SERIALIZE) != 1 or raw[where - 2] != 0:
+        raise ExportError(f"{path}: refused — the Function is saved with JIT compilation, which runs a compiler "
+                          "as it loads; export it again with `powerfit export --to function`")
+    for tok in {t for t in toks if t not in _PLAIN_TOKENS}:
+        name = tok.decode(errors="replace")
+        try:
+            check_name(name, str(path))
+        except PowerfitError as err:
+            raise ExportError(f"{path}: refused — it names {name[:30]!r}, which is neither an input or output "
+                              "name nor part of a plain SXFunction") from err
+        if name.endswith(("Function", "Internal", "External")) or name in ("linker", "compiler", "Callback"):
+            raise ExportError(f"{path}: refused — it embeds {name[:30]!r}, which can load or compile code")
     try:
         f = ca.Function.load(str(path))
     except RuntimeError as err:
         raise ExportError(f"{path}: CasADi cannot read it ({str(err).splitlines()[-1][:120]})") from err
-    if f.n_out() != 1 or f.size1_out(0) * f.size2_out(0) != 1:
-        raise ExportError(f"{path}: a power function has one scalar output, this one has {f.n_out()}")
+    if not f.is_a("SXFunction") or f.n_out() != 1 or f.size1_out(0) * f.size2_out(0) != 1:
+        raise ExportError(f"{path}: a power function is an SXFunction with one scalar output")
     return f
 
 
@@ -146,8 +165,8 @@ def export_model(model_path: Path | str, target: Target | str, output: Path | st
     if clamp and target in (Target.sympy, Target.latex):
         raise ExportError(f"--clamp saturates the inputs of code that runs; {target.value} is a formula — drop --clamp "
                           "or export to casadi, function, c, numpy or matlab")
-    if output.resolve() == model_path.resolve():
-        raise ExportError(f"{output}: the output is the model file itself; name another -o")
+    outs = [output.with_suffix(".c"), output.with_suffix(".h")] if target is Target.c else [output]
+    check_outputs(outs, force=force, inputs=[model_path])
     model = load_model(model_path)
     node = checked_node(model, allow_unsafe=allow_unsafe)
     sha = sha256_of(model_path)

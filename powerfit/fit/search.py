@@ -85,7 +85,24 @@ class ChunkReport:
     front: list[tuple[int, float, str]] = field(default_factory=list)   # (complexity, val R² normalised, text)
 
 
-def _prepare(table: Table, s: FitSettings, source: str) -> dict[str, Any]:
+@dataclass(frozen=True, slots=True)
+class FitData:
+    """The table as the search sees it: usable rows, features, the split and the scalers."""
+
+    features: list[str]
+    X: np.ndarray                 # (rows, features), physical units
+    Xn: np.ndarray                # normalised to the training rows' 0..1 (as the thesis)
+    y: np.ndarray                 # target, physical units
+    yn: np.ndarray
+    train: np.ndarray             # bool per row
+    norm: dict[str, dict[str, float]]
+    envelope: dict[str, tuple[float, float]]
+    dropped: int                  # rows with NaN/inf left out
+    rows: int
+    split_note: str
+
+
+def _prepare(table: Table, s: FitSettings, source: str) -> FitData:
     f = table.frame
     cols = list(f.columns)
     if s.target not in f:
@@ -145,8 +162,8 @@ def _prepare(table: Table, s: FitSettings, source: str) -> dict[str, Any]:
     lo, hi = X.min(axis=0), X.max(axis=0)
     pad = s.envelope_margin * (hi - lo)
     envelope = {c: (float(lo[i] - pad[i]), float(hi[i] + pad[i])) for i, c in enumerate(feats)}
-    return {"features": feats, "X": X, "Xn": Xn, "y": y, "yn": yn, "train": train, "norm": norm,
-            "envelope": envelope, "dropped": dropped, "rows": len(sub), "split_note": split_note}
+    return FitData(features=feats, X=X, Xn=Xn, y=y, yn=yn, train=train, norm=norm, envelope=envelope,
+                   dropped=dropped, rows=len(sub), split_note=split_note)
 
 
 def _constants(n: Node, out: list[Node]) -> None:
@@ -244,9 +261,15 @@ def fit_model(table: Table, settings: FitSettings | None = None, *, source: str 
     s = settings or FitSettings()
     t0 = time.perf_counter()
     d = _prepare(table, s, source)
-    feats, tr = d["features"], d["train"]
+    feats, tr = d.features, d.train
     va = ~tr
-    baselines = fit_baselines(d["Xn"][tr], d["y"][tr], d["Xn"][va], d["y"][va], s.seed) if s.baselines else []
+    baselines: list[dict[str, Any]] = []
+    interrupted = False
+    if s.baselines:
+        try:
+            baselines = fit_baselines(d.Xn[tr], d.y[tr], d.Xn[va], d.y[va], s.seed)
+        except KeyboardInterrupt:            # stopped during the baselines: skip them, keep a short search
+            interrupted = True
     engine = make_engine(s.engine, feats, s.operators, max_length=s.max_complexity, threads=s.threads, seed=s.seed)
     # search: leave time for scoring and safety checks of the front (measured: ~0.1 s a member)
     deadline = t0 + s.time_limit_s - min(0.25 * s.time_limit_s, 1.0 + 0.04 * s.time_limit_s)
@@ -254,10 +277,10 @@ def fit_model(table: Table, settings: FitSettings | None = None, *, source: str 
     # pyoperon crashes on a warm-started chunk smaller than a few populations: keep chunks >= 5000
     per_chunk_evals = None if s.max_evaluations is None else max(5000, s.max_evaluations // s.chunks)
     front: list[Candidate] = []
-    interrupted, chunk = False, 0
-    Xtr, ytr = d["Xn"][tr], d["yn"][tr]
-    env_va = {c: d["Xn"][va, i] for i, c in enumerate(feats)}
-    while True:
+    chunk = 0
+    Xtr, ytr = d.Xn[tr], d.yn[tr]
+    env_va = {c: d.Xn[va, i] for i, c in enumerate(feats)}
+    while not interrupted:
         left = deadline - time.perf_counter()
         if (chunk > 0 and left < 1.0) or (s.max_evaluations is not None and chunk >= s.chunks):
             break                           # (the first chunk always runs, even on an exhausted budget)
@@ -272,29 +295,33 @@ def fit_model(table: Table, settings: FitSettings | None = None, *, source: str 
             rows = []
             for c in front:
                 pred = np.broadcast_to(evaluate(c.node, env_va), (int(va.sum()),))
-                rows.append((c.complexity, metrics(d["yn"][va], pred)["r2"], to_string(c.node)))
+                rows.append((c.complexity, metrics(d.yn[va], pred)["r2"], to_string(c.node)))
             try:
                 on_chunk(ChunkReport(chunk, time.perf_counter() - t0, s.time_limit_s, rows))
             except KeyboardInterrupt:
                 interrupted = True
                 break
+    if not front and interrupted:
+        # stopped inside the first chunk: one more second of search, so that a stopped fit still
+        # leaves a model (a second Ctrl-C here ends it with nothing)
+        front = engine.step(Xtr, ytr, 1.0, per_chunk_evals)
     if not front:
-        raise FitError(f"{source}: the search was stopped before its first chunk finished; nothing to save")
+        raise FitError(f"{source}: the search returned no expression; give it more --time-limit")
     members, sq = _score_front(front, d, s)
     sel = select(members, sq)
     norm_sel = members[sel]["expression_normalized"] if sel is not None else None
     return {
         "schema_version": MODEL_SCHEMA_VERSION,
-        "target": {"name": s.target, "unit": C.unit_of(s.target), "min": float(d["y"].min()), "max": float(d["y"].max())},
-        "inputs": [{"name": c, "unit": C.unit_of(c), "min": float(d["X"][:, i].min()), "max": float(d["X"][:, i].max())}
+        "target": {"name": s.target, "unit": C.unit_of(s.target), "min": float(d.y.min()), "max": float(d.y.max())},
+        "inputs": [{"name": c, "unit": C.unit_of(c), "min": float(d.X[:, i].min()), "max": float(d.X[:, i].max())}
                    for i, c in enumerate(feats)],
-        "normalization": {"method": s.normalize.value, "columns": d["norm"]},
+        "normalization": {"method": s.normalize.value, "columns": d.norm},
         "expression": members[sel]["expression"] if sel is not None else None,
         "expression_normalized": norm_sel,
         "selected": sel,
         "selection": {"rule": SELECTION_RULE, "loss": "validation MSE (physical units)"},
         "front": members,
-        "envelope": {k: list(v) for k, v in d["envelope"].items()},
+        "envelope": {k: list(v) for k, v in d.envelope.items()},
         "envelope_margin": s.envelope_margin,
         "baselines": baselines,
         "engine": {"name": engine.name, "version": engine.version, "parameters": engine.parameters, "seed": s.seed,
@@ -302,46 +329,46 @@ def fit_model(table: Table, settings: FitSettings | None = None, *, source: str 
         "search": {"chunks": chunk, "seconds": round(time.perf_counter() - t0, 3), "time_limit_s": s.time_limit_s,
                    "max_evaluations": s.max_evaluations, "interrupted": interrupted,
                    "evaluations": getattr(engine, "evaluations", None)},
-        "data": {"path": source, "sha256": sha256, "rows": d["rows"], "dropped_rows": d["dropped"],
-                 "train_rows": int(tr.sum()), "val_rows": int(va.sum()), "split": d["split_note"]},
+        "data": {"path": source, "sha256": sha256, "rows": d.rows, "dropped_rows": d.dropped,
+                 "train_rows": int(tr.sum()), "val_rows": int(va.sum()), "split": d.split_note},
         "settings": {k: (v.value if isinstance(v, Enum) else v) for k, v in asdict(s).items()},
         "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "powerfit_version": __version__,
     }
 
 
-def _score_front(front: list[Candidate], d: dict[str, Any],
+def _score_front(front: list[Candidate], d: FitData,
                  s: FitSettings) -> tuple[list[dict[str, Any]], list[np.ndarray]]:
-    feats, tr = d["features"], d["train"]
+    feats, tr = d.features, d.train
     va = ~tr
-    env_n_tr = {c: d["Xn"][tr, i] for i, c in enumerate(feats)}
-    env_tr = {c: d["X"][tr, i] for i, c in enumerate(feats)}
-    env_va = {c: d["X"][va, i] for i, c in enumerate(feats)}
-    samples = envelope_samples(d["envelope"], n_random=8000, n_grid=4000, seed=s.seed)
+    env_n_tr = {c: d.Xn[tr, i] for i, c in enumerate(feats)}
+    env_tr = {c: d.X[tr, i] for i, c in enumerate(feats)}
+    env_va = {c: d.X[va, i] for i, c in enumerate(feats)}
+    samples = envelope_samples(d.envelope, n_random=8000, n_grid=4000, seed=s.seed)
     bench = {c: np.tile(v, max(1, 100_000 // max(1, len(v))))[:100_000] for c, v in env_va.items()}
-    yrange = float(np.abs(d["y"]).max())
+    yrange = float(np.abs(d.y).max())
     members, seen, sq = [], set(), []
     for cand in sorted(front, key=lambda c: c.complexity):
         engine_text = to_string(cand.node)
         if engine_text in seen:
             continue
         seen.add(engine_text)
-        node_n = refit_constants(cand.node, env_n_tr, d["yn"][tr])
+        node_n = refit_constants(cand.node, env_n_tr, d.yn[tr])
         key = to_string(node_n)
         try:
-            phys = fold_normalization(node_n, feats, s.target, d["norm"])
+            phys = fold_normalization(node_n, feats, s.target, d.norm)
         except (ExpressionError, TypeError, ValueError):
             continue                      # e.g. exact arithmetic turned it complex: not a usable model
 
         n_tr, n_va = int(tr.sum()), int(va.sum())
         p_tr = np.broadcast_to(evaluate(phys, env_tr), (n_tr,))
         p_va = np.broadcast_to(evaluate(phys, env_va), (n_va,))
-        rep = check_safety(phys, d["envelope"], bound=100.0 * yrange, samples=samples)
+        rep = check_safety(phys, d.envelope, bound=100.0 * yrange, samples=samples)
         nb = len(next(iter(bench.values())))
-        sq.append(np.where(np.isfinite(p_va), (p_va - d["y"][va]) ** 2, np.inf))
+        sq.append(np.where(np.isfinite(p_va), (p_va - d.y[va]) ** 2, np.inf))
         members.append({"expression": to_string(phys), "expression_normalized": key,
                         "expression_engine": engine_text, "complexity": cand.complexity,
-                        "length": cand.length, "train": metrics(d["y"][tr], p_tr), "val": metrics(d["y"][va], p_va),
+                        "length": cand.length, "train": metrics(d.y[tr], p_tr), "val": metrics(d.y[va], p_va),
                         "eval_ns_per_point": ns_per_point(functools.partial(evaluate, phys, bench), nb, repeat=2),
                         "safety": rep.to_dict()})
     return members, sq

@@ -36,7 +36,8 @@ _TIME_NAMES = ("%time", "time", "Time", "timestamp", "Timestamp", "stamp", "t", 
 
 def epoch_unit_scale(values: np.ndarray) -> tuple[float, str]:
     """Seconds per unit of an epoch-like time column, told from its magnitude."""
-    med = float(np.nanmedian(np.abs(values))) if values.size else 0.0
+    finite = values[np.isfinite(values)]
+    med = float(np.median(np.abs(finite))) if finite.size else 0.0
     if med > 1e17:
         return 1e-9, "ns"
     if med > 1e14:
@@ -165,7 +166,10 @@ def read_csv_topic(path: Path, *, strict: bool = True, warnings: list[str] | Non
         (warnings if warnings is not None else []).append(
             f"{path}: {len(short)} rows carry fewer values than the header's {short[0][1]} columns; "
             "shown padded with NaN, and `ingest` refuses the file")
-        frame = pd.read_csv(path)
+        try:
+            frame = pd.read_csv(path)
+        except (pd.errors.ParserError, pd.errors.EmptyDataError, ValueError) as err:
+            raise FormatError(f"{path}: not a readable CSV ({str(err).splitlines()[0][:120]})") from err
     elif short:
         line, want, got = short[0]
         where = f"line {line}" if line >= 0 else "first such row"
@@ -181,6 +185,8 @@ def read_csv_topic(path: Path, *, strict: bool = True, warnings: list[str] | Non
         raise FormatError(f"{path}: no time column (looked for {', '.join(_TIME_NAMES[:8])} …); "
                           "add an epoch time column")
     t = pd.to_numeric(frame[tcol], errors="coerce").to_numpy(np.float64)
+    if not np.isfinite(t).any():
+        raise FormatError(f"{path}: the time column {tcol!r} holds no numbers; give epoch seconds or nanoseconds")
     if tcol == "%time":
         dialect, scale, unit = "rostopic", 1e-9, "ns"
     elif tcol == "Time":
@@ -190,9 +196,14 @@ def read_csv_topic(path: Path, *, strict: bool = True, warnings: list[str] | Non
         scale, unit = epoch_unit_scale(t)
     good = np.isfinite(t)
     frame, t = frame.loc[good].reset_index(drop=True), t[good]
-    log_ns = (np.round(t * (scale * 1e9))).astype(np.int64) if unit != "ns" else t.astype(np.int64)
+    if np.any(np.abs(t * (scale * 1e9)) > 9.2e18):
+        raise FormatError(f"{path}: time column {tcol!r} holds values beyond any clock ({np.nanmax(np.abs(t)):.3g}); "
+                          "give epoch seconds or nanoseconds")
     if unit == "ns":
-        log_ns = pd.to_numeric(frame[tcol]).to_numpy(np.int64)
+        ns = pd.to_numeric(frame[tcol], errors="coerce")
+        log_ns = ns.to_numpy(np.int64) if pd.api.types.is_integer_dtype(ns) else np.round(t).astype(np.int64)
+    else:
+        log_ns = (np.round(t * (scale * 1e9))).astype(np.int64)
     name = "/" + path.stem.lstrip("-").replace("-", "/")
     return CsvTopic(name, _infer_type(list(frame.columns)), path, frame, log_ns, dialect, unit)
 

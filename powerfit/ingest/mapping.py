@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from powerfit.core.errors import RoleError
-from powerfit.core.maps import OccupancyMap
+from powerfit.core.errors import ConfigError, RoleError
+from powerfit.core.maps import MAP_RESOLUTION_M, MAX_CELLS, OccupancyMap
 from powerfit.ingest import open_log
 
 __all__ = ["L_FREE", "L_OCC", "build_map"]
@@ -25,7 +25,7 @@ def _yaw(qz: np.ndarray, qw: np.ndarray) -> np.ndarray:
     return 2.0 * np.arctan2(qz, qw)
 
 
-def build_map(paths: list[Path], *, resolution_m: float = 0.05, margin_m: float = 0.3, stride: int = 1) -> OccupancyMap:
+def build_map(paths: list[Path], *, resolution_m: float = MAP_RESOLUTION_M, margin_m: float = 0.3, stride: int = 1) -> OccupancyMap:
     """Map from the ``LaserScan`` and ``Odometry`` topics of one or more logs."""
     scans, odoms = [], []
     for p in paths:
@@ -66,6 +66,9 @@ def build_map(paths: list[Path], *, resolution_m: float = 0.05, margin_m: float 
     y0 = np.floor((min(hy.min(), py.min()) - margin_m) / resolution_m) * resolution_m
     cols = int(np.ceil((max(hx.max(), px.max()) + margin_m - x0) / resolution_m))
     rows = int(np.ceil((max(hy.max(), py.max()) + margin_m - y0) / resolution_m))
+    if rows * cols > MAX_CELLS:
+        raise ConfigError(f"resolution {resolution_m} m: the map would have {rows}x{cols} cells; at most {MAX_CELLS} "
+                          "— choose a coarser --resolution")
     logodds = np.zeros(rows * cols)
     seen = np.zeros(rows * cols, bool)
 

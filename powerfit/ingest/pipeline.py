@@ -16,12 +16,12 @@ from powerfit.core import columns as C
 from powerfit.core.errors import ConfigError, IngestError, RoleError
 from powerfit.core.outputs import sha256_of
 from powerfit.core.robot import RobotDescription, default_platform
-from powerfit.core.table import TABLE_SCHEMA_VERSION, Split, Table, assign_split, minmax_scaler
+from powerfit.core.table import TABLE_SCHEMA_VERSION, Split, Table, TableMeta, assign_split, minmax_scaler
 from powerfit.core.version import __version__
 from powerfit.ingest import derive
 from powerfit.ingest._formats import LogFile, TopicInfo, open_log
 from powerfit.ingest.resample import Series, clean, find_segments, grid_for, resample_hold, resample_mean
-from powerfit.ingest.roles import REQUIRED, Role, assign_roles
+from powerfit.ingest.roles import REQUIRED, Role, assign_roles, check_current_topic
 
 __all__ = ["CLOCK_OFFSET_S", "IngestSettings", "SocMethod", "TimeBase", "ingest"]
 
@@ -88,6 +88,7 @@ class IngestSettings:
 class _Run:
     logs: list[LogFile]
     span: tuple[int, int]
+    clash: str | None = None          # why this log was kept apart from an overlapping run
 
 
 def _span(lf: LogFile, topics: dict[str, Any]) -> tuple[int, int] | None:
@@ -219,16 +220,31 @@ def _read_run(run: _Run, roles: dict[Role, str], s: IngestSettings, warnings: li
     return out
 
 
-def _group_runs(logs: list[LogFile], spans: list[tuple[int, int] | None]) -> list[_Run]:
-    """Logs whose time spans overlap (within 60 s) form one run."""
-    items = sorted((sp, lf) for sp, lf in zip(spans, logs, strict=False) if sp is not None)
+def _group_runs(logs: list[LogFile], spans: list[tuple[int, int] | None], carried: list[set[str]],
+                warnings: list[str]) -> list[_Run]:
+    """Logs whose time spans overlap (within 60 s) and that carry *different* topics form one run
+    (per-topic CSV exports of one drive); a log that carries a topic the run already has is
+    another recording, kept as its own run even where its clock overlaps."""
+    items = sorted((sp, i) for i, sp in enumerate(spans) if sp is not None)
     runs: list[_Run] = []
-    for sp, lf in items:
-        if runs and sp[0] <= runs[-1].span[1] + 60 * 10**9:
-            runs[-1].logs.append(lf)
-            runs[-1].span = (runs[-1].span[0], max(runs[-1].span[1], sp[1]))
-        else:
-            runs.append(_Run([lf], sp))
+    topics: list[set[str]] = []
+    for sp, i in items:
+        lf = logs[i]
+        near = [k for k, r in enumerate(runs) if sp[0] <= r.span[1] + 60 * 10**9 and r.span[0] <= sp[1] + 60 * 10**9]
+        join = next((k for k in near if not (topics[k] & carried[i])), None)
+        if join is not None:
+            runs[join].logs.append(lf)
+            runs[join].span = (min(runs[join].span[0], sp[0]), max(runs[join].span[1], sp[1]))
+            topics[join] |= carried[i]
+            continue
+        clash = None
+        if near:
+            k = near[0]
+            clash = (f"{lf.path} carries {', '.join(sorted(topics[k] & carried[i]))} over the same time as "
+                     f"{', '.join(str(x.path) for x in runs[k].logs)}")
+            warnings.append(f"{clash}: kept as separate runs")
+        runs.append(_Run([lf], sp, clash))
+        topics.append(set(carried[i]))
     return runs
 
 
@@ -238,6 +254,12 @@ def ingest(paths: Sequence[Path | str], settings: IngestSettings | None = None,
     s = settings or IngestSettings()
     if not paths:
         raise ConfigError("no input logs given")
+    seen: dict[Path, Path | str] = {}
+    for p in paths:
+        r = Path(p).resolve()
+        if r in seen:
+            raise ConfigError(f"{p}: given twice (also as {seen[r]}); name each log once")
+        seen[r] = p
     say = progress or (lambda _msg: None)
     logs: list[LogFile] = []
     try:
@@ -264,13 +286,16 @@ def _ingest(logs: list[LogFile], paths: Sequence[Path | str], s: IngestSettings,
         hint = difflib.get_close_matches(s.current_topic, list(union), n=1)
         more = f"; did you mean {hint[0]}?" if hint else f"; topics: {', '.join(sorted(union))}"
         raise RoleError(f"{where}: --current-topic {s.current_topic}: no such topic{more}")
+    if s.current_topic:
+        check_current_topic(union, s.current_topic, source=where)
     # spans from the role topics' log times, to group logs into runs
     names = list(roles.values()) + ([s.current_topic] if s.current_topic else [])
-    spans = []
+    spans, carried = [], []
     for lf in logs:
         got = lf.read([n for n in names if n in lf.topics])
         spans.append(_span(lf, got))
-    runs = _group_runs(logs, spans)
+        carried.append({n for n, t in got.items() if len(t.log_ns)})
+    runs = _group_runs(logs, spans, carried, warnings)
     if not runs:
         raise IngestError(f"{where}: the logs hold no messages on the role topics "
                           f"({', '.join(f'{r.value}={n}' for r, n in roles.items())})")
@@ -280,6 +305,10 @@ def _ingest(logs: list[LogFile], paths: Sequence[Path | str], s: IngestSettings,
     for k, run in enumerate(runs):
         say(f"resampling run {k + 1} of {len(runs)}")
         present = {r for r in REQUIRED if any(roles[r] in lf.topics for lf in run.logs)}
+        if present != set(REQUIRED) and run.clash is not None:
+            raise IngestError(f"{run.clash}: two recordings (or one given twice), and this one alone lacks "
+                              f"{' and '.join(sorted(r.value for r in set(REQUIRED) - present))}; "
+                              "ingest each recording on its own")
         if present != set(REQUIRED):
             others = [f"{', '.join(str(lf.path) for lf in r.logs)} spans {_fmt_time(r.span[0])} .. {_fmt_time(r.span[1])}"
                       for r in runs]
@@ -301,7 +330,7 @@ def _ingest(logs: list[LogFile], paths: Sequence[Path | str], s: IngestSettings,
     scaler, constant = minmax_scaler(frame, labels == "train")
     for c in constant:
         warnings.append(f"column {c} is constant on the training rows; kept, flagged, excluded from default features")
-    meta = {
+    meta: TableMeta = {
         "schema_version": TABLE_SCHEMA_VERSION,
         "powerfit_version": __version__,
         "sources": [{"path": str(lf.path), "sha256": sha256_of(lf.path), "format": lf.format} for lf in logs],
@@ -314,7 +343,9 @@ def _ingest(logs: list[LogFile], paths: Sequence[Path | str], s: IngestSettings,
         "constant_columns": constant,
         "split": {"method": split_note, "val_frac": s.val_frac, "seed": s.seed,
                   "train_rows": int((labels == "train").sum()), "val_rows": int((labels == "val").sum())},
-        "settings": {k: (v.value if isinstance(v, Enum) else v) for k, v in asdict(s).items() if k != "topics"},
+        "platform": s.platform.name,
+        "settings": {k: (v.value if isinstance(v, Enum) else v) for k, v in asdict(s).items()
+                     if k not in ("topics", "platform")},
         "warnings": warnings,
     }
     meta.update(frames[0].attrs.get("notes", {}))

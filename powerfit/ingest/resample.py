@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from powerfit.core.errors import IngestError
+
 __all__ = ["Series", "clean", "find_segments", "grid_for", "resample_hold", "resample_mean"]
 
 
@@ -31,8 +33,13 @@ class Series:
         return float(np.median(np.diff(self.t))) if self.t.size > 1 else np.inf
 
 
+#: Stamps a little out of order are sorted; a jump back by more than this is a second recording.
+BACKWARD_JUMP_S = 1.0
+
+
 def clean(t: np.ndarray, y: np.ndarray, name: str, warnings: list[str]) -> Series:
-    """Drop non-finite rows (counted), sort non-monotonic stamps (warned), average duplicates."""
+    """Drop non-finite rows (counted), sort stamps a little out of order (warned), refuse a clock
+    that jumps back (two recordings in one stream), average duplicates."""
     t = np.asarray(t, float)
     y = np.asarray(y, float)
     finite = np.isfinite(t) & (np.isfinite(y) if y.ndim == 1 else np.isfinite(y).all(axis=1))
@@ -41,7 +48,12 @@ def clean(t: np.ndarray, y: np.ndarray, name: str, warnings: list[str]) -> Serie
         warnings.append(f"{name}: dropped {bad} of {t.size} samples with NaN/inf values")
         t, y = t[finite], y[finite]
     if t.size > 1 and np.any(np.diff(t) < 0):
-        back = int((np.diff(t) < 0).sum())
+        steps = np.diff(t)
+        k = int(np.argmin(steps))
+        if -steps[k] > BACKWARD_JUMP_S:
+            raise IngestError(f"{name}: the clock jumps back {-steps[k]:.3g} s (from {t[k]:.3f} to {t[k + 1]:.3f} s): "
+                              "two recordings in one stream — split it into one file per recording")
+        back = int((steps < 0).sum())
         warnings.append(f"{name}: {back} time stamps went backwards; samples were sorted by time")
         order = np.argsort(t, kind="stable")
         t, y = t[order], y[order]

@@ -14,7 +14,7 @@ from enum import StrEnum
 from powerfit.core.errors import ConfigError, RoleError
 from powerfit.ingest._formats import TopicInfo
 
-__all__ = ["REQUIRED", "ROLE_TYPES", "Role", "assign_roles", "parse_topic_overrides"]
+__all__ = ["REQUIRED", "ROLE_TYPES", "Role", "assign_roles", "check_current_topic", "parse_topic_overrides"]
 
 
 class Role(StrEnum):
@@ -36,6 +36,8 @@ ROLE_TYPES: dict[Role, tuple[str, ...]] = {
     Role.cmd_vel: ("geometry_msgs/msg/Twist", "geometry_msgs/msg/TwistStamped"),
     Role.current: (),
 }
+
+_KNOWN_TYPES = frozenset(t for types in ROLE_TYPES.values() for t in types)
 
 _PREFERRED = {Role.battery: ("battery_state", "battery"), Role.odom: ("odom",),
               Role.joint_states: ("joint_states",), Role.imu: ("imu",), Role.cmd_vel: ("cmd_vel",)}
@@ -74,6 +76,11 @@ def assign_roles(topics: Mapping[str, TopicInfo], overrides: Mapping[Role, str] 
             more = f"; did you mean '/{hint[0]}'?" if hint else ""
             raise RoleError(f"{source}: --topic {role.value}={topic}: no such topic{more} "
                             f"(topics: {_describe(topics)})")
+        got = topics[topic].msgtype
+        want = ROLE_TYPES[role]
+        if want and got not in want and got in _KNOWN_TYPES:      # a topic of another role (custom types pass)
+            raise RoleError(f"{source}: --topic {role.value}={topic}: {topic} carries {got}, the {role.value} role "
+                            f"needs {' or '.join(want)}")
         roles[role] = topic
     for role, types in ROLE_TYPES.items():
         if role in roles or not types:
@@ -89,3 +96,11 @@ def assign_roles(topics: Mapping[str, TopicInfo], overrides: Mapping[Role, str] 
         raise RoleError(f"{source}: no topic for {need}; topics present: {_describe(topics)}; "
                         f"name one with --topic {missing[0].value}=TOPIC")
     return roles
+
+
+def check_current_topic(topics: Mapping[str, TopicInfo], name: str, *, source: str = "logs") -> None:
+    """``--current-topic`` names a topic of plain numbers (std_msgs, a ``data`` field)."""
+    got = topics[name].msgtype
+    if got in _KNOWN_TYPES:
+        raise RoleError(f"{source}: --current-topic {name} carries {got}; it needs a std_msgs number "
+                        "(Float32, Float64, Int16, UInt16 ...) with the current or the ADC counts in 'data'")

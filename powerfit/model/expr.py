@@ -27,7 +27,6 @@ __all__ = [
     "FUNCTIONS",
     "ExpressionError",
     "Node",
-    "count_nodes",
     "denominators",
     "evaluate",
     "from_sympy",
@@ -61,6 +60,8 @@ class Node:
 _TOKEN = re.compile(r"\s*(?:(?P<num>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)|(?P<name>[A-Za-z_][A-Za-z0-9_]*)"
                     r"|(?P<op>\*\*|[-+*/^(),]))")
 _MAX_LEN = 20_000
+#: The deepest nesting an expression may have (the parser and every tree walk recurse).
+MAX_DEPTH = 200
 
 
 def _tokens(text: str) -> list[tuple[str, str]]:
@@ -118,6 +119,17 @@ class _Parser:
         return node
 
     def unary(self) -> Node:
+        # every nesting (signs, powers, brackets, calls) passes here: the depth is bounded, so a
+        # chain of 30,000 '-' or '^2' is refused instead of exhausting the stack
+        self.depth += 1
+        if self.depth > MAX_DEPTH:
+            raise ExpressionError(f"expression is nested too deeply (more than {MAX_DEPTH} levels)")
+        try:
+            return self._unary()
+        finally:
+            self.depth -= 1
+
+    def _unary(self) -> Node:
         t = self.peek()
         if t and t == ("op", "-"):
             self.take()
@@ -141,8 +153,8 @@ class _Parser:
 
     def atom(self) -> Node:
         self.depth += 1
-        if self.depth > 200:
-            raise ExpressionError("expression is nested too deeply")
+        if self.depth > MAX_DEPTH:
+            raise ExpressionError(f"expression is nested too deeply (more than {MAX_DEPTH} levels)")
         try:
             kind, tok = self.take()
             if kind == "num":
@@ -247,10 +259,6 @@ def variables(n: Node) -> set[str]:
     if n.op == "var":
         return {n.name}
     return set().union(*(variables(a) for a in n.args)) if n.args else set()
-
-
-def count_nodes(n: Node) -> int:
-    return 1 + sum(count_nodes(a) for a in n.args)
 
 
 def denominators(n: Node) -> list[Node]:

@@ -21,6 +21,7 @@ import numpy as np
 from powerfit.core.errors import FitError
 from powerfit.core.outputs import atomic_write_text
 from powerfit.model.expr import ExpressionError, Node, evaluate, parse
+from powerfit.model.schema import FrontMember, ModelDocument, validate_document
 
 __all__ = ["DEFAULT_MODEL", "MODEL_SCHEMA_VERSION", "PowerModel", "load_model", "model_from_dict", "save_model"]
 
@@ -34,7 +35,7 @@ DEFAULT_MODEL = Path(str(resources.files("powerfit").joinpath("data", "models", 
 class PowerModel:
     """A loaded model file: the raw document plus the parsed selected expression."""
 
-    doc: dict[str, Any]
+    doc: ModelDocument
     node: Node | None                    # selected expression, physical units (None: nothing selected)
     source: str = ""
 
@@ -51,7 +52,7 @@ class PowerModel:
         return {k: (float(v[0]), float(v[1])) for k, v in self.doc["envelope"].items()}
 
     @property
-    def front(self) -> list[dict[str, Any]]:
+    def front(self) -> list[FrontMember]:
         return list(self.doc["front"])
 
     @property
@@ -92,7 +93,7 @@ def _clean(o: Any) -> Any:
     return o
 
 
-def save_model(doc: dict[str, Any], path: Path | str, *, force: bool = False) -> None:
+def save_model(doc: ModelDocument | dict[str, Any], path: Path | str, *, force: bool = False) -> None:
     text = json.dumps(_clean(doc), indent=2, default=_jsonable, allow_nan=False)
     atomic_write_text(Path(path), text + "\n", force=force)
 
@@ -124,9 +125,7 @@ def model_from_dict(doc: Any, source: str = "<model>") -> PowerModel:
     if ver != MODEL_SCHEMA_VERSION:
         raise FitError(f"{source}: unknown schema_version {ver!r} (this powerfit reads {MODEL_SCHEMA_VERSION}); "
                        "refit with this version or upgrade powerfit")
-    for key in ("target", "inputs", "expression", "front", "envelope"):
-        if key not in doc:
-            raise FitError(f"{source}: model file lacks '{key}'")
+    doc = validate_document(doc, source)
     try:
         names = [str(i["name"]) for i in doc["inputs"]]
         if len(names) > MAX_INPUTS:

@@ -105,16 +105,28 @@ def check_safety(node: Node, envelope: dict[str, tuple[float, float]], *, bound:
             pole = pole or where
             reasons.append(f"{kind} {text} changes sign inside the envelope: pole near {_fmt_point(where)}")
             continue
+        core = _zero_core(den)
+        if core is not den:                 # abs(g), sqrt(g), g^2 ... vanish exactly where g does
+            c = np.broadcast_to(evaluate(core, env), (n,))
+            cf = np.isfinite(c)
+            if cf.any() and float(np.nanmin(c[cf])) < 0 < float(np.nanmax(c[cf])):
+                j = int(np.nanargmin(np.where(cf, np.abs(c), np.inf)))
+                pole = pole or _where(env, j)
+                reasons.append(f"{kind} {text} vanishes where {to_string(core)} changes sign inside the envelope: "
+                               f"pole near {_fmt_point(_where(env, j))}")
+                continue
         lo, hi = interval(den, box)
-        if not lo <= 0 <= hi:
-            continue
         scale = float(np.nanmax(np.abs(d[finite])))
+        if not lo <= 1e-6 * scale:          # the interval bound keeps it away from zero
+            continue
         best, at = _closest_to_zero(den, box, env, np.abs(d))
-        if best <= 1e-6 * max(scale, 1e-300):
+        with np.errstate(all="ignore"):
+            f_at = float(np.asarray(evaluate(node, {k: np.array([v]) for k, v in at.items()})).ravel()[0])
+        if best <= 1e-6 * max(scale, 1e-300) or not np.isfinite(f_at) or abs(f_at) > bound:
             pole = pole or at
-            reasons.append(f"{kind} {text} reaches {best:.2g} inside the envelope (largest {scale:.3g}): "
-                           f"pole near {_fmt_point(at)}")
-        else:
+            reasons.append(f"{kind} {text} reaches {best:.2g} inside the envelope (largest {scale:.3g}; the "
+                           f"expression is {f_at:.3g} there): pole near {_fmt_point(at)}")
+        elif lo <= 0 <= hi:
             notes.append(f"interval bound of {kind} {text} includes 0 (it stays at least {best:.3g} from it)")
     return SafetyReport(not reasons, reasons, notes, pole, max_abs)
 
@@ -141,3 +153,15 @@ def _closest_to_zero(den: Node, box: dict[str, tuple[float, float]], env: dict[s
         if val < best:
             best, at = val, {k: float(v) for k, v in zip(names, r.x if r.fun <= sq(x0) else x0, strict=True)}
     return best, at
+
+
+def _zero_core(den: Node) -> Node:
+    """The innermost argument whose zero makes ``den`` zero: through abs, sqrt, cbrt, square,
+    negation and positive powers (``abs(v - c)`` vanishes exactly where ``v - c`` changes sign)."""
+    while True:
+        if den.op in ("abs", "sqrt", "cbrt", "square", "neg"):
+            den = den.args[0]
+        elif den.op in ("^", "pow") and den.args[1].op == "num" and den.args[1].value > 0:
+            den = den.args[0]
+        else:
+            return den

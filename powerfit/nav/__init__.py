@@ -3,8 +3,8 @@
 ``plan_path`` (OMPL, exact grid motion checks, :mod:`.planning`), ``NMPC`` (CasADi,
 :mod:`.nmpc`), the closed loop behind ``powerfit nav`` (local goal, lidar-triggered potential
 field, replanning baseline, stall recovery, run log: :mod:`.run`), the collision monitor that
-checks every command (:mod:`.monitor`), occupancy-grid mapping (:mod:`.mapping`) and the
-``Robot`` seam (:mod:`.robot`).
+checks every command (:mod:`.monitor`). A robot arrives as a :class:`powerfit.core.Robot` and
+the power model as a CasADi ``Function``: nav imports neither the simulator nor the fit.
 """
 
 from __future__ import annotations

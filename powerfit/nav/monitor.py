@@ -38,14 +38,14 @@ __all__ = ["CollisionMonitor", "MonitorSettings", "limit_speed"]
 
 @dataclass(frozen=True, slots=True)
 class MonitorSettings:
-    radius_m: float = 0.105                # the robot's footprint (a disc)
+    radius_m: float                        # the robot's footprint (a disc)
     margin_m: float = 0.01                 # kept free around it
     decel_mps2: float = 0.3                # braking assumed after the period (the NMPC's limit)
     samples: int = 10                      # points along each arc
     scales: tuple[float, ...] = (1.0, 0.8, 0.6, 0.4, 0.2, 0.0)
     memory_s: float = 2.0                  # returns remembered this long (0: the latest scan only)
     memory_reach_m: float = 0.6            # ... within this distance of the robot
-    blind_m: float = 0.12                  # the lidar's minimum range: returns nearer are kept until left behind
+    blind_m: float = 0.0                   # the lidar's minimum range: returns nearer are kept until left behind
 
     def __post_init__(self) -> None:
         if not (self.radius_m > 0 and self.margin_m >= 0 and self.decel_mps2 > 0 and self.samples >= 2

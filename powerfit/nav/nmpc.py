@@ -422,13 +422,11 @@ class ShootingMPC:
         guess[:self.nx + self.nu] = p[:self.nx + self.nu]
         return guess
 
-    def solve(self, p: np.ndarray, *, fail: bool = False) -> Solution:
+    def solve(self, p: np.ndarray) -> Solution:
         """Best first move for the parameters ``p``; a failure returns u = 0 and its status."""
         t = time.perf_counter()
         p = np.asarray(p, float)
         try:
-            if fail:
-                raise RuntimeError("injected solver failure")
             lbw, ubw = self._lbw, self._ubw
             if self.multiple:                       # z_0 = [x0, u_prev], pinned by its bounds
                 lbw, ubw = lbw.copy(), ubw.copy()
@@ -524,8 +522,12 @@ class NMPC:
                  platform: RobotDescription | None = None) -> None:
         import casadi as ca
 
-        s = self.s = settings
-        self.platform = platform = platform if platform is not None else default_platform()
+        platform = platform if platform is not None else default_platform()
+        lim = platform.limits             # the profile's limits, within the robot's
+        s = self.s = replace(settings, v_max_mps=min(settings.v_max_mps, lim.v_max_mps),
+                             v_min_mps=max(settings.v_min_mps, -lim.v_max_mps),
+                             omega_max_radps=min(settings.omega_max_radps, lim.omega_max_radps))
+        self.platform = platform
         geo, capacity_ah = platform.geometry, platform.battery.capacity_ah
         clearance_m = geo.robot_radius_m + s.clearance_margin_m
         dt = s.dt_s
@@ -620,13 +622,13 @@ class NMPC:
 
     def solve(self, state: np.ndarray, goal: np.ndarray, *, obstacle: np.ndarray | None = None, active: bool = False,
               wheel_limit_radps: float = 6.0, voltage_v: float = 11.8, u_prev: tuple[float, float] = (0.0, 0.0),
-              guard: np.ndarray | None = None, fail: bool = False) -> Solution:
+              guard: np.ndarray | None = None) -> Solution:
         """Best (v, ω) now. ``guard``: lidar returns the safety guard keeps the robot's radius plus ``clearance_margin_m`` from
-        (see :func:`guard_points`). ``fail=True`` injects a solver failure (for tests of the safe stop)."""
+        (see :func:`guard_points`)."""
         obs = np.asarray(obstacle if obstacle is not None else (1e3, 1e3), float)
         g = np.full((self.s.guard_points, 2), 1e3)
         if guard is not None and len(guard):
             g[:min(len(guard), len(g))] = np.asarray(guard, float)[:len(g)]
         p = np.concatenate([np.asarray(state, float), np.asarray(u_prev, float), np.asarray(goal, float), obs,
                             [float(active), wheel_limit_radps, voltage_v], g.ravel()])
-        return self.mpc.solve(p, fail=fail)
+        return self.mpc.solve(p)

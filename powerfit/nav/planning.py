@@ -59,7 +59,6 @@ class PlanResult:
     length_m: float
     planner: str
     solve_s: float
-    first_solution_s: float | None
 
 
 def inflate(m: OccupancyMap, radius_m: float, *, unknown_is_occupied: bool = True) -> np.ndarray:
@@ -228,7 +227,7 @@ def plan_path(m: OccupancyMap, start: tuple[float, float], goal: tuple[float, fl
         gc.collect()
     short = _shortcut(grid, raw)
     path = resample_path(short, spacing_m)
-    return PlanResult(path, raw, path_length(short), planner.value, solve_s, None)
+    return PlanResult(path, raw, path_length(short), planner.value, solve_s)
 
 
 def reference_inflation_m(platform: RobotDescription) -> float:

@@ -31,7 +31,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 import pandas as pd
@@ -56,7 +56,7 @@ from powerfit.nav.planning import (
     segment_free,
 )
 
-__all__ = ["Avoid", "NavSettings", "Replanner", "RunResult", "local_goal_index", "obstacle_activation", "run_navigation"]
+__all__ = ["Avoid", "NavSettings", "Replanner", "RunResult", "RunSummary", "local_goal_index", "obstacle_activation", "run_navigation"]
 
 
 class Avoid(StrEnum):
@@ -156,10 +156,34 @@ class Replanner:
         return segment_free(self._check, a, b)
 
 
+class RunSummary(TypedDict, total=False):
+    """What one drive did (``summary.json``). In simulation the energy, path and clearance are the
+    simulator's truth; on a real robot what its odometry and battery topic report."""
+
+    success: bool
+    status: str                       # reached, collision, timeout, interrupted
+    collisions: int
+    time_s: float                     # robot time
+    wall_s: float
+    energy_j: float
+    path_length_m: float
+    min_clearance_m: float
+    sensor_holds: int                 # real robots: periods held for stale sensors
+    solve_ms_median: float
+    solve_ms_p95: float
+    failed_solves: int
+    oa_active_fraction: float
+    compute_s: float
+    replans: int
+    replan_s: float
+    recoveries: int
+    monitor_limited: int
+
+
 @dataclass(frozen=True)
 class RunResult:
     log: pd.DataFrame
-    summary: dict[str, Any]
+    summary: RunSummary
     replanned: list[np.ndarray] = field(default_factory=list)      # paths from each replan, in order
 
 
@@ -215,7 +239,8 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
     params = robot.description
     corridor_m = params.geometry.robot_radius_m + s.corridor_margin_m
     monitor = (CollisionMonitor(MonitorSettings(radius_m=params.geometry.robot_radius_m,
-                                                margin_m=s.monitor_margin_m, decel_mps2=ctrl.s.accel_max_mps2))
+                                                margin_m=s.monitor_margin_m, decel_mps2=ctrl.s.accel_max_mps2,
+                                                blind_m=params.sensors.lidar_range_min_m))
                if s.monitor_margin_m is not None else None)
     try:
         while True:
@@ -289,12 +314,18 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
             rows.append(_row(ob, u, sol, active, d_obs, path[gi], sol.solve_ms, sol.status, sol.success, true_p,
                              predicted, limited))
     except KeyboardInterrupt:
+        if stop is None:              # no one asked for the run so far: the caller's Ctrl-C, as usual
+            raise
         status = "interrupted"
+    except Exception:
+        if stop is None or not stop.raised:
+            raise
+        status = "interrupted"     # the signal surfaced through a library as another error (CasADi, numpy)
     finally:
         robot.stop()
     log = pd.DataFrame(rows)
     run_truth = robot.run_truth()
-    summary: dict[str, Any] = {"success": status == "reached", "status": status,
+    summary: RunSummary = {"success": status == "reached", "status": status,
                                "collisions": run_truth.collisions if run_truth is not None else 0,
                                "time_s": float(log["t_s"].iloc[-1] + s.control_period_s) if len(log) else 0.0,
                                "wall_s": time.perf_counter() - t_wall}

@@ -13,13 +13,16 @@ from __future__ import annotations
 
 import glob
 import importlib
+import os
+import socket
 import sys
+import time
 from pathlib import Path
 from types import ModuleType
 
-from powerfit.core.errors import ConfigError
+from powerfit.core.errors import ConfigError, RobotError
 
-__all__ = ["ROS1_DEBIAN_PACKAGES", "import_rospy", "ros1_available", "ros1_dist_packages"]
+__all__ = ["ROS1_DEBIAN_PACKAGES", "import_rospy", "init_ros1_node", "ros1_available", "ros1_dist_packages"]
 
 ROS1_DEBIAN_PACKAGES = ("ros-core", "python3-rospy", "python3-rosbag", "python3-rostopic", "python3-sensor-msgs",
                         "python3-nav-msgs", "python3-geometry-msgs", "python3-tf2-msgs")
@@ -55,3 +58,29 @@ def ros1_available() -> bool:
     except ConfigError:
         return False
     return True
+
+
+def init_ros1_node(name: str, *, wait_s: float, anonymous: bool = True) -> ModuleType:
+    """rospy with this process registered as node ``name`` — once the ROS master answers, within
+    ``wait_s`` seconds (``rospy.init_node`` alone waits for a master forever)."""
+    rospy = import_rospy()
+    import rosgraph
+
+    uri = os.environ.get("ROS_MASTER_URI", "http://localhost:11311")
+    deadline = time.monotonic() + wait_s
+    previous = socket.getdefaulttimeout()
+    socket.setdefaulttimeout(max(0.2, min(2.0, wait_s)))
+    try:
+        while True:
+            try:
+                rosgraph.Master(f"/{name}").getPid()
+                break
+            except Exception as err:         # refused, timed out, unresolvable: the master is not there (yet)
+                if time.monotonic() >= deadline:
+                    raise RobotError(f"no ROS master answers at {uri} within {wait_s:g} s ({type(err).__name__}); "
+                                     "start roscore, set ROS_MASTER_URI, or give --wait more seconds") from err
+                time.sleep(0.2)
+    finally:
+        socket.setdefaulttimeout(previous)
+    rospy.init_node(name, anonymous=anonymous, disable_signals=True)
+    return rospy

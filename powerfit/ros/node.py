@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from powerfit.ros import import_rospy
+from powerfit.ros import import_rospy, init_ros1_node
 from powerfit.ros.robot import to_odom
 from powerfit.sim import SimRobot, Simulator, sensors
 from powerfit.sim.logs import EPOCH0_NS
@@ -41,6 +41,7 @@ class SimNodeSettings:
     duration_s: float | None = None
     truth: Path | None = None
     node_name: str = "turtlebot3_core"
+    wait_s: float = 10.0                     # for the ROS master to answer
 
 
 def _quat(yaw: float) -> tuple[float, float]:
@@ -58,7 +59,7 @@ def run_sim_node(sim: Simulator, settings: SimNodeSettings, *, seed: int = 0,
     from std_msgs.msg import UInt16
     from tf2_msgs.msg import TFMessage
 
-    rospy.init_node(settings.node_name, anonymous=False, disable_signals=True)
+    init_ros1_node(settings.node_name, wait_s=settings.wait_s, anonymous=False)
     own_clock = settings.speed != 1.0 or bool(rospy.get_param("/use_sim_time", False))
     if own_clock:
         rospy.set_param("/use_sim_time", True)

@@ -28,7 +28,7 @@ import numpy as np
 from powerfit.core.errors import ControlError
 from powerfit.core.interfaces import Observation, RunTruth, TruthSample
 from powerfit.core.robot import RobotDescription
-from powerfit.ros import import_rospy
+from powerfit.ros import import_rospy, init_ros1_node
 
 __all__ = ["Ros1Robot", "RosRobotCore", "RosTopics", "pose_at", "to_map", "to_odom"]
 
@@ -194,7 +194,7 @@ class Ros1Robot(RosRobotCore):
         from sensor_msgs.msg import BatteryState, LaserScan
 
         self._Twist = Twist
-        rospy.init_node(node_name, anonymous=True, disable_signals=True)
+        init_ros1_node(node_name, wait_s=wait_s)
         self._pub = rospy.Publisher(topics.cmd_vel, Twist, queue_size=1)
         for key, name, kind in (("odom", topics.odom, Odometry), ("scan", topics.scan, LaserScan),
                                 ("battery", topics.battery, BatteryState)):

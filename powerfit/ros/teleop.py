@@ -16,7 +16,7 @@ import numpy as np
 
 from powerfit.core.errors import ControlError
 from powerfit.core.robot import RobotDescription
-from powerfit.ros import import_rospy
+from powerfit.ros import import_rospy, init_ros1_node
 from powerfit.sim.teleop import CONTROL_PERIOD_S, TeleopDriver
 
 __all__ = ["drive_teleop_ros1"]
@@ -52,7 +52,7 @@ def drive_teleop_ros1(params: RobotDescription, minutes: float, *, seed: int = 0
     from geometry_msgs.msg import Twist
     from sensor_msgs.msg import LaserScan
 
-    rospy.init_node("powerfit_teleop", anonymous=True, disable_signals=True)
+    init_ros1_node("powerfit_teleop", wait_s=wait_s)
     view = _RobotView(params)
     pub = rospy.Publisher(cmd_topic, Twist, queue_size=1)
     rospy.Subscriber(scan_topic, LaserScan, view.on_scan, queue_size=1)

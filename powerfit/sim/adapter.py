@@ -83,6 +83,6 @@ class SimRobot:
     def run_truth(self) -> RunTruth:
         sim, tr = self.sim, self.sim.trace
         xy = np.column_stack([tr["x"], tr["y"]])
-        return RunTruth(energy_j=sim.energy_j, collisions=len(sim.collisions),
+        return RunTruth(energy_j=sim.energy_j, collisions=len(sim.collisions), xy=xy,
                         path_length_m=float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1))),
                         min_clearance_m=float(np.min(sim.world.clearance(xy[::10])) - sim.p.geometry.robot_radius_m))

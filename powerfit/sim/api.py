@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from powerfit.core.errors import ConfigError
-from powerfit.core.maps import MAP_RESOLUTION_M, OccupancyMap
+from powerfit.core.maps import MAP_RESOLUTION_M, MAX_CELLS, OccupancyMap
 from powerfit.core.robot import RobotDescription, default_platform
 from powerfit.sim.logs import SimRun
 from powerfit.sim.robot import Simulator
@@ -55,8 +55,8 @@ def simulate_teleop(*, robot: RobotDescription | None = None, world: World | Non
 
 def render_map(world: World, resolution_m: float = MAP_RESOLUTION_M, margin_m: float = 0.1) -> OccupancyMap:
     """Rasterise a world into an occupancy map (a cell is occupied when an obstacle touches it)."""
-    if not resolution_m > 0:
-        raise ConfigError(f"resolution {resolution_m}: must be > 0")
+    if not (np.isfinite(resolution_m) and resolution_m > 0):
+        raise ConfigError(f"resolution {resolution_m}: must be a finite number of metres > 0")
     if isinstance(world, GridWorld):
         return OccupancyMap(world.occupied.astype(float), world.resolution_m, world.origin)
     assert isinstance(world, VectorWorld)
@@ -64,6 +64,9 @@ def render_map(world: World, resolution_m: float = MAP_RESOLUTION_M, margin_m: f
     x0, y0 = np.floor((x0 - margin_m) / resolution_m) * resolution_m, np.floor((y0 - margin_m) / resolution_m) * resolution_m
     cols = int(np.ceil((x1 + margin_m - x0) / resolution_m))
     rows = int(np.ceil((y1 + margin_m - y0) / resolution_m))
+    if rows * cols > MAX_CELLS:
+        raise ConfigError(f"resolution {resolution_m} m: the map would have {rows}x{cols} cells; at most {MAX_CELLS} "
+                          "— choose a coarser --resolution")
     xs = x0 + (np.arange(cols) + 0.5) * resolution_m
     ys = y0 + (np.arange(rows) + 0.5) * resolution_m
     centres = np.stack(np.meshgrid(xs, ys), axis=-1)

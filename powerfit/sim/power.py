@@ -63,11 +63,11 @@ def true_power_w(p: RobotDescription, wheel_left_radps: np.ndarray, wheel_right_
                  voltage_v: float | np.ndarray) -> np.ndarray:
     """Total battery-side power (W) from wheel speeds and accelerations and the pack voltage."""
     g, d = p.geometry, p.drivetrain
-    r, half = g.wheel_radius_m, g.wheel_separation_m / 2.0
+    r, half = g.wheel_radius_m, g.wheel_separation_m / 2.0      # the wheels' lever arm (forces)
     wl, wr = np.asarray(wheel_left_radps, float), np.asarray(wheel_right_radps, float)
-    omega = r * (wr - wl) / g.wheel_separation_m
+    omega = r * (wr - wl) / g.track_m                            # the kinematic track (motion)
     a = r * (wheel_left_acc + wheel_right_acc) / 2.0
-    alpha = r * (wheel_right_acc - wheel_left_acc) / g.wheel_separation_m
+    alpha = r * (wheel_right_acc - wheel_left_acc) / g.track_m
     scrub = d.scrub_torque_nm * np.tanh(omega / d.smoothing_radps) + d.scrub_viscous_nms * omega
     f_sum = g.mass_kg * a
     f_diff = (g.yaw_inertia_kgm2 * alpha + scrub) / half

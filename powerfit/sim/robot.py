@@ -37,9 +37,7 @@ def wheel_targets(p: RobotDescription, v_mps: float, omega_radps: float,
     lim, g = p.limits, p.geometry
     v = float(np.clip(v_mps, -lim.v_max_mps, lim.v_max_mps))
     w = float(np.clip(omega_radps, -lim.omega_max_radps, lim.omega_max_radps))
-    r, sep = g.wheel_radius_m, g.wheel_separation_m
-    wr = (2 * v + w * sep) / (2 * r)
-    wl = (2 * v - w * sep) / (2 * r)
+    wl, wr = g.wheel_speeds(v, w)
     cap = float(lim.wheel_limit(voltage_v))
     return float(np.clip(wl, -cap, cap)), float(np.clip(wr, -cap, cap))
 
@@ -138,9 +136,9 @@ class Simulator:
         acc_r = np.diff(wr, prepend=self.wr) / dt
         # slip: slowly varying ground-speed error per wheel (odometry does not see it)
         self._slip = 0.98 * self._slip + 0.2 * p.sensors.slip_std * self.rng.standard_normal(2)
-        r, sep = g.wheel_radius_m, g.wheel_separation_m
+        r = g.wheel_radius_m
         gl, gr = wl * r * (1 + self._slip[0]), wr * r * (1 + self._slip[1])
-        v, omega = (gl + gr) / 2, (gr - gl) / sep
+        v, omega = g.body_motion(gl, gr)
         theta = self.theta + np.cumsum(omega) * dt
         mid = theta - omega * dt / 2
         x = self.x + np.cumsum(v * np.cos(mid)) * dt
@@ -175,7 +173,7 @@ class Simulator:
         phi_l = self.phi_l + np.cumsum(wl) * dt
         phi_r = self.phi_r + np.cumsum(wr) * dt
         a = r * (acc_l + acc_r) / 2
-        alpha = r * (acc_r - acc_l) / sep
+        alpha = r * (acc_r - acc_l) / g.track_m
         self.trace.append(t_s=t, x=x, y=y, theta=theta, wl=wl, wr=wr, acc_l=acc_l, acc_r=acc_r,
                           v=v, omega=omega, a=a, alpha=alpha, phi_l=phi_l, phi_r=phi_r,
                           power_w=power, voltage_v=voltage, current_a=current, soc=soc,

@@ -32,7 +32,7 @@ def test_specs_cover_every_combination() -> None:
 def test_experiment_local_cluster_and_scheduler_agree(tmp_path: Path) -> None:
     from dask.distributed import LocalCluster
 
-    args = ["--runs", "1", "--configs", "1", "--profiles", "fast"]
+    args = ["--runs", "1", "--configs", "1", "--profile", "fast"]
     r = cli("experiment", "thesis", "-o", "local", "--workers", "2", *args, cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
@@ -58,8 +58,9 @@ def test_experiment_local_cluster_and_scheduler_agree(tmp_path: Path) -> None:
 
 
 def test_experiment_refuses_bad_input(tmp_path: Path) -> None:
-    for bad, word in ((["--configs", "7"], "7"), (["--profiles", "turbo"], "turbo"), (["--runs", "0"], "--runs"),
-                      (["--model", "missing.json"], "missing.json")):
+    for bad, word, code in ((["--configs", "7"], "7", 1), (["--profile", "turbo"], "turbo", 2),
+                            (["--runs", "0"], "--runs", 1), (["--model", "missing.json"], "missing.json", 1),
+                            (["--scheduler", "tcp://127.0.0.1:9"], "scheduler", 1)):
         r = cli("experiment", "thesis", "-o", "rep", *bad, cwd=tmp_path)
-        assert r.returncode == 1 and word in r.stderr and "Traceback" not in r.stderr, r.stderr
+        assert r.returncode == code and word in r.stderr and "Traceback" not in r.stderr, r.stderr
         assert not (tmp_path / "rep").exists()

@@ -37,15 +37,30 @@ def _encode(raw: bytes) -> bytes:
     return bytes(c for b in raw for c in (97 + (b & 15), 97 + (b >> 4)))
 
 
-@pytest.mark.parametrize(("raw", "message"), [
-    (b"\x0aSXFunction\x00\x10CallbackInternal", "would load or compile code"),
-    (b"\x0aSXFunction\x00\x08External\x00lib.so", "would load or compile code"),
-    (b"\x0aSXFunction\x00compiler\x00shell", "would load or compile code"),
-    (b"\x0aMXFunction\x00\x05power", "not a CasADi SXFunction"),
+def _decode(data: bytes) -> bytes:
+    data = data.strip()
+    return bytes((data[i] - 97) | ((data[i + 1] - 97) << 4) for i in range(0, len(data), 2))
+
+
+@pytest.mark.parametrize(("tamper", "message"), [
+    (lambda raw: raw + b"\x10\x00\x00\x00CallbackInternal", "can load or compile code"),
+    (lambda raw: raw + b"\x08\x00\x00\x00External\x06\x00\x00\x00lib_so", "can load or compile code"),
+    (lambda raw: raw + b"\x06\x00\x00\x00linker\x04\x00\x00\x00touch", "can load or compile code"),
+    (lambda raw: raw + b"\x01\x01\x06\x00\x00\x00source", "JIT compilation"),   # a second, embedded Function
+    (lambda raw: raw.replace(b"SXFunction", b"MXFunction"), "not a plain CasADi SXFunction"),
+    (lambda raw: raw.replace(b"\x01\x06\x00\x00\x00source", b"\x01\x01\x06\x00\x00\x00source"[1:]), "JIT"),
 ])
-def test_function_files_that_carry_code_are_refused_unread(tmp_path: Path, raw: bytes, message: str) -> None:
+def test_function_files_that_carry_code_are_refused_unread(tmp_path: Path, tamper, message: str) -> None:
+    good = tmp_path / "good.casadi"
+    export_model(_write(tmp_path, model_doc()), "function", good)
+    raw = _decode(good.read_bytes())
+    i = raw.find(b"\x06\x00\x00\x00source")
+    if message == "JIT":                     # flip the jit flag (two bytes before the JIT options' string)
+        tampered = raw[:i - 2] + b"\x01" + raw[i - 1:]
+    else:
+        tampered = tamper(raw)
     p = tmp_path / "evil.casadi"
-    p.write_bytes(_encode(raw))
+    p.write_bytes(_encode(tampered))
     with pytest.raises(ExportError, match=message):
         load_power_function(p)
     (tmp_path / "junk.casadi").write_text("import os\n")
@@ -92,12 +107,12 @@ def test_names_that_cannot_be_identifiers_are_refused(tmp_path: Path, name: str)
     doc = model_doc()
     doc["inputs"][0]["name"] = name
     doc["envelope"] = {name if k == INPUTS[0] else k: v for k, v in doc["envelope"].items()}
-    with pytest.raises(FitError, match="cannot be an identifier") as err:
+    with pytest.raises(FitError, match=r"cannot be an identifier|at most 64 characters") as err:
         load_model(_write(tmp_path, doc))
     assert "\n" not in str(err.value)
     doc = model_doc()
     doc["target"]["name"] = name
-    with pytest.raises(FitError, match="cannot be an identifier"):
+    with pytest.raises(FitError, match=r"cannot be an identifier|at most 64 characters"):
         load_model(_write(tmp_path, doc))
 
 
@@ -109,3 +124,18 @@ def test_json_bombs_and_too_many_inputs_get_one_line(tmp_path: Path) -> None:
     doc["inputs"] = [{"name": f"x{i}", "unit": ""} for i in range(33)]
     with pytest.raises(FitError, match="at most 32"):
         load_model(_write(tmp_path, doc))
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="building a JIT Function needs gcc")
+@pytest.mark.parametrize("opts", [{"jit": True}, {"jit": True, "jit_options": {"linker": "touch MARKER; gcc"}}])
+def test_function_files_saved_with_jit_are_refused_unread(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                           opts: dict) -> None:
+    import casadi as ca
+
+    monkeypatch.chdir(tmp_path)
+    x = ca.SX.sym("v_mps")
+    ca.Function("power_w", [x], [x**2 + 6], ["v_mps"], ["power_w"], opts).save(str(tmp_path / "jit.casadi"))
+    (tmp_path / "MARKER").unlink(missing_ok=True)             # building it ran the linker; loading must not
+    with pytest.raises(ExportError, match="JIT compilation"):
+        load_power_function(tmp_path / "jit.casadi")
+    assert not (tmp_path / "MARKER").exists()

@@ -122,22 +122,35 @@ def test_nan_rows_are_dropped_and_counted(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_ctrl_c_keeps_the_front(tmp_path: Path) -> None:
+@pytest.mark.parametrize(("signum", "after", "baselines"), [
+    (signal.SIGINT, "chunk 2:", False),          # between chunks
+    (signal.SIGTERM, "chunk 1:", False),         # `kill`, as a job scheduler sends it
+    (signal.SIGTERM, 4.0, True),                 # seconds after the start: during the baselines or the first chunk
+    (signal.SIGINT, 4.0, False),                 # inside the first chunk
+])
+def test_a_signal_keeps_the_front(tmp_path: Path, signum: int, after: str | float, baselines: bool) -> None:
+    import time
+
+    from powerfit.model.modelfile import load_model
+
     frame, _ = planted(n=1500)
     frame.to_csv(tmp_path / "t.csv", index=False)
     p = subprocess.Popen([sys.executable, "-m", "powerfit", "fit", "t.csv", "-o", "m.json", "--time-limit", "60",
-                          "--no-baselines", "--features", "v_mps,omega_radps"], cwd=tmp_path,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                          "--baselines" if baselines else "--no-baselines", "--features", "v_mps,omega_radps"],
+                         cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert p.stdout is not None
-    for line in p.stdout:                        # wait for two chunks, then press Ctrl-C
-        if line.startswith("chunk 2:"):
-            break
-    p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=60)
-    assert p.returncode == 0, err
-    doc = json.loads((tmp_path / "m.json").read_text())
-    assert doc["search"]["interrupted"] and doc["front"] and doc["search"]["seconds"] < 50
-    assert "interrupted" in out
+    if isinstance(after, str):
+        for line in p.stdout:
+            if line.startswith(after):
+                break
+    else:
+        time.sleep(after)
+    p.send_signal(signum)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 128 + signum, err                 # 130 for Ctrl-C, 143 for kill
+    model = load_model(tmp_path / "m.json")                  # a loadable model, whatever the moment
+    assert model.doc["search"]["interrupted"] and model.front and model.doc["search"]["seconds"] < 50
+    assert "interrupted" in err and "Traceback" not in err
 
 
 def test_show_lists_members_whose_metrics_are_null(workdir: Path) -> None:

@@ -175,3 +175,34 @@ def test_energy_on_smooth_signals(tmp_path: Path) -> None:
     ss = signals(tt)
     assert e_table == pytest.approx(np.trapezoid(ss["volt"] * ss["cur"], tt), rel=0.005)
     assert truth["t"].size > 3000
+
+
+def test_recordings_with_the_same_topics_over_the_same_time_stay_apart(tmp_path: Path) -> None:
+    write_bag(tmp_path / "a.bag")
+    write_bag(tmp_path / "b.bag", duration_s=90.0)             # the same epoch, the same topics
+    tb = ingest([tmp_path / "a.bag", tmp_path / "b.bag"])
+    assert sorted(set(tb.frame["run"])) == [0, 1]
+    assert any("kept as separate runs" in w for w in tb.meta["warnings"])
+    per_run = tb.frame.groupby("run")[C.T].agg(["min", "max"])
+    assert (per_run["max"] - per_run["min"]).round().tolist() in ([60.0, 90.0], [90.0, 60.0])
+
+
+def test_per_topic_files_of_one_drive_stay_one_run(tmp_path: Path) -> None:
+    write_bag(tmp_path / "battery.bag", odom=False)
+    write_bag(tmp_path / "odom.bag", battery=False)
+    tb = ingest([tmp_path / "battery.bag", tmp_path / "odom.bag"])
+    assert set(tb.frame["run"]) == {0}
+
+
+def test_the_same_log_twice_is_refused(logs, tmp_path: Path) -> None:
+    refused(cli("ingest", str(logs["bag"]), str(logs["bag"]), "-o", "t.parquet", cwd=tmp_path), "given twice")
+    assert not (tmp_path / "t.parquet").exists()
+
+
+def test_a_clock_that_jumps_back_is_refused(tmp_path: Path) -> None:
+    from powerfit.core.errors import IngestError
+    from powerfit.ingest.resample import clean
+
+    t = np.r_[np.arange(0, 20, 0.1), np.arange(10, 30, 0.1)]     # a second recording restarted at 10 s
+    with pytest.raises(IngestError, match=r"jumps back 9.9 s \(from 19.900 to 10.000 s\)"):
+        clean(t, np.ones_like(t), "odom.csv", [])

@@ -71,18 +71,31 @@ def test_rate_option(logs) -> None:
     assert np.allclose(np.diff(tb.frame[C.T]), 0.2)
 
 
-def test_mixed_formats_in_one_run(logs, tmp_path) -> None:
-    # battery from the CSV export, everything else from the ROS 2 bag: one run, read and merged
+def test_mixed_formats_in_one_run(tmp_path) -> None:
+    # battery from an MCAP bag, odometry from a ROS 1 bag, on one clock: one run, read and merged
+    from tests.ingest.synth import write_bag
+
+    write_bag(tmp_path / "battery", fmt="mcap", odom=False)
+    write_bag(tmp_path / "odom.bag", battery=False)
+    write_bag(tmp_path / "both.bag")
+    ref = ingest([tmp_path / "both.bag"])
+    mixed = ingest([tmp_path / "battery", tmp_path / "odom.bag"], IngestSettings(topics={}))
+    assert len(set(mixed.frame["run"])) == 1
+    assert mixed.frame[C.POWER].mean() == pytest.approx(ref.frame[C.POWER].mean(), rel=0.005)
+    assert len(mixed.meta["sources"]) == 2
+
+
+def test_one_recording_given_in_two_exports_is_refused(logs, tmp_path) -> None:
+    # the battery CSV and the bag both carry /battery_state over the same time: not one run
     import shutil
+
+    from powerfit.core.errors import IngestError
 
     csv_only = tmp_path / "battery_csv"
     csv_only.mkdir()
     shutil.copy(logs["csv"] / "battery_state.csv", csv_only / "battery_state.csv")
-    ref = ingest([logs["mcap"]])
-    mixed = ingest([csv_only, logs["bag"]], IngestSettings(topics={}))
-    assert len(set(mixed.frame["run"])) == 1
-    assert mixed.frame[C.POWER].mean() == pytest.approx(ref.frame[C.POWER].mean(), rel=0.005)
-    assert len(mixed.meta["sources"]) == 2
+    with pytest.raises(IngestError, match="carries /battery_state over the same time as"):
+        ingest([csv_only, logs["bag"]])
 
 
 def test_indexed_ros1_reader_equals_rosbags(logs) -> None:

@@ -62,5 +62,12 @@ def test_clean_sorts_dedups_and_counts_nan() -> None:
 @settings(max_examples=30, deadline=None)
 @given(st.lists(st.floats(0, 100, allow_nan=False), min_size=3, max_size=60))
 def test_clean_output_is_strictly_increasing(times: list[float]) -> None:
-    s = clean(np.array(times), np.ones(len(times)), "/p", [])
+    from powerfit.core.errors import IngestError
+
+    t = np.array(times)
+    if np.any(np.diff(t) < -1.0):               # a clock that jumps back: two recordings, refused
+        with pytest.raises(IngestError, match="jumps back"):
+            clean(t, np.ones(len(t)), "/p", [])
+        return
+    s = clean(t, np.ones(len(t)), "/p", [])
     assert np.all(np.diff(s.t) > 0)

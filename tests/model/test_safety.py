@@ -39,6 +39,8 @@ def test_denominator_away_from_zero_is_safe() -> None:
     "6 + 1e-9/abs(v_mps - 0.0123456789)",            # below 1e-6 W everywhere a sample lands
     "6 + 1e-6*tan(6*v_mps + 1.5)",                   # tan's pole at v = 0.0118
     "6 + 0.001*log(abs(v_mps - 0.0123456789))",      # log of a narrow zero
+    "6 + 1e-9/sqrt(abs(v_mps - 0.0123456789))",      # a zero the minimiser reaches only to 1e-5
+    "6 + 1e-9/(abs(v_mps - 0.0123456789) + 1e-12)",  # finite, but 1000 W at the near-pole
 ])
 def test_narrow_poles_between_the_samples_are_found(text: str) -> None:
     env = {"v_mps": (-0.07, 0.23), "omega_radps": (-1.1, 1.1), "soc": (0.1, 1.0)}

@@ -11,7 +11,7 @@ from powerfit.nav.nmpc import THESIS, Solution
 from powerfit.nav.run import NavSettings, run_navigation
 from powerfit.sim import SimRobot, Simulator, bundled_world, default_platform
 
-M = MonitorSettings(margin_m=0.02)        # radius 0.105 m + 0.02 m, braking at 0.3 m/s²
+M = MonitorSettings(radius_m=0.105, margin_m=0.02, blind_m=0.12)   # the Burger + 0.02 m, braking at 0.3 m/s²
 PERIOD = 0.2
 
 
@@ -84,9 +84,9 @@ def test_returns_that_fall_into_the_lidars_blind_zone_are_remembered_for_a_while
 
 def test_settings_are_checked() -> None:
     with pytest.raises(ConfigError):
-        MonitorSettings(margin_m=-0.01)
+        MonitorSettings(radius_m=0.105, margin_m=-0.01)
     with pytest.raises(ConfigError):
-        MonitorSettings(scales=(1.0, 0.5))
+        MonitorSettings(radius_m=0.105, scales=(1.0, 0.5))
 
 
 class _Headlong:

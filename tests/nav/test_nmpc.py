@@ -59,10 +59,15 @@ def test_reaches_the_goal_with_the_power_term(power) -> None:
     assert v.max() <= THESIS.v_max_mps + 1e-9 and sols[0].terms["power"] > 0
 
 
-def test_injected_failure_stops_and_reports(power) -> None:
+def test_a_failed_solve_stops_and_reports(power) -> None:
     ctrl = NMPC(THESIS, power=power)
-    s = ctrl.solve(np.array([0.0, 0.0, 0.0, 0.9]), np.array([1.0, 0.0]), fail=True)
-    assert (s.v_mps, s.omega_radps) == (0.0, 0.0) and not s.success and "injected" in s.status
+
+    def broken(**_kw):
+        raise RuntimeError("Error in Function::call for 'mpc' [IpoptInterface] at .../casadi/core/function.cpp")
+
+    ctrl.mpc._solver = broken
+    s = ctrl.solve(np.array([0.0, 0.0, 0.0, 0.9]), np.array([1.0, 0.0]))
+    assert (s.v_mps, s.omega_radps) == (0.0, 0.0) and not s.success and "IpoptInterface" in s.status
 
 
 def test_power_inputs_must_be_predictable(tmp_path: Path) -> None:

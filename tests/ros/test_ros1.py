@@ -202,3 +202,13 @@ def test_nav_names_the_missing_topics(ros, tmp_path: Path) -> None:
     _, err = nav.communicate(timeout=60)
     assert nav.returncode == 1 and "Traceback" not in err and len(err.strip().splitlines()) == 1
     assert "/odom" in err and "/scan" in err and "/battery_state" in err and not (tmp_path / "run").exists()
+
+
+@pytest.mark.parametrize("cmd", [["nav", "--robot", "ros1", "--wait", "1", "-o", "run"],
+                                 ["simulate", "teleop", "--ros1", "--minutes", "0.1"]])
+def test_no_ros_master_is_one_line_within_the_wait(tmp_path: Path, cmd: list[str]) -> None:
+    env = {**os.environ, "ROS_MASTER_URI": f"http://127.0.0.1:{_free_port()}"}     # nothing listens there
+    r = subprocess.run([sys.executable, "-m", "powerfit", *cmd], cwd=tmp_path, env=env, capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 1 and "no ROS master answers" in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "run").exists()

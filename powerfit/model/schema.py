@@ -1,0 +1,182 @@
+"""The model file's schema (version 1), described once: TypedDicts for the code that reads and
+writes it, and :func:`validate_document` for a file from anywhere. A field that the commands read
+is checked here, so that a tampered or truncated file is refused in one line rather than
+failing later inside ``show``, ``export`` or ``nav``."""
+
+from __future__ import annotations
+
+import math
+from typing import Any, NotRequired, TypedDict
+
+from powerfit.core.errors import FitError
+
+__all__ = ["EngineInfo", "FrontMember", "InputSpec", "Metrics", "ModelDocument", "SafetyInfo", "TargetSpec",
+           "validate_document"]
+
+#: The largest |value| a target's range may claim (W, A, ...): far beyond any robot, below overflow.
+MAX_TARGET = 1e9
+
+
+class Metrics(TypedDict):
+    """Scores on a split; ``None`` where the value was not finite when fitted."""
+
+    r2: float | None
+    mse: float | None
+    mae: float | None
+    max_error: float | None
+    mape: float | None
+
+
+class SafetyInfo(TypedDict):
+    safe: bool
+    reasons: list[str]
+    notes: list[str]
+    pole: dict[str, float] | None
+    max_abs: float
+
+
+class FrontMember(TypedDict):
+    expression: str                       # physical units
+    expression_normalized: str
+    expression_engine: NotRequired[str]
+    complexity: int
+    length: NotRequired[int]
+    train: Metrics
+    val: Metrics
+    eval_ns_per_point: NotRequired[float]
+    safety: SafetyInfo
+
+
+class TargetSpec(TypedDict):
+    name: str
+    unit: str
+    min: float
+    max: float
+
+
+class InputSpec(TypedDict):
+    name: str
+    unit: str
+    min: NotRequired[float]
+    max: NotRequired[float]
+
+
+class EngineInfo(TypedDict):
+    name: str
+    version: str
+    parameters: NotRequired[dict[str, Any]]
+    seed: NotRequired[int]
+    operators: NotRequired[list[str]]
+
+
+class ModelDocument(TypedDict):
+    schema_version: int
+    target: TargetSpec
+    inputs: list[InputSpec]
+    normalization: dict[str, Any]
+    expression: str | None                # the selected member's, physical units
+    expression_normalized: str | None
+    selected: int | None
+    front: list[FrontMember]
+    envelope: dict[str, list[float]]      # name -> [lo, hi], physical units
+    engine: EngineInfo
+    data: dict[str, Any]                  # table path, sha256, rows ...
+    baselines: NotRequired[list[dict[str, Any]]]
+    selection: NotRequired[dict[str, Any]]
+    envelope_margin: NotRequired[float]
+    search: NotRequired[dict[str, Any]]
+    settings: NotRequired[dict[str, Any]]
+    created: NotRequired[str]
+    powerfit_version: NotRequired[str]
+
+
+def _fail(source: str, where: str, want: str) -> FitError:
+    return FitError(f"{source}: {where} must be {want}; is the file from `powerfit fit`?")
+
+
+def _number(v: Any, source: str, where: str, *, nullable: bool = False) -> None:
+    if v is None and nullable:
+        return
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+        raise _fail(source, where, "a finite number" + (" or null" if nullable else ""))
+
+
+def _mapping(v: Any, source: str, where: str) -> dict[str, Any]:
+    if not isinstance(v, dict):
+        raise _fail(source, where, "an object")
+    return v
+
+
+def _text(v: Any, source: str, where: str, limit: int = 200) -> None:
+    if not isinstance(v, str) or len(v) > limit:
+        raise _fail(source, where, f"text of at most {limit} characters")
+
+
+def _metrics(v: Any, source: str, where: str) -> None:
+    """Scores: numbers (NaN or inf in memory, null in the file, where a member overflowed)."""
+    m = _mapping(v, source, where)
+    for key in ("r2", "mse", "mae", "max_error", "mape"):
+        if key not in m:
+            raise _fail(source, f"{where}.{key}", "present")
+        if m[key] is not None and (isinstance(m[key], bool) or not isinstance(m[key], int | float)):
+            raise _fail(source, f"{where}.{key}", "a number or null")
+
+
+def validate_document(doc: Any, source: str) -> ModelDocument:
+    """``doc`` checked against the schema (types, ranges, the selected index); expressions are
+    parsed separately, by the whitelist parser."""
+    d = _mapping(doc, source, "the model file")
+    for key in ("target", "inputs", "expression", "front", "envelope", "engine", "data", "selected", "normalization"):
+        if key not in d:
+            raise FitError(f"{source}: model file lacks '{key}'; is it from `powerfit fit`?")
+    t = _mapping(d["target"], source, "target")
+    _text(t.get("name"), source, "target.name", 64)
+    _text(t.get("unit", ""), source, "target.unit")
+    for key in ("min", "max"):
+        _number(t.get(key), source, f"target.{key}")
+        if abs(t[key]) > MAX_TARGET:
+            raise _fail(source, f"target.{key} ({t[key]:.3g})", f"within ±{MAX_TARGET:.0e}")
+    if not isinstance(d["inputs"], list) or not d["inputs"]:
+        raise _fail(source, "inputs", "a non-empty list")
+    for i, spec in enumerate(d["inputs"]):
+        s = _mapping(spec, source, f"inputs[{i}]")
+        _text(s.get("name"), source, f"inputs[{i}].name", 64)
+        _text(s.get("unit", ""), source, f"inputs[{i}].unit")
+    env = _mapping(d["envelope"], source, "envelope")
+    for name, box in env.items():
+        if not (isinstance(box, list) and len(box) == 2):
+            raise _fail(source, f"envelope.{name}", "[lo, hi]")
+        _number(box[0], source, f"envelope.{name}[0]")
+        _number(box[1], source, f"envelope.{name}[1]")
+        if box[0] > box[1]:
+            raise _fail(source, f"envelope.{name} ({box[0]} > {box[1]})", "[lo, hi] with lo <= hi")
+    front = d["front"]
+    if not isinstance(front, list):
+        raise _fail(source, "front", "a list")
+    for k, m in enumerate(front):
+        mm = _mapping(m, source, f"front[{k}]")
+        _text(mm.get("expression"), source, f"front[{k}].expression", 20_000)
+        if isinstance(mm.get("complexity"), bool) or not isinstance(mm.get("complexity"), int):
+            raise _fail(source, f"front[{k}].complexity", "a whole number")
+        _metrics(mm.get("train"), source, f"front[{k}].train")
+        _metrics(mm.get("val"), source, f"front[{k}].val")
+        safety = _mapping(mm.get("safety"), source, f"front[{k}].safety")
+        if not isinstance(safety.get("safe"), bool) or not isinstance(safety.get("reasons", []), list):
+            raise _fail(source, f"front[{k}].safety", "an object with safe (true/false) and reasons (a list)")
+    sel = d["selected"]
+    if sel is not None and (isinstance(sel, bool) or not isinstance(sel, int) or not 0 <= sel < len(front)):
+        raise _fail(source, f"selected ({sel!r})", f"null or a member index 0..{len(front) - 1}")
+    if sel is not None and d["expression"] is None:
+        raise _fail(source, "expression", "the selected member's expression")
+    eng = _mapping(d["engine"], source, "engine")
+    _text(eng.get("name"), source, "engine.name", 64)
+    _text(str(eng.get("version", "")), source, "engine.version", 64)
+    data = _mapping(d["data"], source, "data")
+    if "rows" in data:
+        _number(data["rows"], source, "data.rows")
+    _mapping(d["normalization"], source, "normalization")
+    for k, b in enumerate(d.get("baselines", []) or []):
+        bb = _mapping(b, source, f"baselines[{k}]")
+        _text(bb.get("name"), source, f"baselines[{k}].name", 100)
+        _metrics(bb.get("val"), source, f"baselines[{k}].val")
+    return d  # type: ignore[return-value]

@@ -1,0 +1,78 @@
+"""The output contract: checked before the work, complete or absent, --force only over powerfit's own."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from powerfit.core.errors import ConfigError, OutputExistsError
+from powerfit.core.outputs import MARKER, all_or_nothing, atomic_path, check_outputs
+
+
+def test_folders_powerfit_wrote_are_marked_and_only_they_are_replaced(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    with atomic_path(out) as tmp:
+        tmp.mkdir()
+        (tmp / "a.txt").write_text("1")
+    assert (out / MARKER).exists()
+    with atomic_path(out, force=True) as tmp:                 # our own folder: replaced
+        tmp.mkdir()
+    assert not (out / "a.txt").exists()
+    mine = tmp_path / "photos"
+    (mine / "2026").mkdir(parents=True)
+    with pytest.raises(ConfigError, match="did not write"):
+        check_outputs([mine], force=True)
+    assert (mine / "2026").is_dir()
+
+
+def test_outputs_that_are_inputs_or_each_other_are_refused(tmp_path: Path) -> None:
+    log = tmp_path / "s.bag"
+    log.write_text("x")
+    with pytest.raises(ConfigError, match="is an input"):
+        check_outputs([tmp_path / "s.bag"], force=True, inputs=[log])
+    with pytest.raises(ConfigError, match="two outputs"):
+        check_outputs([tmp_path / "x.png", tmp_path / "x.png"], force=True)
+    with pytest.raises(OutputExistsError, match="--force"):
+        check_outputs([log], force=False)
+
+
+def test_outputs_under_a_file_or_through_a_link_are_refused(tmp_path: Path) -> None:
+    (tmp_path / "f").write_text("x")
+    with pytest.raises(ConfigError, match="is a file, not a folder"):
+        check_outputs([tmp_path / "f" / "out.json"], force=False)
+    (tmp_path / "link").symlink_to(tmp_path / "f")
+    with pytest.raises(ConfigError, match="symbolic link"):
+        check_outputs([tmp_path / "link"], force=True)
+
+
+def test_a_failed_command_leaves_nothing_new(tmp_path: Path) -> None:
+    old, new = tmp_path / "old.txt", tmp_path / "table.parquet"
+    old.write_text("kept")
+    with pytest.raises(RuntimeError), all_or_nothing([old, new, None]):
+        new.write_text("written first")
+        raise RuntimeError("then the plot failed")
+    assert not new.exists() and old.read_text() == "kept"
+
+
+def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "powerfit", *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=300)
+
+
+def test_commands_refuse_clobbering_before_any_work(tmp_path: Path) -> None:
+    (tmp_path / "keep").mkdir()
+    (tmp_path / "keep" / "thesis.pdf").write_text("precious")
+    for args, needle in ((["nav", "-o", "keep", "--force"], "did not write"),
+                         (["map", "build", "thesis_config1", "-o", "f/m.yaml"], "not a folder"),
+                         (["plan", "thesis_config1", "--start", "0,0", "--goal", "1.8,1.8", "-o", "p.png"],
+                          "two outputs")):
+        (tmp_path / "f").write_text("a file")
+        r = _cli(*args, cwd=tmp_path)
+        assert r.returncode == 1 and needle in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert (tmp_path / "keep" / "thesis.pdf").read_text() == "precious"
+    (tmp_path / "m.yaml").write_text("image: m.pgm\n")
+    r = _cli("map", "build", "thesis_config1", "-o", "m.yaml", cwd=tmp_path)
+    assert r.returncode == 1 and not (tmp_path / "m.pgm").exists()          # neither half is written
