@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from powerfit.fit.metrics import metrics, ns_per_point
+from powerfit.fit.metrics import BENCH_POINTS, metrics, ns_per_point
 
 __all__ = ["fit_baselines"]
 
@@ -36,7 +36,7 @@ def fit_baselines(Xtr: np.ndarray, ytr: np.ndarray, Xva: np.ndarray, yva: np.nda
                                                                                    random_state=seed)),
         "gradient boosting": HistGradientBoostingRegressor(max_iter=200, random_state=seed),
     }
-    bench = np.tile(Xva, (max(1, 100_000 // max(1, len(Xva))), 1))[:100_000]
+    bench = np.tile(Xva, (max(1, BENCH_POINTS // max(1, len(Xva))), 1))[:BENCH_POINTS]
     out = []
     for name, model in models.items():
         with warnings.catch_warnings():

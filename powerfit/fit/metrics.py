@@ -7,7 +7,11 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["metrics", "ns_per_point"]
+__all__ = ["BENCH_POINTS", "metrics", "ns_per_point"]
+
+#: Points an evaluation-cost figure is timed on: enough to amortise call overhead, few enough that
+#: timing a slow baseline (gradient boosting: ~10 µs a point) does not eat the fit's time budget.
+BENCH_POINTS = 20_000
 
 
 def metrics(y: np.ndarray, pred: np.ndarray) -> dict[str, float]:

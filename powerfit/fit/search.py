@@ -30,7 +30,7 @@ from powerfit.core.table import Split, Table, assign_split
 from powerfit.core.version import __version__
 from powerfit.fit.baselines import fit_baselines
 from powerfit.fit.engines import DEFAULT_OPERATORS, Candidate, EngineName, make_engine
-from powerfit.fit.metrics import metrics, ns_per_point
+from powerfit.fit.metrics import BENCH_POINTS, metrics, ns_per_point
 from powerfit.model.expr import ExpressionError, Node, evaluate, from_sympy, to_string, to_sympy
 from powerfit.model.modelfile import MODEL_SCHEMA_VERSION
 from powerfit.model.safety import check_safety, envelope_samples
@@ -345,7 +345,7 @@ def _score_front(front: list[Candidate], d: FitData,
     env_tr = {c: d.X[tr, i] for i, c in enumerate(feats)}
     env_va = {c: d.X[va, i] for i, c in enumerate(feats)}
     samples = envelope_samples(d.envelope, n_random=8000, n_grid=4000, seed=s.seed)
-    bench = {c: np.tile(v, max(1, 100_000 // max(1, len(v))))[:100_000] for c, v in env_va.items()}
+    bench = {c: np.tile(v, max(1, BENCH_POINTS // max(1, len(v))))[:BENCH_POINTS] for c, v in env_va.items()}
     yrange = float(np.abs(d.y).max())
     members, seen, sq = [], set(), []
     for cand in sorted(front, key=lambda c: c.complexity):
