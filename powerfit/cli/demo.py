@@ -7,6 +7,7 @@ from pathlib import Path
 import typer
 
 from powerfit.cli._app import app, cli_errors, progress_bar
+from powerfit.cli._options import positive
 
 
 @app.command("demo")
@@ -34,6 +35,9 @@ def demo_cmd(
     from powerfit.model.modelfile import save_model
     from powerfit.sim import simulate_teleop, write_log
     from powerfit.sim.logs import EPOCH0_NS
+
+    positive(minutes, "--minutes", "simulated minutes")
+    positive(fit_seconds, "--fit-seconds", "seconds")
 
     with atomic_path(output, force=force) as tmp:
         tmp.mkdir()
