@@ -1,16 +1,16 @@
-"""Option parsing every command shares: points, poses, lists, numbers, the platform."""
+"""Option parsing every command shares: points, poses, lists, numbers, the ``--platform`` option."""
 
 from __future__ import annotations
 
 import math
-from pathlib import Path
+from typing import Any
 
 import typer
 
 from powerfit.core.errors import ConfigError
-from powerfit.core.robot import DEFAULT_PLATFORM, RobotDescription, load_platform
+from powerfit.core.robot import DEFAULT_PLATFORM
 
-__all__ = ["PLATFORM_HELP", "finite", "int_list", "platform", "point", "pose", "positive"]
+__all__ = ["PLATFORM_HELP", "finite", "int_list", "platform_option", "point", "pose", "positive"]
 
 PLATFORM_HELP = (f"Robot description: a bundled platform name (default {DEFAULT_PLATFORM}) or a robot "
                  "YAML file (geometry, limits, battery, sensors, firmware).")
@@ -63,9 +63,6 @@ def finite(value: float, option: str) -> float:
     return value
 
 
-def platform(value: str | Path | None) -> RobotDescription:
-    return load_platform(value)
-
-
-def platform_option() -> str:
+def platform_option() -> Any:
+    """The ``--platform NAME|FILE.yaml`` option (its value goes to :func:`load_platform`)."""
     return typer.Option(DEFAULT_PLATFORM, "--platform", help=PLATFORM_HELP)

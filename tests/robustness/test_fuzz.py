@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 from powerfit.cli import _options as opt
 from powerfit.core.errors import PowerfitError
 from powerfit.core.maps import load_map
+from powerfit.core.robot import load_platform
 from powerfit.ingest import open_log
 from powerfit.ingest.inspect import inspect_log
 from powerfit.model.expr import parse, to_string
@@ -133,7 +134,7 @@ def test_option_parsing(text: str, number: float) -> None:
     loads_or_refuses(opt.int_list, text, "--configs", range(1, 6))
     loads_or_refuses(opt.positive, number, "--time-limit")
     loads_or_refuses(opt.finite, number, "--monitor-margin")
-    loads_or_refuses(opt.platform, text or "x")
+    loads_or_refuses(load_platform, text or "x")
 
 
 @pytest.mark.parametrize("args", [
