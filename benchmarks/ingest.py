@@ -8,7 +8,8 @@ imu 200 Hz, cmd_vel 10 Hz: ≈1.1 M messages) in every format, then for each for
 * powerfit: ``ingest`` to the finished table (read, decode, resample, derive), in a child
   process whose peak RSS is reported.
 
-Target: ≥ 1.5× the baseline, peak memory < 2 GB.  Run: ``python benchmarks/ingest.py [MINUTES]``.
+Targets: the ROS 1 bag ≥ 3× its baseline (the columnar reader, :mod:`powerfit.ingest._rosbag1`),
+every other format ≥ 1.5×; peak memory ≤ 1 GB.  Run: ``python benchmarks/ingest.py [MINUTES]``.
 """
 
 from __future__ import annotations
@@ -80,10 +81,12 @@ def main() -> None:
             print(f"{fmt:5s} {n:>9d} msgs  rosbags AnyReader+deserialize {nb / tb:>9.0f} msg/s   "
                   f"powerfit ingest {n / dt:>9.0f} msg/s   ratio {rows[-1][4]:4.2f}x   "
                   f"peak {peak:6.0f} MB   ({table_rows} rows)", flush=True)
-    worst = min(r[4] for r in rows)
+    bag = rows[0][4]
+    worst = min(r[4] for r in rows[1:])
     peak = max(r[5] for r in rows)
-    print(f"target >= 1.5x and < 2048 MB: worst ratio {worst:.2f}x, peak {peak:.0f} MB -> "
-          f"{'met' if worst >= 1.5 and peak < 2048 else 'MISSED'}")
+    ok = bag >= 3.0 and worst >= 1.5 and peak <= 1024
+    print(f"target bag >= 3x, others >= 1.5x, peak <= 1024 MB: bag {bag:.2f}x, others worst {worst:.2f}x, "
+          f"peak {peak:.0f} MB -> {'met' if ok else 'MISSED'}")
 
 
 if __name__ == "__main__":

@@ -31,12 +31,14 @@ REALPOWER = Path(__file__).resolve().parents[2] / "shared" / "realpower"
 #: name -> (recipe, file pattern, features). The M100's inputs leave out the supply voltage (its
 #: sag under load would tell the model the current it is asked to predict) and the SoC (each
 #: flight starts on another pack's charge, so SoC tells the flight apart rather than the
-#: physics: with it, gradient boosting's held-out R² falls from 0.87 to 0.78).
+#: physics: with it, gradient boosting's held-out R² falls from 0.87 to 0.78). The payload
+#: (from parameters.csv, through the recipe's lookup) lifts every model's held-out R²:
+#: boosting 0.49 -> 0.62, symbolic regression 0.42 -> 0.44.
 CASES = {
     "husky": ("borealtc_husky", "borealtc_husky/*/pro_*.csv",
               (C.V, C.OMEGA, C.WHEEL_L, C.WHEEL_R, C.ACC, C.ALPHA, "terrain")),
     "m100": ("m100_rodrigues", "m100_rodrigues/flights/*.csv",
-             (C.V, C.OMEGA, C.ACC, C.ALPHA, "climb_mps", "airspeed_mps", "accel_z_mps2")),
+             (C.V, C.OMEGA, C.ACC, C.ALPHA, "climb_mps", "airspeed_mps", "accel_z_mps2", "payload_g")),
     "regbot": ("regbot_dtu", "regbot_dtu/*.txt", (C.V, C.OMEGA, C.WHEEL_L, C.WHEEL_R, C.ACC, C.ALPHA)),
 }
 

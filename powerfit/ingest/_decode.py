@@ -10,13 +10,13 @@ length, or any disagreement, falls back to rosbags' deserializer for those messa
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-__all__ = ["RawTopic", "decode_fields"]
+__all__ = ["Packed", "Packer", "RawTopic", "decode_fields"]
 
 _SIZES = {"bool": 1, "int8": 1, "uint8": 1, "byte": 1, "char": 1, "int16": 2, "uint16": 2,
           "int32": 4, "uint32": 4, "int64": 8, "uint64": 8, "float32": 4, "float64": 8}
@@ -26,6 +26,62 @@ _DTYPES = {"bool": "<u1", "int8": "<i1", "uint8": "<u1", "byte": "<u1", "char": 
 _BASE, _NAME, _ARRAY, _SEQUENCE = 1, 2, 3, 4
 
 
+class Packed(Sequence[bytes]):
+    """Serialized messages as spans of one byte buffer: ``buf[starts[i]:starts[i] + lengths[i]]``.
+
+    Readers that hold a topic's payloads in one buffer (the columnar ROS 1 bag reader) hand
+    them over without a Python ``bytes`` per message; :func:`decode_fields` gathers fields
+    straight from the buffer. Indexing gives ``bytes``, as a list of raws would.
+    """
+
+    def __init__(self, buf: np.ndarray, starts: np.ndarray, lengths: np.ndarray) -> None:
+        self.buf, self.starts, self.lengths = buf, starts, lengths
+
+    @classmethod
+    def of(cls, raws: Sequence[bytes]) -> Packed:
+        if isinstance(raws, Packed):
+            return raws
+        lengths = np.fromiter((len(r) for r in raws), dtype=np.int64, count=len(raws))
+        starts = np.zeros(len(raws), np.int64)
+        np.cumsum(lengths[:-1], out=starts[1:])
+        return cls(np.frombuffer(b"".join(raws), np.uint8), starts, lengths)
+
+    def __len__(self) -> int:
+        return int(self.starts.size)
+
+    def __getitem__(self, i: Any) -> Any:
+        if isinstance(i, slice):
+            return [self[k] for k in range(*i.indices(len(self)))]
+        s = int(self.starts[i])
+        return self.buf[s:s + int(self.lengths[i])].tobytes()
+
+    def __iter__(self) -> Iterator[bytes]:
+        return (self[k] for k in range(len(self)))
+
+
+class Packer:
+    """Builds a :class:`Packed` message by message, without keeping a ``bytes`` per message."""
+
+    def __init__(self) -> None:
+        self._buf = bytearray()
+        self._lengths: list[int] = []
+        self._times: list[int] = []
+
+    def add(self, log_ns: int, raw: bytes | memoryview) -> None:
+        self._times.append(log_ns)
+        self._lengths.append(len(raw))
+        self._buf += raw
+
+    def finish(self) -> tuple[np.ndarray, Packed]:
+        """Log times (in the order added) and the packed payloads; the packer is emptied."""
+        lengths = np.asarray(self._lengths, np.int64)
+        starts = np.zeros(lengths.size, np.int64)
+        np.cumsum(lengths[:-1], out=starts[1:])
+        out = np.asarray(self._times, np.int64), Packed(np.frombuffer(self._buf, np.uint8), starts, lengths)
+        self._buf, self._lengths, self._times = bytearray(), [], []
+        return out
+
+
 @dataclass
 class RawTopic:
     """Raw messages of one topic: serialized bytes and log times."""
@@ -33,7 +89,7 @@ class RawTopic:
     name: str
     msgtype: str
     log_ns: np.ndarray
-    raws: list[bytes]
+    raws: Sequence[bytes]
     cdr: bool
     typestore: Any
 
@@ -159,7 +215,10 @@ def decode_fields(topic: RawTopic, paths: Sequence[str]) -> dict[str, np.ndarray
 
         raise FormatError(f"{topic.name}: type {topic.msgtype} has no definition in the log or the chosen "
                           "typestore; pass --typestore noetic, humble or jazzy")
-    lengths = np.fromiter((len(r) for r in topic.raws), dtype=np.int64, count=n)
+    if not isinstance(topic.raws, Packed):     # packed once: fields are asked for several times
+        topic.raws = Packed.of(topic.raws)
+    packed = topic.raws
+    lengths = packed.lengths
     first = topic.deserialize(topic.raws[0])
     want: dict[str, list[str]] = {}
     for p in paths:
@@ -169,20 +228,17 @@ def decode_fields(topic: RawTopic, paths: Sequence[str]) -> dict[str, np.ndarray
     missing = [q for q in flat_paths if q not in lay]
     if missing:
         return _slow(topic, range(n), paths)
-    L = int(lengths[0])
-    same = lengths == L
+    same = lengths == lengths[0]
     rows = np.flatnonzero(same)
-    buf = np.frombuffer(b"".join(topic.raws[i] for i in rows) if not same.all() else b"".join(topic.raws),
-                        dtype=np.uint8)
+    starts = packed.starts[rows]
     out: dict[str, np.ndarray] = {}
     for p, qs in want.items():
         cols = []
         for q in qs:
             off, dt, count = lay[q]
-            view = np.lib.stride_tricks.as_strided(
-                buf[off:].view(np.uint8), shape=(rows.size, count * np.dtype(dt).itemsize),
-                strides=(L, 1)) if rows.size else np.zeros((0, count * np.dtype(dt).itemsize), np.uint8)
-            arr = np.ascontiguousarray(view).view(dt)
+            # one gather of the field's bytes from every message of the common layout
+            width = count * np.dtype(dt).itemsize
+            arr = packed.buf[(starts + off)[:, None] + np.arange(width)].view(dt)
             cols.append(arr[:, 0] if count == 1 else arr)
         col = cols[0].astype(np.int64) * 10**9 + cols[1].astype(np.int64) if len(cols) == 2 else cols[0]
         out[p] = col

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from powerfit.core.errors import FormatError
-from powerfit.ingest._decode import RawTopic
+from powerfit.ingest._decode import Packed, Packer, RawTopic
 
 __all__ = ["TYPESTORES", "LogFile", "TopicInfo", "open_log"]
 
@@ -105,6 +105,52 @@ def _register(ts: Any, defs: Iterable[tuple[str, Any]], path: Path, fallback: st
 
 
 def _open_ros1(path: Path, typestore: str | None) -> LogFile:
+    """An indexed bag is read columnar (:mod:`powerfit.ingest._rosbag1`); any other, by rosbags."""
+    from powerfit.ingest._rosbag1 import Bag1, BagFormatError
+
+    try:
+        bag = Bag1(path)
+    except BagFormatError:
+        return _open_ros1_rosbags(path, typestore)
+    ts = _typestore(typestore, ros2=False)
+    warnings = _ros1_warnings(path, ts, {(c.msgtype, c.msgdef) for c in bag.connections}, typestore)
+    topics: dict[str, TopicInfo] = {}
+    for c in bag.connections:
+        prev = topics.get(c.topic)
+        topics[c.topic] = TopicInfo(c.topic, c.msgtype, c.count + (prev.count if prev else 0))
+
+    def read(names: list[str]) -> dict[str, RawTopic]:
+        conns = [c for c in bag.connections if c.topic in names]
+        try:
+            got = bag.read(c.id for c in conns)
+        except BagFormatError:
+            with _open_ros1_rosbags(path, typestore) as lf:
+                return lf.read(names)
+        out: dict[str, RawTopic] = {}
+        for name in {c.topic for c in conns}:
+            parts = [got[c.id] for c in conns if c.topic == name]
+            if len(parts) == 1:
+                t, raws = parts[0]
+            else:                                  # several connections on one topic: merge by time
+                t = np.concatenate([p[0] for p in parts])
+                order = np.argsort(t, kind="stable")
+                raws = Packed(parts[0][1].buf, np.concatenate([p[1].starts for p in parts])[order],
+                              np.concatenate([p[1].lengths for p in parts])[order])
+                t = t[order]
+            out[name] = RawTopic(name, topics[name].msgtype, t, raws, False, ts)
+        return out
+
+    return LogFile(path, "ros1 bag", topics, read, warnings, bag.close)
+
+
+def _ros1_warnings(path: Path, ts: Any, defs: set[tuple[str, Any]], typestore: str | None) -> list[str]:
+    bad = _register(ts, defs, path, typestore)
+    if bad:
+        return [f"{path}: definitions of {', '.join(sorted(bad))} do not parse; those topics need --typestore"]
+    return []
+
+
+def _open_ros1_rosbags(path: Path, typestore: str | None) -> LogFile:
     from rosbags.rosbag1 import Reader, ReaderError
 
     reader = Reader(path)
@@ -117,11 +163,7 @@ def _open_ros1(path: Path, typestore: str | None) -> LogFile:
         raise FormatError(f"{path}: corrupt ROS 1 bag ({err}); try `rosbag reindex`") from err
     ts = _typestore(typestore, ros2=False)
     defs = {(c.msgtype, c.msgdef.data if hasattr(c.msgdef, "data") else c.msgdef) for c in reader.connections}
-    warnings = []
-    bad = _register(ts, defs, path, typestore)
-    if bad:
-        warnings.append(f"{path}: definitions of {', '.join(sorted(bad))} do not parse; "
-                        f"those topics need --typestore")
+    warnings = _ros1_warnings(path, ts, defs, typestore)
     topics: dict[str, TopicInfo] = {}
     for c in reader.connections:
         prev = topics.get(c.topic)
@@ -129,53 +171,15 @@ def _open_ros1(path: Path, typestore: str | None) -> LogFile:
 
     def read(names: list[str]) -> dict[str, RawTopic]:
         conns = [c for c in reader.connections if c.topic in names]
-        try:
-            buckets = _ros1_read_indexed(reader, conns)
-        except Exception:
-            buckets = {}
-            for conn, t, raw in reader.messages(connections=conns):
-                b = buckets.setdefault(conn.topic, ([], []))
-                b[0].append(t)
-                b[1].append(raw)
+        buckets: dict[str, tuple[list[int], list[bytes]]] = {}
+        for conn, t, raw in reader.messages(connections=conns):
+            b = buckets.setdefault(conn.topic, ([], []))
+            b[0].append(t)
+            b[1].append(raw)
         return {n: RawTopic(n, topics[n].msgtype, np.asarray(b[0], np.int64), b[1], False, ts)
                 for n, b in buckets.items() if n in topics}
 
     return LogFile(path, "ros1 bag", topics, read, warnings, reader.close)
-
-
-def _ros1_read_indexed(reader: Any, conns: list[Any]) -> dict[str, tuple[list[int], list[bytes]]]:
-    """Read messages of ``conns`` chunk by chunk, straight from the bag's index.
-
-    rosbags' reader has parsed the index on open (per connection: time, chunk, offset); each
-    chunk is decompressed once and every indexed record is sliced out of it directly, which
-    skips the per-message heap merge and header parsing of ``Reader.messages``. A record that
-    is not message data (a connection record before it) raises, and the caller falls back.
-    """
-    import struct
-
-    by_chunk: dict[int, list[tuple[int, int, str]]] = {}
-    for c in conns:
-        for e in reader.indexes[c.id]:
-            by_chunk.setdefault(e.chunk_pos, []).append((e.offset, e.time, c.topic))
-    out: dict[str, tuple[list[int], list[bytes]]] = {c.topic: ([], []) for c in conns}
-    unpack = struct.Struct("<I").unpack_from
-    for pos in sorted(by_chunk):
-        ch = reader.chunks[pos]
-        reader.bio.seek(ch.datapos)
-        raw = ch.decompressor(reader.bio.read(ch.datasize))
-        for off, t, topic in sorted(by_chunk[pos]):
-            hlen = unpack(raw, off)[0]
-            if raw.find(b"op=\x02", off + 4, off + 4 + hlen) < 0:
-                raise ValueError("index points at a non-message record")
-            start = off + 8 + hlen
-            dlen = unpack(raw, off + 4 + hlen)[0]
-            b = out[topic]
-            b[0].append(t)
-            b[1].append(raw[start:start + dlen])
-    for topic, (times, raws) in out.items():       # index order is time order per connection
-        order = np.argsort(np.asarray(times, np.int64), kind="stable")
-        out[topic] = ([times[i] for i in order], [raws[i] for i in order])
-    return out
 
 
 def _open_ros2(path: Path, typestore: str | None) -> LogFile:
@@ -194,14 +198,11 @@ def _open_ros2(path: Path, typestore: str | None) -> LogFile:
     storage = "mcap" if any(path.glob("*.mcap")) else "sqlite3"
 
     def read(names: list[str]) -> dict[str, RawTopic]:
-        buckets: dict[str, tuple[list[int], list[bytes]]] = {n: ([], []) for n in names}
+        packers = {n: Packer() for n in names if n in topics}
         conns = [c for c in reader.connections if c.topic in names]
         for conn, t, raw in reader.messages(connections=conns):
-            b = buckets[conn.topic]
-            b[0].append(t)
-            b[1].append(bytes(raw))
-        return {n: RawTopic(n, topics[n].msgtype, np.asarray(b[0], np.int64), b[1], True, ts)
-                for n, b in buckets.items() if n in topics}
+            packers[conn.topic].add(t, raw)
+        return {n: RawTopic(n, topics[n].msgtype, *p.finish(), True, ts) for n, p in packers.items()}
 
     return LogFile(path, f"ros2 bag ({storage})", topics, read, _close=reader.close)
 
@@ -234,11 +235,11 @@ def _open_db3(path: Path, typestore: str | None) -> LogFile:
             for n in names:
                 if n not in ids:
                     continue
-                q = con.execute("SELECT timestamp, data FROM messages WHERE topic_id = ? ORDER BY timestamp",
-                                (ids[n],))
-                data = q.fetchall()
-                out[n] = RawTopic(n, topics[n].msgtype, np.asarray([d[0] for d in data], np.int64),
-                                  [bytes(d[1]) for d in data], True, ts)
+                packer = Packer()
+                for t, raw in con.execute("SELECT timestamp, data FROM messages WHERE topic_id = ? "
+                                          "ORDER BY timestamp", (ids[n],)):
+                    packer.add(t, raw)
+                out[n] = RawTopic(n, topics[n].msgtype, *packer.finish(), True, ts)
         finally:
             con.close()
         return out
@@ -316,14 +317,15 @@ def _open_mcap(path: Path, typestore: str | None, recover: bool) -> LogFile:
 
     def read(names: list[str]) -> dict[str, RawTopic]:
         if summary is not None:
-            buckets: dict[str, tuple[list[int], list[bytes], list[int]]] = {}
+            packers: dict[str, Packer] = {}
             with path.open("rb") as f:
                 for _, ch, msg in make_reader(f).iter_messages(topics=names):
-                    b = buckets.setdefault(ch.topic, ([], [], []))
-                    b[0].append(msg.log_time)
-                    b[1].append(msg.data)
-        else:
-            _, _, buckets, _, _ = scan(names)
+                    p = packers.get(ch.topic)
+                    if p is None:
+                        p = packers[ch.topic] = Packer()
+                    p.add(msg.log_time, msg.data)
+            return {n: RawTopic(n, topics[n].msgtype, *p.finish(), not ros1, ts) for n, p in packers.items()}
+        _, _, buckets, _, _ = scan(names)
         return {n: RawTopic(n, topics[n].msgtype, np.asarray(b[0], np.int64), b[1], not ros1, ts)
                 for n, b in buckets.items()}
 

@@ -19,12 +19,14 @@ which combination of columns — carries each role, in which unit:
     summed (flagged: it leaves out the electronics).
 ``features``
     extra inputs passed through to the table under their own names (climb rate, wind,
-    terrain as a number from the file's folder).
+    terrain as a number from the file's folder, or a per-run value from a side table:
+    ``lookup: {file: ../parameters.csv, key: flight, value: payload}`` takes the ``payload``
+    of the row whose ``flight`` is the log's file name, the file found beside the log).
 ``keep``
     ``{column: NAME, min: LOW, max: HIGH}``: only rows inside are used (a drone's flight, not
     its minutes on the ground with the motors idle); what is left out becomes gaps.
 
-Each signal takes ``column``/``sum``/``mean``/``hypot``/``products``/``nominal``/``folder``,
+Each signal takes ``column``/``sum``/``mean``/``hypot``/``products``/``nominal``/``folder``/``lookup``,
 ``unit`` and optional ``scale`` and ``offset`` (applied after the unit). Units are parsed by
 pint, the well-kept units library, so ``km/h``, ``mA``, ``deg/s`` or ``rpm`` all work; a unit
 that is not of the role's dimension is refused. Bundled recipes live in
@@ -55,7 +57,7 @@ ROLE_UNITS: dict[str, str] = {
 }
 #: Wheel speeds may also be given as the tyre's ground speed.
 _WHEEL_LINEAR = "m/s"
-_KINDS = ("column", "sum", "mean", "hypot", "products", "nominal", "folder")
+_KINDS = ("column", "sum", "mean", "hypot", "products", "nominal", "folder", "lookup")
 _MAX_BYTES = 1 << 20
 
 
@@ -89,16 +91,18 @@ class Signal:
     offset: float = 0.0
     nominal: float | None = None
     categories: tuple[str, ...] = ()   # folder: the folder names, numbered from 0
+    lookup: tuple[str, str, str] = ("", "", "")   # lookup: (side table relative to the log, key column, value column)
     unit: str = ""
     linear: bool = False               # wheel speeds given in m/s of the tyre
 
     def describe(self) -> str:
         what = {"column": "{0}", "sum": "sum of {all}", "mean": "mean of {all}", "hypot": "hypot({all})",
                 "products": "sum of products {pairs}", "nominal": "nominal {nominal}",
-                "folder": "folder index in {cats}"}[self.kind]
+                "folder": "folder index in {cats}",
+                "lookup": "{look[2]} of the row of {look[0]} whose {look[1]} is the file's name"}[self.kind]
         pairs = ", ".join(f"{a}*{b}" for a, b in zip(self.columns[::2], self.columns[1::2], strict=False))
         text = what.format(*self.columns[:1] or [""], all=", ".join(self.columns), pairs=pairs,
-                           nominal=self.nominal, cats="/".join(self.categories))
+                           nominal=self.nominal, cats="/".join(self.categories), look=self.lookup)
         return text + (f" [{self.unit}]" if self.unit else "") + (f" x {self.scale:g}" if self.scale != 1 else "")
 
 
@@ -164,6 +168,13 @@ def _signal(raw: Any, where: str, role: str | None) -> Signal:
         if not (isinstance(value, list) and value and all(isinstance(c, str) for c in value)):
             raise ConfigError(f"{where}.folder: a list of folder names, numbered from 0")
         return Signal(kind, (), 1.0, 0.0, categories=tuple(value))
+    if kind == "lookup":
+        if not (isinstance(value, dict) and set(value) == {"file", "key", "value"}
+                and all(isinstance(v, str) and v for v in value.values())):
+            raise ConfigError(f"{where}.lookup: {{file: SIDE_TABLE.csv, key: COLUMN, value: COLUMN}} (the file "
+                              "relative to the log's folder; the key column holds the logs' file names)")
+        return Signal(kind, (), float(scale), float(offset), unit=unit,
+                      lookup=(value["file"], value["key"], value["value"]))
     if kind == "column":
         cols: tuple[str, ...] = (str(value),)
     elif kind == "products":

@@ -12,6 +12,7 @@ voltage of the first seconds, or from full where the voltage is only nominal.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, replace
 from enum import Enum
@@ -83,6 +84,8 @@ def _values(sig: Signal, df: pd.DataFrame, path: Path) -> np.ndarray:
                 return np.full(n, float(k))
         raise ConfigError(f"{path}: no folder of the path is one of {', '.join(sig.categories)} "
                           "(the recipe numbers runs by their folder); move the file or edit the recipe")
+    if sig.kind == "lookup":
+        return np.full(n, _lookup(path, *sig.lookup) * sig.scale + sig.offset)
     cols = [col(c) for c in sig.columns]
     if sig.kind == "column":
         raw = cols[0]
@@ -95,6 +98,36 @@ def _values(sig: Signal, df: pd.DataFrame, path: Path) -> np.ndarray:
     else:                                  # products: motor-side V·I, summed over the motors
         raw = np.sum([u * i for u, i in zip(cols[::2], cols[1::2], strict=True)], axis=0)
     return raw * sig.scale + sig.offset
+
+
+def _lookup(log: Path, table: str, key: str, value: str) -> float:
+    """The ``value`` of the side table's row whose ``key`` names this log (its file name)."""
+    side = (log.parent / table).resolve()
+    frame = _side_table(side, side.stat().st_mtime_ns if side.is_file() else 0)
+    if frame is None:
+        raise ConfigError(f"{log}: the recipe looks up {value!r} in {side}, which is not a readable CSV file; "
+                          "put it beside the logs or fix lookup.file")
+    for col in (key, value):
+        if col not in frame.columns:
+            raise ConfigError(f"{side}: no column {col!r} for the recipe's lookup; its columns: "
+                              f"{', '.join(map(str, frame.columns[:40]))}")
+    keys = frame[key].astype(str).str.strip().str.removesuffix(".0")
+    hit = frame.loc[keys == log.stem, value]
+    if hit.empty:
+        raise ConfigError(f"{side}: no row with {key} = {log.stem!r} (the log's file name); add one or "
+                          "leave the feature out of the recipe")
+    got = pd.to_numeric(hit.iloc[0], errors="coerce")
+    if not np.isfinite(got):
+        raise ConfigError(f"{side}: {value} of {key} = {log.stem!r} is {hit.iloc[0]!r}, not a number")
+    return float(got)
+
+
+@functools.lru_cache(maxsize=8)
+def _side_table(path: Path, mtime_ns: int) -> pd.DataFrame | None:
+    try:
+        return pd.read_csv(path, skipinitialspace=True)
+    except (OSError, ValueError, pd.errors.ParserError, UnicodeDecodeError):
+        return None
 
 
 def _battery(recipe: Recipe, platform: RobotDescription) -> Battery:

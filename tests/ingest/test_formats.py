@@ -98,23 +98,63 @@ def test_one_recording_given_in_two_exports_is_refused(logs, tmp_path) -> None:
         ingest([csv_only, logs["bag"]])
 
 
-def test_indexed_ros1_reader_equals_rosbags(logs) -> None:
+def _messy_bag(path, compression) -> None:
+    """Many small chunks, two connections on one topic, out-of-order writes, a compressed codec."""
+    from rosbags.rosbag1 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS1_NOETIC)
+    Float, Str = ts.types["std_msgs/msg/Float64"], ts.types["std_msgs/msg/String"]
+    w = Writer(path)
+    if compression:
+        w.set_compression(getattr(Writer.CompressionFormat, compression))
+    w.chunk_threshold = 2000
+    with w:
+        a = w.add_connection("/x", "std_msgs/msg/Float64", typestore=ts)
+        b = w.add_connection("/x", "std_msgs/msg/Float64", typestore=ts, callerid="/other")
+        s = w.add_connection("/s", "std_msgs/msg/String", typestore=ts)
+        for i in range(400):
+            t = 10**9 + (i * 7919 % 400) * 10**7       # not written in time order
+            w.write(a if i % 3 else b, t, ts.serialize_ros1(Float(data=float(i)), Float.__msgtype__))
+            w.write(s, t + 1, ts.serialize_ros1(Str(data="x" * (i % 5)), Str.__msgtype__))
+
+
+@pytest.mark.parametrize("compression", [None, "BZ2", "LZ4"])
+def test_columnar_ros1_reader_equals_rosbags(tmp_path, compression) -> None:
     from rosbags.rosbag1 import Reader
 
-    from powerfit.ingest._formats import _ros1_read_indexed
+    from powerfit.ingest._decode import Packed
+    from powerfit.ingest._formats import open_log
 
-    with Reader(logs["bag"]) as reader:
-        conns = [c for c in reader.connections if c.topic in ("/imu", "/battery_state", "/odom")]
-        fast = _ros1_read_indexed(reader, conns)
-        ref: dict[str, tuple[list[int], list[bytes]]] = {}
-        for conn, t, raw in reader.messages(connections=conns):
-            b = ref.setdefault(conn.topic, ([], []))
-            b[0].append(t)
-            b[1].append(bytes(raw))
-    assert set(fast) == set(ref)
-    for topic in ref:
-        assert fast[topic][0] == ref[topic][0]
-        assert [bytes(x) for x in fast[topic][1]] == ref[topic][1]
+    path = tmp_path / "messy.bag"
+    _messy_bag(path, compression)
+    ref: dict[str, list[tuple[int, bytes]]] = {}
+    with Reader(path) as reader:
+        assert len(reader.chunks) > 5
+        for conn, t, raw in reader.messages():
+            ref.setdefault(conn.topic, []).append((t, bytes(raw)))
+    with open_log(path) as lf:
+        assert lf.topics["/x"].count == 400 and lf.topics["/x"].msgtype == "std_msgs/msg/Float64"
+        got = lf.read(["/x", "/s"])
+        assert all(isinstance(t.raws, Packed) for t in got.values())      # the columnar reader read it
+        for topic, pairs in ref.items():
+            pairs.sort(key=lambda p: p[0])
+            assert got[topic].log_ns.tolist() == [p[0] for p in pairs]
+            assert list(got[topic].raws) == [p[1] for p in pairs]   # variable lengths included
+        assert sorted(got["/x"].fields(["data"])["data"].tolist()) == list(map(float, range(400)))
+
+
+def test_unindexed_ros1_bag_falls_back_to_rosbags_error(tmp_path) -> None:
+    from powerfit.core.errors import FormatError
+    from powerfit.ingest._formats import open_log
+
+    path = tmp_path / "messy.bag"
+    _messy_bag(path, None)
+    raw = bytearray(path.read_bytes())
+    cut = tmp_path / "cut.bag"
+    cut.write_bytes(raw[: len(raw) // 2])                 # index_pos now points past the end
+    with pytest.raises(FormatError, match="rosbag reindex"):
+        open_log(cut)
 
 
 def _bag_to_ros1_mcap(bag, out) -> None:

@@ -92,6 +92,35 @@ def test_bad_recipes_are_refused_in_one_line(tmp_path: Path, edit: tuple[str, st
     assert needle in str(info.value) and "\n" not in str(info.value)
 
 
+LOOKUP = "features:\n  load_kg: {lookup: {file: ../runs.csv, key: name, value: load}, unit: g, scale: 0.001}\n"
+
+
+def test_lookup_feature_takes_each_runs_value_from_a_side_table(tmp_path: Path) -> None:
+    (tmp_path / "logs").mkdir()
+    (tmp_path / "skid.yaml").write_text(SKID + LOOKUP)
+    (tmp_path / "runs.csv").write_text("name, load\n1, 250\na, 1500.0\n")
+    files = [_csv(tmp_path / "logs" / "a.csv"), _csv(tmp_path / "logs" / "1.csv")]
+    f = ingest_logs(files, recipe=str(tmp_path / "skid.yaml")).frame
+    by_run = f.groupby("run")["load_kg"]
+    assert by_run.min().tolist() == pytest.approx([1.5, 0.25]) == by_run.max().tolist()   # g x 0.001, per file
+
+
+@pytest.mark.parametrize(("side", "needle"), [
+    (None, "which is not a readable CSV file"),
+    ("name,weight\na,1\n", "no column 'load' for the recipe's lookup; its columns: name, weight"),
+    ("name,load\nb,1\n", "no row with name = 'a'"),
+    ("name,load\na,heavy\n", "is 'heavy', not a number"),
+])
+def test_lookup_errors_name_the_side_table(tmp_path: Path, side: str | None, needle: str) -> None:
+    (tmp_path / "logs").mkdir()
+    (tmp_path / "skid.yaml").write_text(SKID + LOOKUP)
+    if side is not None:
+        (tmp_path / "runs.csv").write_text(side)
+    with pytest.raises(PowerfitError) as info:
+        ingest_logs([_csv(tmp_path / "logs" / "a.csv")], recipe=str(tmp_path / "skid.yaml"))
+    assert needle in str(info.value) and "\n" not in str(info.value)
+
+
 def test_cli_refuses_without_writing_and_names_the_recipes(tmp_path: Path) -> None:
     _csv(tmp_path / "a.csv")
     r = subprocess.run([sys.executable, "-m", "powerfit", "ingest", "a.csv", "--recipe", "borealtc_huskyy", "-o", "t.parquet"],
@@ -122,6 +151,13 @@ def test_the_public_recordings_ingest_as_published(recipe: str, pattern: str, ru
     assert f[C.SOC].between(0, 1).all()
     val_runs = f.loc[f[C.SPLIT] == "val", "run"].unique()
     assert not set(val_runs) & set(f.loc[f[C.SPLIT] == "train", "run"].unique())      # whole runs held out
+    if recipe == "m100_rodrigues":                                        # payload joined from parameters.csv
+        import pandas as pd
+
+        params = pd.read_csv(REALPOWER / "m100_rodrigues" / "parameters.csv").set_index("flight")["payload"]
+        for k, run in enumerate(m["runs"]):
+            got = f.loc[f["run"] == k, "payload_g"]
+            assert got.min() == pytest.approx(params[int(Path(run["source"]).stem)]) == got.max()
 
 
 @needs_realpower

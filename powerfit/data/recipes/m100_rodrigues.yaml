@@ -2,7 +2,7 @@
 # flight at about 6.7 Hz, battery voltage and current "measured immediately after the
 # battery". Frames, checked against the positions: velocity_x/y are body-frame (so the
 # horizontal speed is their hypot), velocity_z is up-positive, angular_z is minus the yaw
-# rate. Payload, cruise speed and altitude are in parameters.csv per flight (not joined here).
+# rate. The payload each flight carried (g) comes from parameters.csv beside the flights folder.
 # The model is of flight: rows with the motors idle on the ground (below 2 A, about 2 W; 18 %
 # of the rows) are left out, so they neither teach a step from ground to air nor score it.
 name: m100_rodrigues
@@ -21,3 +21,4 @@ features:
   climb_mps: {column: velocity_z, unit: m/s}
   airspeed_mps: {column: wind_speed, unit: m/s}
   accel_z_mps2: {column: linear_acceleration_z, unit: m/s^2}
+  payload_g: {lookup: {file: ../parameters.csv, key: flight, value: payload}, unit: g}
