@@ -25,7 +25,7 @@ def simulate_teleop_cmd(
     minutes: float = typer.Option(None, "--minutes", help="Simulated minutes of teleoperation."),
     full_discharge: bool = typer.Option(False, "--full-discharge", help="Drive from 12.3 V down to 11.2 V, as the thesis's runs."),
     platform: str = platform_option(),
-    world: str = typer.Option(None, "--world", help="World YAML, map YAML, or a bundled world name (default: open_room)."),
+    world: str = typer.Option(None, "--world", help="World YAML, map YAML, or a bundled world name (default: open_room; open_field for a robot faster than 0.42 m/s)."),
     seed: int = typer.Option(0, "--seed", min=0, help="Seed for the operator's choices and sensor noise."),
     start_time: float = typer.Option(None, "--start-time", help="The session's start, epoch seconds (default: now, as a robot stamps its logs); fixed, the same command writes the same bytes."),
     force: bool = typer.Option(False, "--force", help="Overwrite an existing output."),
@@ -33,7 +33,7 @@ def simulate_teleop_cmd(
 ) -> None:
     """Drive the simulated robot with the thesis's teleop programs and write real log files (or drive a robot over ROS 1)."""
     from powerfit.core.outputs import check_outputs
-    from powerfit.sim.api import resolve_world, simulate_teleop
+    from powerfit.sim.api import resolve_world, simulate_teleop, teleop_world
     from powerfit.sim.logs import write_log
 
     if minutes is not None and full_discharge:
@@ -55,7 +55,8 @@ def simulate_teleop_cmd(
     if output is None:
         raise ConfigError("-o/--output: name the log to write (a .bag file, or a folder for mcap/db3/csv)")
     check_outputs([output], force=force, inputs=[Path(world)] if world and Path(world).exists() else [])
-    params, w = load_platform(platform), resolve_world(world)
+    params = load_platform(platform)
+    w = resolve_world(world, default=teleop_world(params))
     total = minutes * 60 if minutes else None
     with progress_bar("simulating", total) as update:
         run = simulate_teleop(robot=params, world=w, minutes=None if full_discharge else minutes,

@@ -13,7 +13,7 @@ from powerfit.core.maps import MAP_RESOLUTION_M, MAX_CELLS, OccupancyMap
 from powerfit.core.robot import RobotDescription, default_platform
 from powerfit.sim.logs import SimRun
 from powerfit.sim.robot import Simulator
-from powerfit.sim.teleop import drive_teleop
+from powerfit.sim.teleop import BURGER_V_MAX_MPS, drive_teleop
 from powerfit.sim.world import BUNDLED_WORLDS, GridWorld, VectorWorld, World, bundled_world, load_world
 
 __all__ = ["FULL_DISCHARGE_V", "known_map", "render_map", "resolve_world", "simulate_teleop"]
@@ -35,6 +35,14 @@ def resolve_world(world: str | Path | None, default: str = "open_room") -> World
     return load_world(path)
 
 
+def teleop_world(robot: RobotDescription) -> str:
+    """The bundled world a robot is teleoperated in by default: the 5 x 5 m ``open_room`` for a
+    TurtleBot3-sized robot; the 16 x 16 m ``open_field`` for one whose look-ahead (scaled with its
+    top speed, :data:`powerfit.sim.teleop.BURGER_V_MAX_MPS`) would keep it turning back from the
+    room's walls (a Husky in the room never passes 0.06 m/s)."""
+    return "open_field" if robot.limits.v_max_mps > 2 * BURGER_V_MAX_MPS else "open_room"
+
+
 def simulate_teleop(*, robot: RobotDescription | None = None, world: World | None = None,
                     minutes: float | None = None, full_discharge: bool = False, seed: int = 0,
                     start: tuple[float, float, float] | None = None, epoch_s: float | None = None,
@@ -52,7 +60,7 @@ def simulate_teleop(*, robot: RobotDescription | None = None, world: World | Non
         raise ConfigError(f"epoch {epoch_s}: must be a finite number of seconds since 1970 (>= 0)")
     epoch_ns = time.time_ns() // 10**6 * 10**6 if epoch_s is None else round(epoch_s * 1e9)
     robot = robot or default_platform()
-    world = world or bundled_world("open_room")
+    world = world or bundled_world(teleop_world(robot))
     thesis_pack = robot.battery.thesis_pack
     sim = Simulator(robot, world, start=start, voltage0_v=FULL_DISCHARGE_V[0] if thesis_pack else None, seed=seed)
     if full_discharge:                 # the thesis's 12.3 -> 11.2 V; another pack down to its cut-off

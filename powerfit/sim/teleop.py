@@ -38,7 +38,7 @@ class Manoeuvre:
     setpoints: tuple[tuple[float, float, float], ...]
 
 
-def _library(rng: np.random.Generator) -> list[Manoeuvre]:
+def _library(rng: np.random.Generator, skid_steer: bool = False) -> list[Manoeuvre]:
     fwd = [0.01, 0.02, 0.03, 0.05, 0.07, 0.1, 0.12, 0.15, 0.18, 0.2]
     back = [-0.01, -0.02, -0.03, -0.04, -0.05, -0.06]
     spins = [0.1, 0.5, 1.0, -0.1, -0.5, -1.0]
@@ -57,6 +57,13 @@ def _library(rng: np.random.Generator) -> list[Manoeuvre]:
     lib.append(Manoeuvre("angular speed up, slow down",
                          tuple((0.0, w, 0.6) for w in [*np.arange(0.0, 1.01, 0.1), *np.arange(0.9, -0.01, -0.1)])))
     lib.append(Manoeuvre("idle", ((0.0, 0.0, float(rng.uniform(5, 20))),)))
+    if skid_steer:
+        # A skid-steer base pays its tracks' lateral scrub for any yaw, in proportion to its speed:
+        # gentle arcs at cruise (what a path follower drives all the time) are a regime of their
+        # own, which the programs above, written for a differential drive, reach only slowly.
+        for v in (0.2, 0.15, 0.1):
+            lib.append(Manoeuvre(f"cruise arcs v{v:.2f}", tuple((v, w, 3.0) for w in (0.1, 0.2, 0.3, 0.0, -0.1, -0.2,
+                                                                                      -0.3, 0.0))))
     return lib
 
 
@@ -72,9 +79,10 @@ class TeleopView(Protocol):
 class TeleopDriver:
     """Closed-loop keyboard operator: ``command(sim)`` gives the next (v, ω) every 0.1 s."""
 
-    def __init__(self, seed: int = 0, speed_scale: float = 1.0) -> None:
+    def __init__(self, seed: int = 0, speed_scale: float = 1.0, skid_steer: bool = False) -> None:
         self.rng = np.random.default_rng(seed)
         self.scale = speed_scale
+        self.skid_steer = skid_steer
         self.v = self.w = 0.0
         self._targets: Iterator[tuple[float, float, float]] = iter(())
         self._target: tuple[float, float] = (0.0, 0.0)
@@ -87,7 +95,7 @@ class TeleopDriver:
         try:
             v, w, hold = next(self._targets)
         except StopIteration:
-            lib = _library(self.rng)
+            lib = _library(self.rng, self.skid_steer)
             m = lib[int(self.rng.integers(len(lib)))]
             self.log.append((t_s, m.name))
             self._targets = iter(m.setpoints)
@@ -133,7 +141,8 @@ def drive_teleop(sim: Simulator, *, duration_s: float | None = None, stop_voltag
     the simulated seconds after each second."""
     if (duration_s is None) == (stop_voltage_v is None):
         raise ValueError("give exactly one of duration_s and stop_voltage_v")
-    driver = TeleopDriver(seed, speed_scale=max(1.0, sim.p.limits.v_max_mps / BURGER_V_MAX_MPS))
+    driver = TeleopDriver(seed, speed_scale=max(1.0, sim.p.limits.v_max_mps / BURGER_V_MAX_MPS),
+                          skid_steer=sim.p.geometry.drive == "skid_steer")
     volt_avg = sim.voltage_v
     next_report = 1.0
     while True:

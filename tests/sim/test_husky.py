@@ -6,6 +6,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from powerfit.core.robot import load_platform
@@ -35,3 +36,17 @@ def test_turning_dominates_and_barely_depends_on_rate() -> None:
 def test_simulator_starts_the_husky_on_its_own_pack() -> None:
     sim = Simulator(HUSKY, resolve_world("open_room"))
     assert 24.0 < sim.voltage_v < 26.0 and sim.soc == pytest.approx(0.9, abs=0.01)
+
+
+def test_husky_teleop_reaches_its_top_speed_in_the_field_with_cruise_arcs() -> None:
+    from powerfit.sim import simulate_teleop
+    from powerfit.sim.api import teleop_world
+    from powerfit.sim.teleop import TeleopDriver, _library
+
+    assert teleop_world(HUSKY) == "open_field" and teleop_world(load_platform("turtlebot3_burger")) == "open_room"
+    tr = simulate_teleop(robot=HUSKY, minutes=4, seed=7).sim.trace
+    assert np.max(np.abs(tr["v"])) > 0.5                                        # the room kept it under 0.06 m/s
+    rng = np.random.default_rng(0)
+    names = {m.name for m in _library(rng, skid_steer=True)} - {m.name for m in _library(np.random.default_rng(0))}
+    assert names == {"cruise arcs v0.20", "cruise arcs v0.15", "cruise arcs v0.10"}
+    assert not TeleopDriver(0).skid_steer                                 # a differential drive keeps the thesis's programs
