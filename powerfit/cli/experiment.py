@@ -101,3 +101,86 @@ def thesis_cmd(
     for what, ok, got in tg:
         typer.echo(f"{'met' if ok else 'MISSED'}: {what} -- {got}")
     typer.echo(f"wrote {output}/report.md ({n} runs in {wall:.0f} s)")
+
+
+@experiment_app.command("energy")
+@cli_errors
+def energy_cmd(
+    output: Path = typer.Option(..., "-o", "--output", help="Report folder: results.csv, summary and attribution tables, figures, report.md."),
+    pairs: int = typer.Option(20, "--pairs", help="Start-goal pairs (the navigation suite's generated maps, scaled to each robot)."),
+    platforms: str = typer.Option("turtlebot3_burger,husky_a200", "--platforms", help="Robots to compare (bundled descriptions)."),
+    model: list[str] = typer.Option([], "--model", help="PLATFORM=MODEL.json: a robot's power model (default: the bundled model of each robot); repeat for several."),
+    runs: int = typer.Option(1, "--runs", help="Seeds per combination (sensor noise)."),
+    workers: int = typer.Option(2, "--workers", help="Worker processes of the dask LocalCluster."),
+    scheduler: str = typer.Option(None, "--scheduler", help="Address of an existing dask scheduler (tcp://host:port) instead of a LocalCluster."),
+    time_limit: float = typer.Option(300.0, "--time-limit", help="Simulated seconds before a run counts as failed."),
+    force: bool = typer.Option(False, "--force", help="Replace an existing report folder."),
+) -> None:
+    """Shortest against energy-aware paths, with and without the NMPC's energy mode, on two robots; the saving split into path choice and velocity profile."""
+    import time
+
+    from powerfit.core.outputs import atomic_path, check_output
+    from powerfit.core.robot import load_platform
+    from powerfit.experiment import energy as E
+    from powerfit.experiment.energy_report import write_energy_report
+    from powerfit.experiment.runner import on_cluster
+    from powerfit.export import load_power_function
+    from powerfit.model.modelfile import bundled_model, load_model
+    from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS
+    from powerfit.nav.powerterm import power_leverage
+
+    check_output(output, force=force)
+    if runs < 1 or workers < 1:
+        raise ConfigError(f"--runs {runs}, --workers {workers}: both must be >= 1")
+    positive(time_limit, "--time-limit", "seconds")
+    plats = tuple(dict.fromkeys(p.strip() for p in platforms.split(",") if p.strip()))
+    robots = {p: load_platform(p) for p in plats}
+    given: dict[str, Path] = {}
+    for item in model:
+        name, sep, file = item.partition("=")
+        if not sep or name not in robots:
+            raise ConfigError(f"--model {item!r}: write PLATFORM=MODEL.json with PLATFORM one of {', '.join(plats)}")
+        given[name] = Path(file)
+    models: dict[str, Path] = {}
+    leverage: dict[str, str] = {}
+    for p, robot in robots.items():
+        path = (given.get(p) or bundled_model(p)).resolve()
+        load_model(path)                                 # refuse a bad model before starting any worker
+        models[p] = path
+        lim = E.nav_params(robot).controller
+        lever = power_leverage(load_power_function(path, clamp=True, smooth_abs=CONTROLLER_SMOOTH_ABS), robot,
+                               v_max_mps=min(lim.v_max_mps, robot.limits.v_max_mps),
+                               omega_max_radps=min(lim.omega_max_radps, robot.limits.omega_max_radps))
+        leverage[p] = str(lever["note"])
+    routes = E.pairs(pairs)
+    specs = E.specs(plats, routes, runs)
+    typer.echo(f"{len(specs)} runs on {'scheduler ' + scheduler if scheduler else f'a LocalCluster of {workers} workers'}")
+    bounds = E.bounds(plats, routes)
+    t0 = time.perf_counter()
+    calls = [(s, str(models[s.platform]), time_limit) for s in specs]
+    with progress_bar(f"experiment energy: {len(specs)} runs", len(specs)) as update:
+        rows = on_cluster(E.run_energy_one, calls, workers=workers, scheduler=scheduler,
+                          progress=lambda d, _t: update(d))
+    wall = time.perf_counter() - t0
+    first = routes[0].route
+    examples: dict[str, dict] = {}
+    for spec, row in zip(specs, rows, strict=True):
+        xy, ref = row.pop("_xy", None), row.pop("_ref", None)
+        row["lower_bound_j"] = bounds[(spec.platform, spec.route)]
+        if spec.route == first and spec.seed == 0 and xy is not None:
+            ex = examples.setdefault(spec.platform, {"route": first, "runs": {}})
+            if "map" not in ex:
+                ex["map"], ex["start"], ex["goal"] = E.pair_map(first, robots[spec.platform])
+            ex["runs"][(spec.planner, spec.mode)] = {**row, "_xy": xy, "_ref": ref}
+    import pandas as pd
+
+    df = pd.DataFrame(rows)
+    with atomic_path(output, force=force) as tmp:
+        tmp.mkdir()
+        tg = write_energy_report(tmp, df, examples, {"pairs": pairs, "platforms": plats, "runs": runs,
+                                                     "workers": workers, "scheduler": scheduler, "wall_s": wall,
+                                                     "models": {p: str(m) for p, m in models.items()},
+                                                     "leverage": leverage})
+    for what, ok, got in tg:
+        typer.echo(f"{'met' if ok else 'MISSED'}: {what} -- {got}")
+    typer.echo(f"wrote {output}/report.md ({len(specs)} runs in {wall:.0f} s)")

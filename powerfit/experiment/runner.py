@@ -19,7 +19,8 @@ import pandas as pd
 
 from powerfit.core.errors import ConfigError
 
-__all__ = ["PROFILES", "RUN_MODES", "ExperimentSettings", "RunSpec", "plan_specs", "reference_paths", "run_experiment", "run_one"]
+__all__ = ["PROFILES", "RUN_MODES", "ExperimentSettings", "RunSpec", "on_cluster", "plan_specs", "reference_paths",
+           "run_experiment", "run_one"]
 
 #: The profiles the experiment compares, and its modes: the NMPC's modes and the run without a power term.
 PROFILES = ("thesis", "fast")
@@ -141,14 +142,12 @@ def run_one(spec: RunSpec, reference: np.ndarray, model_path: str, time_limit_s:
     return row
 
 
-def run_experiment(settings: ExperimentSettings, references: dict[int, np.ndarray], model_path: str, *,
-                   workers: int = 2, scheduler: str | None = None, keep_logs: frozenset[RunSpec] = frozenset(),
-                   progress: Callable[[int, int], None] | None = None) -> tuple[pd.DataFrame, dict[RunSpec, dict[str, Any]]]:
-    """All runs of ``settings`` on a dask cluster: one row per run, in spec order, and for the specs
-    in ``keep_logs`` their run log, true path and replanned paths (``_log``, ``_true_xy``, ``_replanned``)."""
+def on_cluster(fn: Callable[..., dict[str, Any]], calls: list[tuple[Any, ...]], *, workers: int = 2,
+               scheduler: str | None = None, progress: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
+    """``fn(*args)`` for every ``args`` of ``calls`` on a dask cluster — a ``LocalCluster`` of
+    ``workers`` processes, or the scheduler at ``scheduler`` — results in the order of ``calls``."""
     from dask.distributed import Client, LocalCluster, as_completed
 
-    specs = plan_specs(settings)
     cluster = None
     if scheduler is None:
         # ":0": the dashboard on a free port, so that two experiments on one machine do not collide
@@ -162,22 +161,33 @@ def run_experiment(settings: ExperimentSettings, references: dict[int, np.ndarra
             raise ConfigError(f"--scheduler {scheduler}: no dask scheduler answers there within 10 s "
                               f"({type(err).__name__}); start `dask scheduler` or leave --scheduler out") from err
     try:
-        futures = [client.submit(run_one, spec, references[spec.scenario], model_path, settings.time_limit_s,
-                                 settings.start_jitter_m, spec in keep_logs, pure=False) for spec in specs]
+        futures = [client.submit(fn, *args, pure=False) for args in calls]
         index = {f.key: i for i, f in enumerate(futures)}
-        rows: list[dict[str, Any]] = [{}] * len(specs)
-        logs: dict[RunSpec, dict[str, Any]] = {}
+        rows: list[dict[str, Any]] = [{}] * len(calls)
         for done, fut in enumerate(as_completed(futures), 1):
-            i = index[fut.key]
-            row = fut.result()
-            extra = {k: row.pop(k) for k in ("_log", "_true_xy", "_replanned") if k in row}
-            if extra:
-                logs[specs[i]] = extra
-            rows[i] = row
+            rows[index[fut.key]] = fut.result()
             if progress is not None:
-                progress(done, len(specs))
+                progress(done, len(calls))
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+    return rows
+
+
+def run_experiment(settings: ExperimentSettings, references: dict[int, np.ndarray], model_path: str, *,
+                   workers: int = 2, scheduler: str | None = None, keep_logs: frozenset[RunSpec] = frozenset(),
+                   progress: Callable[[int, int], None] | None = None) -> tuple[pd.DataFrame, dict[RunSpec, dict[str, Any]]]:
+    """All runs of ``settings`` on a dask cluster (:func:`on_cluster`): one row per run, in spec order,
+    and for the specs in ``keep_logs`` their run log, true path and replanned paths (``_log``,
+    ``_true_xy``, ``_replanned``)."""
+    specs = plan_specs(settings)
+    calls = [(spec, references[spec.scenario], model_path, settings.time_limit_s, settings.start_jitter_m,
+              spec in keep_logs) for spec in specs]
+    rows = on_cluster(run_one, calls, workers=workers, scheduler=scheduler, progress=progress)
+    logs: dict[RunSpec, dict[str, Any]] = {}
+    for spec, row in zip(specs, rows, strict=True):
+        extra: dict[str, Any] = {k: row.pop(k) for k in ("_log", "_true_xy", "_replanned") if k in row}
+        if extra:
+            logs[spec] = extra
     return pd.DataFrame(rows), logs

@@ -23,12 +23,24 @@ from powerfit.core.outputs import atomic_write_text
 from powerfit.model.expr import ExpressionError, Node, evaluate, parse
 from powerfit.model.schema import FrontMember, ModelDocument, validate_document
 
-__all__ = ["DEFAULT_MODEL", "MODEL_SCHEMA_VERSION", "PowerModel", "load_model", "model_from_dict", "save_model"]
+__all__ = ["BUNDLED_MODELS", "DEFAULT_MODEL", "MODEL_SCHEMA_VERSION", "PowerModel", "bundled_model", "load_model", "model_from_dict", "save_model"]
 
 MODEL_SCHEMA_VERSION = 1
 #: The power model of the simulated TurtleBot3 Burger that ``nav``, ``experiment`` and the demo use
 #: by default (package data; how it was fitted: ``models/README.md``).
 DEFAULT_MODEL = Path(str(resources.files("powerfit").joinpath("data", "models", "burger_power.json")))
+#: The bundled model of each simulated robot (``models/README.md`` tells how each was fitted).
+BUNDLED_MODELS = {"turtlebot3_burger": "burger_power.json", "husky_a200": "husky_power.json"}
+
+
+def bundled_model(platform: str) -> Path:
+    """The bundled power model of a simulated robot, or a one-line error saying how to make one."""
+    from powerfit.core.errors import ConfigError
+
+    if platform not in BUNDLED_MODELS:
+        raise ConfigError(f"no bundled power model of {platform!r} (bundled: {', '.join(BUNDLED_MODELS)}); pass "
+                          f"--model {platform}=MODEL.json from `powerfit fit` on its logs")
+    return Path(str(resources.files("powerfit").joinpath("data", "models", BUNDLED_MODELS[platform])))
 
 
 @dataclass(frozen=True)

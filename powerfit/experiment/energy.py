@@ -1,0 +1,242 @@
+"""``powerfit experiment energy``: does the power model pay for itself?
+
+For each robot and each start–goal pair, four drives on the simulator: the shortest reference
+path or the energy-aware one (:mod:`powerfit.nav.energy_plan`, under the robot's model), each
+driven without a power term or in the NMPC's energy mode. Path choice and velocity profile
+are told apart by the differences (no published source separates them):
+
+* path choice: ``shortest/no_power − energy/no_power``;
+* velocity profile: ``energy/no_power − energy/energy``.
+
+The pairs are the navigation suite's generated maps (:mod:`powerfit.sim.mapgen`: offices,
+cellular fields, pillar corridors, S-bends, mazes), each map scaled by the robot's radius over
+the TurtleBot3's, so that its corridors are to a Husky what they are to a TurtleBot3. Every
+run is judged by the simulator's truth (true pose within the goal tolerance, no collision;
+true battery energy). The lower bound of each (robot, pair) is the least energy over the
+whole map with every obstacle known, route and speed together, under the simulator's true
+power (:func:`powerfit.experiment.bound.full_knowledge_bound`). It is the least over the
+planners' routes (the taut grid route and the energy lattice's), and the NMPC cuts corners a
+little tighter than either (1–2 % shorter drives), so a drive at the speed limit can come in
+just under it: the ratio is reported, not clipped.
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+import time
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from powerfit.core.errors import ConfigError, PowerfitError
+
+__all__ = ["MODES", "PLANNERS", "PLATFORMS", "EnergySpec", "Pair", "pair_map", "pairs", "run_energy_one", "specs"]
+
+PLATFORMS = ("turtlebot3_burger", "husky_a200")
+PLANNERS = ("shortest", "energy")
+MODES = ("no_power", "energy")
+#: The navigation suite's generated kinds, in the order pairs are drawn (round robin over seeds).
+KINDS = ("office", "pillars", "cellular", "s_bend", "maze")
+_REFERENCE_RADIUS_M = 0.105          # the TurtleBot3 Burger's, for which the generated maps are drawn
+
+
+@dataclass(frozen=True, slots=True)
+class Pair:
+    kind: str
+    seed: int
+
+    @property
+    def route(self) -> str:
+        return f"{self.kind}_{self.seed}"
+
+
+@dataclass(frozen=True, slots=True)
+class EnergySpec:
+    platform: str
+    route: str
+    planner: str
+    mode: str
+    seed: int
+
+
+def pairs(n: int) -> list[Pair]:
+    """``n`` start–goal pairs: the generated kinds in turn, seed 0, 1, … of each."""
+    if n < 1:
+        raise ConfigError(f"--pairs {n}: must be at least 1")
+    return [Pair(KINDS[k % len(KINDS)], k // len(KINDS)) for k in range(n)]
+
+
+def specs(platforms: tuple[str, ...], routes: list[Pair], runs: int, planners: tuple[str, ...] = PLANNERS,
+          modes: tuple[str, ...] = MODES) -> list[EnergySpec]:
+    return [EnergySpec(p, r.route, pl, m, s) for p in platforms for r in routes for pl in planners for m in modes
+            for s in range(runs)]
+
+
+def _pair_of(route: str) -> Pair:
+    kind, _, seed = route.rpartition("_")
+    return Pair(kind, int(seed))
+
+
+def _scale(platform: Any) -> tuple[float, int]:
+    """The map's scale for this robot (radius / 0.105 m, at least 1) and the factor its cells are
+    split by, so that they stay near 0.1 m: with larger cells the planners' inflation (measured
+    from cell centres) would fall short of the robot's radius by more than its 0.055 m margin."""
+    k = max(1.0, platform.geometry.robot_radius_m / _REFERENCE_RADIUS_M)
+    return k, max(1, math.ceil(k / 2))
+
+
+def pair_map(route: str, platform: Any) -> tuple[Any, tuple[float, float, float], tuple[float, float]]:
+    """The pair's map scaled to the robot (coordinates times radius / 0.105 m, at least 1; see
+    :func:`_scale`), its start pose and its goal."""
+    from powerfit.core.maps import OccupancyMap
+    from powerfit.sim.mapgen import generate
+
+    g = generate(*asdict(_pair_of(route)).values())
+    k, f = _scale(platform)
+    occ = np.kron(g.occupied, np.ones((f, f), bool)) if f > 1 else g.occupied
+    m = OccupancyMap(occ.astype(float), g.resolution_m * k / f, (g.origin[0] * k, g.origin[1] * k))
+    return m, (g.start[0] * k, g.start[1] * k, g.start[2]), (g.goal[0] * k, g.goal[1] * k)
+
+
+def nav_params(platform: Any) -> Any:
+    """The fast profile for this robot. For one larger than the TurtleBot3 (the maps scaled by
+    ``k`` = radius / 0.105 m): the robot's own speed and turn-rate limits (the profiles' 0.2 m/s is
+    the TurtleBot3 thesis's), acceleration in proportion within its wheels' limit, the look-ahead, activation range and
+    back-off times ``k``, the localizer's distances times the cells' growth (0.1 m against 0.05 m),
+    and goal tolerances of 0.15 m (stop) and 0.25 m (success, Nav2's default
+    ``xy_goal_tolerance``) instead of the TurtleBot3's 0.05 and 0.10 m."""
+    from powerfit.nav.params import NavParams
+
+    p = NavParams.of("fast")
+    k, f = _scale(platform)
+    if k <= 1.0:
+        return p
+    cells = k / f                              # the map's cells over the TurtleBot3 maps' 0.05 m
+    c, n, lim = p.controller, p.navigation, platform.limits
+    speed = max(1.0, lim.v_max_mps / c.v_max_mps)
+    accel = min(c.accel_max_mps2 * speed, lim.wheel_accel_max_radps2 * platform.geometry.wheel_radius_m)
+    ctrl = replace(c, v_max_mps=lim.v_max_mps, v_min_mps=max(c.v_min_mps * speed, -lim.v_max_mps),
+                   omega_max_radps=lim.omega_max_radps, accel_max_mps2=accel)
+    nav = replace(n, lookahead_points=round(n.lookahead_points * k), activation_range_m=n.activation_range_m * k,
+                  back_off_m=n.back_off_m * k, goal_tolerance_m=0.15, success_tolerance_m=0.25)
+    loc = p.localization
+    loc = replace(loc, range_sigma_m=loc.range_sigma_m * cells, outlier_m=loc.outlier_m * cells,
+                  inlier_m=loc.inlier_m * cells, odom_sigma_m=loc.odom_sigma_m * cells)
+    return replace(p, controller=ctrl, navigation=nav, localization=loc,
+                   source=f"the fast profile scaled to the {platform.name}")
+
+
+def energy_weight(platform: Any, model_path: str) -> float:
+    """``w_energy`` (per joule) that weighs a metre's energy as much, against the other terms, as
+    the fast profile's weight does on the TurtleBot3 with its bundled model: the fast profile's
+    weight times the TurtleBot3's least cruise energy per metre over this robot's (a Husky pays
+    about five times as many joules a metre, and at the TurtleBot3's weight its energy term
+    would drown the obstacle and goal terms)."""
+    from powerfit.core.robot import default_platform
+    from powerfit.export import load_power_function
+    from powerfit.model.modelfile import DEFAULT_MODEL
+    from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS
+    from powerfit.nav.powerterm import cruise_energy_per_m
+
+    p = nav_params(platform).controller
+    ref = default_platform()
+    lam_ref = cruise_energy_per_m(load_power_function(DEFAULT_MODEL, clamp=True, smooth_abs=CONTROLLER_SMOOTH_ABS),
+                                  ref.geometry, v_max_mps=nav_params(ref).controller.v_max_mps,
+                                  voltage_v=ref.battery.nominal_v)
+    lam = cruise_energy_per_m(load_power_function(Path(model_path), clamp=True, smooth_abs=CONTROLLER_SMOOTH_ABS),
+                              platform.geometry, v_max_mps=min(p.v_max_mps, platform.limits.v_max_mps),
+                              voltage_v=platform.battery.nominal_v)
+    return float(p.w_energy * lam_ref / lam) if lam > 0 else float(p.w_energy)
+
+
+def run_energy_one(spec: EnergySpec, model_path: str, time_limit_s: float) -> dict[str, Any]:
+    """One drive of the experiment on the simulator: its row of results.csv."""
+    from powerfit.core.maps import save_map
+    from powerfit.core.robot import load_platform
+    from powerfit.mission import NavRequest, navigate
+
+    platform = load_platform(spec.platform)
+    weight = energy_weight(platform, model_path) if spec.mode == "energy" else None
+    m, start, goal = pair_map(spec.route, platform)
+    row: dict[str, Any] = {**asdict(spec)}
+    t = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        world = Path(tmp) / f"{spec.route}.yaml"
+        save_map(m, world)
+        req = NavRequest(world=str(world), start=start, goal=goal, platform=platform, model=model_path,
+                         power_term=spec.mode == "energy", params=nav_params(platform), mode="energy",
+                         power_weight=weight,
+                         objective=spec.planner if spec.planner == "energy" else "shortest",
+                         time_limit_s=time_limit_s, seed=spec.seed)
+        try:
+            out = navigate(req)
+        except PowerfitError as err:               # a refusal is this run's failure, not the experiment's
+            return {**row, "success": False, "status": f"error: {str(err)[:160]}", "collisions": 0,
+                    "time_s": float("nan"), "energy_j": float("nan"), "predicted_energy_j": float("nan"),
+                    "wall_s": time.perf_counter() - t}
+    s = out.summary
+    planned = s.get("planned_energy") or {}
+    row.update({k: s.get(k) for k in ("success", "status", "collisions", "time_s", "energy_j", "path_length_m",
+                                       "true_goal_error_m", "recoveries", "replans", "reference_path_m",
+                                       "predicted_energy_j", "solve_ms_median")})
+    row["planned_energy_j"] = planned.get("predicted_energy_j", float("nan"))
+    row["w_energy"] = s.get("w_energy") if spec.mode == "energy" else float("nan")
+    row["wall_s"] = time.perf_counter() - t
+    row["_xy"] = out.plot_args["true_xy"]
+    row["_ref"] = out.reference.path
+    return row
+
+
+def bounds(platforms: tuple[str, ...], routes: list[Pair]) -> dict[tuple[str, str], float]:
+    """The full-knowledge lower bound (J) of each (robot, pair)."""
+    from powerfit.core.robot import load_platform
+    from powerfit.experiment.bound import full_knowledge_bound
+
+    out = {}
+    for name in platforms:
+        robot = load_platform(name)
+        lim = nav_params(robot).controller
+        b = robot.battery                     # the simulator's start: 12.3 V (thesis pack) or 90 % charge
+        volt = 12.3 if b.thesis_pack else float(b.ocv(0.9))
+        for r in routes:
+            m, start, goal = pair_map(r.route, robot)
+            try:
+                out[(name, r.route)] = full_knowledge_bound(m, start, goal, robot, voltage_v=volt,
+                                                            v_max_mps=min(lim.v_max_mps, robot.limits.v_max_mps),
+                                                            omega_max_radps=lim.omega_max_radps).energy_j
+            except PowerfitError:
+                out[(name, r.route)] = float("nan")
+    return out
+
+
+def attribution(df: Any) -> Any:
+    """Per robot: the saving split into path choice and velocity profile (medians of the per-pair
+    differences, as shares of shortest/no_power), over the pairs whose compared runs all
+    succeeded without collision."""
+    import pandas as pd
+
+    rows = []
+    ok = df["success"].astype(bool) & (df["collisions"] == 0)
+    df = df.assign(energy_j=df["energy_j"].where(ok), time_s=df["time_s"].where(ok))   # failed runs compare nothing
+    for plat, g in df.groupby("platform", sort=False):
+        piv = g.pivot_table(index=["route", "seed"], columns=["planner", "mode"], values="energy_j")
+        tim = g.pivot_table(index=["route", "seed"], columns=["planner", "mode"], values="time_s")
+        need = [("shortest", "no_power"), ("energy", "no_power"), ("energy", "energy")]
+        if not all(c in piv.columns for c in need):
+            continue
+        base = piv[("shortest", "no_power")]
+        best = piv[("energy", "energy")]
+        full = base.notna() & piv[("energy", "no_power")].notna() & best.notna()
+        rows.append({
+            "platform": plat, "pairs": int(full.sum()),
+            "shortest_no_power_j": float(np.nanmedian(base)),
+            "path_choice_pct": float(np.nanmedian((base - piv[("energy", "no_power")]) / base * 100)),
+            "velocity_profile_pct": float(np.nanmedian((piv[("energy", "no_power")] - best) / base * 100)),
+            "total_saving_pct": float(np.nanmedian((base - best) / base * 100)),
+            "time_change_pct": float(np.nanmedian((tim[("energy", "energy")] - tim[("shortest", "no_power")])
+                                                  / tim[("shortest", "no_power")] * 100)),
+        })
+    return pd.DataFrame(rows)
