@@ -178,13 +178,16 @@ def _robot(req: NavRequest, world: Any, start: tuple[float, float, float]) -> Ro
 def energy_reference(m: Any, start: tuple[float, float, float], goal: tuple[float, float], power: Any,
                      robot: RobotDescription, *, v_max_mps: float, omega_max_radps: float,
                      accel_mps2: float) -> PlanResult:
-    """The energy-aware reference path as the controller takes it (resampled, with its figures)."""
+    """The energy-aware reference path as the controller takes it: the lattice's route (which way
+    round each obstacle, where to turn) pulled taut into straight legs and resampled, with its figures."""
     from powerfit.nav.energy_plan import energy_aware_path
-    from powerfit.nav.planning import path_length, resample_path
+    from powerfit.nav.planning import path_length, pull_taut, resample_path
 
-    e = energy_aware_path(m, inflate(m, reference_inflation_m(robot)), start, goal, power, robot,
+    inflated = inflate(m, reference_inflation_m(robot))
+    e = energy_aware_path(m, inflated, start, goal, power, robot,
                           v_max_mps=v_max_mps, omega_max_radps=omega_max_radps, accel_mps2=accel_mps2)
-    return PlanResult(resample_path(e.path), e.path, path_length(e.path),
+    taut = pull_taut(m, inflated, e.path)        # the lattice's route, in straight legs
+    return PlanResult(resample_path(taut), e.path, path_length(taut),
                       f"energy lattice ({e.energy_j:.0f} J, {e.time_s:.1f} s; quickest route {e.quickest_energy_j:.0f} J, "
                       f"{e.quickest_time_s:.1f} s)", e.solve_s)
 

@@ -29,7 +29,7 @@ def plan_cmd(
     time_s: float = typer.Option(0.5, "--time", help="Planning budget in seconds."),
     iterations: int = typer.Option(None, "--iterations", help="Planning budget in RRT* iterations instead of seconds: the same path on any machine."),
     seed: int = typer.Option(0, "--seed", min=0, help="Seed of OMPL's sampler."),
-    inflate: float = typer.Option(None, "--inflate", help=f"Obstacle inflation in metres (default: the platform's radius + {REFERENCE_INFLATION_M} m, as nav plans; the thesis inflated by {REFERENCE_INFLATION_M} m alone)."),
+    inflate: float = typer.Option(None, "--inflate", help=f"Obstacle inflation in metres (default: the platform's radius + its planning margin, as nav plans: {REFERENCE_INFLATION_M} m for the TurtleBot3; the thesis inflated by {REFERENCE_INFLATION_M} m alone)."),
     spacing: float = typer.Option(0.02, "--spacing", help="Spacing of the resampled path in metres."),
     hide_hidden: bool = typer.Option(True, "--known-only/--all-obstacles", help="For worlds: plan on what is visible at the start (hidden obstacles left out), as the thesis."),
     platform: str = platform_option(),

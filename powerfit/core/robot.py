@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import itertools
+import math
 from dataclasses import dataclass, field
 from enum import StrEnum
 from importlib import resources
@@ -76,11 +77,16 @@ class Geometry:
     yaw_inertia_kgm2: float = 0.0075
     drive: Drive = Drive.differential
     effective_track_m: float | None = None
+    #: how far beyond its radius the planners keep the robot from walls: room for its tracking
+    #: error at corners, which grows with its speed (the thesis's 0.055 m for a TurtleBot3)
+    planning_margin_m: float = 0.055
 
     def __post_init__(self) -> None:
         _positive("geometry", wheel_radius_m=self.wheel_radius_m, wheel_separation_m=self.wheel_separation_m,
                   robot_radius_m=self.robot_radius_m, mass_kg=self.mass_kg,
                   yaw_inertia_kgm2=self.yaw_inertia_kgm2)
+        if not (math.isfinite(self.planning_margin_m) and self.planning_margin_m >= 0):
+            raise ConfigError(f"geometry.planning_margin_m = {self.planning_margin_m!r}: must be a number >= 0 (metres)")
         try:
             object.__setattr__(self, "drive", Drive(self.drive))
         except ValueError as err:

@@ -37,6 +37,7 @@ __all__ = [
     "inflate",
     "path_length",
     "plan_path",
+    "pull_taut",
     "reference_inflation_m",
     "reference_path",
     "resample_path",
@@ -339,8 +340,16 @@ def plan_path(m: OccupancyMap, start: tuple[float, float], goal: tuple[float, fl
 
 
 def reference_inflation_m(platform: RobotDescription) -> float:
-    """How far a reference path keeps from obstacles: the robot's radius plus the thesis's 0.055 m."""
-    return platform.geometry.robot_radius_m + REFERENCE_INFLATION_M
+    """How far a reference path keeps from obstacles: the robot's radius plus its planning margin
+    (the thesis's 0.055 m for a TurtleBot3; more for a faster robot, from its description)."""
+    return platform.geometry.robot_radius_m + platform.geometry.planning_margin_m
+
+
+def pull_taut(m: OccupancyMap, inflated: np.ndarray, path: np.ndarray) -> np.ndarray:
+    """``path`` pulled taut on the inflated map: each kept vertex joined to the farthest later one
+    in exact line of sight. The route keeps its way round every obstacle; a staircase of lattice
+    moves becomes the few straight legs a robot can follow without steering all the way."""
+    return _pull_taut(_Grid(inflated, m), np.asarray(path, float))
 
 
 def reference_path(known: OccupancyMap, start: tuple[float, float], goal: tuple[float, float],

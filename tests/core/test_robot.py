@@ -46,6 +46,15 @@ def test_skid_steer_uses_its_effective_track(tmp_path: Path) -> None:
     assert wr * 0.165 == pytest.approx(0.6) and wl == pytest.approx(-wr)
 
 
+def test_planning_margin_grows_with_the_robots_speed() -> None:
+    from powerfit.nav.planning import reference_inflation_m
+
+    assert reference_inflation_m(load_platform("turtlebot3_burger")) == pytest.approx(0.105 + 0.055)   # the thesis's
+    husky = load_platform("husky_a200")
+    assert reference_inflation_m(husky) == pytest.approx(0.60 + 0.25)
+    assert husky.geometry.planning_margin_m / 0.055 == pytest.approx(husky.limits.v_max_mps / 0.22, rel=0.01)
+
+
 def test_acs712_equations() -> None:
     # thesis eq. 2.1-2.3: mid-scale is 0 A, one count is 5/1023/0.1 A
     s = BURGER.sensors
@@ -69,6 +78,7 @@ def test_firmware_conventions() -> None:
     ("motors: {}\n", "did you mean 'motor'"),
     ("- a\n- b\n", "a robot file is a mapping"),
     ("geometry: [\n", "not valid YAML"),
+    ("geometry: {planning_margin_m: -0.1}\n", "geometry.planning_margin_m = -0.1"),
 ])
 def test_bad_descriptions_are_refused_in_one_line(tmp_path: Path, text: str, message: str) -> None:
     f = tmp_path / "robot.yaml"

@@ -26,6 +26,7 @@ geometry:
   effective_track_m: 0.555
   drive: skid_steer
   robot_radius_m: 0.60
+  planning_margin_m: 0.25      # the TurtleBot3's 0.055 m times the speed ratio (1.0 / 0.22 m/s): room to track corners at speed
   mass_kg: 50.0
   yaw_inertia_kgm2: 4.0
 limits:
