@@ -61,8 +61,10 @@ def _library(rng: np.random.Generator, skid_steer: bool = False) -> list[Manoeuv
         # A skid-steer base pays its tracks' lateral scrub for any yaw, in proportion to its speed:
         # gentle arcs at cruise (what a path follower drives all the time) are a regime of their
         # own, which the programs above, written for a differential drive, reach only slowly.
+        # (set on a joystick, to 0.01 rad/s: the corrections a tracker makes are a few hundredths)
         for v in (0.2, 0.15, 0.1):
-            lib.append(Manoeuvre(f"cruise arcs v{v:.2f}", tuple((v, w, 3.0) for w in (0.1, 0.2, 0.3, 0.0, -0.1, -0.2,
+            lib.append(Manoeuvre(f"cruise arcs v{v:.2f}", tuple((v, w, 3.0) for w in (0.02, 0.05, 0.1, 0.2, 0.3, 0.0,
+                                                                                      -0.02, -0.05, -0.1, -0.2,
                                                                                       -0.3, 0.0))))
     return lib
 
@@ -83,6 +85,7 @@ class TeleopDriver:
         self.rng = np.random.default_rng(seed)
         self.scale = speed_scale
         self.skid_steer = skid_steer
+        self._wdec = 2 if skid_steer else 1      # turn-rate set-points: 0.1 rad/s keys, or a joystick's 0.01
         self.v = self.w = 0.0
         self._targets: Iterator[tuple[float, float, float]] = iter(())
         self._target: tuple[float, float] = (0.0, 0.0)
@@ -100,7 +103,7 @@ class TeleopDriver:
             self.log.append((t_s, m.name))
             self._targets = iter(m.setpoints)
             v, w, hold = next(self._targets)
-        self._target, self._hold_s = (round(v * self.scale, 2), round(w, 1)), hold
+        self._target, self._hold_s = (round(v * self.scale, 2), round(w, self._wdec)), hold
 
     def command(self, sim: TeleopView) -> tuple[float, float]:
         dt = CONTROL_PERIOD_S
@@ -118,7 +121,7 @@ class TeleopDriver:
             self._targets = iter(())
             return self.v, self.w
         tv, tw = self._target
-        if (round(self.v, 2), round(self.w, 1)) == (tv, tw):
+        if (round(self.v, 2), round(self.w, self._wdec)) == (tv, tw):
             self._hold_s -= dt
             if self._hold_s <= 0:
                 self._next_target(sim.t_s)
@@ -130,7 +133,7 @@ class TeleopDriver:
                     step = V_STEP * self.scale
                     self.v = round(self.v + np.clip(tv - self.v, -step, step), 2)
                 if abs(tw - self.w) > 1e-9:
-                    self.w = round(self.w + np.clip(tw - self.w, -W_STEP, W_STEP), 1)
+                    self.w = round(self.w + np.clip(tw - self.w, -W_STEP, W_STEP), self._wdec)
         return self.v, self.w
 
 

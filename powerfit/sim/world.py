@@ -233,12 +233,13 @@ class GridWorld:
     start: tuple[float, float, float] = (0.0, 0.0, 0.0)
     goals: tuple[tuple[float, float], ...] = ()
     source: str = ""
-    _edt: np.ndarray = field(init=False, repr=False)
+    _nearest: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         from scipy.ndimage import distance_transform_edt
 
-        self._edt = distance_transform_edt(~self.occupied) * self.resolution_m
+        # per cell: the index of the nearest occupied cell (scipy's exact Euclidean distance transform)
+        self._nearest = distance_transform_edt(~self.occupied, return_distances=False, return_indices=True)
 
     @property
     def bounds(self) -> tuple[float, float, float, float]:
@@ -254,10 +255,20 @@ class GridWorld:
         return np.clip(r, 0, rows - 1), np.clip(c, 0, cols - 1), inside
 
     def clearance(self, points: np.ndarray) -> np.ndarray:
-        """Distance to the nearest occupied cell centre, minus half a cell (≤ 0 in one)."""
+        """Distance from each point to the square of the occupied cell nearest its cell (≤ 0 in one).
+
+        Measured from the point itself, not from its cell's centre: on a coarse grid (a map scaled
+        up for a large robot) the cell-centre distance is off by up to half a cell's diagonal."""
         pts = np.asarray(points, float)
         r, c, inside = self._cells(pts)
-        d = self._edt[r, c] - 0.5 * self.resolution_m
+        if not self.occupied.any():
+            return np.full(r.shape, np.inf)
+        res, (x0, y0) = self.resolution_m, self.origin
+        nr, nc = self._nearest[0][r, c], self._nearest[1][r, c]
+        lo_x, lo_y = x0 + nc * res, y0 + nr * res
+        dx = np.maximum.reduce([lo_x - pts[..., 0], np.zeros_like(lo_x), pts[..., 0] - (lo_x + res)])
+        dy = np.maximum.reduce([lo_y - pts[..., 1], np.zeros_like(lo_y), pts[..., 1] - (lo_y + res)])
+        d = np.where(self.occupied[r, c], -0.5 * res, np.hypot(dx, dy))
         return np.where(inside, d, np.inf)
 
     def raycast(self, origin: np.ndarray, angles: np.ndarray, max_range: float) -> np.ndarray:
