@@ -58,8 +58,10 @@ def power_leverage(power: Any, platform: RobotDescription, *, v_max_mps: float, 
 
     Returns the model's idle power, its power at top speed and turning in place at the top
     turn rate, the speed and turn rate of least energy per metre and per radian, and
-    ``can_save_energy``: False when both are at the limits — then the least energy is the
-    least time, and ``note`` says so with the figures."""
+    ``can_save_energy``: False when both are at the limits and a small steering correction at
+    top speed (0.05 rad/s) costs under 10 % more than driving straight — then the least energy
+    is the least time, and ``note`` says so with the figures. (A skid-steer base pays its tracks'
+    scrub for any yaw: there the power term saves by steering less, not by driving slower.)"""
     geo = platform.geometry
     volt = float(platform.battery.ocv(soc))
     n = 64
@@ -72,11 +74,18 @@ def power_leverage(power: Any, platform: RobotDescription, *, v_max_mps: float, 
     best_v = float(v[np.argmin(p_drive / v)])
     best_w = float(w[np.argmin(p_turn / w)])
     at_limits = best_v >= 0.95 * v_max_mps and best_w >= 0.95 * omega_max_radps
+    steer = float(evaluate_power(power, geo, v_max_mps, min(0.05, omega_max_radps), soc=soc, voltage_v=volt)[0])
+    steer_cost = steer / float(p_drive[-1]) - 1.0
     out: dict[str, Any] = {
         "idle_w": idle, "top_speed_w": float(p_drive[-1]), "turn_in_place_w": float(p_turn[-1]),
-        "least_energy_speed_mps": best_v, "least_energy_turn_radps": best_w,
-        "v_max_mps": v_max_mps, "omega_max_radps": omega_max_radps, "can_save_energy": not at_limits}
-    if at_limits:
+        "least_energy_speed_mps": best_v, "least_energy_turn_radps": best_w, "steering_cost": steer_cost,
+        "v_max_mps": v_max_mps, "omega_max_radps": omega_max_radps,
+        "can_save_energy": not at_limits or steer_cost >= 0.1}
+    if at_limits and steer_cost >= 0.1:
+        out["note"] = (f"the power term can save energy by steering less: at the top speed {v_max_mps:g} m/s the "
+                       f"model draws {p_drive[-1]:.2f} W straight but {steer:.2f} W with a 0.05 rad/s correction "
+                       f"(+{100 * steer_cost:.0f} %), though energy per metre and per radian are least at the limits")
+    elif at_limits:
         out["note"] = (f"the power term cannot save energy on this robot: the model draws {idle:.2f} W standing still, "
                        f"{p_drive[-1]:.2f} W at the top speed {v_max_mps:g} m/s and {p_turn[-1]:.2f} W turning "
                        f"in place at {omega_max_radps:g} rad/s, so energy per metre and per radian are least at "

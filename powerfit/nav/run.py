@@ -89,6 +89,19 @@ class NavSettings:
     monitor_margin_m: float | None = 0.01   # collision monitor's margin beyond the robot's radius (None: off)
 
 
+def collision_monitor(params: RobotDescription, ctrl: Any, s: NavSettings) -> CollisionMonitor | None:
+    """The collision monitor for this robot and controller (None when ``monitor_margin_m`` is None).
+    It remembers the returns as far as its longest check reaches: a period at top speed, the stop
+    after it and the body (0.6 m at the least, the TurtleBot3's; a Husky at 1 m/s needs 1.3 m)."""
+    if s.monitor_margin_m is None:
+        return None
+    v, a = ctrl.v_max_mps, ctrl.accel_max_mps2
+    reach = params.geometry.robot_radius_m + s.monitor_margin_m + v * (s.control_period_s + v / (2 * a))
+    return CollisionMonitor(MonitorSettings(radius_m=params.geometry.robot_radius_m, margin_m=s.monitor_margin_m,
+                                            decel_mps2=a, blind_m=params.sensors.lidar_range_min_m,
+                                            memory_reach_m=max(0.6, reach)))
+
+
 class Replanner:
     """The map the robot knows, grown by what its lidar shows, and RRT* on it."""
 
@@ -287,16 +300,7 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
     held = 0.0                                      # how long the monitor has held the robot at a standstill
     params = robot.description
     corridor_m = params.geometry.robot_radius_m + s.corridor_margin_m
-    monitor = None
-    if s.monitor_margin_m is not None:
-        # it remembers the returns as far as its longest check reaches: a period at top speed, the
-        # stop after it and the body (0.6 m at the least, the TurtleBot3's; a Husky at 1 m/s needs 1.3 m)
-        v, a = ctrl.s.v_max_mps, ctrl.s.accel_max_mps2
-        reach = params.geometry.robot_radius_m + s.monitor_margin_m + v * (s.control_period_s + v / (2 * a))
-        monitor = CollisionMonitor(MonitorSettings(radius_m=params.geometry.robot_radius_m,
-                                                   margin_m=s.monitor_margin_m, decel_mps2=a,
-                                                   blind_m=params.sensors.lidar_range_min_m,
-                                                   memory_reach_m=max(0.6, reach)))
+    monitor = collision_monitor(params, ctrl.s, s)
     try:
         while True:
             if stop is not None and stop.raised:

@@ -116,3 +116,21 @@ def test_in_the_loop_the_monitor_stops_a_headlong_controller_short_of_the_wall(m
         assert s["status"] == "timeout" and s["monitor_limited"] > 0 and res.log["monitor_limited"].any()
         gap = 2.0 - 0.025 - sim.x - 0.105                  # inner face of the wall, minus the body
         assert 0.0 < gap < 0.05, gap
+
+
+def test_a_fast_large_robot_remembers_as_far_as_it_checks() -> None:
+    """A Husky at 1 m/s: a period, a 0.5 m stop and its 0.6 m body reach 1.3 m; a wall 1.2 m ahead
+    must slow it (with the TurtleBot3's 0.6 m memory it saw nothing until inside its body)."""
+    from dataclasses import replace
+
+    from powerfit.core.robot import load_platform
+    from powerfit.nav.run import collision_monitor
+
+    husky = load_platform("husky_a200")
+    mon = collision_monitor(husky, replace(THESIS, v_max_mps=1.0, accel_max_mps2=1.0), NavSettings())
+    assert mon is not None and mon.s.memory_reach_m == pytest.approx(0.6 + 0.01 + 1.0 * (0.2 + 0.5))
+    mon.observe(0.0, wall(1.2), np.zeros(2))
+    v, cut = mon.limit(np.zeros(3), 1.0, 0.0, 0.2)
+    assert cut and v < 1.0
+    burger = collision_monitor(default_platform(), THESIS, NavSettings())
+    assert burger is not None and burger.s.memory_reach_m == 0.6              # the TurtleBot3's, as before

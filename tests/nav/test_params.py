@@ -11,6 +11,7 @@ from dataclasses import fields
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 import pytest
 
 from powerfit.core.errors import ConfigError
@@ -96,6 +97,12 @@ def test_leverage_tells_an_idle_dominated_robot_from_one_whose_motion_costs() ->
     assert drive["can_save_energy"]
     assert drive["least_energy_speed_mps"] == pytest.approx((1 / 50) ** 0.5, abs=0.004)     # argmin (1 + 50v²)/v
     assert drive["least_energy_turn_radps"] == pytest.approx((1 / 5) ** 0.5, abs=0.02)
+    # a skid-steer's scrub: 100 W more for any yaw at speed, whatever its rate (energy per radian
+    # still least at the top rate) -- the term saves by steering less
+    skid = power_leverage(_model(lambda v, w: 50 + 100 * v + 100 * v * ca.tanh(20 * ca.fabs(w)) + 50 * ca.fabs(w)),
+                          plat, v_max_mps=0.2, omega_max_radps=1.0)
+    assert skid["can_save_energy"] and "steering less" in skid["note"]
+    assert skid["steering_cost"] == pytest.approx(20 * np.tanh(1.0) / 70 + 2.5 / 70, rel=1e-3)
 
 
 @pytest.mark.slow

@@ -87,3 +87,15 @@ def test_realdata_map_loads(realdata) -> None:
 def test_bad_worlds(raw: dict, needle: str) -> None:
     with pytest.raises(ConfigError, match=needle):
         world_from_dict(raw, "w.yaml")
+
+
+def test_grid_clearance_is_measured_from_the_point() -> None:
+    """One occupied 1 m cell at [2, 3) x [0, 1): from (0.9, 0.5) the face is 1.1 m away, from
+    (0.1, 0.5) 1.9 m — both in the same 1 m cell, which a cell-centre distance would make equal."""
+    occ = np.zeros((3, 5), bool)
+    occ[0, 2] = True
+    g = GridWorld("one", occ, 1.0, (0.0, 0.0))
+    got = g.clearance(np.array([[0.9, 0.5], [0.1, 0.5], [1.5, 1.5], [2.5, 0.5], [9.0, 0.5]]))
+    assert got[:3] == pytest.approx([1.1, 1.9, np.hypot(0.5, 0.5)])
+    assert got[3] < 0 and got[4] == np.inf                                # inside the cell; off the map
+    assert np.all(GridWorld("empty", np.zeros((2, 2), bool), 1.0, (0.0, 0.0)).clearance(np.array([[0.5, 0.5]])) == np.inf)
