@@ -107,7 +107,8 @@ def nav_params(platform: Any) -> Any:
     the TurtleBot3 thesis's), acceleration in proportion within its wheels' limit, the look-ahead, activation range and
     back-off times ``k``, the localizer's distances times the cells' growth (0.1 m against 0.05 m),
     and goal tolerances of 0.15 m (stop) and 0.25 m (success, Nav2's default
-    ``xy_goal_tolerance``) instead of the TurtleBot3's 0.05 and 0.10 m."""
+    ``xy_goal_tolerance``) instead of the TurtleBot3's 0.05 and 0.10 m, and a collision monitor
+    margin of 5 cm instead of 1 cm (the localizer's error on 0.1 m cells is a few centimetres)."""
     from powerfit.nav.params import NavParams
 
     p = NavParams.of("fast")
@@ -121,7 +122,8 @@ def nav_params(platform: Any) -> Any:
     ctrl = replace(c, v_max_mps=lim.v_max_mps, v_min_mps=max(c.v_min_mps * speed, -lim.v_max_mps),
                    omega_max_radps=lim.omega_max_radps, accel_max_mps2=accel)
     nav = replace(n, lookahead_points=round(n.lookahead_points * k), activation_range_m=n.activation_range_m * k,
-                  back_off_m=n.back_off_m * k, goal_tolerance_m=0.15, success_tolerance_m=0.25)
+                  back_off_m=n.back_off_m * k, goal_tolerance_m=0.15, success_tolerance_m=0.25,
+                  monitor_margin_m=0.05)
     loc = p.localization
     loc = replace(loc, range_sigma_m=loc.range_sigma_m * cells, outlier_m=loc.outlier_m * cells,
                   inlier_m=loc.inlier_m * cells, odom_sigma_m=loc.odom_sigma_m * cells)
