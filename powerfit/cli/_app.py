@@ -195,5 +195,9 @@ def main() -> None:
     except KeyboardInterrupt:              # outside any command (while parsing): nothing was started
         typer.echo("powerfit: error: interrupted before the command started; nothing was written", err=True)
         sys.exit(128 + early[-1] if early else 130)
+    # The command has ended and said how: a signal during the interpreter's exit (joining threads,
+    # atexit) would raise KeyboardInterrupt outside any handler and turn its exit code into -SIGINT.
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     sys.exit(code if isinstance(code, int) else 0)
 
