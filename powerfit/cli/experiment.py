@@ -12,6 +12,16 @@ from powerfit.core.errors import ConfigError
 from powerfit.nav.nmpc import Profile
 
 
+def _check_common(output: Path, force: bool, runs: int, workers: int, time_limit: float) -> None:
+    """The options every experiment takes, refused before any work starts."""
+    from powerfit.core.outputs import check_output
+
+    check_output(output, force=force)
+    if runs < 1 or workers < 1:
+        raise ConfigError(f"--runs {runs}, --workers {workers}: both must be >= 1")
+    positive(time_limit, "--time-limit", "seconds")
+
+
 @experiment_app.command("thesis")
 @cli_errors
 def thesis_cmd(
@@ -28,7 +38,7 @@ def thesis_cmd(
     """Reproduce thesis tables 4.2 and 4.3 in simulation, compare every profile and mode with the energy lower bound."""
     import time
 
-    from powerfit.core.outputs import atomic_path, check_output
+    from powerfit.core.outputs import atomic_path
     from powerfit.experiment.bound import energy_lower_bound, full_knowledge_bound
     from powerfit.experiment.report import write_report
     from powerfit.experiment.runner import ExperimentSettings, plan_specs, reference_paths, run_experiment
@@ -40,10 +50,7 @@ def thesis_cmd(
     from powerfit.nav.powerterm import power_leverage
     from powerfit.sim import Simulator, default_platform, known_map, render_map, thesis_world
 
-    check_output(output, force=force)
-    if runs < 1 or workers < 1:
-        raise ConfigError(f"--runs {runs}, --workers {workers}: both must be >= 1")
-    positive(time_limit, "--time-limit", "seconds")
+    _check_common(output, force, runs, workers, time_limit)
     profs = tuple(dict.fromkeys(p.value for p in profiles))
     mpath = (model or DEFAULT_MODEL).resolve()
     if not mpath.exists():
@@ -119,7 +126,7 @@ def energy_cmd(
     """Shortest against energy-aware paths, with and without the NMPC's energy mode, on two robots; the saving split into path choice and velocity profile."""
     import time
 
-    from powerfit.core.outputs import atomic_path, check_output
+    from powerfit.core.outputs import atomic_path
     from powerfit.core.robot import load_platform
     from powerfit.experiment import energy as E
     from powerfit.experiment.energy_report import write_energy_report
@@ -129,10 +136,7 @@ def energy_cmd(
     from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS
     from powerfit.nav.powerterm import power_leverage
 
-    check_output(output, force=force)
-    if runs < 1 or workers < 1:
-        raise ConfigError(f"--runs {runs}, --workers {workers}: both must be >= 1")
-    positive(time_limit, "--time-limit", "seconds")
+    _check_common(output, force, runs, workers, time_limit)
     plats = tuple(dict.fromkeys(p.strip() for p in platforms.split(",") if p.strip()))
     robots = {p: load_platform(p) for p in plats}
     given: dict[str, Path] = {}

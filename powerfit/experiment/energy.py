@@ -22,6 +22,7 @@ just under it: the ratio is reported, not clipped.
 
 from __future__ import annotations
 
+import functools
 import math
 import tempfile
 import time
@@ -131,18 +132,20 @@ def nav_params(platform: Any) -> Any:
                    source=f"the fast profile scaled to the {platform.name}")
 
 
-def energy_weight(platform: Any, model_path: str) -> float:
+@functools.lru_cache(maxsize=8)
+def energy_weight(platform_name: str, model_path: str) -> float:
     """``w_energy`` (per joule) that weighs a metre's energy as much, against the other terms, as
     the fast profile's weight does on the TurtleBot3 with its bundled model: the fast profile's
     weight times the TurtleBot3's least cruise energy per metre over this robot's (a Husky pays
     about five times as many joules a metre, and at the TurtleBot3's weight its energy term
-    would drown the obstacle and goal terms)."""
-    from powerfit.core.robot import default_platform
+    would drown the obstacle and goal terms). Cached: a worker's runs of one robot share it."""
+    from powerfit.core.robot import default_platform, load_platform
     from powerfit.export import load_power_function
     from powerfit.model.modelfile import DEFAULT_MODEL
     from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS
     from powerfit.nav.powerterm import cruise_energy_per_m
 
+    platform = load_platform(platform_name)
     p = nav_params(platform).controller
     ref = default_platform()
     lam_ref = cruise_energy_per_m(load_power_function(DEFAULT_MODEL, clamp=True, smooth_abs=CONTROLLER_SMOOTH_ABS),
@@ -161,7 +164,7 @@ def run_energy_one(spec: EnergySpec, model_path: str, time_limit_s: float) -> di
     from powerfit.mission import NavRequest, navigate
 
     platform = load_platform(spec.platform)
-    weight = energy_weight(platform, model_path) if spec.mode == "energy" else None
+    weight = energy_weight(spec.platform, model_path) if spec.mode == "energy" else None
     m, start, goal = pair_map(spec.route, platform)
     row: dict[str, Any] = {**asdict(spec)}
     t = time.perf_counter()

@@ -10,7 +10,7 @@ import pandas as pd
 
 from powerfit.core.plotting import figure, save_png
 from powerfit.experiment.energy import attribution
-from powerfit.experiment.report import _md
+from powerfit.experiment.report import md_table
 
 __all__ = ["energy_targets", "summary_table", "write_energy_report"]
 
@@ -58,13 +58,17 @@ def energy_targets(df: pd.DataFrame, attr: pd.DataFrame) -> list[tuple[str, bool
 
 
 def plot_energy(df: pd.DataFrame, path: Path) -> None:
-    """Energy of each (planner, mode) per pair, over the pair's shortest/no_power run, per robot."""
+    """Energy of each (planner, mode) per pair, over the pair's shortest/no_power run, per robot;
+    failed runs (a collision, a missed goal, a timeout) are left out as gaps."""
     plats = list(dict.fromkeys(df["platform"]))
     fig, axes = figure(ncols=len(plats), figsize=(6.5 * len(plats), 4.5), squeeze=False)
     combos = [("shortest", "no_power"), ("shortest", "energy"), ("energy", "no_power"), ("energy", "energy")]
     for ax, plat in zip(axes[0], plats, strict=True):
         g = df[df["platform"] == plat]
-        piv = g.pivot_table(index="route", columns=["planner", "mode"], values="energy_j", aggfunc="median")
+        ok = g["success"].astype(bool) & (g["collisions"] == 0)
+        g = g.assign(energy_j=g["energy_j"].where(ok))          # a failed run's part-way energy is no saving
+        piv = g.pivot_table(index="route", columns=["planner", "mode"], values="energy_j", aggfunc="median",
+                            dropna=False)
         routes = list(piv.index)
         x = np.arange(len(routes))
         width = 0.8 / len(combos)
@@ -116,7 +120,7 @@ def write_energy_report(out: Path, df: pd.DataFrame, examples: dict[str, dict[st
     summary, attr = summary_table(df), attribution(df)
     for name, t in (("summary", summary), ("attribution", attr)):
         t.to_csv(out / f"{name}.csv", index=False)
-        (out / f"{name}.md").write_text(_md(t) + "\n")
+        (out / f"{name}.md").write_text(md_table(t) + "\n")
     plot_energy(df, out / "energy.png")
     if examples:
         plot_paths(examples, out / "paths.png")
@@ -129,17 +133,17 @@ def write_energy_report(out: Path, df: pd.DataFrame, examples: dict[str, dict[st
               f"({meta['scheduler'] or 'LocalCluster'}), {meta['wall_s']:.0f} s wall.", ""]
     for plat, model in meta["models"].items():
         lines.append(f"- {plat}: model `{model}`")
-    lines += ["", "## Where the saving comes from", "", _md(attr.round(2)), "",
+    lines += ["", "## Where the saving comes from", "", md_table(attr.round(2)), "",
               "Path choice: the shortest path's energy minus the energy-aware path's, both driven without a power "
               "term. Velocity profile: the energy-aware path without a power term minus the same path in the "
               "NMPC's energy mode. Both as shares of the shortest path without power, medians over the pairs.", "",
-              "## Every robot, planner and mode", "", _md(summary.round(3)), ""]
+              "## Every robot, planner and mode", "", md_table(summary.round(3)), ""]
     for plat, note in meta.get("leverage", {}).items():
         if note:
             lines += [f"**{plat}:** {note[0].upper() + note[1:]}.", ""]
     if len(fails):
         lines += ["## Runs that failed", "",
-                  _md(fails[["platform", "route", "planner", "mode", "seed", "status", "collisions", "time_s"]]), ""]
+                  md_table(fails[["platform", "route", "planner", "mode", "seed", "status", "collisions", "time_s"]]), ""]
     lines += ["## How it was measured", "",
               "Pairs are the navigation suite's generated maps (offices, pillar corridors, cellular fields, S-bends, "
               "mazes; `powerfit.sim.mapgen`), each scaled by the robot's radius over the TurtleBot3's so that a "

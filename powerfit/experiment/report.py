@@ -11,7 +11,7 @@ import pandas as pd
 from powerfit.core.plotting import figure, save_png
 from powerfit.experiment.runner import REPLAN_CONFIGS
 
-__all__ = ["DIFFERENCES", "mode_table", "table_4_2", "table_4_3", "targets", "write_report"]
+__all__ = ["DIFFERENCES", "md_table", "mode_table", "table_4_2", "table_4_3", "targets", "write_report"]
 
 THESIS_4_2 = {1: (712.14, 70.60), 3: (742.71, 73.1)}
 THESIS_4_3 = {1: (75.3, 515.7, 71.8, 490.9), 2: (68.7, 471.2, 65.5, 442.1), 3: (73.1, 494.1, 68.9, 467.1),
@@ -189,7 +189,8 @@ def targets(df: pd.DataFrame) -> list[tuple[str, bool, str]]:
     return out
 
 
-def _md(t: pd.DataFrame) -> str:
+def md_table(t: pd.DataFrame) -> str:
+    """A table as Markdown (3 significant digits for floats)."""
     if t.empty:
         return "No runs for this table."
     cols = [str(c) for c in t.columns]
@@ -230,7 +231,7 @@ def write_report(out: Path, df: pd.DataFrame, bounds: dict[str, dict[int, Any]],
     t42, t43, t43f, tm = table_4_2(df), table_4_3(df), table_4_3(df, "fast"), mode_table(df)
     for name, t in (("table_4_2", t42), ("table_4_3", t43), ("table_4_3_fast", t43f), ("modes", tm)):
         t.to_csv(out / f"{name}.csv", index=False)
-        (out / f"{name}.md").write_text(_md(t) + "\n")
+        (out / f"{name}.md").write_text(md_table(t) + "\n")
     plot_energy_vs_bound(df, out / "energy_vs_bound.png")
     tg = targets(df)
     missing = absences(df, tuple(meta.get("configs", sorted(df["scenario"].unique()))))
@@ -247,18 +248,18 @@ def write_report(out: Path, df: pd.DataFrame, bounds: dict[str, dict[int, Any]],
               f"({meta['scheduler'] or 'LocalCluster'}), {meta['wall_s']:.0f} s wall. Model: `{meta['model']}`.", ""]
     if len(fails):
         lines += ["## Runs that failed", "",
-                  _md(fails[["scenario", "profile", "mode", "avoid", "seed", "status", "collisions", "time_s"]]), ""]
+                  md_table(fails[["scenario", "profile", "mode", "avoid", "seed", "status", "collisions", "time_s"]]), ""]
     lever = meta.get("leverage")
     if lever:
         lines += ["## Can the power term save energy on this robot?", "", lever["note"][0].upper() + lever["note"][1:] + ".",
                   ""]
-    lines += ["## Table 4.2 — recalculation vs potential field (thesis profile, no power)", "", _md(t42), "",
+    lines += ["## Table 4.2 — recalculation vs potential field (thesis profile, no power)", "", md_table(t42), "",
               *absent("table_4_2"),
-              "## Table 4.3 — no power vs power (thesis profile)", "", _md(t43), "", *absent("table_4_3"),
-              "## Table 4.3 in the fast profile", "", _md(t43f), "", *absent("table_4_3_fast"),
-              "## Every profile and mode (means over all configurations)", "", _md(tm.round(3)), "",
+              "## Table 4.3 — no power vs power (thesis profile)", "", md_table(t43), "", *absent("table_4_3"),
+              "## Table 4.3 in the fast profile", "", md_table(t43f), "", *absent("table_4_3_fast"),
+              "## Every profile and mode (means over all configurations)", "", md_table(tm.round(3)), "",
               "## Energy lower bounds", "",
-              _md(pd.DataFrame([{"configuration": c, "full-knowledge route [m]": round(b.length_m, 3),
+              md_table(pd.DataFrame([{"configuration": c, "full-knowledge route [m]": round(b.length_m, 3),
                                  "its least energy [J]": round(b.energy_j, 1), "its time [s]": round(b.time_s, 1),
                                  "reference path [m]": round(bounds["reference"][c].length_m, 3),
                                  "its least energy [J] ": round(bounds["reference"][c].energy_j, 1)}

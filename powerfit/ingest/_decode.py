@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Packed", "Packer", "RawTopic", "decode_fields"]
+__all__ = ["Packed", "Packer", "RawTopic", "decode_fields", "ros2_name"]
 
 _SIZES = {"bool": 1, "int8": 1, "uint8": 1, "byte": 1, "char": 1, "int16": 2, "uint16": 2,
           "int32": 4, "uint32": 4, "int64": 8, "uint64": 8, "float32": 4, "float64": 8}
@@ -24,6 +24,13 @@ _DTYPES = {"bool": "<u1", "int8": "<i1", "uint8": "<u1", "byte": "<u1", "char": 
            "int16": "<i2", "uint16": "<u2", "int32": "<i4", "uint32": "<u4", "int64": "<i8",
            "uint64": "<u8", "float32": "<f4", "float64": "<f8"}
 _BASE, _NAME, _ARRAY, _SEQUENCE = 1, 2, 3, 4
+
+
+def ros2_name(msgtype: str) -> str:
+    """``pkg/Type`` (ROS 1 bags, ros1 MCAP schemas) as rosbags' typestores name it: ``pkg/msg/Type``."""
+    if "/msg/" not in msgtype and msgtype.count("/") == 1:
+        return msgtype.replace("/", "/msg/", 1)
+    return msgtype
 
 
 class Packed(Sequence[bytes]):
@@ -38,13 +45,18 @@ class Packed(Sequence[bytes]):
         self.buf, self.starts, self.lengths = buf, starts, lengths
 
     @classmethod
+    def end_to_end(cls, buf: np.ndarray, lengths: np.ndarray) -> Packed:
+        """Messages laid one after another in ``buf``, of these lengths."""
+        starts = np.zeros(lengths.size, np.int64)
+        np.cumsum(lengths[:-1], out=starts[1:])
+        return cls(buf, starts, lengths)
+
+    @classmethod
     def of(cls, raws: Sequence[bytes]) -> Packed:
         if isinstance(raws, Packed):
             return raws
         lengths = np.fromiter((len(r) for r in raws), dtype=np.int64, count=len(raws))
-        starts = np.zeros(len(raws), np.int64)
-        np.cumsum(lengths[:-1], out=starts[1:])
-        return cls(np.frombuffer(b"".join(raws), np.uint8), starts, lengths)
+        return cls.end_to_end(np.frombuffer(b"".join(raws), np.uint8), lengths)
 
     def __len__(self) -> int:
         return int(self.starts.size)
@@ -74,10 +86,8 @@ class Packer:
 
     def finish(self) -> tuple[np.ndarray, Packed]:
         """Log times (in the order added) and the packed payloads; the packer is emptied."""
-        lengths = np.asarray(self._lengths, np.int64)
-        starts = np.zeros(lengths.size, np.int64)
-        np.cumsum(lengths[:-1], out=starts[1:])
-        out = np.asarray(self._times, np.int64), Packed(np.frombuffer(self._buf, np.uint8), starts, lengths)
+        out = (np.asarray(self._times, np.int64),
+               Packed.end_to_end(np.frombuffer(self._buf, np.uint8), np.asarray(self._lengths, np.int64)))
         self._buf, self._lengths, self._times = bytearray(), [], []
         return out
 

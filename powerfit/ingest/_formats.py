@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from powerfit.core.errors import FormatError
-from powerfit.ingest._decode import Packed, Packer, RawTopic
+from powerfit.ingest._decode import Packed, Packer, RawTopic, ros2_name
 
 __all__ = ["TYPESTORES", "LogFile", "TopicInfo", "open_log"]
 
@@ -114,10 +114,7 @@ def _open_ros1(path: Path, typestore: str | None) -> LogFile:
         return _open_ros1_rosbags(path, typestore)
     ts = _typestore(typestore, ros2=False)
     warnings = _ros1_warnings(path, ts, {(c.msgtype, c.msgdef) for c in bag.connections}, typestore)
-    topics: dict[str, TopicInfo] = {}
-    for c in bag.connections:
-        prev = topics.get(c.topic)
-        topics[c.topic] = TopicInfo(c.topic, c.msgtype, c.count + (prev.count if prev else 0))
+    topics = _topic_table((c.topic, c.msgtype, c.count) for c in bag.connections)
 
     def read(names: list[str]) -> dict[str, RawTopic]:
         conns = [c for c in bag.connections if c.topic in names]
@@ -143,6 +140,16 @@ def _open_ros1(path: Path, typestore: str | None) -> LogFile:
     return LogFile(path, "ros1 bag", topics, read, warnings, bag.close)
 
 
+def _topic_table(conns: Iterable[tuple[str, str, int]]) -> dict[str, TopicInfo]:
+    """Topics of a log from its connections (topic, type, messages); a topic on several connections
+    counts all their messages."""
+    topics: dict[str, TopicInfo] = {}
+    for topic, msgtype, count in conns:
+        prev = topics.get(topic)
+        topics[topic] = TopicInfo(topic, msgtype, count + (prev.count if prev else 0))
+    return topics
+
+
 def _ros1_warnings(path: Path, ts: Any, defs: set[tuple[str, Any]], typestore: str | None) -> list[str]:
     bad = _register(ts, defs, path, typestore)
     if bad:
@@ -164,10 +171,7 @@ def _open_ros1_rosbags(path: Path, typestore: str | None) -> LogFile:
     ts = _typestore(typestore, ros2=False)
     defs = {(c.msgtype, c.msgdef.data if hasattr(c.msgdef, "data") else c.msgdef) for c in reader.connections}
     warnings = _ros1_warnings(path, ts, defs, typestore)
-    topics: dict[str, TopicInfo] = {}
-    for c in reader.connections:
-        prev = topics.get(c.topic)
-        topics[c.topic] = TopicInfo(c.topic, c.msgtype, c.msgcount + (prev.count if prev else 0))
+    topics = _topic_table((c.topic, c.msgtype, c.msgcount) for c in reader.connections)
 
     def read(names: list[str]) -> dict[str, RawTopic]:
         conns = [c for c in reader.connections if c.topic in names]
@@ -309,9 +313,7 @@ def _open_mcap(path: Path, typestore: str | None, recover: bool) -> LogFile:
     topics: dict[str, TopicInfo] = {}
     for cid, ch in channels.items():
         sch = schemas.get(ch.schema_id)
-        name = sch.name if sch else "unknown"
-        if "/msg/" not in name and "/" in name:
-            name = name.replace("/", "/msg/", 1)
+        name = ros2_name(sch.name) if sch else "unknown"
         prev = topics.get(ch.topic)
         topics[ch.topic] = TopicInfo(ch.topic, name, int(counts.get(cid, 0)) + (prev.count if prev else 0))
 

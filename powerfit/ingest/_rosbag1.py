@@ -27,7 +27,7 @@ from typing import BinaryIO
 
 import numpy as np
 
-from powerfit.ingest._decode import Packed
+from powerfit.ingest._decode import Packed, ros2_name
 
 __all__ = ["Bag1", "BagFormatError", "Connection"]
 
@@ -138,7 +138,7 @@ class Bag1:
             for c, n in counts.items():
                 totals[c] = totals.get(c, 0) + n
             self.chunks.append(_ChunkInfo(struct.unpack("<Q", fields["chunk_pos"])[0], counts))
-        self.connections = [Connection(cid, t, _ros2_name(m), d, totals.get(cid, 0))
+        self.connections = [Connection(cid, t, ros2_name(m), d, totals.get(cid, 0))
                             for cid, (t, m, d) in conns.items()]
 
     def close(self) -> None:
@@ -198,13 +198,6 @@ class Bag1:
                     pieces[cid].append((t, e["offset"].astype(np.int64) + base))
             base += size
         return {cid: _locate(buf, p) for cid, p in pieces.items()}
-
-
-def _ros2_name(msgtype: str) -> str:
-    """``pkg/Type`` as rosbags' typestores name it: ``pkg/msg/Type``."""
-    if "/msg/" not in msgtype and msgtype.count("/") == 1:
-        return msgtype.replace("/", "/msg/", 1)
-    return msgtype
 
 
 def _u32_at(buf: np.ndarray, pos: np.ndarray) -> np.ndarray:
