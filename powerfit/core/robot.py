@@ -281,6 +281,10 @@ class Sensors:
     current_sensitivity_v_per_a: float = 0.1
     current_noise_std_a: float = 0.03
     voltage_noise_std_v: float = 0.005
+    #: where the odometry's heading comes from: the wheel encoders (the TurtleBot3's firmware), or
+    #: the IMU's yaw rate fused in (a skid-steer's tracks slip sideways whenever it yaws, so its
+    #: encoders make a poor compass: Clearpath's Husky runs robot_localization's EKF on the gyro)
+    odometry_heading: str = "encoders"
 
     def acs712_current(self, counts: Any) -> np.ndarray:
         """Thesis eq. 2.1-2.3: I = (VCC/(2^bits - 1)·raw − VCC/2) / sensitivity (A, discharge positive)."""
@@ -296,6 +300,8 @@ class Sensors:
                   current_sensitivity_v_per_a=self.current_sensitivity_v_per_a)
         if not 0 <= self.lidar_range_min_m < self.lidar_range_max_m:
             raise ConfigError("sensors.lidar_range_min_m must lie in [0, lidar_range_max_m)")
+        if self.odometry_heading not in ("encoders", "imu"):
+            raise ConfigError(f"sensors.odometry_heading {self.odometry_heading!r}: choose encoders or imu")
 
 
 @dataclass(frozen=True, slots=True)

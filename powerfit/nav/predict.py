@@ -70,17 +70,24 @@ def _end_soc(platform: RobotDescription, energy_j: float, soc0: float) -> float:
 
 def predict_drive(power: Any, platform: RobotDescription, log: pd.DataFrame, *, period_s: float,
                   band: tuple[float, str] = (0.1, "")) -> EnergyPrediction:
-    """The model's energy over a driven log (one row per control period)."""
+    """The model's energy over a driven log: one row per command, each held until the next row's
+    time (the last for ``period_s``), so a stall recovery's reversing and the waits while a path is
+    replanned count for as long as they lasted."""
     v, w = log[C.V].to_numpy(float), log[C.OMEGA].to_numpy(float)
+    if "t_s" in log and len(v):
+        t = log["t_s"].to_numpy(float)
+        held = np.diff(t, append=t[-1] + period_s)
+    else:
+        held = np.full(v.shape, period_s)
     acc = np.diff(v, prepend=0.0) / period_s
     alpha = np.diff(w, prepend=0.0) / period_s
     soc = log[C.SOC].to_numpy(float) if C.SOC in log else np.full(v.shape, 0.9)
     volt = log[C.VOLTAGE].to_numpy(float) if C.VOLTAGE in log else np.full(v.shape, platform.battery.nominal_v)
     p = evaluate_power(power, platform.geometry, v, w, acc, alpha, np.nan_to_num(soc, nan=0.9),
                        np.nan_to_num(volt, nan=platform.battery.nominal_v))
-    energy = float(np.sum(p) * period_s)
+    energy = float(np.sum(p * held))
     soc0 = float(soc[0]) if len(soc) and np.isfinite(soc[0]) else 1.0
-    return EnergyPrediction(energy, len(v) * period_s, _end_soc(platform, energy, soc0), band[0],
+    return EnergyPrediction(energy, float(np.sum(held)), _end_soc(platform, energy, soc0), band[0],
                             f"the model over the {len(v)} commands driven; band {band[1]}")
 
 

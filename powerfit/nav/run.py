@@ -346,7 +346,9 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
                 robot.stop()
                 if stalled:                 # back off first (Nav2's BackUp), then plan from where it stands
                     backed = _back_off(robot, scan, pose, params.geometry.robot_radius_m, s)
-                    if backed:
+                    if backed:              # logged like any command: its energy counts in the run's prediction
+                        rows.append(_row(ob, pose, (-BACK_OFF_MPS, 0.0), None, False, d_obs, path[gi], 0.0,
+                                         "back off", True, truth=truth))
                         ob, truth = robot.observe(), robot.truth()
                         pose = _pose(ob, localizer)
                         xy = pose[:2]
@@ -437,7 +439,7 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
         summary["min_clearance_m"] = float("nan")
         summary["sensor_holds"] = int(getattr(robot, "holds", 0))
     if len(log):
-        solves = log[~log["solver_status"].isin(["replanned", "recovery replan"])]
+        solves = log[~log["solver_status"].isin(["replanned", "recovery replan", "back off"])]
         summary["solve_ms_median"] = float(solves["solve_ms"].median())
         summary["solve_ms_p95"] = float(solves["solve_ms"].quantile(0.95))
         summary["failed_solves"] = int((~solves["solver_ok"]).sum())
@@ -472,6 +474,9 @@ def _rotate_shim(u: tuple[float, float], pose: np.ndarray, local_goal: np.ndarra
     return 0.0, float(np.sign(err) * min(omega_max, max(0.3, abs(err))))
 
 
+BACK_OFF_MPS = 0.05                 # the stall recovery's reversing speed
+
+
 def _back_off(robot: Robot, scan: np.ndarray, pose: np.ndarray, radius_m: float, s: NavSettings) -> bool:
     """Reverse ``back_off_m`` slowly when nothing is behind (the lidar sees all round); True if it did."""
     if s.back_off_m <= 0:
@@ -482,8 +487,7 @@ def _back_off(robot: Robot, scan: np.ndarray, pose: np.ndarray, radius_m: float,
         d = cdist(along, scan).min(axis=1)
         if d[1:].min() < min(d[0], radius_m + 0.02) - 1e-3:       # never closer than now, nor than 2 cm
             return False
-    speed = 0.05
-    robot.command(-speed, 0.0, s.back_off_m / speed)
+    robot.command(-BACK_OFF_MPS, 0.0, s.back_off_m / BACK_OFF_MPS)
     robot.command(0.0, 0.0, s.control_period_s)
     return True
 

@@ -1,7 +1,8 @@
 """The simulator as a :class:`~powerfit.core.interfaces.Robot`.
 
 :class:`SimRobot` wraps the simulator: its pose comes from wheel-encoder odometry (so slip
-shows as drift, as on the real robot), hidden obstacles appear only in its lidar, and its
+shows as drift, as on the real robot; the heading from the gyro where the robot description's
+``sensors.odometry_heading`` says so), hidden obstacles appear only in its lidar, and its
 ``truth()`` and ``run_truth()`` report the simulator's ground truth for judging a run.
 """
 
@@ -15,6 +16,8 @@ from powerfit.sim.robot import Simulator
 from powerfit.sim.sensors import adc_counts, lidar_scans
 
 __all__ = ["SimRobot"]
+
+IMU_RATE_HZ = 200.0                           # the simulated IMU's rate (sim.sensors.imu)
 
 
 class SimRobot:
@@ -34,6 +37,7 @@ class SimRobot:
         self.ranges = np.zeros(0)            # the latest scan's ranges (inf: no return), beam i at 2πi/n
         self.scans = 0                       # scans taken so far
         self._soc = sim.soc
+        self._true_theta = sim.theta          # for a gyro-fused heading (sensors.odometry_heading: imu)
 
     def _odometry(self, dt: float) -> None:
         g = self.sim.p.geometry
@@ -42,6 +46,11 @@ class SimRobot:
         dr = (tr - self._ticks[1]) * self._tick * g.wheel_radius_m
         self._ticks = (tl, tr)
         ds, dth = g.body_motion(dl, dr)
+        sn = self.sim.p.sensors
+        if sn.odometry_heading == "imu":       # the gyro's yaw rate, integrated: its bias and noise, not the slip
+            dth = (self.sim.theta - self._true_theta) + sn.imu_gyro_bias * dt \
+                + sn.imu_gyro_noise_std * np.sqrt(max(dt, 0.0) / IMU_RATE_HZ) * float(self.rng.standard_normal())
+        self._true_theta = self.sim.theta
         mid = self._pose[2] + dth / 2
         self._pose += (ds * np.cos(mid), ds * np.sin(mid), dth)
         if dt > 0:

@@ -133,3 +133,30 @@ def test_the_rotation_shim_turns_only_a_standstill_facing_away() -> None:
     assert _rotate_shim((0.0, 0.0), pose, np.array([0.5, 0.1]), 1.0, s) is None            # ahead: the NMPC drives
     assert _rotate_shim((0.1, 0.0), pose, np.array([-0.5, 0.1]), 1.0, s) is None           # it is moving
     assert _rotate_shim((0.0, 0.0), pose, np.array([0.01, 0.0]), 1.0, s) is None           # at the goal already
+
+
+def test_a_skid_steers_odometry_keeps_its_heading_with_the_gyro() -> None:
+    """A Husky driving straight at 1 m/s for 12 s, six seeds: its tracks' slip turns it by
+    degrees that the encoders do not see (median worst error over 0.03 rad); with the gyro fused
+    in (its description's ``sensors.odometry_heading: imu``) the odometry's heading stays within
+    the gyro's drift (0.001 rad/s bias: 0.012 rad)."""
+    from dataclasses import replace
+
+    from powerfit.core.robot import load_platform
+
+    husky = load_platform("husky_a200")
+    assert husky.sensors.odometry_heading == "imu"
+    worst = {}
+    for heading in ("encoders", "imu"):
+        robot_desc = replace(husky, sensors=replace(husky.sensors, odometry_heading=heading))
+        worst[heading] = []
+        for seed in range(6):
+            robot = SimRobot(Simulator(robot_desc, resolve_world("open_field"), start=(-6.0, 0.0, 0.0), seed=seed),
+                             seed=seed)
+            errors = []
+            for _ in range(60):
+                robot.command(1.0, 0.0, 0.2)
+                errors.append(abs(robot.observe().theta - robot.truth().theta))
+            worst[heading].append(max(errors))
+    assert np.median(worst["encoders"]) > 0.03, worst
+    assert max(worst["imu"]) < 0.02, worst

@@ -201,6 +201,10 @@ def test_a_stalled_potential_field_run_recovers_by_replanning() -> None:
     res = run_navigation(robot, path, (1.2, 0.0), NMPC(THESIS), avoid="potential", replanner=Replanner(m, default_platform()),
                          settings=NavSettings(time_limit_s=7.0, stall_s=2.0, back_off_m=0.15))
     assert res.summary["recoveries"] >= 1 and any(v < 0 for v, _ in robot.commands)
+    log = res.log                                 # the back-off is logged, held 0.15 m / 0.05 m/s until the next row
+    k = np.flatnonzero(log["solver_status"].to_numpy() == "back off")
+    assert len(k) == res.summary["recoveries"] and (log["v_mps"].iloc[k] == -0.05).all()
+    assert log["t_s"].iloc[k[0] + 1] - log["t_s"].iloc[k[0]] == pytest.approx(3.0 + 0.2, abs=0.05)
 
 
 @pytest.mark.slow

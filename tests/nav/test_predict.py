@@ -35,6 +35,19 @@ def test_a_straight_path_costs_idle_time_plus_speed() -> None:
     assert p.high_j == pytest.approx(1.05 * p.energy_j) and p.end_soc < 1.0
 
 
+def test_a_drive_counts_each_command_for_as_long_as_it_was_held() -> None:
+    """P = 6 + 10 |v|: a 0.2 s command at 0.2 m/s, a 3 s back-off at -0.05 m/s (a stall recovery),
+    a 1.5 s wait while a path is replanned, a last 0.2 s command: 8 x 0.2 + 6.5 x 3 + 6 x 1.5 + 8 x 0.2 J."""
+    import pandas as pd
+
+    from powerfit.nav.predict import predict_drive
+
+    log = pd.DataFrame({"t_s": [0.0, 0.2, 3.2, 4.7], "v_mps": [0.2, -0.05, 0.0, 0.2], "omega_radps": [0.0] * 4})
+    p = predict_drive(_model(lambda v, w: 6 + 10 * ca.fabs(v)), default_platform(), log, period_s=0.2)
+    assert p.time_s == pytest.approx(4.9)
+    assert p.energy_j == pytest.approx(8 * 0.2 + 6.5 * 3 + 6 * 1.5 + 8 * 0.2)
+
+
 def test_band_comes_from_held_out_runs() -> None:
     doc = {"validation_runs": [{"energy_error": 0.02}, {"energy_error": -0.04}], "selected": None, "front": []}
     assert energy_band(doc)[0] == pytest.approx(0.04)

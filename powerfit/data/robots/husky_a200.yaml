@@ -62,6 +62,8 @@ battery:
 sensors:                        # a Hokuyo UST-10LX class lidar, as Husky integrations carry
   lidar_range_max_m: 10.0
   lidar_range_min_m: 0.06
+  odometry_heading: imu           # husky_control's EKF (robot_localization) fuses the UM6/UM7 gyro's yaw rate
+  imu_gyro_bias: 0.001            # rad/s: a MEMS gyro after its start-up calibration
 firmware:                       # what a simulated Husky's battery topic carries (as the TurtleBot3's)
   percentage_ros1_nominal_v: 24.0
   percentage_ros2_v: [22.0, 25.6]
