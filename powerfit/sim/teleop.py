@@ -26,8 +26,16 @@ V_STEP, W_STEP = 0.01, 0.1
 KEY_PERIOD_S = 0.2                       # a key press every 0.2 s while changing speed
 LOOKAHEAD_M = 0.45                       # turn back when the point ahead is this close to a wall
 #: The programs were written for the Burger (its firmware's 0.2108 m/s top speed); a faster robot
-#: runs them with every speed, speed step and look-ahead scaled by its top speed over this.
+#: runs them with every speed, speed step and look-ahead scaled so that their fastest set-point
+#: (0.2 m/s) becomes its own top speed: a model fitted on the log then covers the speeds a
+#: navigator drives at, instead of stopping short of them.
 BURGER_V_MAX_MPS = 0.2108
+FASTEST_SETPOINT_MPS = 0.2
+
+
+def speed_scale(v_max_mps: float) -> float:
+    """The factor a robot's teleop speeds are scaled by (1 for the Burger and anything slower)."""
+    return v_max_mps / FASTEST_SETPOINT_MPS if v_max_mps > BURGER_V_MAX_MPS else 1.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -61,11 +69,12 @@ def _library(rng: np.random.Generator, skid_steer: bool = False) -> list[Manoeuv
         # A skid-steer base pays its tracks' lateral scrub for any yaw, in proportion to its speed:
         # gentle arcs at cruise (what a path follower drives all the time) are a regime of their
         # own, which the programs above, written for a differential drive, reach only slowly.
-        # (set on a joystick, to 0.01 rad/s: the corrections a tracker makes are a few hundredths)
+        # (set on a joystick, to 0.001 rad/s: the corrections a path tracker makes are thousandths
+        # to hundredths, and the scrub's friction saturates within a few hundredths)
+        arcs = (0.003, 0.008, 0.015, 0.03, 0.05, 0.1, 0.2, 0.3)
         for v in (0.2, 0.15, 0.1):
-            lib.append(Manoeuvre(f"cruise arcs v{v:.2f}", tuple((v, w, 3.0) for w in (0.02, 0.05, 0.1, 0.2, 0.3, 0.0,
-                                                                                      -0.02, -0.05, -0.1, -0.2,
-                                                                                      -0.3, 0.0))))
+            lib.append(Manoeuvre(f"cruise arcs v{v:.2f}",
+                                 tuple((v, sign * w, 2.0) for sign in (1, -1) for w in (*arcs, 0.0))))
     return lib
 
 
@@ -85,7 +94,7 @@ class TeleopDriver:
         self.rng = np.random.default_rng(seed)
         self.scale = speed_scale
         self.skid_steer = skid_steer
-        self._wdec = 2 if skid_steer else 1      # turn-rate set-points: 0.1 rad/s keys, or a joystick's 0.01
+        self._wdec = 3 if skid_steer else 1      # turn-rate set-points: 0.1 rad/s keys, or a joystick's 0.001
         self.v = self.w = 0.0
         self._targets: Iterator[tuple[float, float, float]] = iter(())
         self._target: tuple[float, float] = (0.0, 0.0)
@@ -144,7 +153,7 @@ def drive_teleop(sim: Simulator, *, duration_s: float | None = None, stop_voltag
     the simulated seconds after each second."""
     if (duration_s is None) == (stop_voltage_v is None):
         raise ValueError("give exactly one of duration_s and stop_voltage_v")
-    driver = TeleopDriver(seed, speed_scale=max(1.0, sim.p.limits.v_max_mps / BURGER_V_MAX_MPS),
+    driver = TeleopDriver(seed, speed_scale=speed_scale(sim.p.limits.v_max_mps),
                           skid_steer=sim.p.geometry.drive == "skid_steer")
     volt_avg = sim.voltage_v
     next_report = 1.0
