@@ -42,6 +42,7 @@ MODES = ("no_power", "energy")
 #: The navigation suite's generated kinds, in the order pairs are drawn (round robin over seeds).
 KINDS = ("office", "pillars", "cellular", "s_bend", "maze")
 _REFERENCE_RADIUS_M = 0.105          # the TurtleBot3 Burger's, for which the generated maps are drawn
+MONITOR_MARGIN_M = 0.05               # a scaled robot's collision-monitor margin (see nav_params)
 
 
 @dataclass(frozen=True, slots=True)
@@ -109,7 +110,9 @@ def nav_params(platform: Any) -> Any:
     back-off times ``k``, the localizer's distances times the cells' growth (0.1 m against 0.05 m),
     and goal tolerances of 0.15 m (stop) and 0.25 m (success, Nav2's default
     ``xy_goal_tolerance``) instead of the TurtleBot3's 0.05 and 0.10 m, and a collision monitor
-    margin of 5 cm instead of 1 cm (the localizer's error on 0.1 m cells is a few centimetres)."""
+    margin of 5 cm instead of 1 cm (the localizer's error on 0.1 m cells is a few centimetres),
+    with the NMPC's safety guard grown in proportion (10 cm instead of 2 cm), so that it keeps the
+    robot outside the monitor's margin instead of inside it, where the two would fight."""
     from powerfit.nav.params import NavParams
 
     p = NavParams.of("fast")
@@ -121,10 +124,11 @@ def nav_params(platform: Any) -> Any:
     speed = max(1.0, lim.v_max_mps / c.v_max_mps)
     accel = min(c.accel_max_mps2 * speed, lim.wheel_accel_max_radps2 * platform.geometry.wheel_radius_m)
     ctrl = replace(c, v_max_mps=lim.v_max_mps, v_min_mps=max(c.v_min_mps * speed, -lim.v_max_mps),
-                   omega_max_radps=lim.omega_max_radps, accel_max_mps2=accel)
+                   omega_max_radps=lim.omega_max_radps, accel_max_mps2=accel,
+                   clearance_margin_m=c.clearance_margin_m * MONITOR_MARGIN_M / (n.monitor_margin_m or MONITOR_MARGIN_M))
     nav = replace(n, lookahead_points=round(n.lookahead_points * k), activation_range_m=n.activation_range_m * k,
                   back_off_m=n.back_off_m * k, goal_tolerance_m=0.15, success_tolerance_m=0.25,
-                  monitor_margin_m=0.05)
+                  monitor_margin_m=MONITOR_MARGIN_M)
     loc = p.localization
     loc = replace(loc, range_sigma_m=loc.range_sigma_m * cells, outlier_m=loc.outlier_m * cells,
                   inlier_m=loc.inlier_m * cells, odom_sigma_m=loc.odom_sigma_m * cells)

@@ -43,6 +43,13 @@ def test_maps_scale_with_the_robot() -> None:
     assert s2[2] == pytest.approx(s1[2])
     p = E.nav_params(husky)
     assert p.controller.v_max_mps == 1.0 and p.navigation.success_tolerance_m == 0.25
+    # the NMPC's safety guard keeps the robot outside the collision monitor's margin, as on the
+    # TurtleBot3 (2 cm against 1 cm): with the guard inside it, the monitor held the Husky at
+    # maze corners that the controller kept creeping toward, until the run timed out
+    fast = E.nav_params(burger)
+    assert p.controller.clearance_margin_m > p.navigation.monitor_margin_m
+    assert (p.controller.clearance_margin_m / p.navigation.monitor_margin_m
+            == pytest.approx(fast.controller.clearance_margin_m / fast.navigation.monitor_margin_m))
     assert E.nav_params(burger).controller == E.nav_params(burger).of("fast").controller   # the TurtleBot3: as is
 
 
