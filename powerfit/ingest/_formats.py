@@ -310,12 +310,8 @@ def _open_mcap(path: Path, typestore: str | None, recover: bool) -> LogFile:
     ros1 = any(e == "ros1msg" for e in profiles)
     ts = _typestore(typestore, ros2=not ros1)
     _register(ts, [(s.name, s.data.decode(errors="replace")) for s in schemas.values()], path, typestore)
-    topics: dict[str, TopicInfo] = {}
-    for cid, ch in channels.items():
-        sch = schemas.get(ch.schema_id)
-        name = ros2_name(sch.name) if sch else "unknown"
-        prev = topics.get(ch.topic)
-        topics[ch.topic] = TopicInfo(ch.topic, name, int(counts.get(cid, 0)) + (prev.count if prev else 0))
+    topics = _topic_table((ch.topic, ros2_name(schemas[ch.schema_id].name) if ch.schema_id in schemas else "unknown",
+                           int(counts.get(cid, 0))) for cid, ch in channels.items())
 
     def read(names: list[str]) -> dict[str, RawTopic]:
         if summary is not None:

@@ -63,6 +63,8 @@ from powerfit.nav.planning import (
 
 __all__ = ["Avoid", "NavSettings", "Replanner", "RunResult", "RunSummary", "local_goal_index", "obstacle_activation", "run_navigation"]
 
+BACK_OFF_MPS = 0.05                 # the stall recovery's reversing speed
+
 
 class Avoid(StrEnum):
     """How the robot gets round an obstacle its map did not show."""
@@ -472,9 +474,6 @@ def _rotate_shim(u: tuple[float, float], pose: np.ndarray, local_goal: np.ndarra
     if abs(err) < s.shim_rad:
         return None
     return 0.0, float(np.sign(err) * min(omega_max, max(0.3, abs(err))))
-
-
-BACK_OFF_MPS = 0.05                 # the stall recovery's reversing speed
 
 
 def _back_off(robot: Robot, scan: np.ndarray, pose: np.ndarray, radius_m: float, s: NavSettings) -> bool:

@@ -13,11 +13,9 @@ import numpy as np
 from powerfit.core.interfaces import Observation, RunTruth, TruthSample
 from powerfit.core.robot import RobotDescription
 from powerfit.sim.robot import Simulator
-from powerfit.sim.sensors import adc_counts, lidar_scans
+from powerfit.sim.sensors import IMU_RATE_HZ, adc_counts, lidar_scans
 
 __all__ = ["SimRobot"]
-
-IMU_RATE_HZ = 200.0                           # the simulated IMU's rate (sim.sensors.imu)
 
 
 class SimRobot:

@@ -119,7 +119,7 @@ def message_streams(run: SimRun) -> list[Stream]:
                           {"voltage": bat["voltage"], "current": bat["current"], "soc": bat["soc"]}))
     streams.append(Stream("/battery_current_raw", TOPICS["/battery_current_raw"], st, blg + 1000,
                           {"counts": bat["counts"]}))
-    i200 = sensors.sample_times(tr, 200.0)
+    i200 = sensors.sample_times(tr, sensors.IMU_RATE_HZ)
     im = sensors.imu(p, tr, i200, rng)
     qz, qw = _quat_z(im["yaw"])
     st = t_ns[i200]

@@ -19,8 +19,10 @@ from powerfit.core.robot import RobotDescription
 from powerfit.sim.robot import Trace
 from powerfit.sim.world import World
 
-__all__ = ["DYNAMIXEL_VELOCITY_UNIT_RADPS", "adc_counts", "battery", "imu", "lidar_scans", "odometry",
+__all__ = ["DYNAMIXEL_VELOCITY_UNIT_RADPS", "IMU_RATE_HZ", "adc_counts", "battery", "imu", "lidar_scans", "odometry",
            "sample_times"]
+
+IMU_RATE_HZ = 200.0
 
 #: XL430 'present velocity' resolution: 0.229 rpm.
 DYNAMIXEL_VELOCITY_UNIT_RADPS = 0.229 * 2 * np.pi / 60
