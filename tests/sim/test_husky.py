@@ -50,3 +50,16 @@ def test_husky_teleop_reaches_its_top_speed_in_the_field_with_cruise_arcs() -> N
     names = {m.name for m in _library(rng, skid_steer=True)} - {m.name for m in _library(np.random.default_rng(0))}
     assert names == {"cruise arcs v0.20", "cruise arcs v0.15", "cruise arcs v0.10"}
     assert not TeleopDriver(0).skid_steer                                 # a differential drive keeps the thesis's programs
+
+
+def test_teleop_speeds_reach_the_robots_top_speed_and_its_arcs_the_small_corrections() -> None:
+    """The programs' fastest set-point (0.2 m/s) becomes a faster robot's top speed (the Husky's
+    1 m/s, where nav cruises); the Burger keeps the thesis's speeds. A skid-steer's cruise arcs
+    go down to the 0.003 rad/s corrections a path tracker makes."""
+    from powerfit.sim.teleop import FASTEST_SETPOINT_MPS, _library, speed_scale
+
+    assert FASTEST_SETPOINT_MPS * speed_scale(HUSKY.limits.v_max_mps) == pytest.approx(HUSKY.limits.v_max_mps)
+    assert speed_scale(load_platform("turtlebot3_burger").limits.v_max_mps) == 1.0
+    arcs = [m for m in _library(np.random.default_rng(0), skid_steer=True) if m.name.startswith("cruise arcs")]
+    rates = {abs(w) for m in arcs for _, w, _ in m.setpoints if w}
+    assert min(rates) == pytest.approx(0.003) and max(rates) == pytest.approx(0.3)
