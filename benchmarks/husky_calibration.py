@@ -1,22 +1,22 @@
 """Calibrate the simulated Husky A200's drive against the real Husky's currents (BorealTC).
 
-From ``../shared/realpower/borealtc_husky`` (through the bundled recipe: power = 24 V nominal x
-(left + right motor-driver current); the drivers only, not the computer), on ASPHALT and
-FLOORING, three operating points are measured:
-
-* at rest (both wheels still): the drivers' standby draw;
-* straight (|omega| < 0.1 rad/s, |v| >= 0.1 m/s): mean power and mean |v|;
-* turning in place (|omega| >= 0.5 rad/s, |v| < 0.05 m/s): mean power and mean |omega|.
+From ``../shared/realpower/borealtc_husky`` (the drivers' power: 24 V nominal x (left + right
+motor-driver current), the computer left out), on ASPHALT and FLOORING, the rows are binned by
+speed |v| and yaw rate |omega| (from the wheel speeds, track 0.555 m); every bin with at least
+20 rows is an operating point (mean power, mean |v|, mean |omega|): at rest, straight, turning
+in place and — where a path follower spends its time — turning while driving.
 
 The simulator's physics (``powerfit/sim/power.py``: wheel-referred DC motors with the
 manufacturer's torque constant, resistance and gear efficiency as BorealTC's model states
-them, Coulomb friction, a no-load current while turning and a skid-steer scrub moment) is then
-solved, by scipy's ``least_squares``, for the no-load current, the Coulomb friction and the
-scrub moment that reproduce the straight and turning points on both terrains at once (the
-standby current is the rest points' mean). It
-prints the data's points, the fitted parameters and the simulator's power at each point; the
-values go into ``powerfit/data/robots/husky_a200.yaml``, whose test (``tests/sim/test_husky.py``)
-checks them against the data again.
+them, Coulomb friction, a no-load current while turning and a skid-steer scrub moment that
+builds with the tyres' lateral slip) is then solved, by scipy's ``least_squares`` on the
+relative error of every point weighted by the square root of its rows, for the no-load
+current, the Coulomb friction, the scrub moment and the scrub's onset per m/s of speed (the
+standby current is the rest points' mean). It prints the points, the fitted parameters, the
+simulator's power at each point, and the same with the onset held at 0 (a scrub that saturates
+within 0.05 rad/s at any speed) for comparison. The values go into
+``powerfit/data/robots/husky_a200.yaml``, whose test (``tests/sim/test_husky.py``) checks them
+against the data again.
 
 Run: ``python benchmarks/husky_calibration.py``.
 """
@@ -26,6 +26,7 @@ from __future__ import annotations
 import sys
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -35,74 +36,103 @@ from powerfit.sim.power import true_power_w
 REALPOWER = Path(__file__).resolve().parents[2] / "shared" / "realpower" / "borealtc_husky"
 TERRAINS = ("ASPHALT", "FLOORING")
 VOLT = 24.0
+TRACK_M = 0.555                     # the Husky's effective track (its kinematics)
+MIN_ROWS = 20
+SPEED_BINS = (0.0, 0.05, 0.15, 0.3, 0.45, 0.6, 1.0)
+RATE_BINS = (0.0, 0.005, 0.02, 0.04, 0.07, 0.1, 0.15, 0.2, 0.3, 0.5, 1.0, 2.5)
+
+
+def _rows(terrain: str, root: Path) -> Any:
+    import pandas as pd
+
+    d = pd.concat([pd.read_csv(f) for f in sorted((root / terrain).glob("pro_*.csv"))], ignore_index=True)
+    return pd.DataFrame({"p": VOLT * (d["curL"] + d["curR"]), "v": ((d["velL"] + d["velR"]) / 2).abs(),
+                         "w": ((d["velR"] - d["velL"]) / TRACK_M).abs(),
+                         "rest": (d["velL"] == 0) & (d["velR"] == 0)})
 
 
 def operating_points(terrain: str, root: Path = REALPOWER) -> dict[str, tuple[float, float]]:
     """(mean power W, mean |v| or |omega|) at rest, straight and turning in place, from the raw rows."""
+    d = _rows(terrain, root)
+    straight = (d["w"] < 0.02) & (d["v"] >= 0.1)
+    turn = (d["w"] >= 0.5) & (d["v"] < 0.05)
+    return {"rest": (float(d["p"][d["rest"]].mean()), 0.0),
+            "straight": (float(d["p"][straight].mean()), float(d["v"][straight].mean())),
+            "turn": (float(d["p"][turn].mean()), float(d["w"][turn].mean()))}
+
+
+def binned_points(terrain: str, root: Path = REALPOWER) -> Any:
+    """Every (|v|, |omega|) bin with at least 20 rows: columns p (W), v, w, n (rows)."""
     import pandas as pd
 
-    rows = []
-    for f in sorted((root / terrain).glob("pro_*.csv")):
-        d = pd.read_csv(f)
-        rows.append(d)
-    d = pd.concat(rows, ignore_index=True)
-    v = (d["velL"] + d["velR"]) / 2
-    w = (d["velR"] - d["velL"]) / 0.555
-    p = VOLT * (d["curL"] + d["curR"])
-    rest = (d["velL"] == 0) & (d["velR"] == 0)
-    straight = (w.abs() < 0.1) & (v.abs() >= 0.1)
-    turn = (w.abs() >= 0.5) & (v.abs() < 0.05)
-    return {"rest": (float(p[rest].mean()), 0.0), "straight": (float(p[straight].mean()), float(v[straight].abs().mean())),
-            "turn": (float(p[turn].mean()), float(w[turn].abs().mean()))}
+    d = _rows(terrain, root)
+    by = [pd.cut(d["v"], SPEED_BINS, include_lowest=True), pd.cut(d["w"], RATE_BINS, include_lowest=True)]
+    g = d.groupby(by, observed=True).agg(p=("p", "mean"), v=("v", "mean"), w=("w", "mean"), n=("p", "size"))
+    return g[g["n"] >= MIN_ROWS].reset_index(drop=True)
 
 
-def drive_power(robot, v: float, w: float) -> float:
+def drive_power(robot: Any, v: Any, w: Any) -> Any:
+    """The simulator's steady drive power (W, electronics left out, as the drivers' currents) at
+    speed v and yaw rate w: a float for floats, an array for arrays."""
     g = robot.geometry
-    wl, wr = g.wheel_speeds(v, w)
-    return float(true_power_w(robot, np.asarray(wl), np.asarray(wr), 0.0, 0.0, VOLT)) - robot.electronics.battery_side_w
+    wl, wr = g.wheel_speeds(np.asarray(v, float), np.asarray(w, float))
+    p = true_power_w(robot, wl, wr, 0.0 * wl, 0.0 * wr, VOLT) - robot.electronics.battery_side_w
+    return float(p) if np.ndim(p) == 0 else p
 
 
-def solve(points: dict[str, dict[str, tuple[float, float]]]):
+def weighted_error(robot: Any, points: Any) -> float:
+    """The points' RMS relative error, each weighted by its rows."""
+    rel = (drive_power(robot, points["v"].to_numpy(), points["w"].to_numpy()) - points["p"].to_numpy()) / points["p"]
+    return float(np.sqrt(np.average(rel**2, weights=points["n"])))
+
+
+def solve(points: Any, rest_w: float, *, onset: bool = True) -> tuple[Any, Any]:
+    """The calibrated robot and scipy's result; ``onset=False`` holds the scrub's onset at 0."""
     from scipy.optimize import least_squares
 
     base = load_platform("husky_a200")
-    rest = np.mean([pt["rest"][0] for pt in points.values()])
-    idle = rest / (2 * VOLT)
+    idle = rest_w / (2 * VOLT)
+    v, w, p, n = (points[c].to_numpy() for c in ("v", "w", "p", "n"))
 
-    def robot_for(x):
-        nl, cf, scrub = x
+    def robot_for(x: np.ndarray) -> Any:
+        nl, cf, scrub, k = (*x, 0.0) if len(x) == 3 else x
         return replace(base, motor=replace(base.motor, idle_current_a=idle, no_load_current_a=nl,
                                            coulomb_friction_nm=cf, viscous_friction_nms=0.0),
-                       drivetrain=replace(base.drivetrain, scrub_torque_nm=scrub, scrub_viscous_nms=0.0))
+                       drivetrain=replace(base.drivetrain, scrub_torque_nm=scrub, scrub_viscous_nms=0.0,
+                                          scrub_onset_rad_per_m=k))
 
-    def residual(x):
-        rb = robot_for(x)
-        out = []
-        for pt in points.values():
-            out.append((drive_power(rb, pt["straight"][1], 0.0) - pt["straight"][0]) / pt["straight"][0])
-            out.append((drive_power(rb, 0.0, pt["turn"][1]) - pt["turn"][0]) / pt["turn"][0])
-        return out
+    def residual(x: np.ndarray) -> np.ndarray:
+        return (drive_power(robot_for(x), v, w) - p) / p * np.sqrt(n)
 
-    fit = least_squares(residual, x0=[1.0, 5.0, 50.0], bounds=([0.0, 0.0, 0.0], [20.0, 200.0, 2000.0]), xtol=1e-12)
-    return idle, fit.x, robot_for(fit.x), fit
+    x0, lo, hi = [1.0, 1.0, 100.0, 0.5], [0.0, 0.0, 0.0, 0.0], [20.0, 200.0, 2000.0, 20.0]
+    m = 4 if onset else 3
+    fit = least_squares(residual, x0=x0[:m], bounds=(lo[:m], hi[:m]), xtol=1e-12)
+    return robot_for(fit.x), fit
 
 
 def main() -> int:
+    import pandas as pd
+
     if not REALPOWER.is_dir():
         print(f"{REALPOWER} is not on this machine (the BorealTC recordings are needed)")
         return 1
-    points = {t: operating_points(t) for t in TERRAINS}
-    for t, pt in points.items():
-        print(f"{t}: rest {pt['rest'][0]:.1f} W; straight {pt['straight'][0]:.1f} W at |v| {pt['straight'][1]:.3f} m/s; "
-              f"turning in place {pt['turn'][0]:.1f} W at |omega| {pt['turn'][1]:.3f} rad/s")
-    idle, (nl, cf, scrub), rb, fit = solve(points)
-    print(f"fitted: idle_current_a {idle:.4f}, no_load_current_a {nl:.4f}, coulomb_friction_nm {cf:.4f}, "
-          f"scrub_torque_nm {scrub:.4f} (cost {fit.cost:.2e})")
-    for t, pt in points.items():
-        s = drive_power(rb, pt["straight"][1], 0.0)
-        tu = drive_power(rb, 0.0, pt["turn"][1])
-        print(f"  {t}: simulated straight {s:.1f} W ({(s / pt['straight'][0] - 1) * 100:+.1f} %), "
-              f"turning {tu:.1f} W ({(tu / pt['turn'][0] - 1) * 100:+.1f} %)")
+    ops = {t: operating_points(t) for t in TERRAINS}
+    points = pd.concat([binned_points(t).assign(terrain=t) for t in TERRAINS], ignore_index=True)
+    rest = float(np.mean([pt["rest"][0] for pt in ops.values()]))
+    robot, fit = solve(points, rest)
+    coulomb_only, _ = solve(points, rest, onset=False)
+    m, d = robot.motor, robot.drivetrain
+    print(f"{len(points)} operating points ({int(points['n'].sum())} rows) on {', '.join(TERRAINS)}")
+    print(f"fitted: idle_current_a {m.idle_current_a:.4f}, no_load_current_a {m.no_load_current_a:.4f}, "
+          f"coulomb_friction_nm {m.coulomb_friction_nm:.4f}, scrub_torque_nm {d.scrub_torque_nm:.3f}, "
+          f"scrub_onset_rad_per_m {d.scrub_onset_rad_per_m:.4f} (cost {fit.cost:.3g})")
+    shipped = load_platform("husky_a200")
+    print(f"RMS relative error over the points, weighted by rows: fitted {weighted_error(robot, points) * 100:.1f} %; "
+          f"onset held at 0 {weighted_error(coulomb_only, points) * 100:.1f} %; "
+          f"the bundled description {weighted_error(shipped, points) * 100:.1f} %")
+    points["simulated"] = drive_power(robot, points["v"].to_numpy(), points["w"].to_numpy())
+    points["onset_0"] = drive_power(coulomb_only, points["v"].to_numpy(), points["w"].to_numpy())
+    print(points.round(3).to_string(index=False))
     return 0
 
 

@@ -170,7 +170,7 @@ def energy_cmd(
     examples: dict[str, dict] = {}
     for spec, row in zip(specs, rows, strict=True):
         xy, ref = row.pop("_xy", None), row.pop("_ref", None)
-        row["lower_bound_j"] = bounds[(spec.platform, spec.route)]
+        row["planners_bound_j"] = bounds[(spec.platform, spec.route)]
         if spec.route == first and spec.seed == 0 and xy is not None:
             ex = examples.setdefault(spec.platform, {"route": first, "runs": {}})
             if "map" not in ex:
@@ -179,6 +179,7 @@ def energy_cmd(
     import pandas as pd
 
     df = pd.DataFrame(rows)
+    df["lower_bound_j"] = E.lower_bounds(df)
     with atomic_path(output, force=force) as tmp:
         tmp.mkdir()
         tg = write_energy_report(tmp, df, examples, {"pairs": pairs, "platforms": plats, "runs": runs,

@@ -169,16 +169,23 @@ class Motor:
 
 @dataclass(frozen=True, slots=True)
 class Drivetrain:
-    """Ground contact: rolling resistance and the yaw scrub of tyres and caster when turning."""
+    """Ground contact: rolling resistance and the yaw scrub of tyres and caster when turning.
+
+    The scrub moment is ``scrub_torque_nm·tanh(ω / (smoothing_radps + scrub_onset_rad_per_m·|v|))``
+    plus the viscous part: at rest it saturates within ``smoothing_radps``; while driving, the
+    tyres' lateral slip angle (about ω·ℓ/|v|, ℓ the contacts' distance ahead of the centre)
+    sets it, so the yaw rate it takes to saturate grows with speed (0: Coulomb at any speed)."""
 
     rolling_resistance: float = 0.02
     scrub_torque_nm: float = 0.2106
     scrub_viscous_nms: float = 0.01
     smoothing_radps: float = 0.05
+    scrub_onset_rad_per_m: float = 0.0
 
     def __post_init__(self) -> None:
         _nonneg("drivetrain", rolling_resistance=self.rolling_resistance,
-                scrub_torque_nm=self.scrub_torque_nm, scrub_viscous_nms=self.scrub_viscous_nms)
+                scrub_torque_nm=self.scrub_torque_nm, scrub_viscous_nms=self.scrub_viscous_nms,
+                scrub_onset_rad_per_m=self.scrub_onset_rad_per_m)
         _positive("drivetrain", smoothing_radps=self.smoothing_radps)
 
 

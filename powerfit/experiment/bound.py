@@ -1,7 +1,7 @@
 """The least energy a reference path allows: dynamic programming over speed along the path.
 
 The path is cut into its segments (0.02 m apart). At each node the robot has a speed from a
-grid 0 … v_max; along a segment it accelerates uniformly between the two node speeds, turning
+grid 0 … v_max (fine enough to climb to v_max within the acceleration limit); along a segment it accelerates uniformly between the two node speeds, turning
 at ω = v̄·κ with κ the segment's curvature (heading change over length). Every move must keep
 |ω| ≤ ω_max, each wheel within its speed limit at the given voltage (thesis table 3.7) and its
 acceleration limit. The energy of a segment is the simulator's *true* battery-side power
@@ -26,7 +26,7 @@ from powerfit.core.errors import ConfigError
 from powerfit.core.robot import RobotDescription
 from powerfit.sim.power import true_power_w
 
-__all__ = ["LowerBound", "energy_lower_bound", "full_knowledge_bound"]
+__all__ = ["LowerBound", "driven_path_bound", "energy_lower_bound", "full_knowledge_bound"]
 
 
 @dataclass(frozen=True)
@@ -54,6 +54,10 @@ def energy_lower_bound(path: np.ndarray, params: RobotDescription, *, voltage_v:
     vmax = min(lim.v_max_mps, v_max_mps if v_max_mps is not None else np.inf)
     wlim = float(lim.wheel_limit(voltage_v))
     acc_max = lim.wheel_accel_max_radps2 * R
+    # the speed grid fine enough that one step up is within the acceleration limit over the
+    # shortest segment even at the top speed (Δ(v²) = 2·v·dv ≤ 2·a·ds): coarser, a fast robot on
+    # 2 cm segments could never climb the last steps (a Husky would top out at 0.79 of 1 m/s)
+    n_speeds = max(n_speeds, int(np.ceil(vmax * vmax / (acc_max * float(ds.min())))) + 1) if acc_max > 0 else n_speeds
     V = np.linspace(0.0, vmax, n_speeds)
     vi, vo = np.meshgrid(V, V, indexing="ij")
     vbar = 0.5 * (vi + vo)
@@ -86,6 +90,25 @@ def energy_lower_bound(path: np.ndarray, params: RobotDescription, *, voltage_v:
         total_t += times[j, speeds[j + 1]]
         speeds[j] = choice[j, speeds[j + 1]]
     return LowerBound(float(cost[0]), float(total_t), V[speeds], float(ds.sum()))
+
+
+def driven_path_bound(xy: np.ndarray, params: RobotDescription, *, voltage_v: float,
+                      v_max_mps: float | None = None) -> float:
+    """The least energy (J) of the path a run drove (its true x, y, resampled every 2 cm): what
+    any speed profile would have spent on the same route (a reversal, a recovery's back-off, is
+    taken as a crawl round in place). NaN for a path under 4 cm or without an admissible profile."""
+    xy = np.asarray(xy, float)
+    if len(xy) < 2:
+        return float("nan")
+    s_along = np.r_[0.0, np.cumsum(np.hypot(*np.diff(xy, axis=0).T))]
+    if s_along[-1] <= 0.04:
+        return float("nan")
+    at = np.linspace(0.0, s_along[-1], max(2, int(s_along[-1] / 0.02) + 1))
+    driven = np.column_stack([np.interp(at, s_along, xy[:, 0]), np.interp(at, s_along, xy[:, 1])])
+    try:
+        return energy_lower_bound(driven, params, voltage_v=voltage_v, v_max_mps=v_max_mps).energy_j
+    except ConfigError:
+        return float("nan")
 
 
 class _TruePower:

@@ -12,12 +12,13 @@ The pairs are the navigation suite's generated maps (:mod:`powerfit.sim.mapgen`:
 cellular fields, pillar corridors, S-bends, mazes), each map scaled by the robot's radius over
 the TurtleBot3's, so that its corridors are to a Husky what they are to a TurtleBot3. Every
 run is judged by the simulator's truth (true pose within the goal tolerance, no collision;
-true battery energy). The lower bound of each (robot, pair) is the least energy over the
-whole map with every obstacle known, route and speed together, under the simulator's true
-power (:func:`powerfit.experiment.bound.full_knowledge_bound`). It is the least over the
-planners' routes (the taut grid route and the energy lattice's), and the NMPC cuts corners a
-little tighter than either (1–2 % shorter drives), so a drive at the speed limit can come in
-just under it: the ratio is reported, not clipped.
+true battery energy). The lower bound of each (robot, pair) is the least energy, route and
+speed together under the simulator's true power, over every route known to be clear: the
+planners' routes on the whole map with every obstacle known (the taut grid route and the
+energy lattice's; :func:`powerfit.experiment.bound.full_knowledge_bound`) and the routes its
+runs drove without a collision, each at its best speed profile (:func:`lower_bounds`). The
+planners' routes turn at their corners; a drive at speed rounds them, which on a skid-steer
+base costs a fraction of the scrub (see ``Drivetrain.scrub_onset_rad_per_m``).
 """
 
 from __future__ import annotations
@@ -185,22 +186,40 @@ def run_energy_one(spec: EnergySpec, model_path: str, time_limit_s: float) -> di
         except PowerfitError as err:               # a refusal is this run's failure, not the experiment's
             return {**row, "success": False, "status": f"error: {str(err)[:160]}", "collisions": 0,
                     "time_s": float("nan"), "energy_j": float("nan"), "predicted_energy_j": float("nan"),
-                    "wall_s": time.perf_counter() - t}
+                    "driven_bound_j": float("nan"), "wall_s": time.perf_counter() - t}
     s = out.summary
     planned = s.get("planned_energy") or {}
     row.update({k: s.get(k) for k in ("success", "status", "collisions", "time_s", "energy_j", "path_length_m",
                                        "true_goal_error_m", "recoveries", "replans", "reference_path_m",
-                                       "predicted_energy_j", "solve_ms_median")})
+                                       "predicted_energy_j", "solve_ms_median", "energy_eased_s")})
     row["planned_energy_j"] = planned.get("predicted_energy_j", float("nan"))
     row["w_energy"] = s.get("w_energy") if spec.mode == "energy" else float("nan")
     row["wall_s"] = time.perf_counter() - t
+    row["driven_bound_j"] = float("nan")
+    if s.get("success") and not s.get("collisions"):   # a route the robot drove clear of every obstacle
+        from powerfit.experiment.bound import driven_path_bound
+
+        row["driven_bound_j"] = driven_path_bound(out.plot_args["true_xy"], platform, voltage_v=start_voltage(platform),
+                                                  v_max_mps=_speed_limit(platform))
     row["_xy"] = out.plot_args["true_xy"]
     row["_ref"] = out.reference.path
     return row
 
 
+def start_voltage(robot: Any) -> float:
+    """The pack voltage the simulator starts at: 12.3 V (the thesis pack) or at 90 % charge."""
+    b = robot.battery
+    return 12.3 if b.thesis_pack else float(b.ocv(0.9))
+
+
+def _speed_limit(robot: Any) -> float:
+    return min(nav_params(robot).controller.v_max_mps, robot.limits.v_max_mps)
+
+
 def bounds(platforms: tuple[str, ...], routes: list[Pair]) -> dict[tuple[str, str], float]:
-    """The full-knowledge lower bound (J) of each (robot, pair)."""
+    """The planners' full-knowledge bound (J) of each (robot, pair): the least energy over the
+    routes the planners find with every obstacle known (see :func:`lower_bounds` for the bound
+    the report uses)."""
     from powerfit.core.robot import load_platform
     from powerfit.experiment.bound import full_knowledge_bound
 
@@ -208,23 +227,35 @@ def bounds(platforms: tuple[str, ...], routes: list[Pair]) -> dict[tuple[str, st
     for name in platforms:
         robot = load_platform(name)
         lim = nav_params(robot).controller
-        b = robot.battery                     # the simulator's start: 12.3 V (thesis pack) or 90 % charge
-        volt = 12.3 if b.thesis_pack else float(b.ocv(0.9))
         for r in routes:
             m, start, goal = pair_map(r.route, robot)
             try:
-                out[(name, r.route)] = full_knowledge_bound(m, start, goal, robot, voltage_v=volt,
-                                                            v_max_mps=min(lim.v_max_mps, robot.limits.v_max_mps),
+                out[(name, r.route)] = full_knowledge_bound(m, start, goal, robot, voltage_v=start_voltage(robot),
+                                                            v_max_mps=_speed_limit(robot),
                                                             omega_max_radps=lim.omega_max_radps).energy_j
             except PowerfitError:
                 out[(name, r.route)] = float("nan")
     return out
 
 
+def lower_bounds(df: Any) -> Any:
+    """Each row's ``lower_bound_j``: the least energy of its (robot, pair) over every route known
+    to be clear — the planners' routes with every obstacle known (``planners_bound_j``) and the
+    routes the pair's runs drove without a collision, each at its best speed profile
+    (``driven_bound_j``). The planners' grid and lattice routes turn at their corners; a run at
+    speed rounds them in arcs, where a skid-steer's scrub is a fraction of a turn in place's, so a
+    driven route can cost less than either."""
+    import pandas as pd
+
+    driven = df.groupby(["platform", "route"])["driven_bound_j"].transform("min")
+    return pd.concat([df["planners_bound_j"], driven], axis=1).min(axis=1, skipna=True)
+
+
 def attribution(df: Any) -> Any:
     """Per robot: the saving split into path choice and velocity profile (medians of the per-pair
     differences, as shares of shortest/no_power), over the pairs whose compared runs all
-    succeeded without collision."""
+    succeeded without collision, and the headroom: how much the lower bound lies below
+    shortest/no_power (what no planner or controller could beat)."""
     import pandas as pd
 
     rows = []
@@ -233,6 +264,7 @@ def attribution(df: Any) -> Any:
     for plat, g in df.groupby("platform", sort=False):
         piv = g.pivot_table(index=["route", "seed"], columns=["planner", "mode"], values="energy_j")
         tim = g.pivot_table(index=["route", "seed"], columns=["planner", "mode"], values="time_s")
+        bound = g.groupby(["route", "seed"])["lower_bound_j"].first() if "lower_bound_j" in g else None
         need = [("shortest", "no_power"), ("energy", "no_power"), ("energy", "energy")]
         if not all(c in piv.columns for c in need):
             continue
@@ -247,5 +279,8 @@ def attribution(df: Any) -> Any:
             "total_saving_pct": float(np.nanmedian((base - best) / base * 100)),
             "time_change_pct": float(np.nanmedian((tim[("energy", "energy")] - tim[("shortest", "no_power")])
                                                   / tim[("shortest", "no_power")] * 100)),
+            # the most any route and speed profile known could save: down to the lower bound
+            "headroom_pct": float(np.nanmedian((base - bound.reindex(base.index)) / base * 100))
+            if bound is not None else float("nan"),
         })
     return pd.DataFrame(rows)

@@ -41,7 +41,8 @@ def energy_targets(df: pd.DataFrame, attr: pd.DataFrame) -> list[tuple[str, bool
         out.append(("skid-steer: energy-aware path + energy mode >= 15 % less energy than the shortest path "
                     "without power", r["total_saving_pct"] >= 15,
                     f"{r['total_saving_pct']:.1f} % (path choice {r['path_choice_pct']:.1f} %, velocity profile "
-                    f"{r['velocity_profile_pct']:.1f} %; medians over {int(r['pairs'])} pair runs)"))
+                    f"{r['velocity_profile_pct']:.1f} %; medians over {int(r['pairs'])} pair runs; the lower bound "
+                    f"is {r.get('headroom_pct', float('nan')):.1f} % below the shortest path without power)"))
         out.append(("skid-steer: at <= 10 % more time", r["time_change_pct"] <= 10, f"{r['time_change_pct']:+.1f} %"))
         best = sk[(sk["planner"] == "energy") & (sk["mode"] == "energy")]
         ok = bool(best["success"].all() and (best["collisions"] == 0).all())
@@ -136,7 +137,9 @@ def write_energy_report(out: Path, df: pd.DataFrame, examples: dict[str, dict[st
     lines += ["", "## Where the saving comes from", "", md_table(attr.round(2)), "",
               "Path choice: the shortest path's energy minus the energy-aware path's, both driven without a power "
               "term. Velocity profile: the energy-aware path without a power term minus the same path in the "
-              "NMPC's energy mode. Both as shares of the shortest path without power, medians over the pairs.", "",
+              "NMPC's energy mode. Both as shares of the shortest path without power, medians over the pairs. "
+              "Headroom: how far the lower bound lies below the shortest path without power — the most any "
+              "route and speed profile known could save.", "",
               "## Every robot, planner and mode", "", md_table(summary.round(3)), ""]
     for plat, note in meta.get("leverage", {}).items():
         if note:
@@ -150,10 +153,12 @@ def write_energy_report(out: Path, df: pd.DataFrame, examples: dict[str, dict[st
               "corridor is to the Husky what it is to the TurtleBot3. Each run is `powerfit nav` on the simulator, "
               "with the fast profile at the robot's own speed and turn-rate limits, the scan-matching localizer, "
               "and success judged on the simulator's true pose. Energy is the simulator's true battery energy. "
-              "`lower_bound_j` is the least energy from start to goal with every obstacle known, route and speed "
-              "together, under the simulator's true power (`powerfit.experiment.bound.full_knowledge_bound`): "
-              "the least over the planners' routes (taut grid route, energy lattice); the NMPC cuts corners 1–2 % "
-              "tighter than those, so a drive at the speed limit can come in just under it. "
+              "`lower_bound_j` is the least energy from start to goal over every route known to be clear, each at "
+              "its best speed profile under the simulator's true power: the planners' routes with every obstacle "
+              "known (taut grid route, energy lattice; `planners_bound_j`, "
+              "`powerfit.experiment.bound.full_knowledge_bound`) and the routes the pair's runs drove without a "
+              "collision (`driven_bound_j`, `powerfit.experiment.bound.driven_path_bound`): a run at speed rounds "
+              "the planners' corners in arcs, where a skid-steer's scrub costs a fraction of a turn in place. "
               "`predicted_energy_j` is the model's energy for the drive it logged.", "",
               "## Figures", "", "![energy per pair](energy.png)", ""]
     if examples:

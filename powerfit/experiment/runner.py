@@ -112,18 +112,11 @@ def run_one(spec: RunSpec, reference: np.ndarray, model_path: str, time_limit_s:
     wall = time.perf_counter() - t
     s = res.summary
     log = res.log
-    from powerfit.experiment.bound import energy_lower_bound
+    from powerfit.experiment.bound import driven_path_bound
 
     tr = sim.trace
     xy = np.column_stack([tr["x"], tr["y"]])
-    s_along = np.r_[0.0, np.cumsum(np.hypot(*np.diff(xy, axis=0).T))]
-    at = np.linspace(0.0, s_along[-1], max(2, int(s_along[-1] / 0.02) + 1))     # the driven path every 2 cm
-    driven = np.column_stack([np.interp(at, s_along, xy[:, 0]), np.interp(at, s_along, xy[:, 1])])
-    try:            # a path with a reversal (a recovery's back-off) has no bound of this kind: NaN
-        driven_bound_j = (energy_lower_bound(driven, params, voltage_v=float(tr["voltage_v"][0]),
-                                             v_max_mps=settings.v_max_mps).energy_j if at[-1] > 0.04 else float("nan"))
-    except ConfigError:
-        driven_bound_j = float("nan")
+    driven_bound_j = driven_path_bound(xy, params, voltage_v=float(tr["voltage_v"][0]), v_max_mps=settings.v_max_mps)
     pred, true = log["power_predicted_w"].to_numpy(), log["power_true_w"].to_numpy()
     ok = np.isfinite(pred) & np.isfinite(true) & (true > 0)
     row: dict[str, Any] = {**asdict(spec), "success": bool(s["success"]), "status": s["status"],
@@ -139,7 +132,7 @@ def run_one(spec: RunSpec, reference: np.ndarray, model_path: str, time_limit_s:
                            if ok.any() else float("nan")}
     if keep_log:
         row["_log"] = log
-        row["_true_xy"] = np.column_stack([tr["x"], tr["y"]])
+        row["_true_xy"] = xy
         row["_replanned"] = res.replanned
     return row
 

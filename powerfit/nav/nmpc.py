@@ -514,9 +514,11 @@ class NMPC:
         if power is not None and s.mode == "energy":
             self.energy_price_jpm = s.energy_price_jpm if s.energy_price_jpm is not None else \
                 cruise_energy_per_m(power, geo, v_max_mps=s.v_max_mps)
-        # extra parameters: local goal (2), obstacle (2), active, wheel limit, voltage, guard points (2 each)
+        # extra parameters: local goal (2), obstacle (2), active, wheel limit, voltage, guard points (2 each),
+        # the energy term's scale (1; 0 sets it aside while the navigator sees no progress)
         GOAL, OBS, ACTIVE, WLIM, VOLT = slice(6, 8), slice(8, 10), 10, 11, 12
         G0, n_guard = 13, s.guard_points
+        ESCALE = G0 + 2 * n_guard
 
         h0 = s.control_period_s if s.control_period_s is not None else dt
 
@@ -555,13 +557,13 @@ class NMPC:
             for j in range(n_guard):
                 d = ca.sqrt(ca.sumsqr(x[0:2] - p[G0 + 2 * j:G0 + 2 * j + 2]) + 1e-9)
                 guard += ca.fmax(0, clearance_m - d) ** 2
-            return {"goal": ca.sqrt(d2 + 1e-6), "power": p_w, "energy": p_w * dt, "obstacle": oa,
+            return {"goal": ca.sqrt(d2 + 1e-6), "power": p_w, "energy": p[ESCALE] * p_w * dt, "obstacle": oa,
                     "rate": ca.sumsqr(u - before), "guard": guard}
 
         def terminal(xN: Any, x0: Any, p: Any) -> dict[str, Any]:
             to_goal = p[GOAL] - x0[0:2]
             progress = ca.dot(xN[0:2] - x0[0:2], to_goal) / ca.sqrt(ca.sumsqr(to_goal) + 1e-6)
-            return {"energy": -self.energy_price_jpm * progress}
+            return {"energy": -p[ESCALE] * self.energy_price_jpm * progress}
 
         def constraints(k: int, u: Any, before: Any, p: Any) -> list[tuple[Any, float, float]]:
             # each wheel's speed and each acceleration as a fraction of its limit, within ±1
@@ -575,7 +577,7 @@ class NMPC:
         weights = {"goal": s.w_goal, "power": s.w_power if uses_power and s.mode == "power" else 0.0,
                    "energy": s.w_energy if uses_power and s.mode == "energy" else 0.0, "obstacle": s.w_oa,
                    "rate": s.w_rate, "guard": s.w_clear}
-        self.mpc = ShootingMPC(4, 2, 7 + 2 * n_guard, step, stage, weights, horizon=s.horizon,
+        self.mpc = ShootingMPC(4, 2, 8 + 2 * n_guard, step, stage, weights, horizon=s.horizon,
                                control_horizon=s.control_horizon, lbu=np.array([s.v_min_mps, -s.omega_max_radps]),
                                ubu=np.array([s.v_max_mps, s.omega_max_radps]), terminal=terminal,
                                constraints=constraints, solver=s.solver, max_iter=s.max_iter, jit=s.jit,
@@ -598,13 +600,13 @@ class NMPC:
 
     def solve(self, state: np.ndarray, goal: np.ndarray, *, obstacle: np.ndarray | None = None, active: bool = False,
               wheel_limit_radps: float = 6.0, voltage_v: float = 11.8, u_prev: tuple[float, float] = (0.0, 0.0),
-              guard: np.ndarray | None = None) -> Solution:
+              guard: np.ndarray | None = None, energy_scale: float = 1.0) -> Solution:
         """Best (v, ω) now. ``guard``: lidar returns the safety guard keeps the robot's radius plus ``clearance_margin_m`` from
-        (see :func:`guard_points`)."""
+        (see :func:`guard_points`); ``energy_scale`` multiplies the energy mode's term (0: plain tracking)."""
         obs = np.asarray(obstacle if obstacle is not None else (1e3, 1e3), float)
         g = np.full((self.s.guard_points, 2), 1e3)
         if guard is not None and len(guard):
             g[:min(len(guard), len(g))] = np.asarray(guard, float)[:len(g)]
         p = np.concatenate([np.asarray(state, float), np.asarray(u_prev, float), np.asarray(goal, float), obs,
-                            [float(active), wheel_limit_radps, voltage_v], g.ravel()])
+                            [float(active), wheel_limit_radps, voltage_v], g.ravel(), [energy_scale]])
         return self.mpc.solve(p)

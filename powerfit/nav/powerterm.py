@@ -61,7 +61,8 @@ def power_leverage(power: Any, platform: RobotDescription, *, v_max_mps: float, 
     ``can_save_energy``: False when both are at the limits and a small steering correction at
     top speed (0.05 rad/s) costs under 10 % more than driving straight — then the least energy
     is the least time, and ``note`` says so with the figures. (A skid-steer base pays its tracks'
-    scrub for any yaw: there the power term saves by steering less, not by driving slower.)"""
+    scrub for any yaw: there the power term saves by steering less and more gently, not by
+    driving slower.)"""
     geo = platform.geometry
     volt = float(platform.battery.ocv(soc))
     n = 64

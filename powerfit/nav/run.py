@@ -26,8 +26,12 @@ Recoveries, as a navigation stack's behaviour tree has them: a standstill facing
 local goal turns in place toward it (Nav2's rotation shim); no progress along the path for
 ``stall_s`` seconds, or the collision monitor holding the robot still for ``held_s``, backs the
 robot off ``back_off_m`` (when nothing is behind) and replans from where it stands with what the
-lidar has seen. The summary counts the stalls' back-off-and-replan ``recoveries`` and the
-shim's turns in place, ``rotations`` (each a run of periods the log names "rotate to path").
+lidar has seen. Before that, in the NMPC's energy mode, ``energy_ease_s`` without progress (or
+the monitor holding the robot for half of ``held_s``) sets the energy term aside — plain
+tracking — until the robot progresses again: a corner whose turn the term prices above the
+progress it buys must not become a stall. The summary counts the stalls' back-off-and-replan
+``recoveries``, the shim's turns in place, ``rotations`` (each a run of periods the log names
+"rotate to path"), and ``energy_eased_s``.
 """
 
 from __future__ import annotations
@@ -89,6 +93,7 @@ class NavSettings:
     time_limit_s: float = 300.0
     stall_s: float = 10.0          # potential field: no progress along the path this long -> replan (0: never)
     progress_points: int = 5       # what counts as progress: this many path points further on (0.1 m)
+    energy_ease_s: float = 4.0     # energy mode: no progress this long (or the monitor holding the robot) -> the energy term set aside until there is (0: never)
     monitor_margin_m: float | None = 0.01   # collision monitor's margin beyond the robot's radius (None: off)
 
 
@@ -227,6 +232,7 @@ class RunSummary(TypedDict, total=False):
     replan_s: float
     recoveries: int                   # stalls: backed off and replanned
     rotations: int                    # standstills facing away from the local goal: turned in place toward it
+    energy_eased_s: float             # energy mode: seconds its term was set aside for want of progress
     monitor_limited: int
 
 
@@ -302,6 +308,7 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
     scan_seq, loc_ms = -2, float("nan")
     scan = react = np.zeros((0, 2))                 # the latest scan on the map; the returns it does not explain
     held = 0.0                                      # how long the monitor has held the robot at a standstill
+    eased_s = 0.0                                   # energy mode: time with its term set aside (no progress)
     params = robot.description
     corridor_m = params.geometry.robot_radius_m + s.corridor_margin_m
     monitor = collision_monitor(params, ctrl.s, s)
@@ -382,10 +389,15 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
             if avoid == "replan":
                 active = False
             limit = float(params.limits.wheel_limit(ob.voltage_v))
+            # a corner the energy term will not turn (its price of a turn against the progress it buys)
+            # must not end in a stall: without progress it gives way to plain tracking until there is
+            eased = s.energy_ease_s > 0 and (ob.t_s - t_progress > s.energy_ease_s or held >= s.held_s / 2)
             with stop.deferred() if stop is not None else contextlib.nullcontext():
                 sol = ctrl.solve(np.array([pose[0], pose[1], pose[2], ob.soc]), path[gi], obstacle=obs, active=active,
                                  wheel_limit_radps=limit, voltage_v=ob.voltage_v, u_prev=u,
-                                 guard=guard_points(scan, xy, ctrl.s.guard_points) if ctrl.s.w_clear > 0 else None)
+                                 guard=guard_points(scan, xy, ctrl.s.guard_points) if ctrl.s.w_clear > 0 else None,
+                                 energy_scale=0.0 if eased else 1.0)
+            eased_s += s.control_period_s if eased and ctrl.uses_power and ctrl.s.mode == "energy" else 0.0
             if stop is not None and stop.raised:         # a signal during the solve: stop, do not move
                 status = "interrupted"
                 break
@@ -452,6 +464,7 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
     summary["replans"] = replanner.count if replanner is not None else 0
     summary["replan_s"] = replanner.plan_s if replanner is not None else 0.0
     summary["recoveries"] = recoveries
+    summary["energy_eased_s"] = eased_s
     turning = (log["solver_status"] == "rotate to path").to_numpy(int) if len(log) else np.zeros(0, int)
     summary["rotations"] = int(np.count_nonzero(np.diff(np.r_[0, turning]) == 1))
     summary["monitor_limited"] = monitor.limited if monitor is not None else 0

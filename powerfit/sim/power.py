@@ -12,6 +12,9 @@ Battery-side electrical power of a differential-drive robot, from first principl
       m·a            = F_l + F_r                    (linear acceleration)
       I_z·α + M_scrub = (F_r − F_l) · L/2           (yaw; M_scrub = tyre/caster scrub)
 
+  with M_scrub = M·tanh(ω / (ω_s + k·|v|)): saturated within ω_s at rest, building with the
+  tyres' lateral slip angle while driving (k = 0: Coulomb at any speed; see ``Drivetrain``),
+
   plus rolling resistance ``C_rr·m·g/2`` per wheel. Wheel torque
   ``τ_w = R·F + J_w·ω̇_w`` passes the gearbox (÷η_g when driving, ×η_g when back-driven),
   Coulomb and viscous friction are added, the current is ``i = τ/k_t`` and the electrical
@@ -67,9 +70,11 @@ def true_power_w(p: RobotDescription, wheel_left_radps: np.ndarray, wheel_right_
     r, half = g.wheel_radius_m, g.wheel_separation_m / 2.0      # the wheels' lever arm (forces)
     wl, wr = np.asarray(wheel_left_radps, float), np.asarray(wheel_right_radps, float)
     omega = r * (wr - wl) / g.track_m                            # the kinematic track (motion)
+    speed = np.abs(r * (wr + wl) / 2.0)
     a = r * (wheel_left_acc + wheel_right_acc) / 2.0
     alpha = r * (wheel_right_acc - wheel_left_acc) / g.track_m
-    scrub = d.scrub_torque_nm * np.tanh(omega / d.smoothing_radps) + d.scrub_viscous_nms * omega
+    onset = d.smoothing_radps + d.scrub_onset_rad_per_m * speed  # the lateral slip's saturation (see Drivetrain)
+    scrub = d.scrub_torque_nm * np.tanh(omega / onset) + d.scrub_viscous_nms * omega
     f_sum = g.mass_kg * a
     f_diff = (g.yaw_inertia_kgm2 * alpha + scrub) / half
     f_r, f_l = 0.5 * (f_sum + f_diff), 0.5 * (f_sum - f_diff)

@@ -66,11 +66,11 @@ def _library(rng: np.random.Generator, skid_steer: bool = False) -> list[Manoeuv
                          tuple((0.0, w, 0.6) for w in [*np.arange(0.0, 1.01, 0.1), *np.arange(0.9, -0.01, -0.1)])))
     lib.append(Manoeuvre("idle", ((0.0, 0.0, float(rng.uniform(5, 20))),)))
     if skid_steer:
-        # A skid-steer base pays its tracks' lateral scrub for any yaw, in proportion to its speed:
-        # gentle arcs at cruise (what a path follower drives all the time) are a regime of their
-        # own, which the programs above, written for a differential drive, reach only slowly.
-        # (set on a joystick, to 0.001 rad/s: the corrections a path tracker makes are thousandths
-        # to hundredths, and the scrub's friction saturates within a few hundredths)
+        # A skid-steer base pays its tracks' lateral scrub for any yaw, building with the tyres'
+        # slip angle at speed: gentle arcs at cruise (what a path follower drives all the time)
+        # are a regime of their own, which the programs above, written for a differential drive,
+        # reach only slowly. (set on a joystick, to 0.001 rad/s: the corrections a path tracker
+        # makes are thousandths to tenths, over which the scrub builds at cruise speed)
         arcs = (0.003, 0.008, 0.015, 0.03, 0.05, 0.1, 0.2, 0.3)
         for v in (0.2, 0.15, 0.1):
             lib.append(Manoeuvre(f"cruise arcs v{v:.2f}",

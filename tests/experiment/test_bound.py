@@ -25,6 +25,27 @@ def test_straight_line_between_idle_floor_and_a_real_drive() -> None:
     assert sim.energy_j > b.energy_j
 
 
+def test_a_fast_robot_reaches_its_top_speed_and_spends_no_more_than_the_simulator() -> None:
+    """On 2 cm segments a 1 m/s Husky climbs to its top speed within its acceleration limit (on a
+    grid of 41 speeds it could not pass 0.79 m/s), and driving the line on the simulator at full
+    speed spends at least the bound."""
+    from powerfit.core.robot import load_platform
+
+    husky = load_platform("husky_a200")
+    line = np.column_stack([np.linspace(0.0, 12.0, 601), np.zeros(601)])
+    b = energy_lower_bound(line, husky, voltage_v=25.0)
+    assert b.speeds_mps.max() == pytest.approx(1.0)
+    sim = Simulator(husky, bundled_world("open_field"), start=(-7.0, 0.0, 0.0))       # a 16 x 16 m field
+    x0, e0 = sim.x, sim.energy_j
+    for _ in range(400):                             # full speed, then stop (1 m/s² brakes in 0.5 m)
+        if sim.x >= x0 + 12.0 - 0.5:
+            break
+        sim.step(1.0, 0.0, 0.05)
+    sim.step(0.0, 0.0, 1.5)
+    assert sim.x == pytest.approx(x0 + 12.0, abs=0.1) and not sim.collisions
+    assert b.energy_j < sim.energy_j - e0 < 1.1 * b.energy_j
+
+
 def test_corners_cost_more_and_bad_paths_are_refused() -> None:
     p = default_platform()
     straight = np.column_stack([np.linspace(0.0, 2.0, 101), np.zeros(101)])

@@ -83,6 +83,25 @@ def test_targets_judge_the_skid_steer_numbers() -> None:
         next(w for w in got if "100 % success" in w)]
 
 
+def test_the_bound_is_the_least_over_the_planners_and_the_clear_driven_routes() -> None:
+    df = pd.DataFrame({"platform": ["h"] * 3 + ["t"], "route": ["a", "a", "b", "a"],
+                       "planners_bound_j": [100.0, 100.0, 50.0, 10.0], "driven_bound_j": [90.0, np.nan, 60.0, np.nan]})
+    assert E.lower_bounds(df).tolist() == [90.0, 90.0, 50.0, 10.0]
+
+
+def test_a_driven_routes_bound_is_its_best_speed_profile_and_turns_where_it_reversed() -> None:
+    from powerfit.experiment.bound import driven_path_bound, energy_lower_bound
+
+    husky = load_platform("husky_a200")
+    x = np.linspace(0.0, 5.0, 40)
+    line = np.column_stack([x, 0.0 * x])
+    best = energy_lower_bound(np.column_stack([np.linspace(0, 5, 251), np.zeros(251)]), husky, voltage_v=25.0)
+    assert driven_path_bound(line, husky, voltage_v=25.0) == pytest.approx(best.energy_j, rel=1e-6)
+    back = np.vstack([line, line[::-1][1:]])                          # out and back: a back-off's reversal
+    assert driven_path_bound(back, husky, voltage_v=25.0) > 2.5 * best.energy_j      # twice the line and a turn round
+    assert np.isnan(driven_path_bound(line[:1], husky, voltage_v=25.0))
+
+
 @pytest.mark.slow
 @pytest.mark.filterwarnings("ignore")          # dask's own shutdown warnings from the in-test LocalCluster
 def test_experiment_energy_runs_both_robots(tmp_path: Path) -> None:
@@ -92,8 +111,10 @@ def test_experiment_energy_runs_both_robots(tmp_path: Path) -> None:
     assert COLUMNS <= set(df.columns) and len(df) == 8
     assert set(df["platform"]) == set(E.PLATFORMS) and set(df["planner"]) == {"shortest", "energy"}
     assert df["success"].all() and (df["collisions"] == 0).all()       # judged on the simulator's true pose
-    # the bound's routes are the planners' (taut grid, lattice); the NMPC cuts corners 1-2 % tighter
-    assert (df["energy_j"] > 0.95 * df["lower_bound_j"]).all() and (df["energy_j"] < 3 * df["lower_bound_j"]).all()
+    # the bound is the least over the planners' routes and the routes the runs drove, each at its
+    # best speed profile: no run spends less than its own route's best (2 % for the speed grid)
+    assert (df["lower_bound_j"] <= df["planners_bound_j"]).all() and (df["lower_bound_j"] <= df["driven_bound_j"]).all()
+    assert (df["energy_j"] > 0.98 * df["driven_bound_j"]).all() and (df["energy_j"] < 3 * df["lower_bound_j"]).all()
     err = (df["predicted_energy_j"] - df["energy_j"]).abs() / df["energy_j"]
     assert (err[df["platform"] == "turtlebot3_burger"] < 0.05).all()
     report = (tmp_path / "rep" / "report.md").read_text()

@@ -126,6 +126,7 @@ def test_nav_cli_fast_energy_and_bad_options(tmp_path: Path) -> None:
     assert r.returncode == 0, r.stderr
     s = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert s["success"] and (s["profile"], s["mode"]) == ("fast", "energy")
+    assert s["energy_eased_s"] == 0.0                 # progress all the way: the energy term never set aside
     assert np.isfinite(pd.read_parquet(tmp_path / "run" / "log.parquet")["power_predicted_w"]).all()
     for bad, word in ((["--profile", "turbo"], "turbo"), (["--mode", "eco"], "eco"), (["--avoid", "pray"], "pray"),
                       (["--solver", "cplex"], "cplex"), (["--robot", "ros3"], "ros3")):     # a choice: usage error

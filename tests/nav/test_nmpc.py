@@ -164,6 +164,20 @@ def test_energy_mode_prices_progress(power) -> None:
     assert e["energy"] <= e["power"] * 1.01, e    # pricing time on the idle load never costs energy
 
 
+def test_energy_scale_zero_is_plain_tracking(power) -> None:
+    """The navigator sets the energy term aside (scale 0) while the robot makes no progress: the
+    controller then solves exactly the problem without a power term; at scale 1 its cost differs."""
+    energy = NMPC(replace(FAST, mode="energy", w_energy=1.0), power=power)
+    plain = NMPC(replace(FAST, mode="energy"), power=None)
+    x0, goal = np.array([0.0, 0.0, 0.8, 0.9]), np.array([1.0, 0.0])
+    eased = energy.solve(x0, goal, energy_scale=0.0, voltage_v=12.0)
+    base = plain.solve(x0, goal, voltage_v=12.0)
+    assert eased.terms["energy"] == pytest.approx(0.0, abs=1e-9) and eased.cost == pytest.approx(base.cost, rel=1e-4)
+    assert (eased.v_mps, eased.omega_radps) == pytest.approx((base.v_mps, base.omega_radps), abs=1e-3)
+    full = energy.solve(x0, goal, voltage_v=12.0)
+    assert full.terms["energy"] != pytest.approx(0.0, abs=1e-3)
+
+
 def test_guard_points_keep_the_nearest_return_per_sector() -> None:
     scan = np.array([[1.0, 0.0], [0.5, 0.0], [0.0, 0.7], [-0.3, 0.0], [-2.0, 0.0], [0.0, -0.9]])
     g = guard_points(scan, np.zeros(2), 4)

@@ -11,13 +11,18 @@
 # BorealTC (../shared/realpower/borealtc_husky; benchmarks/husky_calibration.py solves them,
 # tests/sim/test_husky.py checks them). The motors' torque constant, resistance and gear
 # efficiency are the manufacturer's as BorealTC's model states them; the standby current, a
-# no-load current while a wheel turns, the Coulomb friction and the skid-steer scrub moment
-# are solved by least squares so that at 24 V, over ASPHALT and FLOORING together,
-#   at rest 2 x 0.435 A x 24 V ~ 21 W (data: 25.5 and 16.3 W),
-#   straight 123.5 W at 0.63 m/s and 111.5 W at 0.23 m/s (simulated within 0.1 %),
-#   turning in place 416 W at 0.54 rad/s and 438 W at 0.71 rad/s (within 1.1 %):
-# turning in place costs 3.4-3.9 times driving straight, and almost nothing depends on the
-# turn rate (a Coulomb-like scrub). The drivers' currents leave out the computer: the
+# no-load current while a wheel turns, the Coulomb friction, the skid-steer scrub moment and
+# its onset with speed are solved by least squares over 34 operating points (every bin of
+# speed and yaw rate with at least 20 rows, 17.5 k rows of ASPHALT and FLOORING at 24 V):
+#   at rest 2 x 0.435 A x 24 V ~ 21 W (data: 25.5 and 16.3 W with both wheels still),
+#   straight 95.7 W at 0.24 m/s (data 97.2 W), 104 W at 0.79 m/s (data 94 W),
+#   turning in place 415 W at 0.28 rad/s (data 449 W), 469 W at 0.54 rad/s (data 416 W),
+#   turning while driving at 0.46 m/s: 123, 142, 195 W at 0.06, 0.09, 0.17 rad/s (data 155, 165, 209 W);
+# weighted RMS error 12.9 % (a scrub saturated within 0.05 rad/s at any speed, refitted: 25 %).
+# Turning in place costs about four times driving straight and barely depends on the rate
+# (a Coulomb-like scrub); while driving, the scrub builds with the tyres' lateral slip angle,
+# so a gentle correction at speed costs a fraction of a turn (the data: 128 W at 0.01 rad/s,
+# 209 W at 0.17 rad/s, at 0.46 m/s). The drivers' currents leave out the computer: the
 # electronics load below (the MCU and a small onboard PC, 30 W) is an assumption, not data.
 name: husky_a200
 geometry:
@@ -38,18 +43,19 @@ limits:
 motor:                        # per side; k_t 0.044 N*m/A x gear 78.71, R 0.46 ohm, gear 0.7 (BorealTC)
   torque_constant_nm_per_a: 3.463
   winding_resistance_ohm: 0.46
-  coulomb_friction_nm: 1.1582
+  coulomb_friction_nm: 0.0       # calibrated (the no-load current takes it up)
   viscous_friction_nms: 0.0
   gear_efficiency: 0.7
   wheel_inertia_kgm2: 0.05
   idle_current_a: 0.4351
   driver_efficiency: 0.92
-  no_load_current_a: 1.7313     # calibrated (BorealTC's own model: 1.35 A)
+  no_load_current_a: 1.4812     # calibrated (BorealTC's own model: 1.35 A)
 drivetrain:
   rolling_resistance: 0.02
-  scrub_torque_nm: 115.553     # calibrated: the tracks' lateral friction moment when turning
+  scrub_torque_nm: 133.745     # calibrated: the tracks' lateral friction moment when turning
   scrub_viscous_nms: 0.0
   smoothing_radps: 0.05
+  scrub_onset_rad_per_m: 0.7553  # calibrated: saturates by 0.05 + 0.755 |v| rad/s (slip angle ~11 deg at 0.26 m)
 electronics:
   loads_w: {mcu: 5.0, computer: 25.0}
   regulator_efficiency: 0.9
