@@ -65,6 +65,7 @@ def fit_cmd(
     seed: int = typer.Option(0, "--seed", min=0, help="Random seed."),
     normalize: Normalize = typer.Option(Normalize.minmax, "--normalize", help="Scale inputs and target to 0..1 before the search (as the thesis)."),
     search_rows: int = typer.Option(10_000, "--search-rows", help="Training rows the search runs on, drawn evenly over every run and power level (constants are polished and scores taken on all rows); 0: every row."),
+    mirror: bool = typer.Option(False, "--mirror", help="The robot is left-right symmetric: also train on every row turned the other way (turn rate and angular acceleration negated, wheel speeds swapped), so that the expression is even in the turn."),
     baselines: bool = typer.Option(True, "--baselines/--no-baselines", help="Also fit linear, polynomial, MLP and boosting baselines."),
     plot: Path = typer.Option(None, "--plot", help="Draw the Pareto front, predicted vs measured and residuals to this PNG."),
     force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
@@ -84,7 +85,7 @@ def fit_cmd(
     settings = FitSettings(target=target, features=feats, operators=parse_operators(operators), engine=engine,
                            time_limit_s=time_limit, max_complexity=max_complexity, max_evaluations=max_evaluations,
                            threads=threads, seed=seed, normalize=normalize, baselines=baselines,
-                           search_rows=search_rows or None)
+                           search_rows=search_rows or None, mirror=mirror)
     tbl = read_table(table)
     live = _LiveFront() if interactive() else None
 

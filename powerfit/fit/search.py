@@ -82,6 +82,7 @@ class FitSettings:
     chunks: int = 20
     search_rows: int | None = 10_000   # the search's (stratified) share of the training rows; None: all
     min_rows: int = 50              # fewer usable rows: refused (a validation block of 15 rows is little)
+    mirror: bool = False            # a left-right symmetric robot: train on every row turned the other way too
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "normalize", Normalize(self.normalize))
@@ -188,15 +189,44 @@ def _prepare(table: Table, s: FitSettings, source: str) -> FitData:
         if not norm[c]["max"] > norm[c]["min"]:
             raise FitError(f"{source}: feature '{c}' is constant on the training rows; drop it from --features")
     X = sub[feats].to_numpy(float)
+    run = sub["run"].to_numpy() if "run" in sub else sub[C.SEGMENT].to_numpy() if C.SEGMENT in sub \
+        else np.zeros(len(sub), int)
+    if s.mirror:
+        X, y, train, run = _mirrored(X, y, train, run, feats, source)
     Xn = np.column_stack([(X[:, i] - norm[c]["min"]) / (norm[c]["max"] - norm[c]["min"]) for i, c in enumerate(feats)])
     yn = (y - norm[s.target]["min"]) / (norm[s.target]["max"] - norm[s.target]["min"])
     lo, hi = X.min(axis=0), X.max(axis=0)
     pad = s.envelope_margin * (hi - lo)
     envelope = {c: (float(lo[i] - pad[i]), float(hi[i] + pad[i])) for i, c in enumerate(feats)}
-    run = sub["run"].to_numpy() if "run" in sub else sub[C.SEGMENT].to_numpy() if C.SEGMENT in sub \
-        else np.zeros(len(sub), int)
     return FitData(features=feats, X=X, Xn=Xn, y=y, yn=yn, train=train, norm=norm, envelope=envelope,
                    dropped=dropped, rows=len(sub), split_note=split_note, run=run)
+
+
+#: What a left-right mirror does to the columns: the turn's sign flips, the wheels trade places;
+#: every other feature (speed, acceleration, SoC, voltage, extras) is taken as even.
+MIRROR_ODD = (C.OMEGA, C.ALPHA)
+MIRROR_SWAP = (C.WHEEL_L, C.WHEEL_R)
+
+
+def _mirrored(X: np.ndarray, y: np.ndarray, train: np.ndarray, run: np.ndarray, feats: list[str],
+              source: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The rows with each training row added turned the other way (``--mirror``): a symmetric
+    robot draws the same power turning left as right, and an expression that does not loses to
+    one that does. Validation keeps the measured rows only."""
+    wheels = [c in feats for c in MIRROR_SWAP]
+    if any(wheels) and not all(wheels):
+        have, lack = (MIRROR_SWAP if wheels[0] else MIRROR_SWAP[::-1])
+        raise FitError(f"{source}: --mirror swaps the wheels, but the features hold {have} without {lack}: "
+                       "add it to --features or leave both out")
+    m = X[train].copy()
+    for c in MIRROR_ODD:
+        if c in feats:
+            m[:, feats.index(c)] *= -1.0
+    if all(wheels):
+        i, j = feats.index(MIRROR_SWAP[0]), feats.index(MIRROR_SWAP[1])
+        m[:, [i, j]] = m[:, [j, i]]
+    return (np.vstack([X, m]), np.concatenate([y, y[train]]), np.concatenate([train, np.ones(len(m), bool)]),
+            np.concatenate([run, run[train]]))
 
 
 def stratified_rows(y: np.ndarray, group: np.ndarray, n: int | None, seed: int) -> np.ndarray:

@@ -171,3 +171,41 @@ def test_csv_table_without_metadata(tmp_path: Path) -> None:
     doc = fit_model(read_table(tmp_path / "t.csv"), FitSettings(features=(C.V, C.OMEGA), time_limit_s=4,
                                                                 baselines=False))
     assert "computed" in doc["data"]["split"] and doc["data"]["val_rows"] > 50
+
+
+def test_mirror_trains_on_the_turn_the_other_way_and_keeps_validation_measured() -> None:
+    from powerfit.core.errors import FitError
+    from powerfit.fit.search import _prepare
+
+    frame, _ = planted(n=200)
+    frame[C.WHEEL_L], frame[C.WHEEL_R] = frame[C.V] - 0.1 * frame[C.OMEGA], frame[C.V] + 0.1 * frame[C.OMEGA]
+    feats = (C.V, C.OMEGA, C.WHEEL_L, C.WHEEL_R)
+    plain = _prepare(Table(frame, {}), FitSettings(features=feats), "t")
+    d = _prepare(Table(frame, {}), FitSettings(features=feats, mirror=True), "t")
+    n_tr = int(plain.train.sum())
+    assert len(d.y) == len(plain.y) + n_tr and int(d.train.sum()) == 2 * n_tr and d.rows == plain.rows
+    assert np.array_equal(d.X[~d.train], plain.X[~plain.train])              # validation: the measured rows
+    m = d.X[len(plain.y):]
+    tr = plain.X[plain.train]
+    np.testing.assert_array_equal(m[:, 1], -tr[:, 1])                        # the turn the other way
+    np.testing.assert_array_equal(m[:, [2, 3]], tr[:, [3, 2]])               # the wheels trade places
+    np.testing.assert_array_equal(m[:, 0], tr[:, 0])
+    with pytest.raises(FitError, match="without wheel_right_radps"):
+        _prepare(Table(frame, {}), FitSettings(features=(C.V, C.WHEEL_L), mirror=True), "t")
+
+
+@pytest.mark.slow
+def test_mirror_makes_a_one_sided_log_predict_the_other_turn() -> None:
+    """A log that only ever turned left: with --mirror the model draws the same power turning right."""
+    rng = np.random.default_rng(4)
+    n = 1500
+    v, w = rng.uniform(0, 0.22, n), rng.uniform(0.0, 1.0, n)
+    frame = pd.DataFrame({C.V: v, C.OMEGA: w, C.POWER: 6.0 + 20.0 * v**2 + 3.0 * w,
+                          C.SPLIT: np.where(np.arange(n) % 10 < 7, "train", "val")})
+    doc = fit_model(Table(frame, {}), FitSettings(features=(C.V, C.OMEGA), time_limit_s=6, baselines=False, seed=2,
+                                                  mirror=True))
+    model = model_from_dict(doc)
+    vv, ww = rng.uniform(0, 0.22, 2000), rng.uniform(-1.0, 0.0, 2000)
+    truth = 6.0 + 20.0 * vv**2 + 3.0 * np.abs(ww)
+    assert np.max(np.abs(model.predict({C.V: vv, C.OMEGA: ww}) - truth) / truth) < 0.03
+    assert doc["settings"]["mirror"] is True
