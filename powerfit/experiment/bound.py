@@ -28,6 +28,9 @@ from powerfit.sim.power import true_power_w
 
 __all__ = ["LowerBound", "driven_path_bound", "energy_lower_bound", "full_knowledge_bound"]
 
+MAX_SPEEDS = 201            # the speed grid's finest (a 1 m/s robot at 1 m/s² on 5 mm segments)
+REVERSAL_RAD = 2.5          # a heading change this sharp between 2 cm steps is a reversal, not a turn
+
 
 @dataclass(frozen=True)
 class LowerBound:
@@ -57,7 +60,9 @@ def energy_lower_bound(path: np.ndarray, params: RobotDescription, *, voltage_v:
     # the speed grid fine enough that one step up is within the acceleration limit over the
     # shortest segment even at the top speed (Δ(v²) = 2·v·dv ≤ 2·a·ds): coarser, a fast robot on
     # 2 cm segments could never climb the last steps (a Husky would top out at 0.79 of 1 m/s)
-    n_speeds = max(n_speeds, int(np.ceil(vmax * vmax / (acc_max * float(ds.min())))) + 1) if acc_max > 0 else n_speeds
+    # (at most MAX_SPEEDS: a stray millimetre segment must not ask for thousands)
+    if acc_max > 0:
+        n_speeds = min(max(n_speeds, int(np.ceil(vmax * vmax / (acc_max * float(ds.min())))) + 1), MAX_SPEEDS)
     V = np.linspace(0.0, vmax, n_speeds)
     vi, vo = np.meshgrid(V, V, indexing="ij")
     vbar = 0.5 * (vi + vo)
@@ -95,8 +100,9 @@ def energy_lower_bound(path: np.ndarray, params: RobotDescription, *, voltage_v:
 def driven_path_bound(xy: np.ndarray, params: RobotDescription, *, voltage_v: float,
                       v_max_mps: float | None = None) -> float:
     """The least energy (J) of the path a run drove (its true x, y, resampled every 2 cm): what
-    any speed profile would have spent on the same route (a reversal, a recovery's back-off, is
-    taken as a crawl round in place). NaN for a path under 4 cm or without an admissible profile."""
+    any speed profile would have spent on the same route. NaN for a path under 4 cm, one with a
+    reversal (a recovery's back-off, which the bound's forward drive would price as a crawl round
+    in place), or one without an admissible profile."""
     xy = np.asarray(xy, float)
     if len(xy) < 2:
         return float("nan")
@@ -105,6 +111,10 @@ def driven_path_bound(xy: np.ndarray, params: RobotDescription, *, voltage_v: fl
         return float("nan")
     at = np.linspace(0.0, s_along[-1], max(2, int(s_along[-1] / 0.02) + 1))
     driven = np.column_stack([np.interp(at, s_along, xy[:, 0]), np.interp(at, s_along, xy[:, 1])])
+    seg = np.diff(driven, axis=0)
+    heading = np.arctan2(seg[:, 1], seg[:, 0])
+    if np.any(np.abs(np.angle(np.exp(1j * np.diff(heading)))) > REVERSAL_RAD):
+        return float("nan")
     try:
         return energy_lower_bound(driven, params, voltage_v=voltage_v, v_max_mps=v_max_mps).energy_j
     except ConfigError:

@@ -19,7 +19,8 @@ SKID_STEER = "husky_a200"
 
 def summary_table(df: pd.DataFrame) -> pd.DataFrame:
     """Per robot, planner and mode: runs, successes, collisions, medians of time and energy,
-    energy over the full-knowledge bound, and the model's whole-run prediction error."""
+    energy over the lower bound (see :func:`powerfit.experiment.energy.lower_bounds`), and the
+    model's whole-run prediction error."""
     rows = []
     for (plat, planner, mode), g in df.groupby(["platform", "planner", "mode"], sort=False):
         err = (g["predicted_energy_j"] - g["energy_j"]) / g["energy_j"] * 100
@@ -80,7 +81,7 @@ def plot_energy(df: pd.DataFrame, path: Path) -> None:
             ax.bar(x + (i - len(combos) / 2 + 0.5) * width, piv[c] / base, width, label=f"{c[0]} path, {c[1]}")
         bound = g.groupby("route")["lower_bound_j"].first().reindex(routes)
         if base is not None:
-            ax.plot(x, bound / base, "k_", ms=14, mew=2, label="full-knowledge bound")
+            ax.plot(x, bound / base, "k_", ms=14, mew=2, label="lower bound (known routes)")
         ax.axhline(1.0, color="k", lw=0.8)
         ax.set_xticks(x, routes, rotation=45, ha="right", fontsize=8)
         ax.set_ylabel("energy / shortest path without power")

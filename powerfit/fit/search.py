@@ -429,7 +429,8 @@ def fit_model(table: Table, settings: FitSettings | None = None, *, source: str 
                    "search_rows": int(pick.size), "train_rows": int(tr.sum()),
                    "evaluations": getattr(engine, "evaluations", None)},
         "data": {"path": source, "sha256": sha256, "rows": d.rows, "dropped_rows": d.dropped,
-                 "train_rows": int(tr.sum()), "val_rows": int(va.sum()), "split": d.split_note},
+                 "train_rows": int(tr.sum()), "val_rows": int(va.sum()), "split": d.split_note,
+                 "mirrored_rows": len(d.y) - d.rows},             # --mirror: training rows turned the other way
         "validation_runs": _per_run(members[sel] if sel is not None else None, d, table),
         "settings": {k: (v.value if isinstance(v, Enum) else v) for k, v in asdict(s).items()},
         "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),

@@ -46,6 +46,14 @@ def test_a_fast_robot_reaches_its_top_speed_and_spends_no_more_than_the_simulato
     assert b.energy_j < sim.energy_j - e0 < 1.1 * b.energy_j
 
 
+def test_a_stray_short_segment_does_not_blow_up_the_speed_grid() -> None:
+    from powerfit.core.robot import load_platform
+
+    x = np.r_[np.linspace(0.0, 2.0, 101), 2.0 + 1e-6, np.linspace(2.02, 4.0, 100)]     # one 1 µm segment
+    b = energy_lower_bound(np.column_stack([x, 0.0 * x]), load_platform("husky_a200"), voltage_v=25.0)
+    assert np.isfinite(b.energy_j) and b.speeds_mps.max() > 0.5
+
+
 def test_corners_cost_more_and_bad_paths_are_refused() -> None:
     p = default_platform()
     straight = np.column_stack([np.linspace(0.0, 2.0, 101), np.zeros(101)])

@@ -89,7 +89,7 @@ def test_the_bound_is_the_least_over_the_planners_and_the_clear_driven_routes() 
     assert E.lower_bounds(df).tolist() == [90.0, 90.0, 50.0, 10.0]
 
 
-def test_a_driven_routes_bound_is_its_best_speed_profile_and_turns_where_it_reversed() -> None:
+def test_a_driven_routes_bound_is_its_best_speed_profile_and_none_for_a_reversal() -> None:
     from powerfit.experiment.bound import driven_path_bound, energy_lower_bound
 
     husky = load_platform("husky_a200")
@@ -98,7 +98,9 @@ def test_a_driven_routes_bound_is_its_best_speed_profile_and_turns_where_it_reve
     best = energy_lower_bound(np.column_stack([np.linspace(0, 5, 251), np.zeros(251)]), husky, voltage_v=25.0)
     assert driven_path_bound(line, husky, voltage_v=25.0) == pytest.approx(best.energy_j, rel=1e-6)
     back = np.vstack([line, line[::-1][1:]])                          # out and back: a back-off's reversal
-    assert driven_path_bound(back, husky, voltage_v=25.0) > 2.5 * best.energy_j      # twice the line and a turn round
+    assert np.isnan(driven_path_bound(back, husky, voltage_v=25.0))
+    arc = np.column_stack([np.cos(np.linspace(0, np.pi, 200)), np.sin(np.linspace(0, np.pi, 200))])
+    assert np.isfinite(driven_path_bound(arc, husky, voltage_v=25.0))             # a U-turn on a 1 m arc is a turn
     assert np.isnan(driven_path_bound(line[:1], husky, voltage_v=25.0))
 
 

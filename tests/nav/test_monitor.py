@@ -1,13 +1,16 @@
-"""The collision monitor: commands that would bring the robot's disc into a lidar return are cut."""
+"""The collision monitor (commands that would bring the robot's disc into a lidar return are cut)
+and the loop's other guard: energy mode set aside while the robot makes no progress."""
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from powerfit.core.errors import ConfigError
 from powerfit.nav.monitor import CollisionMonitor, MonitorSettings, _arcs, limit_speed
-from powerfit.nav.nmpc import THESIS, Solution
+from powerfit.nav.nmpc import FAST, THESIS, Solution
 from powerfit.nav.run import NavSettings, run_navigation
 from powerfit.sim import SimRobot, Simulator, bundled_world, default_platform
 
@@ -121,8 +124,6 @@ def test_in_the_loop_the_monitor_stops_a_headlong_controller_short_of_the_wall(m
 def test_a_fast_large_robot_remembers_as_far_as_it_checks() -> None:
     """A Husky at 1 m/s: a period, a 0.5 m stop and its 0.6 m body reach 1.3 m; a wall 1.2 m ahead
     must slow it (with the TurtleBot3's 0.6 m memory it saw nothing until inside its body)."""
-    from dataclasses import replace
-
     from powerfit.core.robot import load_platform
     from powerfit.nav.run import collision_monitor
 
@@ -134,3 +135,36 @@ def test_a_fast_large_robot_remembers_as_far_as_it_checks() -> None:
     assert cut and v < 1.0
     burger = collision_monitor(default_platform(), THESIS, NavSettings())
     assert burger is not None and burger.s.memory_reach_m == 0.6              # the TurtleBot3's, as before
+
+
+class _Recorder:
+    """An energy-mode controller that never moves (its energy term, say, will not pay for the
+    turn) and records the energy scale the navigator gives each solve."""
+
+    s = replace(FAST, mode="energy")
+    uses_power = True
+
+    def __init__(self) -> None:
+        self.scales: list[float] = []
+
+    def solve(self, *args, energy_scale: float = 1.0, **kwargs) -> Solution:
+        self.scales.append(energy_scale)
+        return Solution(0.0, 0.0, "Solve_Succeeded", True, 0.0, 0.0)
+
+    def predicted_power(self, *args) -> float:
+        return float("nan")
+
+
+def test_without_progress_the_energy_term_is_set_aside() -> None:
+    """No progress for energy_ease_s (4 s): every later solve has the energy term at scale 0, and
+    the summary counts the time."""
+    sim = Simulator(default_platform(), bundled_world("open_room"), seed=0)
+    path = np.column_stack([np.linspace(0.0, 1.0, 51), np.zeros(51)])
+    ctrl = _Recorder()
+    res = run_navigation(SimRobot(sim, seed=0), path, (1.0, 0.0), ctrl,
+                         settings=NavSettings(time_limit_s=8.0, stall_s=0.0))
+    period = NavSettings().control_period_s
+    first_eased = ctrl.scales.index(0.0)
+    assert set(ctrl.scales[:first_eased]) == {1.0} and set(ctrl.scales[first_eased:]) == {0.0}
+    assert first_eased * period == pytest.approx(4.0, abs=2 * period)
+    assert res.summary["energy_eased_s"] == pytest.approx(len(ctrl.scales[first_eased:]) * period)

@@ -18,7 +18,8 @@
 #   straight 95.7 W at 0.24 m/s (data 97.2 W), 104 W at 0.79 m/s (data 94 W),
 #   turning in place 415 W at 0.28 rad/s (data 449 W), 469 W at 0.54 rad/s (data 416 W),
 #   turning while driving at 0.46 m/s: 123, 142, 195 W at 0.06, 0.09, 0.17 rad/s (data 155, 165, 209 W);
-# weighted RMS error 12.9 % (a scrub saturated within 0.05 rad/s at any speed, refitted: 25 %).
+# weighted RMS error 12.9 % (flooring 8.3 %, asphalt 23.2 %: its straight rows draw 172 W at
+# 0.24 m/s against flooring's 97 W; a scrub saturated within 0.05 rad/s at any speed, refitted: 25 %).
 # Turning in place costs about four times driving straight and barely depends on the rate
 # (a Coulomb-like scrub); while driving, the scrub builds with the tyres' lateral slip angle,
 # so a gentle correction at speed costs a fraction of a turn (the data: 128 W at 0.01 rad/s,
