@@ -13,8 +13,9 @@ builds with the tyres' lateral slip) is then solved, by scipy's ``least_squares`
 relative error of every point weighted by the square root of its rows, for the no-load
 current, the Coulomb friction, the scrub moment and the scrub's onset per m/s of speed (the
 standby current is the rest points' mean). It prints the points, the fitted parameters, the
-simulator's power at each point, and the same with the onset held at 0 (a scrub that saturates
-within 0.05 rad/s at any speed) for comparison. The values go into
+simulator's power at each point, and, for comparison, the same with the onset held at 0 (a scrub
+that saturates within 0.05 rad/s at any speed) refitted, and the baseline: that scrub calibrated
+on four points only (straight and in place), overall and per terrain. The values go into
 ``powerfit/data/robots/husky_a200.yaml``, whose test (``tests/sim/test_husky.py``) checks them
 against the data again.
 
@@ -86,6 +87,19 @@ def weighted_error(robot: Any, points: Any) -> float:
     return float(np.sqrt(np.average(rel**2, weights=points["n"])))
 
 
+#: The baseline: the calibration on four operating points only (straight and turning in place,
+#: on both terrains), whose scrub saturates within 0.05 rad/s at any speed.
+FOUR_POINT = {"no_load_current_a": 1.7313, "coulomb_friction_nm": 1.1582, "scrub_torque_nm": 115.553}
+
+
+def four_point_robot() -> Any:
+    base = load_platform("husky_a200")
+    return replace(base, motor=replace(base.motor, no_load_current_a=FOUR_POINT["no_load_current_a"],
+                                       coulomb_friction_nm=FOUR_POINT["coulomb_friction_nm"]),
+                   drivetrain=replace(base.drivetrain, scrub_torque_nm=FOUR_POINT["scrub_torque_nm"],
+                                      scrub_onset_rad_per_m=0.0))
+
+
 def solve(points: Any, rest_w: float, *, onset: bool = True) -> tuple[Any, Any]:
     """The calibrated robot and scipy's result; ``onset=False`` holds the scrub's onset at 0."""
     from scipy.optimize import least_squares
@@ -126,10 +140,14 @@ def main() -> int:
     print(f"fitted: idle_current_a {m.idle_current_a:.4f}, no_load_current_a {m.no_load_current_a:.4f}, "
           f"coulomb_friction_nm {m.coulomb_friction_nm:.4f}, scrub_torque_nm {d.scrub_torque_nm:.3f}, "
           f"scrub_onset_rad_per_m {d.scrub_onset_rad_per_m:.4f} (cost {fit.cost:.3g})")
-    shipped = load_platform("husky_a200")
+    four = four_point_robot()
     print(f"RMS relative error over the points, weighted by rows: fitted {weighted_error(robot, points) * 100:.1f} %; "
           f"onset held at 0 {weighted_error(coulomb_only, points) * 100:.1f} %; "
-          f"the bundled description {weighted_error(shipped, points) * 100:.1f} %")
+          f"the four-point calibration (baseline) {weighted_error(four, points) * 100:.1f} %")
+    for t in TERRAINS:
+        on = points[points["terrain"] == t]
+        print(f"  {t}: fitted {weighted_error(robot, on) * 100:.1f} %, baseline {weighted_error(four, on) * 100:.1f} % "
+              f"({len(on)} points, {int(on['n'].sum())} rows)")
     points["simulated"] = drive_power(robot, points["v"].to_numpy(), points["w"].to_numpy())
     points["onset_0"] = drive_power(coulomb_only, points["v"].to_numpy(), points["w"].to_numpy())
     print(points.round(3).to_string(index=False))

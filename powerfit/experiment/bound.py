@@ -1,8 +1,8 @@
 """The least energy a reference path allows: dynamic programming over speed along the path.
 
 The path is cut into its segments (0.02 m apart). At each node the robot has a speed from a
-grid 0 … v_max (fine enough to climb to v_max within the acceleration limit); along a segment it accelerates uniformly between the two node speeds, turning
-at ω = v̄·κ with κ the segment's curvature (heading change over length). Every move must keep
+grid 0 … v_max (fine enough to climb to v_max within the acceleration limit); along a segment
+it accelerates uniformly between the two node speeds, turning at ω = v̄·κ with κ the segment's curvature (heading change over length). Every move must keep
 |ω| ≤ ω_max, each wheel within its speed limit at the given voltage (thesis table 3.7) and its
 acceleration limit. The energy of a segment is the simulator's *true* battery-side power
 (:func:`powerfit.sim.power.true_power_w`, idle load included) times its duration; the robot
@@ -59,8 +59,8 @@ def energy_lower_bound(path: np.ndarray, params: RobotDescription, *, voltage_v:
     acc_max = lim.wheel_accel_max_radps2 * R
     # the speed grid fine enough that one step up is within the acceleration limit over the
     # shortest segment even at the top speed (Δ(v²) = 2·v·dv ≤ 2·a·ds): coarser, a fast robot on
-    # 2 cm segments could never climb the last steps (a Husky would top out at 0.79 of 1 m/s)
-    # (at most MAX_SPEEDS: a stray millimetre segment must not ask for thousands)
+    # 2 cm segments could never climb the last steps (a Husky would top out at 0.79 of 1 m/s);
+    # at most MAX_SPEEDS, so that a stray millimetre segment does not ask for thousands
     if acc_max > 0:
         n_speeds = min(max(n_speeds, int(np.ceil(vmax * vmax / (acc_max * float(ds.min())))) + 1), MAX_SPEEDS)
     V = np.linspace(0.0, vmax, n_speeds)

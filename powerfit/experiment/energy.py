@@ -245,10 +245,8 @@ def lower_bounds(df: Any) -> Any:
     (``driven_bound_j``). The planners' grid and lattice routes turn at their corners; a run at
     speed rounds them in arcs, where a skid-steer's scrub is a fraction of a turn in place's, so a
     driven route can cost less than either."""
-    import pandas as pd
-
     driven = df.groupby(["platform", "route"])["driven_bound_j"].transform("min")
-    return pd.concat([df["planners_bound_j"], driven], axis=1).min(axis=1, skipna=True)
+    return np.fmin(df["planners_bound_j"], driven)          # fmin: a NaN on one side leaves the other
 
 
 def attribution(df: Any) -> Any:

@@ -17,6 +17,8 @@ per metre the power model allows in straight cruise (:func:`cruise_energy_per_m`
 w_energy·(Σ P_k·dt − λ·(p_N − p_0)·ĝ), with ĝ the unit vector from the robot to the local
 goal (progress measured along it does not saturate when the local goal is reached within the
 horizon), so time spent on the ≈6 W idle load is paid for and progress is worth what it costs.
+The term's scale is a parameter of each solve (the navigator sets it to 0, plain tracking, while
+the robot makes no progress).
 Without a power model both terms are 0 (``no_power``).
 
 The power term takes any CasADi function whose inputs are canonical column names (``v_mps``,

@@ -69,6 +69,7 @@ def test_attribution_splits_the_saving_into_path_and_profile() -> None:
     a = E.attribution(_frame()).iloc[0]
     assert a["path_choice_pct"] == pytest.approx(10.0) and a["velocity_profile_pct"] == pytest.approx(10.0)
     assert a["total_saving_pct"] == pytest.approx(20.0) and a["time_change_pct"] == pytest.approx(8.0)
+    assert a["headroom_pct"] == pytest.approx(30.0)                    # the bound is 0.7 of shortest/no_power
 
 
 def test_targets_judge_the_skid_steer_numbers() -> None:
