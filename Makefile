@@ -19,7 +19,7 @@ $(STAMP): pyproject.toml constraints.txt
 test: $(STAMP)
 	$(PY) -m ruff check powerfit tests benchmarks
 	$(PY) -m mypy powerfit
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q --durations=15
 
 demo: $(STAMP)
 	$(VENV)/bin/powerfit demo -o $(DEMO) --force

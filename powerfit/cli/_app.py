@@ -82,6 +82,19 @@ def _fail(message: str, code: int = 1) -> None:
     raise typer.Exit(code)
 
 
+def _stdout_gone() -> bool:
+    """Whether standard output is a pipe whose reader has closed its end (poll reports an error
+    on the write end of such a pipe)."""
+    import select
+
+    try:
+        poll = select.poll()
+        poll.register(sys.stdout.fileno(), select.POLLOUT)
+        return any(ev & (select.POLLERR | select.POLLHUP) for _, ev in poll.poll(0))
+    except (OSError, ValueError, AttributeError):        # no real stdout (a test's capture), no poll
+        return False
+
+
 def cli_errors(fn: F) -> F:
     """Turn library errors, OS errors, undecodable text and input bombs into one line on stderr and
     exit code 1; Ctrl-C into exit 130."""
@@ -101,6 +114,12 @@ def cli_errors(fn: F) -> F:
             except KeyboardInterrupt:
                 _fail("interrupted; outputs already written were kept, none was left half-written",
                       flag.exit_code if flag.raised else 130)
+            except BrokenPipeError as err:
+                if not _stdout_gone():    # another pipe (a subprocess, a socket): an error like any other
+                    _fail(f"{err.filename or 'a pipe'}: {err.strerror or 'broken pipe'}; check what it connects to")
+                devnull = os.open(os.devnull, os.O_WRONLY)    # the reader has gone (`| head`): nothing left
+                os.dup2(devnull, sys.stdout.fileno())         # to say to it (as Python's docs on SIGPIPE advise)
+                raise typer.Exit(1) from None
             except OSError as err:        # the disk, permissions, a path under a file: name the file
                 where = err.filename or "a file"
                 _fail(f"{where}: {err.strerror or type(err).__name__}; check the path, its permissions and free space")

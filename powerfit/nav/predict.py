@@ -1,7 +1,8 @@
 """Mission energy: what a power model predicts a drive will cost, before and after.
 
-:func:`predict_drive` integrates the model over a driven log (its commands, the accelerations
-between them, SoC and voltage): the run's predicted energy beside its measured one.
+:func:`predict_drive` integrates the model over a driven log (the motion its odometry measured,
+else its commands; the accelerations between them, SoC and voltage): the run's predicted energy
+beside its measured one.
 :func:`predict_path` does the same for a reference path not yet driven: along the path at the
 model's least-energy cruise speed (at most the top speed), turning at the rate the path's
 curvature asks, with an acceleration from rest and a stop at the end within the robot's limits.
@@ -22,7 +23,7 @@ from powerfit.core import columns as C
 from powerfit.core.robot import RobotDescription
 from powerfit.nav.powerterm import evaluate_power, power_leverage
 
-__all__ = ["EnergyPrediction", "energy_band", "predict_drive", "predict_path"]
+__all__ = ["EnergyPrediction", "energy_band", "measured_motion", "predict_drive", "predict_path"]
 
 
 @dataclass(frozen=True)
@@ -68,27 +69,60 @@ def _end_soc(platform: RobotDescription, energy_j: float, soc0: float) -> float:
     return float(soc0 - energy_j / (b.nominal_v * b.capacity_ah * 3600.0))
 
 
-def predict_drive(power: Any, platform: RobotDescription, log: pd.DataFrame, *, period_s: float,
-                  band: tuple[float, str] = (0.1, "")) -> EnergyPrediction:
-    """The model's energy over a driven log: one row per command, each held until the next row's
-    time (the last for ``period_s``), so a stall recovery's reversing and the waits while a path is
-    replanned count for as long as they lasted."""
-    v, w = log[C.V].to_numpy(float), log[C.OMEGA].to_numpy(float)
+def measured_motion(log: pd.DataFrame, period_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """Each row's speed and turn rate as the wheels drove them over the time it was held, with
+    each row's held time: the odometry's twist observed at the next row (``odom_v_mps``,
+    ``odom_omega_radps``; on the simulator the encoders' motion over the interval, on a ROS robot
+    its odometry topic's twist, in the base frame either way, so a localization correction of the
+    map pose is no motion). Rows without a next twist (the last, or a log without the columns)
+    keep their command; the flag says whether any row was measured.
+
+    The motion, not the command, is what the motors paid for: a command the wheels did not
+    follow at once (an acceleration limit, a steering correction their inertia smoothed) costs
+    nothing, and over the commands even the simulator's own physics misses a Husky's drives by
+    several per cent (the README's energy experiment gives the figures)."""
+    v, w = log[C.V].to_numpy(float).copy(), log[C.OMEGA].to_numpy(float).copy()
     if "t_s" in log and len(v):
         t = log["t_s"].to_numpy(float)
         held = np.diff(t, append=t[-1] + period_s)
     else:
         held = np.full(v.shape, period_s)
-    acc = np.diff(v, prepend=0.0) / period_s
-    alpha = np.diff(w, prepend=0.0) / period_s
+    if not {"odom_v_mps", "odom_omega_radps"} <= set(log.columns) or len(v) < 2:
+        return v, w, held, False
+    tv, tw = log["odom_v_mps"].to_numpy(float), log["odom_omega_radps"].to_numpy(float)
+    ok = np.isfinite(tv[1:]) & np.isfinite(tw[1:])
+    v[:-1] = np.where(ok, tv[1:], v[:-1])
+    w[:-1] = np.where(ok, tw[1:], w[:-1])
+    return v, w, held, bool(ok.any())
+
+
+def predict_drive(power: Any, platform: RobotDescription, log: pd.DataFrame, *, period_s: float,
+                  band: tuple[float, str] = (0.1, "")) -> EnergyPrediction:
+    """The model's energy over a driven log: one row per command, each held until the next row's
+    time (the last for ``period_s``), so a stall recovery's reversing and the waits while a path is
+    replanned count for as long as they lasted. The motion is the odometry's where the log has
+    it (see :func:`measured_motion`), and the accelerations are between the rows' motions."""
+    v, w, held, measured = measured_motion(log, period_s)
+    if measured and len(v) > 1:
+        span = np.maximum(held, 1e-3)                     # (a repeated stamp holds a row for no time)
+        centre = np.cumsum(span) - span / 2               # each row's motion is the mean over its held time
+        acc, alpha = np.gradient(v, centre), np.gradient(w, centre)
+    else:
+        acc = np.diff(v, prepend=0.0) / period_s
+        alpha = np.diff(w, prepend=0.0) / period_s
     soc = log[C.SOC].to_numpy(float) if C.SOC in log else np.full(v.shape, 0.9)
     volt = log[C.VOLTAGE].to_numpy(float) if C.VOLTAGE in log else np.full(v.shape, platform.battery.nominal_v)
     p = evaluate_power(power, platform.geometry, v, w, acc, alpha, np.nan_to_num(soc, nan=0.9),
                        np.nan_to_num(volt, nan=platform.battery.nominal_v))
     energy = float(np.sum(p * held))
     soc0 = float(soc[0]) if len(soc) and np.isfinite(soc[0]) else 1.0
+    if measured:
+        n = int(np.sum(np.isfinite(log["odom_v_mps"].to_numpy(float)[1:])))
+        what = f"{n} of {len(v)} rows' motion as the odometry measured it, the rest as commanded"
+    else:
+        what = f"{len(v)} commands driven"
     return EnergyPrediction(energy, float(np.sum(held)), _end_soc(platform, energy, soc0), band[0],
-                            f"the model over the {len(v)} commands driven; band {band[1]}")
+                            f"the model over the {what}; band {band[1]}")
 
 
 def predict_path(power: Any, platform: RobotDescription, path: np.ndarray, *, v_max_mps: float,

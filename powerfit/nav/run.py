@@ -553,6 +553,7 @@ def _row(ob: Any, pose: np.ndarray, u: tuple[float, float], sol: Any, active: bo
     nan = float("nan")
     return {"t_s": ob.t_s, "x": float(pose[0]), "y": float(pose[1]), "theta": float(pose[2]),
             "odom_x": ob.x, "odom_y": ob.y, "odom_theta": ob.theta,
+            "odom_v_mps": ob.v_mps, "odom_omega_radps": ob.omega_radps,      # the odometry's own twist
             "true_x": truth.x if truth is not None else nan, "true_y": truth.y if truth is not None else nan,
             "true_theta": truth.theta if truth is not None else nan, "loc_confidence": confidence, "loc_ms": loc_ms,
             C.V: u[0], C.OMEGA: u[1],

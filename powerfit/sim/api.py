@@ -37,7 +37,7 @@ def resolve_world(world: str | Path | None, default: str = "open_room") -> World
 
 def teleop_world(robot: RobotDescription) -> str:
     """The bundled world a robot is teleoperated in by default: the 5 x 5 m ``open_room`` for a
-    TurtleBot3-sized robot; the 16 x 16 m ``open_field`` for one whose look-ahead (scaled with its
+    TurtleBot3-sized robot; the 40 x 40 m ``open_field`` for one whose look-ahead (scaled with its
     top speed, :data:`powerfit.sim.teleop.BURGER_V_MAX_MPS`) would keep it turning back from the
     room's walls (a Husky in the room never passes 0.06 m/s)."""
     return "open_field" if robot.limits.v_max_mps > 2 * BURGER_V_MAX_MPS else "open_room"

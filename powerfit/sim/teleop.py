@@ -31,6 +31,12 @@ LOOKAHEAD_M = 0.45                       # turn back when the point ahead is thi
 #: navigator drives at, instead of stopping short of them.
 BURGER_V_MAX_MPS = 0.2108
 FASTEST_SETPOINT_MPS = 0.2
+#: How often a skid-steer's next manoeuvre is drawn from its manoeuvres at speed alone (its cruise
+#: arcs, weaves and U-turns; otherwise from the whole library, which holds them too): a navigator
+#: drives most of its time near top speed, and a log that spends a tenth there teaches a model
+#: little of it.
+SKID_STEER_CRUISE_SHARE = 0.5
+CRUISE_MANOEUVRES = ("cruise arcs", "weave", "u-turn")
 
 
 def speed_scale(v_max_mps: float) -> float:
@@ -67,14 +73,19 @@ def _library(rng: np.random.Generator, skid_steer: bool = False) -> list[Manoeuv
     lib.append(Manoeuvre("idle", ((0.0, 0.0, float(rng.uniform(5, 20))),)))
     if skid_steer:
         # A skid-steer base pays its tracks' lateral scrub for any yaw, building with the tyres'
-        # slip angle at speed: gentle arcs at cruise (what a path follower drives all the time)
-        # are a regime of their own, which the programs above, written for a differential drive,
-        # reach only slowly. (set on a joystick, to 0.001 rad/s: the corrections a path tracker
-        # makes are thousandths to tenths, over which the scrub builds at cruise speed)
+        # slip angle at speed, and a path follower drives at speed all the time: gentle arcs (its
+        # corrections, thousandths to tenths of a rad/s, set on a joystick to 0.001 rad/s),
+        # weaves through 0.1 to 0.6 rad/s (its bends) and U-turns at speed (its corners). The
+        # programs above, written for a differential drive, reach none of these at cruise speed,
+        # and a model fitted without them misses a navigator's drives by up to 10 %.
         arcs = (0.003, 0.008, 0.015, 0.03, 0.05, 0.1, 0.2, 0.3)
         for v in (0.2, 0.15, 0.1):
             lib.append(Manoeuvre(f"cruise arcs v{v:.2f}",
                                  tuple((v, sign * w, 2.0) for sign in (1, -1) for w in (*arcs, 0.0))))
+            lib.append(Manoeuvre(f"weave v{v:.2f}",
+                                 tuple((v, sign * w, 2.0) for w in (0.1, 0.2, 0.3, 0.45, 0.6) for sign in (1, -1))))
+            w = float(rng.choice([0.3, 0.45, 0.6])) * float(rng.choice([1, -1]))
+            lib.append(Manoeuvre(f"u-turn v{v:.2f}", ((v, 0.0, 1.0), (v, w, np.pi / abs(w)), (v, 0.0, 1.0))))
     return lib
 
 
@@ -108,6 +119,8 @@ class TeleopDriver:
             v, w, hold = next(self._targets)
         except StopIteration:
             lib = _library(self.rng, self.skid_steer)
+            if self.skid_steer and self.rng.random() < SKID_STEER_CRUISE_SHARE:
+                lib = [m for m in lib if m.name.startswith(CRUISE_MANOEUVRES)]
             m = lib[int(self.rng.integers(len(lib)))]
             self.log.append((t_s, m.name))
             self._targets = iter(m.setpoints)

@@ -35,7 +35,7 @@ def test_a_fast_robot_reaches_its_top_speed_and_spends_no_more_than_the_simulato
     line = np.column_stack([np.linspace(0.0, 12.0, 601), np.zeros(601)])
     b = energy_lower_bound(line, husky, voltage_v=25.0)
     assert b.speeds_mps.max() == pytest.approx(1.0)
-    sim = Simulator(husky, bundled_world("open_field"), start=(-7.0, 0.0, 0.0))       # a 16 x 16 m field
+    sim = Simulator(husky, bundled_world("open_field"), start=(-7.0, 0.0, 0.0))       # a 40 x 40 m field
     x0, e0 = sim.x, sim.energy_j
     for _ in range(400):                             # full speed, then stop (1 m/s² brakes in 0.5 m)
         if sim.x >= x0 + 12.0 - 0.5:

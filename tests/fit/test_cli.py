@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -46,6 +47,12 @@ def test_fit_writes_model_and_plot(workdir: Path) -> None:
     r = cli("show", "m.json", cwd=workdir)
     assert r.returncode == 0 and "[baseline] gradient" in r.stdout          # (cut to the terminal where it is narrow)
     assert any(line.startswith("*") for line in r.stdout.splitlines())
+    read, write = os.pipe()
+    os.close(read)                                             # a reader gone before the first line (`| head -0`)
+    gone = subprocess.run([sys.executable, "-m", "powerfit", "show", "m.json"], cwd=workdir, stdout=write,
+                          stderr=subprocess.PIPE, text=True, timeout=60)
+    os.close(write)
+    assert gone.returncode == 1 and gone.stderr == ""                  # says nothing of it
 
 
 def test_show_pick(workdir: Path) -> None:

@@ -47,6 +47,49 @@ def test_a_drive_counts_each_command_for_as_long_as_it_was_held() -> None:
     assert p.energy_j == pytest.approx(8 * 0.2 + 6.5 * 3 + 6 * 1.5 + 8 * 0.2)
 
 
+def test_a_drive_is_priced_as_the_odometry_measured_it_not_as_commanded() -> None:
+    """P = 6 + 10 |v|. Commanded 0.2 m/s throughout, but the odometry's twist at the next row
+    shows 0.1 m/s (the wheels lagged), then a 0.5 rad/s turn in place; a row without a twist and
+    the last row keep their command: (6 + 1) x 0.6 + 8 x 0.2 + 6 x 0.2 + 8 x 0.2 J."""
+    import pandas as pd
+
+    from powerfit.nav.predict import measured_motion, predict_drive
+
+    log = pd.DataFrame({"t_s": [0.0, 0.2, 0.4, 0.6, 0.8, 1.0], "v_mps": [0.2] * 6, "omega_radps": [0.0] * 6,
+                        "odom_v_mps": [0.0, 0.1, 0.1, 0.1, np.nan, 0.0],
+                        "odom_omega_radps": [0.0, 0.0, 0.0, 0.0, np.nan, 0.5]})
+    v, w, held, measured = measured_motion(log, 0.2)
+    assert measured and v == pytest.approx([0.1, 0.1, 0.1, 0.2, 0.0, 0.2])
+    assert w == pytest.approx([0, 0, 0, 0, 0.5, 0]) and held == pytest.approx([0.2] * 6)
+    power = _model(lambda v, w: 6 + 10 * ca.fabs(v))
+    p = predict_drive(power, default_platform(), log, period_s=0.2)
+    assert p.energy_j == pytest.approx(7 * 0.6 + 8 * 0.2 + 6 * 0.2 + 8 * 0.2) and "4 of 6 rows" in p.how
+    no_odom = predict_drive(power, default_platform(), log.drop(columns=["odom_v_mps", "odom_omega_radps"]),
+                            period_s=0.2)
+    assert no_odom.energy_j == pytest.approx(8 * 1.2) and "commands" in no_odom.how
+
+
+def test_a_measured_drive_pays_for_its_accelerations_and_survives_a_repeated_stamp() -> None:
+    """P = 6 + 20 a: the odometry ramps 0 → 0.2 m/s over 1 s and holds it; a stamp repeated twice
+    (rows held no time) leaves the energy finite and the time the same."""
+    import pandas as pd
+
+    from powerfit.nav.predict import predict_drive
+
+    a = ca.SX.sym("a")
+    power = ca.Function("power", [a], [6 + 20 * a], ["a_mps2"], ["power_w"])
+    t = np.arange(11) * 0.2
+    odom = np.r_[0.0, np.minimum(np.arange(1, 11) * 0.04, 0.2)]      # the twist at row i+1: row i's motion
+    log = pd.DataFrame({"t_s": t, "v_mps": 0.2, "omega_radps": 0.0, "odom_v_mps": odom, "odom_omega_radps": 0.0})
+    p = predict_drive(power, default_platform(), log, period_s=0.2)
+    # 6 W for 2.2 s, plus 20 J per m/s gained: 0.16 m/s between the first row's mean speed and the
+    # cruise, up to 0.2 m/s counting the first row's own start from rest
+    assert 6 * 2.2 + 20 * 0.16 - 1e-9 <= p.energy_j <= 6 * 2.2 + 20 * 0.2
+    twice = pd.concat([log.iloc[:5], log.iloc[4:5], log.iloc[4:5], log.iloc[5:]], ignore_index=True)
+    again = predict_drive(power, default_platform(), twice, period_s=0.2)
+    assert np.isfinite(again.energy_j) and again.time_s == pytest.approx(2.2)
+
+
 def test_band_comes_from_held_out_runs() -> None:
     doc = {"validation_runs": [{"energy_error": 0.02}, {"energy_error": -0.04}], "selected": None, "front": []}
     assert energy_band(doc)[0] == pytest.approx(0.04)

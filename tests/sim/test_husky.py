@@ -17,6 +17,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
 from husky_calibration import REALPOWER, TERRAINS, binned_points, drive_power, operating_points, solve, weighted_error
 
 HUSKY = load_platform("husky_a200")
+#: least shares of the teleop log's time above 0.6 m/s, and there turning faster than 0.1 rad/s,
+#: where a navigator drives (4 minutes, seed 7: 46 % and 24 %; the differential drive's programs
+#: alone reach 6.5 % and 0.3 %)
+SPEED_SHARE, CORNERING_SHARE = 0.3, 0.1
 
 
 @pytest.mark.skipif(not REALPOWER.is_dir(), reason=f"{REALPOWER} (BorealTC) is not on this machine")
@@ -61,7 +65,7 @@ def test_simulator_starts_the_husky_on_its_own_pack() -> None:
     assert 24.0 < sim.voltage_v < 26.0 and sim.soc == pytest.approx(0.9, abs=0.01)
 
 
-def test_husky_teleop_reaches_its_top_speed_in_the_field_with_cruise_arcs() -> None:
+def test_husky_teleop_drives_where_a_navigator_does_at_speed_straight_and_cornering() -> None:
     from powerfit.sim import simulate_teleop
     from powerfit.sim.api import teleop_world
     from powerfit.sim.teleop import TeleopDriver, _library
@@ -71,7 +75,9 @@ def test_husky_teleop_reaches_its_top_speed_in_the_field_with_cruise_arcs() -> N
     assert np.max(np.abs(tr["v"])) > 0.5                                        # the room kept it under 0.06 m/s
     rng = np.random.default_rng(0)
     names = {m.name for m in _library(rng, skid_steer=True)} - {m.name for m in _library(np.random.default_rng(0))}
-    assert names == {"cruise arcs v0.20", "cruise arcs v0.15", "cruise arcs v0.10"}
+    assert names == {f"{kind} v{v:.2f}" for kind in ("cruise arcs", "weave", "u-turn") for v in (0.2, 0.15, 0.1)}
+    speed = np.abs(tr["v"]) > 0.6                  # where a navigator drives: at speed, straight and cornering
+    assert speed.mean() > SPEED_SHARE and (speed & (np.abs(tr["omega"]) > 0.1)).mean() > CORNERING_SHARE
     assert not TeleopDriver(0).skid_steer                                 # a differential drive keeps the thesis's programs
 
 
