@@ -2,8 +2,8 @@
 
 The path is cut into its segments (0.02 m apart). At each node the robot has a speed from a
 grid 0 … v_max (fine enough to climb to v_max within the acceleration limit); along a segment
-it accelerates uniformly between the two node speeds, turning at ω = v̄·κ with κ the segment's curvature (heading change over length). Every move must keep
-|ω| ≤ ω_max, each wheel within its speed limit at the given voltage (thesis table 3.7) and its
+it accelerates uniformly between the two node speeds, turning at ω = v̄·κ with κ the segment's
+curvature (heading change over length). Every move must keep |ω| ≤ ω_max, each wheel within its speed limit at the given voltage (thesis table 3.7) and its
 acceleration limit. The energy of a segment is the simulator's *true* battery-side power
 (:func:`powerfit.sim.power.true_power_w`, idle load included) times its duration; the robot
 starts and ends at rest. The minimum over all speed profiles is found exactly on the grid by
@@ -26,7 +26,7 @@ from powerfit.core.errors import ConfigError
 from powerfit.core.robot import RobotDescription
 from powerfit.sim.power import true_power_w
 
-__all__ = ["LowerBound", "driven_path_bound", "energy_lower_bound", "full_knowledge_bound"]
+__all__ = ["LowerBound", "TruePower", "driven_path_bound", "energy_lower_bound", "full_knowledge_bound"]
 
 MAX_SPEEDS = 201            # the speed grid's finest (a 1 m/s robot at 1 m/s² on 5 mm segments)
 REVERSAL_RAD = 2.5          # a heading change this sharp between 2 cm steps is a reversal, not a turn
@@ -121,7 +121,7 @@ def driven_path_bound(xy: np.ndarray, params: RobotDescription, *, voltage_v: fl
         return float("nan")
 
 
-class _TruePower:
+class TruePower:
     """The simulator's true power with a CasADi Function's calling convention (named inputs), so
     that the energy-aware planner can search under the physics itself."""
 
@@ -158,7 +158,7 @@ def full_knowledge_bound(full_map: Any, start: tuple[float, float, float], goal:
     vmax = min(params.limits.v_max_mps, v_max_mps if v_max_mps is not None else np.inf)
     wmax = min(params.limits.omega_max_radps, omega_max_radps if omega_max_radps is not None else np.inf)
     routes = [plan_path(full_map, start[:2], goal, planner=Planner.grid, inflation_m=infl).path]
-    lattice = energy_aware_path(full_map, inflate(full_map, infl), start, goal, _TruePower(params), params,
+    lattice = energy_aware_path(full_map, inflate(full_map, infl), start, goal, TruePower(params), params,
                                 v_max_mps=vmax, omega_max_radps=wmax)
     routes.append(lattice.path)
     bounds = [energy_lower_bound(r, params, voltage_v=voltage_v, v_max_mps=vmax) for r in routes]

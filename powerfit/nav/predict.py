@@ -69,13 +69,13 @@ def _end_soc(platform: RobotDescription, energy_j: float, soc0: float) -> float:
     return float(soc0 - energy_j / (b.nominal_v * b.capacity_ah * 3600.0))
 
 
-def measured_motion(log: pd.DataFrame, period_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+def measured_motion(log: pd.DataFrame, period_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     """Each row's speed and turn rate as the wheels drove them over the time it was held, with
     each row's held time: the odometry's twist observed at the next row (``odom_v_mps``,
     ``odom_omega_radps``; on the simulator the encoders' motion over the interval, on a ROS robot
     its odometry topic's twist, in the base frame either way, so a localization correction of the
     map pose is no motion). Rows without a next twist (the last, or a log without the columns)
-    keep their command; the flag says whether any row was measured.
+    keep their command; the count says how many rows were measured.
 
     The motion, not the command, is what the motors paid for: a command the wheels did not
     follow at once (an acceleration limit, a steering correction their inertia smoothed) costs
@@ -88,12 +88,12 @@ def measured_motion(log: pd.DataFrame, period_s: float) -> tuple[np.ndarray, np.
     else:
         held = np.full(v.shape, period_s)
     if not {"odom_v_mps", "odom_omega_radps"} <= set(log.columns) or len(v) < 2:
-        return v, w, held, False
+        return v, w, held, 0
     tv, tw = log["odom_v_mps"].to_numpy(float), log["odom_omega_radps"].to_numpy(float)
     ok = np.isfinite(tv[1:]) & np.isfinite(tw[1:])
     v[:-1] = np.where(ok, tv[1:], v[:-1])
     w[:-1] = np.where(ok, tw[1:], w[:-1])
-    return v, w, held, bool(ok.any())
+    return v, w, held, int(np.count_nonzero(ok))
 
 
 def predict_drive(power: Any, platform: RobotDescription, log: pd.DataFrame, *, period_s: float,
@@ -103,7 +103,7 @@ def predict_drive(power: Any, platform: RobotDescription, log: pd.DataFrame, *, 
     replanned count for as long as they lasted. The motion is the odometry's where the log has
     it (see :func:`measured_motion`), and the accelerations are between the rows' motions."""
     v, w, held, measured = measured_motion(log, period_s)
-    if measured and len(v) > 1:
+    if measured:                                          # (so the log has at least two rows)
         span = np.maximum(held, 1e-3)                     # (a repeated stamp holds a row for no time)
         centre = np.cumsum(span) - span / 2               # each row's motion is the mean over its held time
         acc, alpha = np.gradient(v, centre), np.gradient(w, centre)
@@ -117,8 +117,7 @@ def predict_drive(power: Any, platform: RobotDescription, log: pd.DataFrame, *, 
     energy = float(np.sum(p * held))
     soc0 = float(soc[0]) if len(soc) and np.isfinite(soc[0]) else 1.0
     if measured:
-        n = int(np.sum(np.isfinite(log["odom_v_mps"].to_numpy(float)[1:])))
-        what = f"{n} of {len(v)} rows' motion as the odometry measured it, the rest as commanded"
+        what = f"{measured} of {len(v)} rows' motion as the odometry measured it, the rest as commanded"
     else:
         what = f"{len(v)} commands driven"
     return EnergyPrediction(energy, float(np.sum(held)), _end_soc(platform, energy, soc0), band[0],
