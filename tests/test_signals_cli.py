@@ -7,9 +7,13 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
+
+from powerfit.core.signals import StopFlag
 
 
 def _interrupt(args: list[str], cwd: Path, after_s: float, signum: int) -> tuple[int, str]:
@@ -36,3 +40,72 @@ def test_simulate_and_ingest_leave_nothing_behind(tmp_path: Path, signum: int) -
         pytest.skip("ingest finished before the signal on this machine")
     assert code == 128 + signum and "Traceback" not in err, err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s"]
+
+
+@pytest.fixture
+def signal_handlers():
+    """The handlers as they were: the code under test ignores signals once a command has ended."""
+    saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    yield
+    for s, h in saved.items():
+        signal.signal(s, h)
+
+
+def _signal_at_entry(flag: StopFlag) -> Iterator[StopFlag]:
+    flag.signum = signal.SIGTERM       # as the handler does, in the instant before the command's `try`
+    raise KeyboardInterrupt
+    yield flag
+
+
+def _signal_at_exit(flag: StopFlag) -> Iterator[StopFlag]:
+    yield flag
+    raise KeyboardInterrupt            # a signal after the command ended, before the handlers went
+
+
+@pytest.mark.parametrize("window", [_signal_at_entry, _signal_at_exit])
+def test_a_signal_in_the_instants_around_a_command_is_reported_by_what_was_done(
+        window: Callable[[StopFlag], Iterator[StopFlag]], monkeypatch: pytest.MonkeyPatch,
+        capsys: pytest.CaptureFixture[str], signal_handlers: None) -> None:
+    import typer
+
+    from powerfit.cli._app import cli_errors
+    from powerfit.core import signals
+
+    monkeypatch.setattr(signals, "stop_on_signals", contextmanager(window))
+    ran = []
+    command = cli_errors(lambda: ran.append(True))
+    if window is _signal_at_entry:                  # nothing ran: the signal's exit code, one line
+        with pytest.raises(typer.Exit) as exc:
+            command()
+        assert exc.value.exit_code == 128 + signal.SIGTERM and not ran
+        assert capsys.readouterr().err.startswith("powerfit: error: interrupted")
+    else:                                           # the work was done: a success, said nothing of
+        command()
+        assert ran and capsys.readouterr().err == ""
+
+
+def test_a_signal_while_typer_parses_keeps_its_exit_code(monkeypatch: pytest.MonkeyPatch,
+                                                         capsys: pytest.CaptureFixture[str],
+                                                         signal_handlers: None) -> None:
+    """Typer turns a KeyboardInterrupt during parsing into a silent exit 130, whatever the signal."""
+    import os
+
+    import typer
+
+    from powerfit.cli import _app
+
+    class Parsing:
+        def main(self, **_kwargs: object) -> int:
+            try:
+                os.kill(os.getpid(), signal.SIGTERM)
+                time.sleep(5)
+            except KeyboardInterrupt:
+                return 130                           # what typer's `main` returns
+            return 0
+
+    monkeypatch.setattr(_app, "register", lambda: _app.app)
+    monkeypatch.setattr(typer.main, "get_command", lambda _app: Parsing())
+    with pytest.raises(SystemExit) as exc:
+        _app.main()
+    assert exc.value.code == 128 + signal.SIGTERM
+    assert capsys.readouterr().err.startswith("powerfit: error: interrupted before the command started")

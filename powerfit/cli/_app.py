@@ -14,7 +14,7 @@ import signal
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import typer
 from typer.core import TyperCommand, TyperGroup
@@ -22,6 +22,9 @@ from typer.models import OptionInfo
 
 from powerfit.core.errors import PowerfitError
 from powerfit.core.version import __version__
+
+if TYPE_CHECKING:
+    from powerfit.core.signals import StopFlag
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -75,6 +78,8 @@ app.add_typer(experiment_app, name="experiment")
 #: set when a command has done its work: a signal after that (the process is only exiting) changes
 #: nothing and is ignored, rather than turning a finished command into an exit code 130
 _FINISHED = {"command": False}
+#: signals that arrived before a command installed its own handlers (while importing, parsing)
+_EARLY_SIGNALS: list[int] = []
 
 
 def _fail(message: str, code: int = 1) -> None:
@@ -101,40 +106,54 @@ def cli_errors(fn: F) -> F:
 
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        from powerfit.core.signals import stop_on_signals
+        from powerfit.core.signals import StopFlag, stop_on_signals
 
         # SIGTERM too raises KeyboardInterrupt, so that `finally` clauses (a robot's stop, temporary
         # outputs removed) run for `kill` as for Ctrl-C; the exit code says which (130 or 143)
         _FINISHED["command"] = False
-        with stop_on_signals() as flag:
-            try:
-                return fn(*args, **kwargs)
-            except PowerfitError as err:
-                _fail(str(err).splitlines()[0] if str(err) else type(err).__name__)
-            except KeyboardInterrupt:
-                _fail("interrupted; outputs already written were kept, none was left half-written",
-                      flag.exit_code if flag.raised else 130)
-            except BrokenPipeError as err:
-                if not _stdout_gone():    # another pipe (a subprocess, a socket): an error like any other
-                    _fail(f"{err.filename or 'a pipe'}: {err.strerror or 'broken pipe'}; check what it connects to")
-                devnull = os.open(os.devnull, os.O_WRONLY)    # the reader has gone (`| head`): nothing left
-                os.dup2(devnull, sys.stdout.fileno())         # to say to it (as Python's docs on SIGPIPE advise)
-                raise typer.Exit(1) from None
-            except OSError as err:        # the disk, permissions, a path under a file: name the file
-                where = err.filename or "a file"
-                _fail(f"{where}: {err.strerror or type(err).__name__}; check the path, its permissions and free space")
-            except UnicodeError as err:
-                _fail(f"a text file is not UTF-8 ({err}); re-export it as UTF-8")
-            except RecursionError:
-                _fail("an input is nested too deeply to read (a JSON, YAML or expression bomb?); check the file")
-            except MemoryError:
-                _fail("out of memory; give smaller inputs (fewer rows, a coarser map resolution)")
-            finally:                  # the command has ended and said how: a later signal changes nothing
-                _FINISHED["command"] = True
-                for s in (signal.SIGINT, signal.SIGTERM):
-                    signal.signal(s, signal.SIG_IGN)
+        flag = StopFlag()
+        try:
+            with stop_on_signals(flag):
+                try:
+                    return fn(*args, **kwargs)
+                except PowerfitError as err:
+                    _fail(str(err).splitlines()[0] if str(err) else type(err).__name__)
+                except KeyboardInterrupt:
+                    _interrupted(flag)
+                except BrokenPipeError as err:
+                    if not _stdout_gone():    # another pipe (a subprocess, a socket): an error like any other
+                        _fail(f"{err.filename or 'a pipe'}: {err.strerror or 'broken pipe'}; check what it connects to")
+                    devnull = os.open(os.devnull, os.O_WRONLY)    # the reader has gone (`| head`): nothing left
+                    os.dup2(devnull, sys.stdout.fileno())         # to say to it (as Python's docs on SIGPIPE advise)
+                    raise typer.Exit(1) from None
+                except OSError as err:        # the disk, permissions, a path under a file: name the file
+                    where = err.filename or "a file"
+                    _fail(f"{where}: {err.strerror or type(err).__name__}; check the path, its permissions and free space")
+                except UnicodeError as err:
+                    _fail(f"a text file is not UTF-8 ({err}); re-export it as UTF-8")
+                except RecursionError:
+                    _fail("an input is nested too deeply to read (a JSON, YAML or expression bomb?); check the file")
+                except MemoryError:
+                    _fail("out of memory; give smaller inputs (fewer rows, a coarser map resolution)")
+                finally:                  # the command has ended and said how: a later signal changes nothing
+                    for s in (signal.SIGINT, signal.SIGTERM):
+                        signal.signal(s, signal.SIG_IGN)
+                    _FINISHED["command"] = True
+        except KeyboardInterrupt:
+            # A signal in the instants outside the `try` (the handlers just installed, or the
+            # `finally` not yet ignoring signals): typer would turn it into a silent exit 130
+            if not _FINISHED["command"]:
+                _interrupted(flag)
+        return None
 
     return wrapper  # type: ignore[return-value]
+
+
+def _interrupted(flag: StopFlag) -> None:
+    """Say that a signal ended the command, and exit 128 + its number."""
+    code = flag.exit_code if flag.raised else 128 + (_EARLY_SIGNALS[-1] if _EARLY_SIGNALS else signal.SIGINT)
+    _FINISHED["command"] = True           # it has ended and said how
+    _fail("interrupted; outputs already written were kept, none was left half-written", code)
 
 
 def interactive() -> bool:
@@ -205,7 +224,9 @@ def main() -> None:
 
     from typer._click.exceptions import UsageError
 
-    early: list[int] = []
+    early = _EARLY_SIGNALS
+    early.clear()
+    _FINISHED["command"] = False
 
     def _before_the_command(signum: int, _frame: Any) -> None:   # a `kill` while still importing
         if _FINISHED["command"]:       # the command's own handlers are gone: its work is done
@@ -228,6 +249,9 @@ def main() -> None:
     except KeyboardInterrupt:              # outside any command (while parsing): nothing was started
         typer.echo("powerfit: error: interrupted before the command started; nothing was written", err=True)
         sys.exit(128 + early[-1] if early else 130)
+    if early and not _FINISHED["command"]:   # a signal while typer parsed, which it turns into a silent 130
+        typer.echo("powerfit: error: interrupted before the command started; nothing was written", err=True)
+        sys.exit(128 + early[-1])
     # The command has ended and said how: a signal during the interpreter's exit (joining threads,
     # atexit) would raise KeyboardInterrupt outside any handler and turn its exit code into -SIGINT.
     signal.signal(signal.SIGTERM, signal.SIG_IGN)

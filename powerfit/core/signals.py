@@ -46,11 +46,14 @@ class StopFlag:
 
 
 @contextmanager
-def stop_on_signals() -> Iterator[StopFlag]:
+def stop_on_signals(flag: StopFlag | None = None) -> Iterator[StopFlag]:
     """Inside the block the first SIGINT or SIGTERM sets the flag and raises ``KeyboardInterrupt``
     (so that ``finally`` clauses run); later ones are ignored, so that what the first one
-    interrupted can be saved; outside the block the previous handlers are back."""
-    flag = StopFlag()
+    interrupted can be saved; outside the block the previous handlers are back.
+
+    Pass ``flag`` to read it where the block cannot be: a signal in the instant between the
+    handlers' installation and the caller's ``try`` raises before ``with … as`` has bound it."""
+    flag = StopFlag() if flag is None else flag
 
     def handler(signum: int, _frame: FrameType | None) -> None:
         if flag.raised:          # a second signal while the first is handled (a fit saving its front): noted once
