@@ -269,6 +269,13 @@ class Battery:
         """Inverse of :meth:`ocv` (for starting a run at a given voltage)."""
         return float(np.interp(pack_v / self.cells_series, self.ocv_cell_v, self.ocv_soc))
 
+    def ocv_under_load(self, terminal_v: Any, discharge_a: Any) -> np.ndarray:
+        """The open-circuit voltage behind a terminal voltage measured under load: the sag across
+        the internal resistance added back (a Husky at 15 A sags 0.75 V, which the flat lead-acid
+        curve reads as 0.3 of SoC). A current that is not finite is taken as no load."""
+        i = np.nan_to_num(np.asarray(discharge_a, float), nan=0.0, posinf=0.0, neginf=0.0)
+        return np.asarray(terminal_v, float) + i * self.internal_resistance_ohm
+
 
 @dataclass(frozen=True, slots=True)
 class Sensors:

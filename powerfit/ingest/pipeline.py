@@ -551,9 +551,11 @@ def _soc(row: pd.DataFrame, pct: Series | None, s: IngestSettings, notes: dict[s
             soc0 = float(derive.soc_from_voltage(head, s.rate_hz, s.soc_voltage_range).mean())
             start = f"voltage map {s.soc_voltage_range[0]}-{s.soc_voltage_range[1]} V at the start"
         else:
-            rest_v = float(np.percentile(head, 95))          # the least-loaded voltage: nearest the open circuit
+            head_i = row[C.CURRENT].to_numpy()[: head.size]    # (discharge positive)
+            rest_v = float(np.median(b.ocv_under_load(head, head_i)))
             soc0 = b.soc_at_ocv(rest_v)
-            start = f"the {b.chemistry} pack's open-circuit curve at {rest_v:.2f} V, the least-loaded at the start"
+            start = (f"the {b.chemistry} pack's open-circuit curve at {rest_v:.2f} V, the first 5 s' voltage with "
+                     f"the sag across its {b.internal_resistance_ohm:g} ohm added back")
         capacity = s.capacity_ah if s.capacity_ah is not None else b.capacity_ah
         notes["soc"] = f"coulomb counting with capacity {capacity} Ah from SoC {soc0:.3f} ({start})"
         soc, _clipped = derive.soc_coulomb_checked(g, row[C.CURRENT].to_numpy(), soc0, capacity, "the log")

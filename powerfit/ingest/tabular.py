@@ -218,9 +218,13 @@ def _soc(frame: pd.DataFrame, path: Path, recipe: Recipe, battery: Battery, capa
     if nominal:
         soc0, start = 1.0, "a full pack (the voltage is nominal, so it cannot tell)"
     else:
-        v0 = start_v if start_v is not None else float(np.median(volt[: max(1, int(_SOC0_WINDOW_S * rate_hz))]))
+        head = max(1, int(_SOC0_WINDOW_S * rate_hz))
+        v0 = start_v if start_v is not None else float(np.median(volt[:head]))
+        i0 = frame[C.CURRENT].to_numpy()[:head]
+        v0 = float(battery.ocv_under_load(v0, float(np.nanmedian(i0)) if np.isfinite(i0).any() else 0.0))
         soc0 = battery.soc_at_ocv(v0)
-        start = f"{soc0:.3f}, the {battery.chemistry} pack's open-circuit SoC at {v0:.2f} V"
+        start = (f"{soc0:.3f}, the {battery.chemistry} pack's open-circuit SoC at {v0:.2f} V "
+                 f"(the sag across its {battery.internal_resistance_ohm:g} ohm added back)")
     soc, clipped = derive.soc_coulomb_checked(frame[C.T].to_numpy(), frame[C.CURRENT].to_numpy(), soc0, cap,
                                               str(path))
     notes["soc"] = (f"coulomb counting with capacity {cap:g} Ah, each run from " +

@@ -196,9 +196,10 @@ class RosRobotCore:
         ang = sc.angle_min + np.arange(r.size) * sc.angle_increment + syaw
         ok = np.isfinite(r) & (r >= sc.range_min) & (r <= sc.range_max)
         scan_xy = np.column_stack([sx + r[ok] * np.cos(ang[ok]), sy + r[ok] * np.sin(ang[ok])])
-        volt = float(bat.voltage)
+        volt, discharge = float(bat.voltage), -float(bat.current)     # (ROS: discharge negative)
+        pack = self.description.battery
         return Observation(self._now() - self._t0, x, y, yaw, od.twist.twist.linear.x, od.twist.twist.angular.z,
-                           scan_xy, volt, -float(bat.current), float(self.description.battery.soc_at_ocv(volt)),
+                           scan_xy, volt, discharge, pack.soc_at_ocv(float(pack.ocv_under_load(volt, discharge))),
                            (sx, sy, syaw), scans)
 
     def command(self, v_mps: float, omega_radps: float, duration_s: float) -> None:

@@ -56,6 +56,22 @@ def test_units_combinations_and_geometry_give_known_values(tmp_path: Path) -> No
     assert soc[0] == pytest.approx(1.0, abs=1e-3) and soc[0] - soc[-1] == pytest.approx(4 * 9.9 / 3600 / 20, rel=0.02)
 
 
+def test_the_start_of_charge_reads_the_open_circuit_behind_the_sag(tmp_path: Path) -> None:
+    """A Husky that drives off at once draws 15 A: its terminal voltage sits 0.75 V under the
+    open circuit, which the flat lead-acid curve would read as 0.3 of charge."""
+    from powerfit.core.robot import load_platform
+
+    pack = load_platform("husky_a200").battery
+    volt = float(pack.ocv(0.6)) - 15.0 * pack.internal_resistance_ohm
+    (tmp_path / "r.yaml").write_text(SKID.replace("current: {sum: [i1, i2], unit: mA}", "current: {column: i, unit: A}")
+                                     .replace("voltage: {nominal: 24}", "voltage: {column: u, unit: V}"))
+    t = np.arange(200) * 50.0
+    (tmp_path / "a.csv").write_text("t,l,r,i,u\n" + "".join(f"{x:.1f},3.6,3.6,15,{volt}\n" for x in t))
+    soc = ingest_logs([tmp_path / "a.csv"], recipe=str(tmp_path / "r.yaml")).frame[C.SOC].to_numpy()
+    assert soc[0] == pytest.approx(0.6, abs=0.005)          # (the terminal voltage alone: 0.30)
+    assert pack.soc_at_ocv(volt) < 0.35
+
+
 def test_whitespace_text_with_comment_header_trailing_spaces_and_extra_columns(tmp_path: Path) -> None:
     (tmp_path / "r.yaml").write_text(
         "name: ws\nplatform: regbot\nfile: {delimiter: whitespace, comment: '%', header: false, "
