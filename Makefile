@@ -17,7 +17,7 @@ $(STAMP): pyproject.toml constraints.txt
 	touch $(STAMP)
 
 test: $(STAMP)
-	$(PY) -m ruff check powerfit tests benchmarks
+	$(PY) -m ruff check powerfit tests benchmarks models
 	$(PY) -m mypy powerfit
 	$(PY) -m pytest -q --durations=15
 

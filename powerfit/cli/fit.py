@@ -52,11 +52,11 @@ def front_table(doc: dict[str, Any], width: int | None = None) -> str:
 @app.command("fit")
 @cli_errors
 def fit_cmd(
-    table: Path = typer.Argument(..., help="Training table (Parquet from `powerfit ingest`, or any Parquet/CSV with the columns)."),
+    tables: list[Path] = typer.Argument(..., help="Training tables (Parquet from `powerfit ingest`, or any Parquet/CSV with the columns); several of one robot are fitted together, each run kept a run."),
     output: Path = typer.Option(..., "-o", "--output", help="Model JSON to write."),
     target: str = typer.Option(C.POWER, "--target", help="Column to model."),
     features: str = typer.Option(None, "--features", help="Comma-separated input columns (default: the thesis's inputs that are present)."),
-    operators: str = typer.Option(None, "--operators", help="Building blocks, comma-separated (default add,sub,mul,div,square,abs,tanh,exp)."),
+    operators: str = typer.Option(None, "--operators", help="Building blocks, comma-separated (default add,sub,mul,div,square,abs,tanh,exp); aq, the analytic quotient a/sqrt(1+b^2), divides without poles (Operon only)."),
     engine: EngineName = typer.Option(EngineName.operon, "--engine", help="Symbolic-regression engine."),
     time_limit: float = typer.Option(60.0, "--time-limit", help="Wall-clock budget in seconds for the whole fit."),
     max_complexity: int = typer.Option(40, "--max-complexity", help="Largest expression size (nodes)."),
@@ -73,12 +73,12 @@ def fit_cmd(
     """Fit a power model by symbolic regression: a Pareto front, scored, safety-checked, one selected."""
     from powerfit.core.outputs import all_or_nothing, check_outputs, sha256_of
     from powerfit.core.signals import stop_on_signals
-    from powerfit.core.table import read_table
+    from powerfit.core.table import combine_tables, read_table
     from powerfit.fit.engines import parse_operators
     from powerfit.fit.search import ChunkReport, FitSettings, fit_model
     from powerfit.model.modelfile import save_model
 
-    check_outputs([output, plot], force=force, inputs=[table])
+    check_outputs([output, plot], force=force, inputs=tables)
     feats = tuple(x.strip() for x in features.split(",") if x.strip()) if features else None
     if features is not None and not feats:
         raise ConfigError("--features: give at least one column")
@@ -86,7 +86,9 @@ def fit_cmd(
                            time_limit_s=time_limit, max_complexity=max_complexity, max_evaluations=max_evaluations,
                            threads=threads, seed=seed, normalize=normalize, baselines=baselines,
                            search_rows=search_rows or None, mirror=mirror)
-    tbl = read_table(table)
+    names = [str(t) for t in tables]
+    tbl = combine_tables([read_table(t) for t in tables], names)
+    source, sha = " + ".join(names), ",".join(sha256_of(t) for t in tables)      # (one digest per table)
     live = _LiveFront() if interactive() else None
 
     def on_chunk(r: ChunkReport) -> None:
@@ -99,7 +101,7 @@ def fit_cmd(
 
     with stop_on_signals() as stop, all_or_nothing([output, plot]):   # a signal ends the search, keeping its front
         try:
-            doc = fit_model(tbl, settings, source=str(table), on_chunk=on_chunk, sha256=sha256_of(table), stop=stop)
+            doc = fit_model(tbl, settings, source=source, on_chunk=on_chunk, sha256=sha, stop=stop)
         finally:
             if live is not None:
                 live.stop()

@@ -108,7 +108,7 @@ def ingest_cmd(
     typestore: str = typer.Option(None, "--typestore", help="Message definitions for logs that lack them: noetic, humble or jazzy."),
     recover: bool = typer.Option(False, "--recover", help="Read the readable prefix of a truncated MCAP."),
     platform: str = typer.Option(None, "--platform", help="Robot description: a bundled platform name or a robot YAML file; default: the recipe's platform, else turtlebot3_burger."),
-    recipe: str = typer.Option(None, "--recipe", help="Tabular logs (CSV, whitespace text) through a recipe: a bundled one (borealtc_husky, regbot_dtu, m100_rodrigues, turtlebot3_acs712) or a recipe YAML mapping columns to roles; `powerfit inspect LOG` prints a guess to edit."),
+    recipe: str = typer.Option(None, "--recipe", help="Tabular logs (CSV, whitespace text, Parquet) through a recipe: a bundled one (borealtc_husky, regbot_dtu, m100_rodrigues, turtlebot3_acs712; powerfit_run: run folders of `powerfit nav`, what the robot measured) or a recipe YAML mapping columns to roles; `powerfit inspect LOG` prints a guess to edit."),
     plot: Path = typer.Option(None, "--plot", help="Also draw the final input data (thesis fig. 3.8) to this PNG."),
     csv: bool = typer.Option(False, "--csv", help="Also write the table as CSV beside the Parquet file."),
     force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),

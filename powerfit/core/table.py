@@ -19,10 +19,11 @@ import numpy as np
 import pandas as pd
 
 from powerfit.core import columns as C
-from powerfit.core.errors import FormatError
+from powerfit.core.errors import ConfigError, FormatError
 from powerfit.core.outputs import atomic_path, check_output
 
-__all__ = ["META_KEY", "TABLE_SCHEMA_VERSION", "Split", "Table", "TableMeta", "assign_split", "minmax_scaler", "read_table"]
+__all__ = ["META_KEY", "TABLE_SCHEMA_VERSION", "Split", "Table", "TableMeta", "assign_split", "combine_tables", "minmax_scaler",
+           "read_table"]
 
 META_KEY = b"powerfit"
 TABLE_SCHEMA_VERSION = 1
@@ -202,3 +203,47 @@ def assign_split(segment: np.ndarray, t_s: np.ndarray, how: Split, val_frac: flo
         val_ids.pop()
     val = np.isin(groups, val_ids)
     return np.where(val, "val", "train"), note
+
+
+def combine_tables(tables: list[Table], names: list[str]) -> Table:
+    """Several training tables of one robot as one: each run stays a run (ids renumbered so that no
+    two tables' runs merge), each row keeps its split, and the scaler is taken afresh over every
+    training row. The columns are those all the tables have. ``names`` say where each came from,
+    for messages and the runs' sources."""
+    if len(tables) == 1:
+        return tables[0]
+    robots = {t.meta["platform"] for t in tables if t.meta.get("platform")}
+    if len(robots) > 1:
+        raise ConfigError(f"{', '.join(names)}: tables of different robots ({', '.join(sorted(robots))}); a model "
+                          "is of one robot: fit each robot's tables on their own")
+    common = [c for c in tables[0].frame.columns if all(c in t.frame for t in tables[1:])]
+    frames: list[pd.DataFrame] = []
+    runs: list[dict[str, Any]] = []
+    segments: list[dict[str, Any]] = []
+    sources: list[dict[str, Any]] = []
+    warnings: list[str] = []
+    run0 = seg0 = 0
+    for t, name in zip(tables, names, strict=True):
+        f = t.frame[common].copy()
+        run = f["run"].to_numpy() if "run" in f else np.zeros(len(f), int)
+        seg = f[C.SEGMENT].to_numpy() if C.SEGMENT in f else run
+        by_run = {int(r["run"]): r for r in t.meta.get("runs", []) if isinstance(r, dict) and "run" in r}
+        for r in np.unique(run):
+            entry = dict(by_run.get(int(r), {"source": name}))
+            runs.append({**entry, "run": int(r) + run0, "table": name})
+        segments += [{**s, "segment": int(s.get("segment", 0)) + seg0, "run": int(s.get("run", 0)) + run0}
+                     for s in t.meta.get("segments", [])]
+        f["run"], f[C.SEGMENT] = run + run0, seg + seg0
+        run0, seg0 = int(f["run"].max()) + 1, int(f[C.SEGMENT].max()) + 1
+        frames.append(f)
+        sources += t.meta.get("sources", [{"path": name}])
+        warnings += [f"{name}: {w}" for w in t.meta.get("warnings", [])]
+    frame = pd.concat(frames, ignore_index=True)
+    train = (frame[C.SPLIT] == "train").to_numpy() if C.SPLIT in frame else np.ones(len(frame), bool)
+    scaler, constant = minmax_scaler(frame, train if train.any() else np.ones(len(frame), bool))
+    meta: TableMeta = {"schema_version": TABLE_SCHEMA_VERSION, "sources": sources, "runs": runs,
+                       "segments": segments, "scaler": scaler, "constant_columns": constant, "warnings": warnings,
+                       "voltage_nominal": any(bool(t.meta.get("voltage_nominal")) for t in tables)}
+    if robots:
+        meta["platform"] = robots.pop()
+    return Table(frame, meta)

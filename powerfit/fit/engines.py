@@ -34,7 +34,10 @@ __all__ = [
 #: Building blocks (Eureqa's word) and their pyoperon symbol names.
 OPERATORS = {"add": "add", "sub": "sub", "mul": "mul", "div": "div", "square": "square", "pow": "pow",
              "exp": "exp", "log": "log", "sin": "sin", "cos": "cos", "sqrt": "sqrt", "tanh": "tanh",
-             "tan": "tan", "abs": "abs", "cbrt": "cbrt"}
+             "tan": "tan", "abs": "abs", "cbrt": "cbrt",
+             # the analytic quotient a / sqrt(1 + b^2) (Ni, Drieberg and Rockett, 2013): a division
+             # without poles, for models that must stay finite wherever a controller may evaluate them
+             "aq": "aq"}
 DEFAULT_OPERATORS = ("add", "sub", "mul", "div", "square", "abs", "tanh", "exp")
 
 
@@ -125,6 +128,9 @@ class PySREngine:
 
     def __init__(self, features: list[str], operators: tuple[str, ...], *, max_length: int, threads: int,
                  seed: int) -> None:
+        if "aq" in operators:
+            raise ConfigError("--operators aq: the analytic quotient is Operon's; PySR has no such operator — use div "
+                              "with --engine pysr, or --engine operon")
         try:
             import importlib.metadata
 

@@ -32,7 +32,7 @@ from powerfit.ingest import derive
 from powerfit.ingest.recipe import Recipe, Signal, delimiter_regex
 from powerfit.ingest.resample import clean, find_segments, grid_for, resample_mean
 
-__all__ = ["ingest_with_recipe", "read_tabular"]
+__all__ = ["ingest_with_recipe", "log_file", "read_tabular"]
 
 _MAX_FILE_BYTES = 2 << 30
 #: Seconds of the start whose voltage gives the first SoC (coulomb counting starts there).
@@ -47,12 +47,21 @@ def _sniff(path: Path, comment: str | None) -> str:
     raise FormatError(f"{path}: no data rows")
 
 
+def log_file(path: Path) -> Path:
+    """The file a path names: a run folder of ``powerfit nav`` stands for its ``log.parquet``."""
+    return path / "log.parquet" if path.is_dir() and (path / "log.parquet").is_file() else path
+
+
 def read_tabular(path: Path, recipe: Recipe) -> pd.DataFrame:
-    """The file's columns, numeric where they can be; refuses a file that lacks a recipe's column."""
+    """The file's columns, numeric where they can be; refuses a file that lacks a recipe's column.
+    Delimited text, or Parquet (a ``.parquet`` file, such as a run folder's log)."""
     if not path.is_file():
-        raise FormatError(f"{path}: no such file")
+        raise FormatError(f"{path}: no such file" + (" (a folder; give its log files, or a run folder of "
+                                                     "`powerfit nav` with its log.parquet)" if path.is_dir() else ""))
     if path.stat().st_size > _MAX_FILE_BYTES:
         raise FormatError(f"{path}: {path.stat().st_size} bytes is too large for a tabular log")
+    if path.suffix.lower() == ".parquet":
+        return _checked_columns(_read_parquet(path), path, recipe)
     sep = delimiter_regex(recipe) or _sniff(path, recipe.comment)
     kw: dict[str, Any] = {"sep": sep, "comment": recipe.comment, "skipinitialspace": True}
     if not recipe.header:        # trailing separators and extra columns beyond the named ones are ignored
@@ -62,6 +71,19 @@ def read_tabular(path: Path, recipe: Recipe) -> pd.DataFrame:
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, ValueError) as err:
         raise FormatError(f"{path}: not a {recipe.delimiter}-separated table as recipe {recipe.name!r} expects "
                           f"({str(err).splitlines()[0]})") from err
+    return _checked_columns(df, path, recipe)
+
+
+def _read_parquet(path: Path) -> pd.DataFrame:
+    import pyarrow as pa
+
+    try:
+        return pd.read_parquet(path)
+    except (pa.ArrowInvalid, OSError, ValueError) as err:
+        raise FormatError(f"{path}: not a readable Parquet file ({str(err).splitlines()[0]})") from err
+
+
+def _checked_columns(df: pd.DataFrame, path: Path, recipe: Recipe) -> pd.DataFrame:
     df.columns = [str(c).strip() for c in df.columns]
     missing = sorted(recipe.columns_used() - set(df.columns))
     if missing:
@@ -248,6 +270,7 @@ def ingest_with_recipe(paths: Sequence[Path | str], recipe: Recipe, platform: Ro
     frames: list[pd.DataFrame] = []
     segs: list[dict[str, Any]] = []
     runs: list[dict[str, Any]] = []
+    paths = [log_file(Path(p)) for p in paths]
     for k, p in enumerate(paths):
         path = Path(p)
         say(f"reading {path} ({k + 1} of {len(paths)})")

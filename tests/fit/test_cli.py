@@ -128,6 +128,20 @@ def test_nan_rows_are_dropped_and_counted(tmp_path: Path) -> None:
     assert json.loads((tmp_path / "m.json").read_text())["data"]["dropped_rows"] == 10
 
 
+def test_several_tables_fit_together(tmp_path: Path) -> None:
+    frame, _ = planted(n=1500)
+    frame.iloc[:700].to_csv(tmp_path / "a.csv", index=False)
+    frame.iloc[700:].to_csv(tmp_path / "b.csv", index=False)
+    r = cli("fit", "a.csv", "b.csv", "-o", "m.json", "--features", "v_mps,omega_radps", "--time-limit", "4",
+            "--no-baselines", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    data = json.loads((tmp_path / "m.json").read_text())["data"]
+    assert data["path"] == "a.csv + b.csv" and len(data["sha256"].split(",")) == 2
+    assert data["rows"] == 1500 and data["val_rows"] == int((frame[C.SPLIT] == "val").sum())   # each row's own split
+    refused(cli("fit", "a.csv", "c.csv", "-o", "n.json", cwd=tmp_path), "c.csv")
+    assert not (tmp_path / "n.json").exists()
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize(("signum", "after", "baselines"), [
     (signal.SIGINT, "chunk 2:", False),          # between chunks

@@ -77,6 +77,26 @@ def test_complexity_limit_holds_in_the_front() -> None:
         assert size(parse(m["expression_engine"], [C.V, C.OMEGA])) == m["complexity"]
 
 
+def test_the_analytic_quotient_divides_without_poles() -> None:
+    """A turn's power that falls with speed as 1/sqrt(1 + (2v)^2): `div` reaches for forms like
+    w/(a + b v), with a pole where reversing makes a + b v zero; `aq` (a / sqrt(1 + b^2))
+    divides without one, so every member is safe."""
+    from powerfit.core.errors import ConfigError
+    from powerfit.fit.engines import make_engine
+
+    rng = np.random.default_rng(0)
+    v, w = rng.uniform(-0.3, 1.0, 1500), rng.uniform(-1, 1, 1500)
+    frame = pd.DataFrame({C.V: v, C.OMEGA: w, C.POWER: 20.0 + 40.0 * np.abs(w) / np.sqrt(1 + (2 * v) ** 2),
+                          C.SPLIT: np.where(np.arange(v.size) % 10 < 7, "train", "val")})
+    doc = fit_model(Table(frame, {}), FitSettings(features=(C.V, C.OMEGA), operators=("add", "mul", "abs", "aq"),
+                                                  time_limit_s=4, baselines=False, seed=0))
+    assert any("/ sqrt(1.0 + " in m["expression_engine"] for m in doc["front"])     # (how Operon writes aq)
+    assert all(m["safety"]["safe"] for m in doc["front"])
+    assert doc["front"][doc["selected"]]["val"]["r2"] > 0.99
+    with pytest.raises(ConfigError, match="analytic quotient is Operon's"):
+        make_engine("pysr", [C.V], ("add", "aq"), max_length=10, threads=1, seed=0)
+
+
 def test_metrics_stay_meaningful_near_zero() -> None:
     from powerfit.fit.metrics import metrics
 

@@ -72,6 +72,32 @@ def test_the_start_of_charge_reads_the_open_circuit_behind_the_sag(tmp_path: Pat
     assert pack.soc_at_ocv(volt) < 0.35
 
 
+def test_a_run_folder_of_nav_ingests_what_the_robot_measured(tmp_path: Path) -> None:
+    """`powerfit nav -o` folders as training rows: the odometry's twist (not the commands) and the
+    battery's measured V x I (not the simulator's truth), one run per folder."""
+    from powerfit.nav.run import empty_log
+
+    t = np.arange(0.0, 20.0, 0.2)
+    for k, folder in enumerate(("a", "b", "c")):
+        log = empty_log().reindex(range(t.size))
+        log["t_s"], log["odom_v_mps"], log["odom_omega_radps"] = t, 0.5 + 0.1 * k, 0.2
+        log[C.V], log[C.OMEGA] = 1.0, 0.0                                # commanded: not what the wheels did
+        log["power_measured_w"], log["power_true_w"], log[C.VOLTAGE] = 40.0 + k, 99.0, 12.0
+        (tmp_path / folder).mkdir()
+        log.to_parquet(tmp_path / folder / "log.parquet", index=False)
+    table = ingest_logs([tmp_path / f for f in ("a", "b", "c")], recipe="powerfit_run")
+    f = table.frame
+    assert sorted(f["run"].unique()) == [0, 1, 2]
+    assert [r["source"] for r in table.meta["runs"]] == [str(tmp_path / d / "log.parquet") for d in "abc"]
+    for k in range(3):
+        run = f[f["run"] == k]
+        assert run[C.V].to_numpy() == pytest.approx(0.5 + 0.1 * k) and run[C.OMEGA].to_numpy() == pytest.approx(0.2)
+        assert run[C.POWER].to_numpy() == pytest.approx(40.0 + k)
+        assert run[C.WHEEL_L].to_numpy() == pytest.approx((0.5 + 0.1 * k - 0.2 * 0.160 / 2) / 0.033, rel=1e-3)
+    with pytest.raises(PowerfitError, match="a folder; give its log files"):
+        ingest_logs([tmp_path], recipe="powerfit_run")
+
+
 def test_whitespace_text_with_comment_header_trailing_spaces_and_extra_columns(tmp_path: Path) -> None:
     (tmp_path / "r.yaml").write_text(
         "name: ws\nplatform: regbot\nfile: {delimiter: whitespace, comment: '%', header: false, "

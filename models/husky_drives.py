@@ -1,0 +1,69 @@
+"""Drives that show the Husky's model where a navigator drives: training rows for its fit.
+
+A navigator drives a Husky nine tenths of its time at 1 m/s, straight or correcting its course;
+teleop spends a few percent of its time there, and a fit on teleop alone draws the straight
+cruise a few percent under the truth, which is most of a drive's energy. These are the energy
+experiment's start-goal pairs 40-79 (its report drives 0-19, benchmarks/husky_prediction.py
+20-39: none of these maps is scored), each driven once on the simulator by the shortest path
+without power, as a user would drive a robot to collect its data: neither the planner nor the
+controller uses the model, so the rows do not depend on it. Each drive is a run folder of
+``powerfit nav``; ``powerfit ingest OUT/* --recipe powerfit_run`` makes them a training table of
+what the robot measured (its odometry's twist and its battery's voltage x current).
+
+Run: ``python models/husky_drives.py OUT [--first 40] [--pairs 40]`` (about 3 minutes on 2 cores).
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+from pathlib import Path
+
+FIRST_PAIR, PAIRS = 40, 40
+
+
+def drive(route: str, folder: str) -> str:
+    """Drive one pair (shortest path, no power term) and write its run folder."""
+    from powerfit.core.maps import save_map
+    from powerfit.core.robot import load_platform
+    from powerfit.experiment import energy as E
+    from powerfit.mission import NavRequest, navigate, write_run
+    from powerfit.model.modelfile import bundled_model
+
+    robot = load_platform("husky_a200")
+    m, start, goal = E.pair_map(route, robot)
+    with tempfile.TemporaryDirectory() as tmp:
+        world = Path(tmp) / f"{route}.yaml"
+        save_map(m, world)
+        out = navigate(NavRequest(world=str(world), start=start, goal=goal, platform=robot,
+                                  model=str(bundled_model(robot.name)), power_term=False, mode="energy",
+                                  params=E.nav_params(robot), objective="shortest", time_limit_s=300, seed=0))
+        write_run(out, Path(folder))
+    return f"{folder}: {out.summary['status']} in {out.summary['time_s']:.1f} s"
+
+
+def main() -> int:
+    from dask.distributed import Client, LocalCluster
+
+    from powerfit.experiment import energy as E
+
+    if len(sys.argv) < 2 or sys.argv[1].startswith("-"):
+        print(__doc__.strip().splitlines()[-1], file=sys.stderr)
+        return 2
+    out = Path(sys.argv[1])
+    first = int(sys.argv[sys.argv.index("--first") + 1]) if "--first" in sys.argv else FIRST_PAIR
+    n = int(sys.argv[sys.argv.index("--pairs") + 1]) if "--pairs" in sys.argv else PAIRS
+    if out.exists():
+        print(f"{out}: exists; give a new folder", file=sys.stderr)
+        return 1
+    out.mkdir(parents=True)
+    routes = [p.route for p in E.pairs(first + n)[first:]]
+    with LocalCluster(n_workers=2, threads_per_worker=1) as cluster, Client(cluster) as client:
+        futures = [client.submit(drive, r, str(out / f"{first + k:02d}_{r}"), pure=False) for k, r in enumerate(routes)]
+        for f in futures:
+            print(f.result(), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
