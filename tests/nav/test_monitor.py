@@ -168,3 +168,22 @@ def test_without_progress_the_energy_term_is_set_aside() -> None:
     assert set(ctrl.scales[:first_eased]) == {1.0} and set(ctrl.scales[first_eased:]) == {0.0}
     assert first_eased * period == pytest.approx(4.0, abs=2 * period)
     assert res.summary["energy_eased_s"] == pytest.approx(len(ctrl.scales[first_eased:]) * period)
+
+
+def test_within_its_stopping_distance_of_a_return_the_energy_term_yields() -> None:
+    """Energy mode never buys its saving with clearance: a return within the stopping distance
+    (v^2 / 2a) plus the safety guard's margin, from the robot's edge, sets the term aside."""
+    from powerfit.nav.run import _within_stopping
+
+    ctrl = replace(FAST, accel_max_mps2=1.0, clearance_margin_m=0.1)
+    wall = np.array([[1.0, 0.0], [5.0, 5.0]])
+    assert _within_stopping(wall, np.zeros(2), 1.0, 0.5, ctrl)                 # 0.5 + 0.5 + 0.1 = 1.1 m reach
+    assert not _within_stopping(wall, np.zeros(2), 0.5, 0.5, ctrl)             # 0.5 + 0.125 + 0.1 m
+    assert not _within_stopping(np.empty((0, 2)), np.zeros(2), 1.0, 0.5, ctrl)
+    path = np.column_stack([np.linspace(1.86, 1.0, 44), np.zeros(44)])
+    for yields in (True, False):          # the Burger's edge 1 cm from open_room's wall (its face at 1.975 m)
+        sim = Simulator(default_platform(), bundled_world("open_room"), start=(1.86, 0.0, np.pi), seed=0)
+        rec = _Recorder()
+        run_navigation(SimRobot(sim, seed=0), path, (1.0, 0.0), rec,
+                       settings=NavSettings(time_limit_s=1.0, stall_s=0.0, energy_yield=yields))
+        assert set(rec.scales) == ({0.0} if yields else {1.0})

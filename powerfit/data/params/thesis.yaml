@@ -52,6 +52,7 @@ navigation:
   stall_s: 10.0                         # potential field: no progress along the path this long -> replan (0: never)
   progress_points: 5                    # what counts as progress: this many path points further on (0.1 m)
   energy_ease_s: 4.0                    # energy mode: no progress this long (or the monitor holding the robot) -> the energy term set aside until there is (0: never)
+  energy_yield: true                    # energy mode: a return within the stopping distance + the guard's margin -> the energy term set aside there
   monitor_margin_m: 0.01                # collision monitor's margin beyond the robot's radius (None: off)
 
 localization:
