@@ -10,12 +10,11 @@ controller uses the model, so the rows do not depend on it. Each drive is a run 
 ``powerfit nav``; ``powerfit ingest OUT/* --recipe powerfit_run`` makes them a training table of
 what the robot measured (its odometry's twist and its battery's voltage x current).
 
-Run: ``python models/husky_drives.py OUT [--first 40] [--pairs 40]`` (about 3 minutes on 2 cores).
+Run: ``python models/husky_drives.py OUT [--first 40] [--pairs 40]`` (about 4 minutes on 2 cores).
 """
 
 from __future__ import annotations
 
-import sys
 import tempfile
 from pathlib import Path
 
@@ -43,23 +42,27 @@ def drive(route: str, folder: str) -> str:
 
 
 def main() -> int:
+    import argparse
+
     from dask.distributed import Client, LocalCluster
 
     from powerfit.experiment import energy as E
 
-    if len(sys.argv) < 2 or sys.argv[1].startswith("-"):
-        print(__doc__.strip().splitlines()[-1], file=sys.stderr)
-        return 2
-    out = Path(sys.argv[1])
-    first = int(sys.argv[sys.argv.index("--first") + 1]) if "--first" in sys.argv else FIRST_PAIR
-    n = int(sys.argv[sys.argv.index("--pairs") + 1]) if "--pairs" in sys.argv else PAIRS
-    if out.exists():
-        print(f"{out}: exists; give a new folder", file=sys.stderr)
-        return 1
-    out.mkdir(parents=True)
-    routes = [p.route for p in E.pairs(first + n)[first:]]
+    ap = argparse.ArgumentParser(description="Drive the energy experiment's pairs once each, shortest path "
+                                             "without power, into run folders.")
+    ap.add_argument("out", type=Path, help="a new folder for the run folders")
+    ap.add_argument("--first", type=int, default=FIRST_PAIR, help="the first pair (default %(default)s)")
+    ap.add_argument("--pairs", type=int, default=PAIRS, help="how many pairs (default %(default)s)")
+    a = ap.parse_args()
+    if a.first < 0 or a.pairs < 1:
+        ap.error(f"--first {a.first} --pairs {a.pairs}: give a first pair >= 0 and at least one pair")
+    if a.out.exists():
+        ap.error(f"{a.out}: exists; give a new folder")
+    a.out.mkdir(parents=True)
+    routes = [p.route for p in E.pairs(a.first + a.pairs)[a.first:]]
     with LocalCluster(n_workers=2, threads_per_worker=1) as cluster, Client(cluster) as client:
-        futures = [client.submit(drive, r, str(out / f"{first + k:02d}_{r}"), pure=False) for k, r in enumerate(routes)]
+        futures = [client.submit(drive, r, str(a.out / f"{a.first + k:02d}_{r}"), pure=False)
+                   for k, r in enumerate(routes)]
         for f in futures:
             print(f.result(), flush=True)
     return 0

@@ -62,25 +62,45 @@ def _signal_at_exit(flag: StopFlag) -> Iterator[StopFlag]:
     raise KeyboardInterrupt            # a signal after the command ended, before the handlers went
 
 
-@pytest.mark.parametrize("window", [_signal_at_entry, _signal_at_exit])
+def _signal_while_ending(flag: StopFlag) -> Iterator[StopFlag]:
+    try:
+        yield flag
+    finally:
+        raise KeyboardInterrupt        # a signal while the command's own exit is on its way out
+
+
+@pytest.mark.parametrize("window", [_signal_at_entry, _signal_at_exit, _signal_while_ending])
+@pytest.mark.parametrize("fails", [False, True])
 def test_a_signal_in_the_instants_around_a_command_is_reported_by_what_was_done(
-        window: Callable[[StopFlag], Iterator[StopFlag]], monkeypatch: pytest.MonkeyPatch,
+        window: Callable[[StopFlag], Iterator[StopFlag]], fails: bool, monkeypatch: pytest.MonkeyPatch,
         capsys: pytest.CaptureFixture[str], signal_handlers: None) -> None:
     import typer
 
     from powerfit.cli._app import cli_errors
     from powerfit.core import signals
+    from powerfit.core.errors import PowerfitError
 
     monkeypatch.setattr(signals, "stop_on_signals", contextmanager(window))
     ran = []
-    command = cli_errors(lambda: ran.append(True))
+
+    def work() -> int:
+        ran.append(True)
+        if fails:
+            raise PowerfitError("bad option")
+        return 7
+
+    command = cli_errors(work)
     if window is _signal_at_entry:                  # nothing ran: the signal's exit code, one line
         with pytest.raises(typer.Exit) as exc:
             command()
         assert exc.value.exit_code == 128 + signal.SIGTERM and not ran
         assert capsys.readouterr().err.startswith("powerfit: error: interrupted")
+    elif fails:                                     # the failure it had said stands, said once
+        with pytest.raises(typer.Exit) as exc:
+            command()
+        assert exc.value.exit_code == 1 and capsys.readouterr().err == "powerfit: error: bad option\n"
     else:                                           # the work was done: a success, said nothing of
-        command()
+        assert command() == 7
         assert ran and capsys.readouterr().err == ""
 
 

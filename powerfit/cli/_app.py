@@ -111,11 +111,14 @@ def cli_errors(fn: F) -> F:
         # SIGTERM too raises KeyboardInterrupt, so that `finally` clauses (a robot's stop, temporary
         # outputs removed) run for `kill` as for Ctrl-C; the exit code says which (130 or 143)
         _FINISHED["command"] = False
+        _EARLY_SIGNALS.clear()                # (a signal before this call is typer's or main's to report)
         flag = StopFlag()
+        returned: list[Any] = []              # the command's result, once it has one
         try:
             with stop_on_signals(flag):
                 try:
-                    return fn(*args, **kwargs)
+                    returned.append(fn(*args, **kwargs))
+                    return returned[0]
                 except PowerfitError as err:
                     _fail(str(err).splitlines()[0] if str(err) else type(err).__name__)
                 except KeyboardInterrupt:
@@ -139,11 +142,20 @@ def cli_errors(fn: F) -> F:
                     for s in (signal.SIGINT, signal.SIGTERM):
                         signal.signal(s, signal.SIG_IGN)
                     _FINISHED["command"] = True
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as late:
             # A signal in the instants outside the `try` (the handlers just installed, or the
-            # `finally` not yet ignoring signals): typer would turn it into a silent exit 130
-            if not _FINISHED["command"]:
-                _interrupted(flag)
+            # `finally` not yet ignoring signals): typer would turn it into a silent exit 130.
+            # What the command had ended with, if it had, stands: its result, or the exit it had
+            # said (the interrupt then replaced that exit mid-flight, which is its __context__).
+            for s in (signal.SIGINT, signal.SIGTERM):
+                signal.signal(s, signal.SIG_IGN)
+            if isinstance(late.__context__, typer.Exit):
+                _FINISHED["command"] = True
+                raise late.__context__ from None
+            if returned or _FINISHED["command"]:
+                _FINISHED["command"] = True
+                return returned[0] if returned else None
+            _interrupted(flag)
         return None
 
     return wrapper  # type: ignore[return-value]

@@ -86,6 +86,11 @@ def fit_cmd(
                            time_limit_s=time_limit, max_complexity=max_complexity, max_evaluations=max_evaluations,
                            threads=threads, seed=seed, normalize=normalize, baselines=baselines,
                            search_rows=search_rows or None, mirror=mirror)
+    seen: dict[Path, Path] = {}
+    for t in tables:
+        if t.resolve() in seen:
+            raise ConfigError(f"{t}: given twice (also as {seen[t.resolve()]}); name each table once")
+        seen[t.resolve()] = t
     names = [str(t) for t in tables]
     tbl = combine_tables([read_table(t) for t in tables], names)
     source, sha = " + ".join(names), ",".join(sha256_of(t) for t in tables)      # (one digest per table)

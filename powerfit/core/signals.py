@@ -62,8 +62,10 @@ def stop_on_signals(flag: StopFlag | None = None) -> Iterator[StopFlag]:
         if not flag._deferring:
             raise KeyboardInterrupt
 
-    previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    previous = {}
     try:
+        for s in (signal.SIGINT, signal.SIGTERM):      # (one by one: a signal between them restores the first)
+            previous[s] = signal.signal(s, handler)
         yield flag
     finally:
         for s, h in previous.items():

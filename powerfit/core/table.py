@@ -216,6 +216,7 @@ def combine_tables(tables: list[Table], names: list[str]) -> Table:
     if len(robots) > 1:
         raise ConfigError(f"{', '.join(names)}: tables of different robots ({', '.join(sorted(robots))}); a model "
                           "is of one robot: fit each robot's tables on their own")
+    tables = [_structured(t, name) for t, name in zip(tables, names, strict=True)]
     common = [c for c in tables[0].frame.columns if all(c in t.frame for t in tables[1:])]
     frames: list[pd.DataFrame] = []
     runs: list[dict[str, Any]] = []
@@ -225,8 +226,7 @@ def combine_tables(tables: list[Table], names: list[str]) -> Table:
     run0 = seg0 = 0
     for t, name in zip(tables, names, strict=True):
         f = t.frame[common].copy()
-        run = f["run"].to_numpy() if "run" in f else np.zeros(len(f), int)
-        seg = f[C.SEGMENT].to_numpy() if C.SEGMENT in f else run
+        run, seg = f["run"].to_numpy(), f[C.SEGMENT].to_numpy()
         by_run = {int(r["run"]): r for r in t.meta.get("runs", []) if isinstance(r, dict) and "run" in r}
         for r in np.unique(run):
             entry = dict(by_run.get(int(r), {"source": name}))
@@ -239,7 +239,7 @@ def combine_tables(tables: list[Table], names: list[str]) -> Table:
         sources += t.meta.get("sources", [{"path": name}])
         warnings += [f"{name}: {w}" for w in t.meta.get("warnings", [])]
     frame = pd.concat(frames, ignore_index=True)
-    train = (frame[C.SPLIT] == "train").to_numpy() if C.SPLIT in frame else np.ones(len(frame), bool)
+    train = (frame[C.SPLIT] == "train").to_numpy()
     scaler, constant = minmax_scaler(frame, train if train.any() else np.ones(len(frame), bool))
     meta: TableMeta = {"schema_version": TABLE_SCHEMA_VERSION, "sources": sources, "runs": runs,
                        "segments": segments, "scaler": scaler, "constant_columns": constant, "warnings": warnings,
@@ -247,3 +247,22 @@ def combine_tables(tables: list[Table], names: list[str]) -> Table:
     if robots:
         meta["platform"] = robots.pop()
     return Table(frame, meta)
+
+
+def _structured(t: Table, name: str) -> Table:
+    """The table with its runs, segments and split in columns, as an ingested table has them: a
+    plain CSV is one run of one segment, split in blocks over time (as `fit` splits it alone)."""
+    f = t.frame
+    if "run" in f and C.SEGMENT in f and C.SPLIT in f:
+        return t
+    f = f.copy()
+    if "run" not in f:
+        f["run"] = f[C.SEGMENT] if C.SEGMENT in f else 0
+    if C.SEGMENT not in f:
+        f[C.SEGMENT] = f["run"]
+    meta = dict(t.meta)
+    if C.SPLIT not in f:
+        when = f[C.T].to_numpy(float) if C.T in f else np.arange(len(f), dtype=float)
+        f[C.SPLIT], how = assign_split(f[C.SEGMENT].to_numpy(), when, Split.block, 0.3, 0)
+        meta["warnings"] = [*t.meta.get("warnings", []), f"no split column: {how}"]
+    return Table(f, meta)  # type: ignore[arg-type]

@@ -79,7 +79,7 @@ def _read_parquet(path: Path) -> pd.DataFrame:
 
     try:
         return pd.read_parquet(path)
-    except (pa.ArrowInvalid, OSError, ValueError) as err:
+    except (pa.ArrowException, OSError, ValueError) as err:
         raise FormatError(f"{path}: not a readable Parquet file ({str(err).splitlines()[0]})") from err
 
 
@@ -156,22 +156,33 @@ def _battery(recipe: Recipe, platform: RobotDescription) -> Battery:
     if not recipe.battery:
         return platform.battery
     changes: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in recipe.battery.items()}
+    changes.setdefault("internal_resistance_ohm", 0.0)   # another pack: not the robot's resistance (none known)
     try:
         return replace(platform.battery, ocv_soc=(), ocv_cell_v=(), **changes)
     except TypeError as err:
         raise ConfigError(f"{recipe.source}: battery: {err}") from err
 
 
+def _discharge(recipe: Recipe, df: pd.DataFrame, path: Path, volt: np.ndarray) -> np.ndarray:
+    """The battery current of every row as the recipe gives it (or its power over the voltage)."""
+    if "current" in recipe.signals:
+        return _values(recipe.signals["current"], df, path)
+    if "power" in recipe.signals:
+        return _values(recipe.signals["power"], df, path) / volt
+    return np.zeros(len(df))
+
+
 def _run(path: Path, k: int, recipe: Recipe, platform: RobotDescription, battery: Battery, rate_hz: float,
          max_gap_s: float, capacity_ah: float | None, seg0: int, warnings: list[str],
          notes: dict[str, Any]) -> tuple[pd.DataFrame, list[dict[str, Any]]]:
     df = read_tabular(path, recipe)
-    start_v = None                 # the pack's voltage over the first seconds, before any row is left out
+    start_v = None                 # the pack's open circuit over the first seconds, before any row is left out
     vsig = recipe.signals.get("voltage")
     if vsig is not None and vsig.kind != "nominal":
         t_all, v_all = _values(recipe.time, df, path), _values(vsig, df, path)
         head = np.isfinite(t_all) & np.isfinite(v_all) & (t_all <= np.nanmin(t_all) + _SOC0_WINDOW_S)
-        start_v = float(np.median(v_all[head])) if head.any() else None
+        if head.any():             # the sag across the pack's resistance added back, over the same rows
+            start_v = float(np.median(battery.ocv_under_load(v_all[head], _discharge(recipe, df, path, v_all)[head])))
     if recipe.keep is not None:
         name, lo, hi = recipe.keep
         x = pd.to_numeric(df[name], errors="coerce").to_numpy(float)
@@ -241,9 +252,8 @@ def _soc(frame: pd.DataFrame, path: Path, recipe: Recipe, battery: Battery, capa
         soc0, start = 1.0, "a full pack (the voltage is nominal, so it cannot tell)"
     else:
         head = max(1, int(_SOC0_WINDOW_S * rate_hz))
-        v0 = start_v if start_v is not None else float(np.median(volt[:head]))
-        i0 = frame[C.CURRENT].to_numpy()[:head]
-        v0 = float(battery.ocv_under_load(v0, float(np.nanmedian(i0)) if np.isfinite(i0).any() else 0.0))
+        v0 = start_v if start_v is not None else \
+            float(np.median(battery.ocv_under_load(volt[:head], frame[C.CURRENT].to_numpy()[:head])))
         soc0 = battery.soc_at_ocv(v0)
         start = (f"{soc0:.3f}, the {battery.chemistry} pack's open-circuit SoC at {v0:.2f} V "
                  f"(the sag across its {battery.internal_resistance_ohm:g} ohm added back)")

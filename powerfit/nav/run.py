@@ -30,8 +30,8 @@ lidar has seen. Before that, in the NMPC's energy mode, ``energy_ease_s`` withou
 the monitor holding the robot for half of ``held_s``) sets the energy term aside — plain
 tracking — until the robot progresses again: a corner whose turn the term prices above the
 progress it buys must not become a stall. So does a lidar return within the robot's stopping
-distance plus the safety guard's margin (``energy_yield``): the term never buys energy with
-clearance. The summary counts the stalls' back-off-and-replan
+distance plus the safety guard's margin, in any direction (``energy_yield``): the term never buys
+energy with clearance (near walls, as in a narrow corridor, the robot tracks plainly). The summary counts the stalls' back-off-and-replan
 ``recoveries``, the shim's turns in place, ``rotations`` (each a run of periods the log names
 "rotate to path"), and ``energy_eased_s``.
 """
@@ -102,7 +102,9 @@ class NavSettings:
 
 def _within_stopping(scan: np.ndarray, xy: np.ndarray, v_mps: float, radius_m: float, ctrl: Any) -> bool:
     """Whether a lidar return lies within the robot's stopping distance at ``v_mps`` (at the
-    controller's acceleration limit) plus its safety guard's margin, from the robot's edge."""
+    controller's acceleration limit) plus its safety guard's margin, from the robot's edge, in any
+    direction: a robot turning a corner sweeps its side into what lies beside it (a forward strip
+    alone let a Husky turning in a maze clip a wall's end)."""
     if not len(scan):
         return False
     reach = radius_m + v_mps**2 / (2.0 * max(ctrl.accel_max_mps2, 1e-6)) + ctrl.clearance_margin_m
@@ -404,11 +406,12 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
             # a corner the energy term will not turn (its price of a turn against the progress it buys)
             # must not end in a stall: without progress it gives way to plain tracking until there is
             eased = s.energy_ease_s > 0 and (ob.t_s - t_progress > s.energy_ease_s or held >= s.held_s / 2)
-            # nor may it buy its saving with clearance: a lidar return within the robot's stopping
-            # distance plus the safety guard's margin leaves the turn to plain tracking (a skid-steer's
-            # energy term prices a 0.05 rad/s correction at 11 % of its power, and turned corners late)
-            eased = eased or (s.energy_yield and _within_stopping(scan, xy, max(abs(u[0]), abs(ob.v_mps)),
-                                                                  params.geometry.robot_radius_m, ctrl.s))
+            # nor may it buy its saving with clearance: a return within the robot's stopping distance
+            # leaves the turn to plain tracking (a skid-steer's energy term prices a 0.05 rad/s
+            # correction at 11 % of its power, so it would rather turn late)
+            if s.energy_yield and not eased and ctrl.uses_power and ctrl.s.mode == "energy":
+                eased = _within_stopping(scan, xy, max(abs(u[0]), abs(ob.v_mps)), params.geometry.robot_radius_m,
+                                         ctrl.s)
             with stop.deferred() if stop is not None else contextlib.nullcontext():
                 sol = ctrl.solve(np.array([pose[0], pose[1], pose[2], ob.soc]), path[gi], obstacle=obs, active=active,
                                  wheel_limit_radps=limit, voltage_v=ob.voltage_v, u_prev=u,

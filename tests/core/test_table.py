@@ -41,3 +41,15 @@ def test_runs_are_renumbered_splits_kept_and_the_scaler_taken_afresh() -> None:
 def test_tables_of_different_robots_are_refused() -> None:
     with pytest.raises(ConfigError, match=r"different robots \(husky_a200, turtlebot3_burger\)"):
         combine_tables([_table(1, 1.0), _table(1, 2.0, "turtlebot3_burger")], ["h.parquet", "b.parquet"])
+
+
+def test_a_plain_table_is_one_run_split_in_blocks_beside_an_ingested_ones_runs() -> None:
+    plain = Table(pd.DataFrame({C.T: np.arange(200) * 0.1, C.V: np.linspace(0, 1, 200), C.POWER: 5.0}))
+    t = combine_tables([_table(3, 100.0), plain], ["a.parquet", "b.csv"])
+    f = t.frame
+    assert sorted(f["run"].unique()) == [0, 1, 2, 3]                    # the ingested table's three, and one
+    assert f.loc[f["run"] < 3, C.SPLIT].tolist() == _table(3, 100.0).frame[C.SPLIT].tolist()
+    b = f.loc[f["run"] == 3, C.SPLIT]
+    assert set(b) == {"train", "val"} and 0.2 < (b == "val").mean() < 0.4   # blocks, as `fit` splits a lone CSV
+    assert any(w.startswith("b.csv: no split column") for w in t.meta["warnings"])
+    assert t.meta["runs"][-1] == {"source": "b.csv", "run": 3, "table": "b.csv"}

@@ -139,6 +139,7 @@ def test_several_tables_fit_together(tmp_path: Path) -> None:
     assert data["path"] == "a.csv + b.csv" and len(data["sha256"].split(",")) == 2
     assert data["rows"] == 1500 and data["val_rows"] == int((frame[C.SPLIT] == "val").sum())   # each row's own split
     refused(cli("fit", "a.csv", "c.csv", "-o", "n.json", cwd=tmp_path), "c.csv")
+    refused(cli("fit", "a.csv", "./a.csv", "-o", "n.json", cwd=tmp_path), "given twice")
     assert not (tmp_path / "n.json").exists()
 
 

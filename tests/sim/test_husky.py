@@ -92,3 +92,21 @@ def test_teleop_speeds_reach_the_robots_top_speed_and_its_arcs_the_small_correct
     arcs = [m for m in _library(np.random.default_rng(0), skid_steer=True) if m.name.startswith("cruise arcs")]
     rates = {abs(w) for m in arcs for _, w, _ in m.setpoints if w}
     assert min(rates) == pytest.approx(0.003) and max(rates) == pytest.approx(0.3)
+
+
+def test_a_husky_log_starts_at_the_charge_its_pack_had(tmp_path: Path) -> None:
+    """It drives off at 15 A at once: the terminal voltage of its first seconds sits 0.75 V under
+    the open circuit, which the flat lead-acid curve reads as 0.3 of charge; ingest adds the sag
+    back and starts where the simulator's pack did (0.90)."""
+    import subprocess
+
+    from powerfit.ingest import ingest_logs
+
+    r = subprocess.run([sys.executable, "-m", "powerfit", "simulate", "teleop", "--platform", "husky_a200", "-o",
+                        "h.bag", "--minutes", "0.5", "--seed", "7"], cwd=tmp_path, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    table = ingest_logs(tmp_path / "h.bag", platform="husky_a200")
+    soc, volt = table.frame["soc"].to_numpy(), table.frame["voltage_v"].to_numpy()
+    assert soc[0] == pytest.approx(0.90, abs=0.01)
+    assert HUSKY.battery.soc_at_ocv(float(np.percentile(volt[:50], 95))) < 0.8      # the voltage alone reads less
