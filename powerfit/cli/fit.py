@@ -71,7 +71,7 @@ def fit_cmd(
     force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
 ) -> None:
     """Fit a power model by symbolic regression: a Pareto front, scored, safety-checked, one selected."""
-    from powerfit.core.outputs import all_or_nothing, check_outputs, sha256_of
+    from powerfit.core.outputs import all_or_nothing, check_outputs, distinct_inputs, sha256_of
     from powerfit.core.signals import stop_on_signals
     from powerfit.core.table import combine_tables, read_table
     from powerfit.fit.engines import parse_operators
@@ -86,11 +86,7 @@ def fit_cmd(
                            time_limit_s=time_limit, max_complexity=max_complexity, max_evaluations=max_evaluations,
                            threads=threads, seed=seed, normalize=normalize, baselines=baselines,
                            search_rows=search_rows or None, mirror=mirror)
-    seen: dict[Path, Path] = {}
-    for t in tables:
-        if t.resolve() in seen:
-            raise ConfigError(f"{t}: given twice (also as {seen[t.resolve()]}); name each table once")
-        seen[t.resolve()] = t
+    distinct_inputs(tables, "table")
     names = [str(t) for t in tables]
     tbl = combine_tables([read_table(t) for t in tables], names)
     source, sha = " + ".join(names), ",".join(sha256_of(t) for t in tables)      # (one digest per table)

@@ -21,7 +21,7 @@ from pathlib import Path
 from powerfit.core.errors import ConfigError, OutputExistsError
 
 __all__ = ["MARKER", "all_or_nothing", "atomic_path", "atomic_write_bytes", "atomic_write_text", "check_output", "check_outputs",
-           "sha256_of"]
+           "distinct_inputs", "sha256_of"]
 
 #: A file in every folder powerfit writes (run folders, reports, bag folders) listing the files
 #: it wrote there: ``--force`` replaces only folders that carry it, and none that holds a file
@@ -85,6 +85,16 @@ def check_outputs(outputs: Sequence[Path | None], *, force: bool, inputs: Sequen
             raise ConfigError(f"{o}: named for two outputs ({seen[r]} and {o}); give each its own path")
         seen[r] = o
         check_output(o, force=force)
+
+
+def distinct_inputs(paths: Sequence[Path | str], what: str) -> None:
+    """Refuse an input named twice (by any spelling of its path): its rows would count twice."""
+    seen: dict[Path, Path | str] = {}
+    for p in paths:
+        r = Path(p).resolve()
+        if r in seen:
+            raise ConfigError(f"{p}: given twice (also as {seen[r]}); name each {what} once")
+        seen[r] = p
 
 
 @contextlib.contextmanager

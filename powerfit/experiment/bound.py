@@ -3,8 +3,8 @@
 The path is cut into its segments (0.02 m apart). At each node the robot has a speed from a
 grid 0 … v_max (fine enough to climb to v_max within the acceleration limit); along a segment
 it accelerates uniformly between the two node speeds, turning at ω = v̄·κ with κ the segment's
-curvature (heading change over length). Every move must keep |ω| ≤ ω_max, each wheel within its speed limit at the given voltage (thesis table 3.7) and its
-acceleration limit. The energy of a segment is the simulator's *true* battery-side power
+curvature (heading change over length). Every move must keep |ω| ≤ ω_max, each wheel within its
+speed limit at the given voltage (thesis table 3.7) and its acceleration limit. The energy of a segment is the simulator's *true* battery-side power
 (:func:`powerfit.sim.power.true_power_w`, idle load included) times its duration; the robot
 starts and ends at rest. The minimum over all speed profiles is found exactly on the grid by
 a forward pass (Bellman), vectorised over the (v_in, v_out) pairs of each segment.

@@ -14,7 +14,7 @@ import pandas as pd
 
 from powerfit.core import columns as C
 from powerfit.core.errors import ConfigError, IngestError, RoleError
-from powerfit.core.outputs import sha256_of
+from powerfit.core.outputs import distinct_inputs, sha256_of
 from powerfit.core.robot import RobotDescription, default_platform
 from powerfit.core.table import TABLE_SCHEMA_VERSION, Split, Table, TableMeta, assign_split, minmax_scaler
 from powerfit.core.version import __version__
@@ -283,12 +283,7 @@ def ingest(paths: Sequence[Path | str], settings: IngestSettings | None = None,
     s = settings or IngestSettings()
     if not paths:
         raise ConfigError("no input logs given")
-    seen: dict[Path, Path | str] = {}
-    for p in paths:
-        r = Path(p).resolve()
-        if r in seen:
-            raise ConfigError(f"{p}: given twice (also as {seen[r]}); name each log once")
-        seen[r] = p
+    distinct_inputs(paths, "log")
     say = progress or (lambda _msg: None)
     if s.recipe is not None:
         from powerfit.core.robot import load_platform

@@ -163,13 +163,9 @@ def _battery(recipe: Recipe, platform: RobotDescription) -> Battery:
         raise ConfigError(f"{recipe.source}: battery: {err}") from err
 
 
-def _discharge(recipe: Recipe, df: pd.DataFrame, path: Path, volt: np.ndarray) -> np.ndarray:
-    """The battery current of every row as the recipe gives it (or its power over the voltage)."""
-    if "current" in recipe.signals:
-        return _values(recipe.signals["current"], df, path)
-    if "power" in recipe.signals:
-        return _values(recipe.signals["power"], df, path) / volt
-    return np.zeros(len(df))
+def _current(sig: dict[str, np.ndarray], volt: np.ndarray) -> np.ndarray:
+    """The battery current (discharge positive): the recipe's own, or its power over the voltage."""
+    return sig["current"] if "current" in sig else sig["power"] / volt
 
 
 def _run(path: Path, k: int, recipe: Recipe, platform: RobotDescription, battery: Battery, rate_hz: float,
@@ -182,7 +178,10 @@ def _run(path: Path, k: int, recipe: Recipe, platform: RobotDescription, battery
         t_all, v_all = _values(recipe.time, df, path), _values(vsig, df, path)
         head = np.isfinite(t_all) & np.isfinite(v_all) & (t_all <= np.nanmin(t_all) + _SOC0_WINDOW_S)
         if head.any():             # the sag across the pack's resistance added back, over the same rows
-            start_v = float(np.median(battery.ocv_under_load(v_all[head], _discharge(recipe, df, path, v_all)[head])))
+            first = df.loc[head]
+            i0 = _current({r: _values(recipe.signals[r], first, path) for r in ("current", "power")
+                           if r in recipe.signals}, v_all[head])
+            start_v = float(np.median(battery.ocv_under_load(v_all[head], i0)))
     if recipe.keep is not None:
         name, lo, hi = recipe.keep
         x = pd.to_numeric(df[name], errors="coerce").to_numpy(float)
@@ -203,12 +202,8 @@ def _run(path: Path, k: int, recipe: Recipe, platform: RobotDescription, battery
         v, om = geo.body_motion(gl, gr)
         wheels = (wl / geo.wheel_radius_m, wr / geo.wheel_radius_m) if lin else (wl, wr)
     volt = sig.get("voltage", np.full(len(df), np.nan))
-    if "power" in sig:
-        power = sig["power"]
-        current = power / volt
-    else:
-        current = sig["current"]
-        power = volt * current
+    current = _current(sig, volt)
+    power = sig["power"] if "power" in sig else volt * current
     extras = {name: _values(s, df, path) for name, s in recipe.features.items()}
     names = [C.V, C.OMEGA, C.WHEEL_L, C.WHEEL_R, C.VOLTAGE, C.CURRENT, C.POWER, *extras]
     y = np.column_stack([v, om, wheels[0], wheels[1], volt, current, power, *extras.values()])
@@ -280,10 +275,9 @@ def ingest_with_recipe(paths: Sequence[Path | str], recipe: Recipe, platform: Ro
     frames: list[pd.DataFrame] = []
     segs: list[dict[str, Any]] = []
     runs: list[dict[str, Any]] = []
-    paths = [log_file(Path(p)) for p in paths]
-    for k, p in enumerate(paths):
-        path = Path(p)
-        say(f"reading {path} ({k + 1} of {len(paths)})")
+    files = [log_file(Path(p)) for p in paths]
+    for k, path in enumerate(files):
+        say(f"reading {path} ({k + 1} of {len(files)})")
         frame, run_segs = _run(path, k, recipe, platform, battery, rate_hz, max_gap_s, capacity_ah, len(segs),
                                warnings, notes)
         frames.append(frame)
@@ -292,9 +286,9 @@ def ingest_with_recipe(paths: Sequence[Path | str], recipe: Recipe, platform: Ro
                      "duration_s": float(frame[C.T].max() - frame[C.T].min()),
                      "soc": notes.get("soc_runs", {}).get(str(path), "")})
     frame = pd.concat(frames, ignore_index=True)
-    groups = frame["run"].to_numpy() if split is Split.run and len(paths) >= 3 else frame[C.SEGMENT].to_numpy()
+    groups = frame["run"].to_numpy() if split is Split.run and len(files) >= 3 else frame[C.SEGMENT].to_numpy()
     labels, note = assign_split(groups, frame[C.T].to_numpy(), split, val_frac, seed)
-    if split is Split.run and len(paths) >= 3:
+    if split is Split.run and len(files) >= 3:
         note = "run (whole files held out)"
     frame[C.SPLIT] = labels
     scaler, constant = minmax_scaler(frame, labels == "train")
@@ -306,7 +300,7 @@ def ingest_with_recipe(paths: Sequence[Path | str], recipe: Recipe, platform: Ro
                     "the log's power column" if "power" in recipe.signals else "battery voltage x current")
     meta: TableMeta = {
         "schema_version": TABLE_SCHEMA_VERSION, "powerfit_version": __version__,
-        "sources": [{"path": str(p), "sha256": sha256_of(Path(p)), "format": f"tabular ({recipe.name})"} for p in paths],
+        "sources": [{"path": str(p), "sha256": sha256_of(p), "format": f"tabular ({recipe.name})"} for p in files],
         "topics": {role: s.describe() for role, s in recipe.signals.items()},
         "rate_hz": rate_hz, "time_base": "log", "clock_offsets_s": {}, "segments": segs, "scaler": scaler,
         "constant_columns": constant,

@@ -31,9 +31,9 @@ the monitor holding the robot for half of ``held_s``) sets the energy term aside
 tracking — until the robot progresses again: a corner whose turn the term prices above the
 progress it buys must not become a stall. So does a lidar return within the robot's stopping
 distance plus the safety guard's margin, in any direction (``energy_yield``): the term never buys
-energy with clearance (near walls, as in a narrow corridor, the robot tracks plainly). The summary counts the stalls' back-off-and-replan
-``recoveries``, the shim's turns in place, ``rotations`` (each a run of periods the log names
-"rotate to path"), and ``energy_eased_s``.
+energy with clearance (near walls, as in a narrow corridor, the robot tracks plainly). The summary
+counts the stalls' back-off-and-replan ``recoveries``, the shim's turns in place, ``rotations``
+(each a run of periods the log names "rotate to path"), and ``energy_eased_s``.
 """
 
 from __future__ import annotations
@@ -323,6 +323,7 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
     scan = react = np.zeros((0, 2))                 # the latest scan on the map; the returns it does not explain
     held = 0.0                                      # how long the monitor has held the robot at a standstill
     eased_s = 0.0                                   # energy mode: time with its term set aside (no progress)
+    energy_mode = bool(ctrl.uses_power and ctrl.s.mode == "energy")
     params = robot.description
     corridor_m = params.geometry.robot_radius_m + s.corridor_margin_m
     monitor = collision_monitor(params, ctrl.s, s)
@@ -409,7 +410,7 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
             # nor may it buy its saving with clearance: a return within the robot's stopping distance
             # leaves the turn to plain tracking (a skid-steer's energy term prices a 0.05 rad/s
             # correction at 11 % of its power, so it would rather turn late)
-            if s.energy_yield and not eased and ctrl.uses_power and ctrl.s.mode == "energy":
+            if s.energy_yield and not eased and energy_mode:
                 eased = _within_stopping(scan, xy, max(abs(u[0]), abs(ob.v_mps)), params.geometry.robot_radius_m,
                                          ctrl.s)
             with stop.deferred() if stop is not None else contextlib.nullcontext():
@@ -417,7 +418,7 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
                                  wheel_limit_radps=limit, voltage_v=ob.voltage_v, u_prev=u,
                                  guard=guard_points(scan, xy, ctrl.s.guard_points) if ctrl.s.w_clear > 0 else None,
                                  energy_scale=0.0 if eased else 1.0)
-            eased_s += s.control_period_s if eased and ctrl.uses_power and ctrl.s.mode == "energy" else 0.0
+            eased_s += s.control_period_s if eased and energy_mode else 0.0
             if stop is not None and stop.raised:         # a signal during the solve: stop, do not move
                 status = "interrupted"
                 break
