@@ -2,20 +2,25 @@
 
 For each public recording in ``../shared/realpower`` (a Clearpath Husky A200 on six terrains, a
 DJI Matrice 100's flights, a DTU REGBOT): ingest through its bundled recipe (whole files held
-out for validation: ``--split run``), fit with a 60 s budget on 2 threads, and print, on the
-held-out runs, R², NMAE (MAE / mean |P|, meaningful near 0 W) and seconds for the selected
-expression (and its size in nodes) beside linear regression, polynomial ridge (degrees 2 and
-3), an MLP and gradient boosting, all fitted on the same training runs in the same process.
+out for validation: ``--split run``), then, for each of several seeds, fit on 2 threads with
+the whole budget given to the search, and fit linear regression, polynomial ridge (degrees 2
+and 3), an MLP and gradient boosting on the same training runs with the same seed (in the same
+process, without a time limit). Printed per seed, on the held-out runs: R², NMAE (MAE / mean
+|P|, meaningful near 0 W), seconds, and the selected expression's size in nodes; then each
+model's median (and range) of R² and NMAE over the seeds. Both the search and the MLP depend on their seed by a few hundredths of R² on
+these small sets of held-out runs, so the targets are judged on the medians.
 
 Targets (Husky and M100): symbolic regression within 0.03 R² of the best baseline, at least
 0.15 R² above linear regression, selected expression <= 40 nodes. A row that misses says why.
 The REGBOT's six runs of 4-7 s (34 s in all) are reported, not targeted.
 
-Run: ``python benchmarks/realpower.py [--quick] [--only husky|m100|regbot]`` (``--quick``: 20 s).
+Run: ``python benchmarks/realpower.py [--quick] [--only husky|m100|regbot] [--seeds N]``
+(``--quick``: one seed, a third of each budget; default 3 seeds, about 15 minutes).
 """
 
 from __future__ import annotations
 
+import fnmatch
 import sys
 import time
 from pathlib import Path
@@ -23,24 +28,34 @@ from pathlib import Path
 import numpy as np
 
 from powerfit.core import columns as C
-from powerfit.fit import FitSettings, fit_model
+from powerfit.fit import FitSettings, baselines_of, fit_model
 from powerfit.ingest import ingest_logs
 
 REALPOWER = Path(__file__).resolve().parents[2] / "shared" / "realpower"
+SR = "symbolic regression (selected)"
 
-#: name -> (recipe, file pattern, features). The M100's inputs leave out the supply voltage (its
-#: sag under load would tell the model the current it is asked to predict) and the SoC (each
-#: flight starts on another pack's charge, so SoC tells the flight apart rather than the
-#: physics: with it, gradient boosting's held-out R² falls from 0.87 to 0.78). The payload
-#: (from parameters.csv, through the recipe's lookup) lifts every model's held-out R²:
-#: boosting 0.49 -> 0.62, symbolic regression 0.42 -> 0.44.
+#: name -> (recipe, file pattern, features, search budget in s). The M100's inputs leave out the
+#: supply voltage (its sag under load would tell the model the current it is asked to predict)
+#: and the SoC (each flight starts on another pack's charge, so SoC tells the flight apart rather
+#: than the physics: with it, gradient boosting's held-out R² falls from 0.51 to 0.44). The
+#: payload (from parameters.csv, through the recipe's lookup) lifts every model's held-out R²
+#: (boosting 0.30 -> 0.51).
+#: ``name_*`` stands for a one-hot feature's 0/1 columns, less any constant on the training runs
+#: (the Husky's one MIXED drive is held out whole, so no model trains on that terrain).
+#: The M100's search gets 120 s: its power is a sum of several two-feature interactions
+#: (polynomial ridge of degree 2 is the best baseline), and at 60 s the selected expression's
+#: held-out R² spreads over 0.53-0.60 with the seed.
 CASES = {
     "husky": ("borealtc_husky", "borealtc_husky/*/pro_*.csv",
-              (C.V, C.OMEGA, C.WHEEL_L, C.WHEEL_R, C.ACC, C.ALPHA, "terrain")),
+              (C.V, C.OMEGA, C.WHEEL_L, C.WHEEL_R, C.ACC, C.ALPHA, "terrain_*"), 60.0),
     "m100": ("m100_rodrigues", "m100_rodrigues/flights/*.csv",
-             (C.V, C.OMEGA, C.ACC, C.ALPHA, "climb_mps", "airspeed_mps", "accel_z_mps2", "payload_g")),
-    "regbot": ("regbot_dtu", "regbot_dtu/*.txt", (C.V, C.OMEGA, C.WHEEL_L, C.WHEEL_R, C.ACC, C.ALPHA)),
+             (C.V, C.OMEGA, C.ACC, C.ALPHA, "vz_body_mps", "airspeed_mps", "accel_z_mps2", "payload_g"), 120.0),
+    "regbot": ("regbot_dtu", "regbot_dtu/*.txt", (C.V, C.OMEGA, C.WHEEL_L, C.WHEEL_R, C.ACC, C.ALPHA), 60.0),
 }
+
+
+def _arg(name: str, default: str | None) -> str | None:
+    return sys.argv[sys.argv.index(name) + 1] if name in sys.argv else default
 
 
 def main() -> int:
@@ -48,46 +63,72 @@ def main() -> int:
         print(f"{REALPOWER} is not on this machine: the public recordings are needed (see its README)")
         return 1
     quick = "--quick" in sys.argv
-    only = sys.argv[sys.argv.index("--only") + 1] if "--only" in sys.argv else None
-    budget = 20.0 if quick else 60.0
+    only = _arg("--only", None)
+    seeds = range(int(_arg("--seeds", "1" if quick else "3") or "3"))
+    if not seeds:
+        print("--seeds N: give at least 1")
+        return 1
     failures = 0
-    for name, (recipe, pattern, feats) in CASES.items():
+    for name, (recipe, pattern, feats, budget) in CASES.items():
         if only and name != only:
             continue
+        budget = budget / 3 if quick else budget
         t = time.perf_counter()
         table = ingest_logs(sorted(REALPOWER.glob(pattern)), recipe=recipe)
         ingest_s = time.perf_counter() - t
         f = table.frame
+        train = f[C.SPLIT] == "train"
+        expanded: list[str] = []
+        for p in feats:
+            found = sorted(k for k in f if fnmatch.fnmatchcase(k, p)) if "*" in p else [p]
+            if not found:
+                print(f"{name}: no column of the table matches {p}")
+                return 1
+            expanded += [k for k in found if "*" not in p or f.loc[train, k].nunique() > 1]
+        feats = tuple(expanded)
         print(f"\n## {name}: {len(table.meta['runs'])} runs, {len(f)} rows at {table.meta['rate_hz']} Hz "
               f"(ingest {ingest_s:.1f} s); split {table.meta['split']['method']}, "
-              f"{table.meta['split']['val_rows']} validation rows; mean power {f[C.POWER].mean():.1f} W")
-        t = time.perf_counter()
-        doc = fit_model(table, FitSettings(features=feats, time_limit_s=budget, threads=2, seed=0, baselines=True),
-                        source=recipe)
-        fit_s = time.perf_counter() - t
-        sel = doc["front"][doc["selected"]]
-        rows = [("symbolic regression (selected)", sel["val"], fit_s, sel["complexity"])]
-        rows += [(b["name"], b["val"], b.get("seconds", float("nan")), None) for b in doc["baselines"]]
-        print(f"search: {doc['search']['chunks']} chunks on {doc['search']['search_rows']} of "
-              f"{doc['search']['train_rows']} training rows")
-        print("| model | val R² | val NMAE | seconds | nodes |\n|---|---|---|---|---|")
-        for label, m, sec, nodes in rows:
-            print(f"| {label} | {m['r2']:.3f} | {m['nmae'] * 100:.1f} % | {sec:.1f} | {nodes if nodes else ''} |")
-        print(f"selected: {doc['expression']}")
-        runs = doc.get("validation_runs", [])
-        if runs:
-            r2 = np.array([r["r2"] for r in runs], float)
-            print(f"per held-out run: R² median {np.nanmedian(r2):.3f} (min {np.nanmin(r2):.3f}, "
-                  f"max {np.nanmax(r2):.3f}) over {len(runs)} runs")
+              f"{table.meta['split']['val_rows']} validation rows; mean power {f[C.POWER].mean():.1f} W; "
+              f"search {budget:g} s on 2 threads, seeds {', '.join(map(str, seeds))}; inputs {', '.join(feats)}")
+        print("| seed | model | val R² | val NMAE | seconds | nodes |\n|---|---|---|---|---|---|")
+        scores: dict[str, list[tuple[float, float]]] = {}        # model -> (R², NMAE) per seed
+        nodes: list[int] = []
+        for seed in seeds:
+            s = FitSettings(features=feats, time_limit_s=budget, threads=2, seed=seed, baselines=False)
+            t = time.perf_counter()
+            doc = fit_model(table, s, source=recipe)
+            fit_s = time.perf_counter() - t
+            sel = doc["front"][doc["selected"]]
+            nodes.append(sel["complexity"])
+            rows = [(SR, sel["val"], fit_s, sel["complexity"])]
+            rows += [(b["name"], b["val"], b.get("seconds", float("nan")), None)
+                     for b in baselines_of(table, s, source=recipe)]
+            for label, m, sec, n in rows:
+                scores.setdefault(label, []).append((m["r2"], m["nmae"]))
+                print(f"| {seed} | {label} | {m['r2']:.3f} | {m['nmae'] * 100:.1f} % | {sec:.1f} | {n or ''} |")
+            runs = np.array([r["r2"] for r in doc.get("validation_runs", [])], float)
+            per_run = (f"; per held-out run R² median {np.nanmedian(runs):.3f} (min {np.nanmin(runs):.3f}, "
+                       f"max {np.nanmax(runs):.3f})") if np.isfinite(runs).any() else ""
+            print(f"|   | search: {doc['search']['chunks']} chunks on {doc['search']['search_rows']} of "
+                  f"{doc['search']['train_rows']} training rows{per_run} | | | | |")
+            text = doc["expression"]
+            print(f"|   | selected: `{text[:300]}`{' ...' if len(text) > 300 else ''} | | | | |")
+        print("\n| over seeds | val R² median (min-max) | val NMAE median (min-max) |\n|---|---|---|")
+        med = {}
+        for label, v in scores.items():
+            r2, nmae = np.array(v).T
+            med[label] = float(np.median(r2))
+            print(f"| {label} | {med[label]:.3f} ({r2.min():.3f}-{r2.max():.3f}) | {np.median(nmae) * 100:.1f} % "
+                  f"({nmae.min() * 100:.1f}-{nmae.max() * 100:.1f} %) |")
         if name == "regbot":
             continue
-        best = max(doc["baselines"], key=lambda b: b["val"]["r2"])
-        lin = next(b for b in doc["baselines"] if b["name"] == "linear regression")
-        gap, over = best["val"]["r2"] - sel["val"]["r2"], sel["val"]["r2"] - lin["val"]["r2"]
-        ok = gap <= 0.03 and over >= 0.15 and sel["complexity"] <= 40
+        sr_med = med.pop(SR)
+        best = max(med, key=lambda k: med[k])
+        gap, over = med[best] - sr_med, sr_med - med["linear regression"]
+        ok = gap <= 0.03 and over >= 0.15 and max(nodes) <= 40     # (40 is also the search's own limit)
         failures += not ok
-        print(f"target: within 0.03 R² of the best baseline ({best['name']}: {gap:+.3f}), >= 0.15 above linear "
-              f"({over:+.3f}), <= 40 nodes ({sel['complexity']}): {'met' if ok else 'MISSED'}")
+        print(f"target: within 0.03 R² of the best baseline ({best}: {gap:+.3f}), >= 0.15 above linear "
+              f"({over:+.3f}), <= 40 nodes (at most {max(nodes)}): {'met' if ok else 'MISSED'}")
     return 1 if failures else 0
 
 

@@ -61,7 +61,7 @@ class TableMeta(TypedDict, total=False):
     joint_states_unit: str
     acceleration: str
     # tabular logs read through a recipe
-    recipe: dict[str, Any]                         # name, source, features
+    recipe: dict[str, Any]                         # name, source, features, keep
     runs: list[dict[str, Any]]                     # run, source, rows, duration_s: one per file
     voltage_nominal: bool                          # no voltage logged: the recipe's nominal stands in
     power_source: str

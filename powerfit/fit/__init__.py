@@ -9,8 +9,8 @@ selected; baselines (linear, polynomial ridge, MLP, gradient boosting) are repor
 from __future__ import annotations
 
 from powerfit.fit.engines import DEFAULT_OPERATORS, OPERATORS, EngineName, parse_operators
-from powerfit.fit.search import SELECTION_RULE, ChunkReport, FitSettings, Normalize, fit_model, select
+from powerfit.fit.search import SELECTION_RULE, ChunkReport, FitSettings, Normalize, baselines_of, fit_model, select
 from powerfit.model.modelfile import PowerModel, load_model, save_model
 
 __all__ = ["DEFAULT_OPERATORS", "OPERATORS", "SELECTION_RULE", "ChunkReport", "EngineName", "FitSettings", "Normalize",
-           "PowerModel", "fit_model", "load_model", "parse_operators", "save_model", "select"]
+           "PowerModel", "baselines_of", "fit_model", "load_model", "parse_operators", "save_model", "select"]

@@ -48,7 +48,7 @@ from powerfit.model.expr import (
 from powerfit.model.modelfile import MODEL_SCHEMA_VERSION
 from powerfit.model.safety import check_safety, envelope_samples
 
-__all__ = ["SELECTION_RULE", "ChunkReport", "FitSettings", "Normalize", "fit_model", "select"]
+__all__ = ["SELECTION_RULE", "ChunkReport", "FitSettings", "Normalize", "baselines_of", "fit_model", "select"]
 
 #: larger magnitudes in a table are corrupt rows, not physics (and overflow float32 in the baselines)
 MAX_MAGNITUDE = 1e12
@@ -329,6 +329,15 @@ def select(members: list[dict[str, Any]], sq_errors: list[np.ndarray] | None = N
         if ok:
             near.append(i)
     return min(near, key=lambda i: (members[i]["complexity"], members[i]["val"]["mse"]))
+
+
+def baselines_of(table: Table, settings: FitSettings | None = None, *, source: str = "<table>") -> list[dict[str, Any]]:
+    """The baselines alone, on the rows, inputs and split :func:`fit_model` would use, with no
+    time limit: for a comparison that gives the search its whole budget (``baselines=False``)."""
+    s = settings or FitSettings()
+    d = _prepare(table, s, source)
+    va = ~d.train
+    return fit_baselines(d.Xn[d.train], d.y[d.train], d.Xn[va], d.y[va], s.seed)[0]
 
 
 def fit_model(table: Table, settings: FitSettings | None = None, *, source: str = "<table>",

@@ -19,12 +19,16 @@ which combination of columns — carries each role, in which unit:
     summed (flagged: it leaves out the electronics).
 ``features``
     extra inputs passed through to the table under their own names (climb rate, wind,
-    terrain as a number from the file's folder, or a per-run value from a side table:
+    terrain as a number from the file's folder (``one_hot: true`` adds a 0/1 column per folder,
+    ``terrain_snow`` ...: levels a formula can weigh one by one), or a per-run value from a side table:
     ``lookup: {file: ../parameters.csv, key: flight, value: payload}`` takes the ``payload``
     of the row whose ``flight`` is the log's file name, the file found beside the log).
 ``keep``
     ``{column: NAME, min: LOW, max: HIGH}``: only rows inside are used (a drone's flight, not
-    its minutes on the ground with the motors idle); what is left out becomes gaps.
+    its minutes on the ground with the motors idle); what is left out becomes gaps. With
+    ``trim_s: SECONDS`` the first and last seconds of each unbroken stretch of rows inside are
+    left out too (the motors spooling up before lift-off and down after touchdown); a single
+    row outside the range mid-run ends a stretch, so it costs twice that around it.
 
 Each signal takes ``column``/``sum``/``mean``/``hypot``/``products``/``nominal``/``folder``/``lookup``,
 ``unit`` and optional ``scale`` and ``offset`` (applied after the unit). Units are parsed by
@@ -39,6 +43,7 @@ from __future__ import annotations
 import difflib
 import functools
 import math
+import re
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -46,6 +51,7 @@ from typing import Any
 
 import yaml
 
+from powerfit.core import columns as C
 from powerfit.core.errors import ConfigError
 
 __all__ = ["ROLE_UNITS", "Recipe", "Signal", "bundled_recipes", "load_recipe", "unit_scale"]
@@ -81,6 +87,12 @@ def unit_scale(unit: str, target: str, where: str) -> float:
         raise ConfigError(f"{where}: unit {unit!r} does not parse; write it as e.g. m/s, rad/s, A, V, W, s") from err
 
 
+def _indicator(feature: str, folder: str) -> str:
+    """The name of a one-hot column: the feature, then the folder in lower case, any character
+    that is not a letter, digit or _ written as _ (SANDY-LOAM -> terrain_sandy_loam)."""
+    return f"{feature}_" + re.sub(r"\W", "_", folder.lower())
+
+
 @dataclass(frozen=True)
 class Signal:
     """One role's source in a log: which columns, combined how, scaled to the role's unit."""
@@ -94,16 +106,32 @@ class Signal:
     lookup: tuple[str, str, str] = ("", "", "")   # lookup: (side table relative to the log, key column, value column)
     unit: str = ""
     linear: bool = False               # wheel speeds given in m/s of the tyre
+    one_hot: bool = False              # folder: also a 0/1 column per folder (see _indicator)
 
     def describe(self) -> str:
         what = {"column": "{0}", "sum": "sum of {all}", "mean": "mean of {all}", "hypot": "hypot({all})",
                 "products": "sum of products {pairs}", "nominal": "nominal {nominal}",
-                "folder": "folder index in {cats}",
+                "folder": "folder index in {cats}" + (" and a 0/1 column per folder" if self.one_hot else ""),
                 "lookup": "{look[2]} of the row of {look[0]} whose {look[1]} is the file's name"}[self.kind]
         pairs = ", ".join(f"{a}*{b}" for a, b in zip(self.columns[::2], self.columns[1::2], strict=False))
         text = what.format(*self.columns[:1] or [""], all=", ".join(self.columns), pairs=pairs,
                            nominal=self.nominal, cats="/".join(self.categories), look=self.lookup)
         return text + (f" [{self.unit}]" if self.unit else "") + (f" x {self.scale:g}" if self.scale != 1 else "")
+
+
+@dataclass(frozen=True)
+class Keep:
+    """The rows a recipe uses: ``column`` within [lo, hi], less ``trim_s`` at each end of a stretch."""
+
+    column: str
+    lo: float | None = None
+    hi: float | None = None
+    trim_s: float = 0.0
+
+    def describe(self, trim: bool = True) -> str:
+        lo, hi = ("" if b is None else f"{b:g}" for b in (self.lo, self.hi))
+        return f"rows with {self.column} in [{lo or '-inf'}, {hi or 'inf'}]" + (
+            f", less the first and last {self.trim_s:g} s of each stretch" if trim and self.trim_s else "")
 
 
 @dataclass(frozen=True)
@@ -121,11 +149,21 @@ class Recipe:
     signals: dict[str, Signal] = field(default_factory=dict)
     features: dict[str, Signal] = field(default_factory=dict)
     wheels: bool = True                # false: no wheel columns in the table (a drone)
-    keep: tuple[str, float | None, float | None] | None = None   # (column, min, max): rows outside are left out
+    keep: Keep | None = None           # rows outside are left out
 
+    def feature_columns(self) -> dict[str, tuple[str, int | None]]:
+        """The table's extra columns: name -> (the feature, None for its value or the index of the
+        folder whose 0/1 indicator it is)."""
+        out: dict[str, tuple[str, int | None]] = {}
+        for name, sig in self.features.items():
+            out[name] = (name, None)
+            if sig.one_hot:
+                for k, cat in enumerate(sig.categories):
+                    out[_indicator(name, cat)] = (name, k)
+        return out
 
     def columns_used(self) -> set[str]:
-        out = set(self.time.columns) | ({self.keep[0]} if self.keep else set())
+        out = set(self.time.columns) | ({self.keep.column} if self.keep else set())
         for s in (*self.signals.values(), *self.features.values()):
             out.update(s.columns)
         return out
@@ -139,7 +177,10 @@ def _signal(raw: Any, where: str, role: str | None) -> Signal:
     kinds = [k for k in _KINDS if k in raw]
     if len(kinds) != 1:
         raise ConfigError(f"{where}: give exactly one of {', '.join(_KINDS)} (got {', '.join(kinds) or 'none'})")
-    known = {*_KINDS, "unit", "scale", "offset"}
+    if "one_hot" in raw and not ("folder" in raw and role is None):
+        raise ConfigError(f"{where}.one_hot: only a folder feature takes it (features.NAME: {{folder: [A, B], "
+                          "one_hot: true}})")
+    known = {*_KINDS, "unit", "scale", "offset", "one_hot"}
     extra = sorted(str(k) for k in raw if k not in known)
     if extra:
         raise ConfigError(f"{where}: unknown key {extra[0]!r}; a signal takes {', '.join(sorted(known))}")
@@ -167,7 +208,10 @@ def _signal(raw: Any, where: str, role: str | None) -> Signal:
     if kind == "folder":
         if not (isinstance(value, list) and value and all(isinstance(c, str) for c in value)):
             raise ConfigError(f"{where}.folder: a list of folder names, numbered from 0")
-        return Signal(kind, (), 1.0, 0.0, categories=tuple(value))
+        one_hot = raw.get("one_hot", False)
+        if not isinstance(one_hot, bool):
+            raise ConfigError(f"{where}.one_hot {one_hot!r}: true or false (true: also a 0/1 column per folder)")
+        return Signal(kind, (), 1.0, 0.0, categories=tuple(value), one_hot=one_hot)
     if kind == "lookup":
         if not (isinstance(value, dict) and set(value) == {"file", "key", "value"}
                 and all(isinstance(v, str) and v for v in value.values())):
@@ -198,6 +242,26 @@ def _dimension(unit: str, where: str = "") -> Any:
 
 _DELIMITERS = {"auto": None, "comma": ",", ",": ",", "whitespace": r"\s+", "semicolon": ";", ";": ";",
                "tab": "\t", "\t": "\t"}
+
+
+def _keep(raw: Any, source: str) -> Keep | None:
+    if raw is None:
+        return None
+    if not (isinstance(raw, dict) and "column" in raw and set(raw) <= {"column", "min", "max", "trim_s"}
+            and any(k in raw for k in ("min", "max"))
+            and all(isinstance(raw.get(k, 0.0), int | float) and not isinstance(raw.get(k), bool)
+                    and math.isfinite(raw.get(k, 0.0)) for k in ("min", "max", "trim_s"))):
+        raise ConfigError(f"{source}: keep is {{column: NAME, min: LOW, max: HIGH, trim_s: SECONDS}} with finite "
+                          "numbers and at least one of min and max (rows outside are left out; trim_s, optional, "
+                          "also leaves out each stretch's first and last seconds)")
+    trim = float(raw.get("trim_s", 0.0))
+    if not 0.0 <= trim < 3600.0:
+        raise ConfigError(f"{source}: keep.trim_s {trim:g}: give the seconds to leave out at each end, "
+                          "from 0 to under an hour")
+    lo, hi = raw.get("min"), raw.get("max")
+    if lo is not None and hi is not None and lo > hi:
+        raise ConfigError(f"{source}: keep.min {lo:g} is above keep.max {hi:g}; swap them")
+    return Keep(str(raw["column"]), None if lo is None else float(lo), None if hi is None else float(hi), trim)
 
 
 def recipe_from_dict(raw: Any, source: str) -> Recipe:
@@ -239,17 +303,18 @@ def recipe_from_dict(raw: Any, source: str) -> Recipe:
     for name in features:
         if not name.isidentifier():
             raise ConfigError(f"{source}: features.{name}: a feature's name must be an identifier (letters, digits, _)")
+    owner = {c.name: "the table's own column" for c in C.COLUMNS} | {"run": "the table's own column"}
+    for name, sig in features.items():
+        for column in (name, *(_indicator(name, cat) for cat in (sig.categories if sig.one_hot else ()))):
+            if column in owner:
+                raise ConfigError(f"{source}: features.{name}: the column {column} would clash with {owner[column]}; "
+                                  "rename the feature" + (" or the folder" if column != name else ""))
+            owner[column] = f"features.{name}"
     battery = raw.get("battery") or {}
     if not isinstance(battery, dict):
         raise ConfigError(f"{source}: 'battery' is a mapping of the robot description's battery keys")
     time_sig = _signal(raw.get("time", {"column": "time", "unit": "s"}), f"{source}: time", "time")
-    keep = raw.get("keep")
-    if keep is not None:
-        if not (isinstance(keep, dict) and "column" in keep and set(keep) <= {"column", "min", "max"}
-                and any(k in keep for k in ("min", "max"))
-                and all(isinstance(keep.get(k, 0.0), int | float) for k in ("min", "max"))):
-            raise ConfigError(f"{source}: keep is {{column: NAME, min: LOW, max: HIGH}} (rows outside are left out)")
-        keep = (str(keep["column"]), keep.get("min"), keep.get("max"))
+    keep = _keep(raw.get("keep"), source)
     r = Recipe(name=str(raw.get("name", Path(source).stem)), source=source, description=str(raw.get("description", "")),
                platform=raw.get("platform"), battery=battery, delimiter=delim,
                comment=f.get("comment"), header=header, names=tuple(str(n) for n in names), time=time_sig,

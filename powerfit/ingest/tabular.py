@@ -168,6 +168,21 @@ def _current(sig: dict[str, np.ndarray], volt: np.ndarray) -> np.ndarray:
     return sig["current"] if "current" in sig else sig["power"] / volt
 
 
+def _trim_stretches(inside: np.ndarray, t: np.ndarray, trim_s: float) -> np.ndarray:
+    """``inside`` less the rows within ``trim_s`` of the first or last time of their unbroken
+    stretch of rows inside (file order); a row whose time is not finite is left out."""
+    out = np.zeros_like(inside)
+    idx = np.flatnonzero(inside)
+    if not idx.size:
+        return out
+    stretch = np.cumsum(np.r_[True, np.diff(idx) > 1])       # the stretch of each row inside
+    tt = pd.Series(np.where(np.isfinite(t[idx]), t[idx], np.nan))
+    first = tt.groupby(stretch).transform("min").to_numpy()
+    last = tt.groupby(stretch).transform("max").to_numpy()
+    out[idx] = (tt.to_numpy() >= first + trim_s) & (tt.to_numpy() <= last - trim_s)
+    return out
+
+
 def _run(path: Path, k: int, recipe: Recipe, platform: RobotDescription, battery: Battery, rate_hz: float,
          max_gap_s: float, capacity_ah: float | None, seg0: int, warnings: list[str],
          notes: dict[str, Any]) -> tuple[pd.DataFrame, list[dict[str, Any]]]:
@@ -183,11 +198,18 @@ def _run(path: Path, k: int, recipe: Recipe, platform: RobotDescription, battery
                            if r in recipe.signals}, v_all[head])
             start_v = float(np.median(battery.ocv_under_load(v_all[head], i0)))
     if recipe.keep is not None:
-        name, lo, hi = recipe.keep
-        x = pd.to_numeric(df[name], errors="coerce").to_numpy(float)
-        inside = np.isfinite(x) & (x >= (lo if lo is not None else -np.inf)) & (x <= (hi if hi is not None else np.inf))
+        keep = recipe.keep
+        x = pd.to_numeric(df[keep.column], errors="coerce").to_numpy(float)
+        inside = (np.isfinite(x) & (x >= (keep.lo if keep.lo is not None else -np.inf))
+                  & (x <= (keep.hi if keep.hi is not None else np.inf)))
         if not inside.any():
-            raise IngestError(f"{path}: no row has {name} within the recipe's keep range ({lo} .. {hi})")
+            raise IngestError(f"{path}: the recipe's keep ({keep.describe()}) leaves no row; widen its min and max "
+                              f"or check the column")
+        if keep.trim_s > 0:
+            inside = _trim_stretches(inside, _values(recipe.time, df, path), keep.trim_s)
+            if not inside.any():
+                raise IngestError(f"{path}: keep.trim_s {keep.trim_s:g} leaves no row: every stretch of "
+                                  f"{keep.describe(trim=False)} is shorter than twice that; lower trim_s")
         df = df.loc[inside].reset_index(drop=True)
     geo = platform.geometry
     t_raw = _values(recipe.time, df, path)
@@ -204,7 +226,9 @@ def _run(path: Path, k: int, recipe: Recipe, platform: RobotDescription, battery
     volt = sig.get("voltage", np.full(len(df), np.nan))
     current = _current(sig, volt)
     power = sig["power"] if "power" in sig else volt * current
-    extras = {name: _values(s, df, path) for name, s in recipe.features.items()}
+    values = {name: _values(s, df, path) for name, s in recipe.features.items()}
+    extras = {col: values[name] if level is None else (values[name] == level).astype(float)
+              for col, (name, level) in recipe.feature_columns().items()}
     names = [C.V, C.OMEGA, C.WHEEL_L, C.WHEEL_R, C.VOLTAGE, C.CURRENT, C.POWER, *extras]
     y = np.column_stack([v, om, wheels[0], wheels[1], volt, current, power, *extras.values()])
     series = clean(t_raw, y, str(path), warnings)
@@ -316,7 +340,8 @@ def ingest_with_recipe(paths: Sequence[Path | str], recipe: Recipe, platform: Ro
         "joint_states_unit": "from the recipe" if "wheel_left" in recipe.signals else "from v, omega and the geometry",
         "soc": notes.get("soc", ""),
         "recipe": {"name": recipe.name, "source": recipe.source,
-                   "features": {n: f.describe() for n, f in recipe.features.items()}},
+                   "features": {n: f.describe() for n, f in recipe.features.items()},
+                   "keep": recipe.keep.describe() if recipe.keep is not None else "every row"},
         "runs": runs, "voltage_nominal": v is not None and v.kind == "nominal", "power_source": power_source,
     }
     frame.attrs = {}

@@ -10,7 +10,7 @@ import pytest
 
 from powerfit.core import columns as C
 from powerfit.core.table import Table
-from powerfit.fit import FitSettings, fit_model, select
+from powerfit.fit import FitSettings, baselines_of, fit_model, select
 from powerfit.model.modelfile import load_model, model_from_dict, save_model
 
 
@@ -45,6 +45,18 @@ def test_recovers_a_planted_formula(planted_fit) -> None:
     assert {"nmae", "mape_floor", "mape_rows"} <= set(sel["val"]) and sel["val"]["mape_rows"] == 1.0   # 6 W+: no floor
     names = [b["name"] for b in doc["baselines"]]
     assert "linear regression" in names and "gradient boosting" in names and len(names) == 5
+
+
+def test_baselines_alone_score_as_in_the_fit(planted_fit) -> None:
+    """baselines_of fits them on the rows and split fit_model uses: the same scores, given the seed
+    (the fit's baselines, under its time share, may be fewer)."""
+    doc, _ = planted_fit
+    frame, _ = planted()
+    alone = {b["name"]: b["val"]["r2"] for b in baselines_of(Table(frame, {}), FitSettings(features=(C.V, C.OMEGA), seed=3))}
+    assert len(alone) == 5
+    for b in doc["baselines"]:
+        assert alone[b["name"]] == pytest.approx(b["val"]["r2"], abs=1e-9)
+    assert alone["linear regression"] < 0.9 < alone["gradient boosting"]     # linear misses w², boosting does not
 
 
 def test_model_file_round_trip(planted_fit, tmp_path: Path) -> None:

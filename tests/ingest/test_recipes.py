@@ -113,6 +113,23 @@ def test_whitespace_text_with_comment_header_trailing_spaces_and_extra_columns(t
     assert f[C.VOLTAGE].to_numpy() == pytest.approx(12.2)
 
 
+def test_keep_trims_each_stretch_of_rows_inside_at_both_ends(tmp_path: Path) -> None:
+    """Motors on for 5-12 s and 15-25 s of a 30 s file: with trim_s 1 the rows kept are
+    6-11 s and 16-24 s (a drone's spool-up and touchdown left out), as two segments."""
+    (tmp_path / "r.yaml").write_text(SKID + "keep: {column: i1, min: 1000, trim_s: 1.0}\n")
+    t = np.arange(600) * 50.0
+    on = ((t >= 5000) & (t < 12000)) | ((t >= 15000) & (t < 25000))
+    rows = "\n".join(f"{x:.1f},1.8,3.6,{2000 * o},{2000 * o}" for x, o in zip(t, on, strict=True))
+    (tmp_path / "a.csv").write_text("t,l,r,i1,i2\n" + rows + "\n")
+    table = ingest_logs(tmp_path / "a.csv", recipe=str(tmp_path / "r.yaml"))
+    spans = [(s["start_s"], s["end_s"]) for s in table.meta["segments"]]      # from the first row kept, 6 s
+    assert spans == [(0.0, pytest.approx(4.95)), (pytest.approx(10.0), pytest.approx(17.95))]
+    assert "less the first and last 1 s" in table.meta["recipe"]["keep"]
+    (tmp_path / "r.yaml").write_text(SKID + "keep: {column: i1, min: 1000, trim_s: 6.0}\n")
+    with pytest.raises(IngestError, match=r"keep\.trim_s 6 leaves no row"):
+        ingest_logs(tmp_path / "a.csv", recipe=str(tmp_path / "r.yaml"))
+
+
 @pytest.mark.parametrize(("edit", "needle"), [
     (("current: {sum: [i1, i2], unit: mA}", "current: {sum: [i1, i3], unit: mA}"), "names column 'i3', which the file lacks; its columns: t, l, r, i1, i2"),
     (("unit: km/h}\n  wheel_right", "unit: m/s/banana}\n  wheel_right"), "does not parse"),
@@ -124,6 +141,14 @@ def test_whitespace_text_with_comment_header_trailing_spaces_and_extra_columns(t
     (("platform: husky_a200\n", "platform: husky_a200\nbattery: {capacity_ah: -2}\n"), "capacity_ah = -2"),
     (("platform: husky_a200\n", "platform: husky_a200\nbattery: {capacity_ah: 0.001}\n"), "pass --capacity-ah"),
     (("signals:", "signal:"), "unknown key 'signal'; did you mean 'signals'?"),
+    (("signals:", "keep: {column: i1, min: 1, trim_s: -1}\nsignals:"), "keep.trim_s -1: give the seconds"),
+    (("signals:", "keep: {column: i1, trim_s: 2}\nsignals:"), "at least one of min and max"),
+    (("signals:", "keep: {column: i1, min: 5, max: 1}\nsignals:"), "keep.min 5 is above keep.max 1; swap them"),
+    (("signals:", "keep: {column: i1, max: 10}\nsignals:"), "keep (rows with i1 in [-inf, 10]) leaves no row"),
+    (("voltage: {nominal: 24}", "voltage: {nominal: 24, one_hot: true}"), "only a folder feature takes it"),
+    (("signals:", "features:\n  power: {folder: [W, X], one_hot: true}\nsignals:"),
+     "the column power_w would clash with the table's own column; rename the feature or the folder"),
+    (("signals:", "features:\n  soc: {nominal: 1}\nsignals:"), "the column soc would clash"),
     (("wheel_left:", "wheel_lft:"), "signals.wheel_lft is not a role; did you mean 'wheel_left'?"),
 ])
 def test_bad_recipes_are_refused_in_one_line(tmp_path: Path, edit: tuple[str, str], needle: str) -> None:
@@ -145,6 +170,34 @@ def test_lookup_feature_takes_each_runs_value_from_a_side_table(tmp_path: Path) 
     f = ingest_logs(files, recipe=str(tmp_path / "skid.yaml")).frame
     by_run = f.groupby("run")["load_kg"]
     assert by_run.min().tolist() == pytest.approx([1.5, 0.25]) == by_run.max().tolist()   # g x 0.001, per file
+
+
+def test_trim_leaves_out_the_ends_of_each_stretch_and_rows_without_a_time() -> None:
+    from powerfit.ingest.tabular import _trim_stretches
+
+    inside = np.array([1, 1, 1, 0, 1, 1, 1, 1, 1, 1], bool)
+    t = np.array([0.0, 1, 2, 3, 4, 5, 6, np.inf, 8, 9])
+    assert _trim_stretches(inside, t, 1.0).tolist() == [0, 1, 0, 0, 0, 1, 1, 0, 1, 0]
+    t[4] = np.nan                                         # the second stretch now starts at 5 s
+    assert _trim_stretches(inside, t, 1.0).tolist() == [0, 1, 0, 0, 0, 0, 1, 0, 1, 0]
+    assert not _trim_stretches(np.zeros(4, bool), np.arange(4.0), 1.0).any()
+
+
+def test_a_folder_feature_one_hot_adds_a_0_1_column_per_folder(tmp_path: Path) -> None:
+    (tmp_path / "skid.yaml").write_text(SKID + "features:\n  ground: {folder: [GRASS, SANDY-LOAM], one_hot: true}\n")
+    for d in ("grass", "sandy-loam"):
+        (tmp_path / d).mkdir()
+    files = [_csv(tmp_path / "sandy-loam" / "a.csv"), _csv(tmp_path / "grass" / "b.csv")]
+    table = ingest_logs(files, recipe=str(tmp_path / "skid.yaml"))
+    by_run = table.frame.groupby("run")[["ground", "ground_grass", "ground_sandy_loam"]]
+    assert by_run.min().to_numpy().tolist() == [[1.0, 0.0, 1.0], [0.0, 1.0, 0.0]] == by_run.max().to_numpy().tolist()
+    assert "a 0/1 column per folder" in table.meta["recipe"]["features"]["ground"]
+    (tmp_path / "skid.yaml").write_text(SKID + "features:\n  ground: {folder: [A, B], one_hot: yes please}\n")
+    with pytest.raises(ConfigError, match="one_hot 'yes please': true or false"):
+        load_recipe(str(tmp_path / "skid.yaml"))
+    (tmp_path / "skid.yaml").write_text(SKID + "features:\n  ground: {folder: [A, B], one_hot: true}\n  ground_a: {nominal: 1}\n")
+    with pytest.raises(ConfigError, match=r"the column ground_a would clash with features\.ground; rename the feature"):
+        load_recipe(str(tmp_path / "skid.yaml"))
 
 
 @pytest.mark.parametrize(("side", "needle"), [
@@ -193,6 +246,10 @@ def test_the_public_recordings_ingest_as_published(recipe: str, pattern: str, ru
     assert f[C.SOC].between(0, 1).all()
     val_runs = f.loc[f[C.SPLIT] == "val", "run"].unique()
     assert not set(val_runs) & set(f.loc[f[C.SPLIT] == "train", "run"].unique())      # whole runs held out
+    if recipe == "borealtc_husky":                                        # one terrain per drive, one-hot too
+        ind = f.filter(like="terrain_")
+        assert ind.shape[1] == 6 and (ind.sum(axis=1) == 1).all()
+        assert (ind.to_numpy().argmax(axis=1) == f["terrain"].to_numpy()).all()
     if recipe == "m100_rodrigues":                                        # payload joined from parameters.csv
         import pandas as pd
 
@@ -200,6 +257,9 @@ def test_the_public_recordings_ingest_as_published(recipe: str, pattern: str, ru
         for k, run in enumerate(m["runs"]):
             got = f.loc[f["run"] == k, "payload_g"]
             assert got.min() == pytest.approx(params[int(Path(run["source"]).stem)]) == got.max()
+        # in flight: the spool-up and touchdown on the ground (50-500 W; 411 rows under 10 A
+        # without the trim) are left out, a handful of dips in the air stay
+        assert (f[C.CURRENT] < 10).sum() < 20
 
 
 @needs_realpower

@@ -117,3 +117,40 @@ def test_the_robot_core_places_a_scan_with_the_pose_it_was_taken_from() -> None:
     ob = core.observe()
     assert math.isclose(ob.theta, 0.3, abs_tol=1e-9)
     assert np.allclose(ob.scan_xy, [[1.0 + 0.4 * math.cos(0.1), 2.0 + 0.4 * math.sin(0.1)]], atol=1e-9)
+
+
+def test_the_robot_cores_soc_reads_the_open_circuit_behind_the_sag() -> None:
+    """A Husky drawing 15 A at SoC 0.9 reports a terminal voltage I·R below its open circuit;
+    the SoC the core observes is 0.9, where the terminal voltage alone would read far lower."""
+    import math
+    from types import SimpleNamespace as NS
+
+    import numpy as np
+
+    from powerfit.core.robot import load_platform
+    from powerfit.ros.robot import RosRobotCore, RosTopics
+
+    class Core(RosRobotCore):
+        def _now(self) -> float:
+            return 1.0
+
+        def _publish(self, v: float, w: float) -> None:
+            pass
+
+        def _stamp_s(self, msg) -> float:
+            return float(msg.header.stamp)
+
+    husky = load_platform("husky_a200")
+    pack = husky.battery
+    core = Core(husky, RosTopics(), wait_s=1.0, stale_s=10.0, origin=(0.0, 0.0, 0.0))
+    q = NS(x=0.0, y=0.0, z=0.0, w=1.0)
+    core._keep("odom")(NS(header=NS(stamp=1.0), pose=NS(pose=NS(position=NS(x=0.0, y=0.0), orientation=q)),
+                          twist=NS(twist=NS(linear=NS(x=1.0), angular=NS(z=0.0)))))
+    core._keep("scan")(NS(header=NS(stamp=1.0), ranges=[np.inf] * 8, angle_min=0.0,
+                          angle_increment=2 * math.pi / 8, range_min=0.1, range_max=30.0))
+    terminal = float(pack.ocv(0.9)) - 15.0 * pack.internal_resistance_ohm
+    core._keep("battery")(NS(header=NS(stamp=1.0), voltage=terminal, current=-15.0))   # ROS: discharge negative
+    ob = core.observe()
+    assert ob.current_a == 15.0
+    assert math.isclose(ob.soc, 0.9, abs_tol=1e-6)
+    assert pack.soc_at_ocv(terminal) < 0.8                      # what the sag alone would have read

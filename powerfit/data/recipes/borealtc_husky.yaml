@@ -4,6 +4,8 @@
 # >= 0: the drive only, not the computer), velL/velR (wheel ground speeds, m/s).
 # No voltage was logged: the pack's 24 V nominal stands in (flagged in the table), so power
 # is uncertain by about +-10 % (a lead-acid pack runs 23-28 V).
+# The terrain is a number (its folder's index) and, one-hot, a 0/1 column per terrain
+# (terrain_asphalt ...): a formula weighs levels from indicators, not from an arbitrary order.
 name: borealtc_husky
 description: Clearpath Husky A200 motor-driver currents and wheel speeds on six terrains (BorealTC)
 platform: husky_a200
@@ -15,4 +17,4 @@ signals:
   current: {sum: [curL, curR], unit: A}
   voltage: {nominal: 24.0, unit: V}
 features:
-  terrain: {folder: [ASPHALT, FLOORING, ICE, MIXED, SANDY_LOAM, SNOW]}
+  terrain: {folder: [ASPHALT, FLOORING, ICE, MIXED, SANDY_LOAM, SNOW], one_hot: true}
