@@ -52,3 +52,10 @@ def test_usage_error_exits_2() -> None:
         r = subprocess.run([sys.executable, "-m", "powerfit", *args], capture_output=True, text=True, timeout=60)
         assert r.returncode == 2 and r.stderr.count("\n") == 1 and r.stderr.startswith("powerfit: error: "), r.stderr
         assert needle in r.stderr and "--help`)" in r.stderr
+
+
+def test_the_cli_loads_without_the_slow_libraries_it_needs_only_at_work() -> None:
+    """Every command's module is loaded for ``--help``: scipy.signal (1.6 s) waits for an ingest."""
+    code = "import sys, powerfit.cli as c; c.register(); print('scipy.signal' in sys.modules)"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert r.stdout.strip() == "False"

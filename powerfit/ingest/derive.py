@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import savgol_filter
 
 __all__ = ["SOC_TOLERANCE", "SOC_VOLTAGE_RANGES", "derivative", "power_with_sign", "soc_coulomb",
            "soc_coulomb_checked", "soc_from_percentage", "soc_from_voltage", "wheel_speed_unit"]
@@ -89,6 +88,8 @@ def derivative(y: np.ndarray, rate_hz: float, window_s: float = 0.5) -> np.ndarr
     win = max(5, round(window_s * rate_hz) | 1)
     if y.size < win:
         return np.gradient(y, 1.0 / rate_hz) if y.size > 1 else np.zeros_like(y)
+    from scipy.signal import savgol_filter  # here, not at import: scipy.signal costs the CLI 1.6 s to load
+
     return savgol_filter(y, win, 2, deriv=1, delta=1.0 / rate_hz, mode="interp")
 
 
