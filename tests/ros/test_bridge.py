@@ -76,6 +76,24 @@ def test_a_scan_is_placed_with_the_pose_at_its_stamp() -> None:
     assert np.allclose(pose_at(restarted, 0.05), (5.05, 5.0, 0.0))
 
 
+def _offline_core(description, now_s: float, origin: tuple[float, float, float]):
+    """A ROS robot core with no ROS: a fixed clock, commands dropped, stamps read as seconds;
+    tests hand it messages through its ``_keep`` callbacks."""
+    from powerfit.ros.robot import RosRobotCore, RosTopics
+
+    class Core(RosRobotCore):
+        def _now(self) -> float:
+            return now_s
+
+        def _publish(self, v: float, w: float) -> None:
+            pass
+
+        def _stamp_s(self, msg) -> float:
+            return float(msg.header.stamp)
+
+    return Core(description, RosTopics(), wait_s=1.0, stale_s=10.0, origin=origin)
+
+
 def test_the_robot_core_places_a_scan_with_the_pose_it_was_taken_from() -> None:
     """The robot turns at 1 rad/s; a scan stamped 0.2 s before the latest odometry sees a wall
     0.4 m straight ahead of the pose it was taken from. Placed with the latest pose it would lie
@@ -85,7 +103,6 @@ def test_the_robot_core_places_a_scan_with_the_pose_it_was_taken_from() -> None:
 
     import numpy as np
 
-    from powerfit.ros.robot import RosRobotCore, RosTopics
     from powerfit.sim import default_platform
 
     def stamped(t: float) -> NS:
@@ -96,17 +113,7 @@ def test_the_robot_core_places_a_scan_with_the_pose_it_was_taken_from() -> None:
         return NS(header=NS(stamp=t), pose=NS(pose=NS(position=NS(x=0.0, y=0.0), orientation=q)),
                   twist=NS(twist=NS(linear=NS(x=0.0), angular=NS(z=1.0))))
 
-    class Core(RosRobotCore):
-        def _now(self) -> float:
-            return 10.3
-
-        def _publish(self, v: float, w: float) -> None:
-            pass
-
-        def _stamp_s(self, msg) -> float:
-            return float(msg.header.stamp)
-
-    core = Core(default_platform(), RosTopics(), wait_s=1.0, stale_s=10.0, origin=(1.0, 2.0, 0.0))
+    core = _offline_core(default_platform(), now_s=10.3, origin=(1.0, 2.0, 0.0))
     for k in range(11):                                   # 10.0 ... 10.3 s, yaw = t - 10
         core._keep("odom")(odom(10.0 + 0.03 * k, 0.03 * k))
     ranges = np.full(360, np.inf)
@@ -128,21 +135,10 @@ def test_the_robot_cores_soc_reads_the_open_circuit_behind_the_sag() -> None:
     import numpy as np
 
     from powerfit.core.robot import load_platform
-    from powerfit.ros.robot import RosRobotCore, RosTopics
-
-    class Core(RosRobotCore):
-        def _now(self) -> float:
-            return 1.0
-
-        def _publish(self, v: float, w: float) -> None:
-            pass
-
-        def _stamp_s(self, msg) -> float:
-            return float(msg.header.stamp)
 
     husky = load_platform("husky_a200")
     pack = husky.battery
-    core = Core(husky, RosTopics(), wait_s=1.0, stale_s=10.0, origin=(0.0, 0.0, 0.0))
+    core = _offline_core(husky, now_s=1.0, origin=(0.0, 0.0, 0.0))
     q = NS(x=0.0, y=0.0, z=0.0, w=1.0)
     core._keep("odom")(NS(header=NS(stamp=1.0), pose=NS(pose=NS(position=NS(x=0.0, y=0.0), orientation=q)),
                           twist=NS(twist=NS(linear=NS(x=1.0), angular=NS(z=0.0)))))
