@@ -14,8 +14,9 @@ Targets (Husky and M100): symbolic regression within 0.03 R² of the best baseli
 0.15 R² above linear regression, selected expression <= 40 nodes. A row that misses says why.
 The REGBOT's six runs of 4-7 s (34 s in all) are reported, not targeted.
 
-Run: ``python benchmarks/realpower.py [--quick] [--only husky|m100|regbot] [--seeds N]``
-(``--quick``: one seed, a third of each budget; default 3 seeds, about 15 minutes).
+Run: ``python benchmarks/realpower.py [--quick] [--only husky|husky-onset|m100|regbot] [--seeds N]``
+(``--only husky`` runs both of its input sets; ``--quick``: one seed, a third of each budget;
+default 3 seeds, about 20 minutes).
 """
 
 from __future__ import annotations
@@ -45,12 +46,18 @@ SR = "symbolic regression (selected)"
 #: The M100's search gets 120 s: its power is a sum of several two-feature interactions
 #: (polynomial ridge of degree 2 is the best baseline), and at 60 s the selected expression's
 #: held-out R² spreads over 0.53-0.60 with the seed.
+#: The Husky runs twice: on the motion alone, and with the onset terms ``moving`` and
+#: ``turning`` (its current steps on as the wheels turn and as it yaws, almost whatever the speed;
+#: a formula of 40 nodes does not build those steps from the speeds, boosting's trees do).
 CASES = {
     "husky": ("borealtc_husky", "borealtc_husky/*/pro_*.csv",
               (C.V, C.OMEGA, C.WHEEL_L, C.WHEEL_R, C.ACC, C.ALPHA, "terrain_*"), 60.0),
+    "husky-onset": ("borealtc_husky", "borealtc_husky/*/pro_*.csv",
+                    (C.V, C.OMEGA, C.WHEEL_L, C.WHEEL_R, C.ACC, C.ALPHA, C.MOVING, C.TURNING, "terrain_*"), 60.0),
     "m100": ("m100_rodrigues", "m100_rodrigues/flights/*.csv",
              (C.V, C.OMEGA, C.ACC, C.ALPHA, "vz_body_mps", "airspeed_mps", "accel_z_mps2", "payload_g"), 120.0),
-    "regbot": ("regbot_dtu", "regbot_dtu/*.txt", (C.V, C.OMEGA, C.WHEEL_L, C.WHEEL_R, C.ACC, C.ALPHA), 60.0),
+    "regbot": ("regbot_dtu", "regbot_dtu/*.txt",
+               (C.V, C.OMEGA, C.WHEEL_L, C.WHEEL_R, C.ACC, C.ALPHA, C.MOVING, C.TURNING), 60.0),
 }
 
 
@@ -70,7 +77,7 @@ def main() -> int:
         return 1
     failures = 0
     for name, (recipe, pattern, feats, budget) in CASES.items():
-        if only and name != only:
+        if only and only not in (name, name.split("-")[0]):
             continue
         budget = budget / 3 if quick else budget
         t = time.perf_counter()

@@ -12,12 +12,16 @@ __all__ = [
     "ALPHA",
     "COLUMNS",
     "CURRENT",
+    "MOVING",
     "OMEGA",
+    "ONSET_RATE_RADPS",
+    "ONSET_SPEED_MPS",
     "POWER",
     "SEGMENT",
     "SOC",
     "SPLIT",
     "THESIS_FEATURES",
+    "TURNING",
     "VOLTAGE",
     "WHEEL_L",
     "WHEEL_R",
@@ -44,6 +48,8 @@ WHEEL_L: Final = "wheel_left_radps"
 WHEEL_R: Final = "wheel_right_radps"
 ACC: Final = "a_mps2"
 ALPHA: Final = "alpha_radps2"
+MOVING: Final = "moving"
+TURNING: Final = "turning"
 SOC: Final = "soc"
 VOLTAGE: Final = "voltage_v"
 CURRENT: Final = "current_a"
@@ -59,11 +65,20 @@ COLUMNS: Final[tuple[Column, ...]] = (
     Column(WHEEL_R, "rad/s", "right wheel angular speed"),
     Column(ACC, "m/s^2", "linear acceleration"),
     Column(ALPHA, "rad/s^2", "angular acceleration"),
+    Column(MOVING, "1", "share of the wheels that turn, 0..1 (smooth: tanh((u / 0.02 m/s)^2) per wheel)"),
+    Column(TURNING, "1", "whether the robot yaws, 0..1 (smooth: tanh((omega / 0.05 rad/s)^2))"),
     Column(SOC, "1", "state of charge, 0..1"),
     Column(VOLTAGE, "V", "battery terminal voltage"),
     Column(CURRENT, "A", "battery current, discharge positive"),
     Column(POWER, "W", "electrical power drawn from the battery, discharge positive"),
 )
+
+#: Where :data:`MOVING` and :data:`TURNING` reach 0.76 (tanh 1): a wheel's ground speed and the
+#: yaw rate. Below the slowest deliberate motion of the bundled robots (the Husky's wheel speeds
+#: come in steps of 0.04 m/s) and above their odometry's noise at rest. See
+#: :meth:`powerfit.core.robot.Geometry.onset`.
+ONSET_SPEED_MPS: Final = 0.02
+ONSET_RATE_RADPS: Final = 0.05
 
 #: Inputs of the thesis's Eureqa model (table 3.5), in its order.
 THESIS_FEATURES: Final = (V, OMEGA, WHEEL_L, WHEEL_R, ACC, ALPHA, SOC)

@@ -58,6 +58,15 @@ def _positive(owner: str, **values: float) -> None:
             raise ConfigError(f"{owner}.{name} = {value!r}: must be a positive number")
 
 
+def _tanh_for(*values: Any) -> Any:
+    """CasADi's tanh where a value is a CasADi symbol or matrix, else numpy's."""
+    if any(type(x).__module__.startswith("casadi") for x in values):
+        import casadi
+
+        return casadi.tanh
+    return np.tanh
+
+
 def _nonneg(owner: str, **values: float) -> None:
     for name, value in values.items():
         if not (np.isfinite(value) and value >= 0):
@@ -110,6 +119,26 @@ class Geometry:
         """(linear, angular) body motion from the ground motion of the left and right wheels:
         speeds in m/s give (m/s, rad/s), distances in m give (m, rad)."""
         return (left + right) / 2, (right - left) / self.track_m
+
+    def onset(self, wheel_left_radps: Any, wheel_right_radps: Any, omega_radps: Any) -> tuple[Any, Any]:
+        """(moving, turning), each 0..1: the share of the wheels that turn and whether the body
+        yaws (the table's ``moving`` and ``turning`` columns; numbers, arrays or CasADi symbols).
+
+        A DC drive's current follows its motors' torque, and part of that torque steps on as
+        motion starts, whatever the speed: the gearbox's and tyres' dry (Coulomb) friction once a
+        wheel turns, and a skid-steer's scrub once it yaws (the real Husky draws about 25 W at
+        rest, 100-230 W driving straight and 400-570 W turning in place, almost regardless of
+        speed). Speeds and their squares cannot express a step in a few terms; these can. They
+        are smooth (tanh of a square), so the NMPC's gradients exist at rest, and reach 0.98 at
+        twice :data:`~powerfit.core.columns.ONSET_SPEED_MPS` and
+        :data:`~powerfit.core.columns.ONSET_RATE_RADPS`."""
+        from powerfit.core.columns import ONSET_RATE_RADPS, ONSET_SPEED_MPS
+
+        tanh = _tanh_for(omega_radps, wheel_left_radps)
+        r = self.wheel_radius_m
+        moving = (tanh((r * wheel_left_radps / ONSET_SPEED_MPS) ** 2)
+                  + tanh((r * wheel_right_radps / ONSET_SPEED_MPS) ** 2)) / 2
+        return moving, tanh((omega_radps / ONSET_RATE_RADPS) ** 2)
 
     def twist(self, wheel_left_radps: Any, wheel_right_radps: Any) -> tuple[Any, Any]:
         """(v, omega) in m/s and rad/s from wheel speeds in rad/s."""

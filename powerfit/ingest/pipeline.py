@@ -503,6 +503,7 @@ def _resample_run(d: dict[str, Any], roles: dict[Role, str], s: IngestSettings, 
             row[C.ACC] = derive.derivative(v, s.rate_hz)
             notes["acceleration"] = "derivative of odometry speed (Savitzky-Golay)"
         row[C.ALPHA] = derive.derivative(om, s.rate_hz)
+        row[C.MOVING], row[C.TURNING] = s.robot.geometry.onset(row[C.WHEEL_L].to_numpy(), row[C.WHEEL_R].to_numpy(), om)
         row[C.VOLTAGE] = resample_mean(V, g, s.rate_hz)
         row[C.CURRENT] = resample_mean(I, g, s.rate_hz)
         row[C.POWER] = resample_mean(P, g, s.rate_hz)

@@ -250,6 +250,8 @@ def _run(path: Path, k: int, recipe: Recipe, platform: RobotDescription, battery
         row = pd.DataFrame({C.T: g - t0, C.SEGMENT: seg, "run": k} | {n: m[:, i] for i, n in enumerate(names)})
         row[C.ACC] = derive.derivative(row[C.V].to_numpy(), rate_hz)
         row[C.ALPHA] = derive.derivative(row[C.OMEGA].to_numpy(), rate_hz)
+        row[C.MOVING], row[C.TURNING] = geo.onset(row[C.WHEEL_L].to_numpy(), row[C.WHEEL_R].to_numpy(),
+                                                  row[C.OMEGA].to_numpy())
         rows.append(row)
     if not rows:
         raise IngestError(f"{path}: no segment longer than two grid steps at {rate_hz} Hz (gaps > {max_gap_s} s)")

@@ -1,8 +1,8 @@
 """The power model as the controller sees it: its inputs, its cheapest cruise, its leverage.
 
 A power model's inputs are canonical column names (``v_mps``, ``omega_radps``, wheel speeds,
-accelerations, ``soc``, ``voltage_v``); :func:`power_inputs` supplies them from the
-controller's moves. :func:`power_leverage` answers the question a user asks first when the
+accelerations, ``moving``, ``turning``, ``soc``, ``voltage_v``); :func:`power_inputs` supplies
+them from the controller's moves. :func:`power_leverage` answers the question a user asks first when the
 power term changes nothing: *can* it? Minimising energy differs from minimising time only
 where driving slower or turning slower costs less energy per metre or per radian; a robot
 whose idle load dominates (the TurtleBot3: ≈6 W of ≈7 W) spends least by being quickest,
@@ -25,8 +25,9 @@ __all__ = ["cruise_energy_per_m", "evaluate_power", "power_inputs", "power_lever
 def power_inputs(power: Any, v: Any, w: Any, acc: Any, alpha: Any, soc: Any, volt: Any, geometry: Geometry) -> list[Any]:
     """The arguments of ``power`` (a CasADi Function) in its input order, from a move."""
     wl, wr = geometry.wheel_speeds(v, w)
+    moving, turning = geometry.onset(wl, wr, w)
     values = {C.V: v, C.OMEGA: w, C.WHEEL_L: wl, C.WHEEL_R: wr, C.ACC: acc, C.ALPHA: alpha, C.SOC: soc,
-              C.VOLTAGE: volt}
+              C.VOLTAGE: volt, C.MOVING: moving, C.TURNING: turning}
     args = []
     for i in range(power.n_in()):
         name = power.name_in(i)

@@ -46,6 +46,23 @@ def test_skid_steer_uses_its_effective_track(tmp_path: Path) -> None:
     assert wr * 0.165 == pytest.approx(0.6) and wl == pytest.approx(-wr)
 
 
+def test_onset_terms_step_smoothly_on_the_wheels_and_the_yaw() -> None:
+    import casadi as ca
+
+    g = load_platform("husky_a200").geometry
+    u = 2 * 0.02 / g.wheel_radius_m                               # twice the onset speed, in rad/s
+    moving, turning = g.onset(np.array([0.0, u, u, -u]), np.array([0.0, 0.0, u, u]), np.array([0.0, 0.0, 0.0, 2 * 0.05]))
+    assert moving == pytest.approx([0.0, np.tanh(4) / 2, np.tanh(4), np.tanh(4)])      # rest, one wheel, both, a spin
+    assert turning == pytest.approx([0.0, 0.0, 0.0, np.tanh(4)])
+    wl, wr, w = ca.SX.sym("wl"), ca.SX.sym("wr"), ca.SX.sym("w")
+    f = ca.Function("onset", [wl, wr, w], [*g.onset(wl, wr, w)])
+    got = [np.asarray(x).ravel() for x in f(np.array([0.1, u]), np.array([-0.3, u / 4]), np.array([0.02, -0.2]))]
+    want = g.onset(np.array([0.1, u]), np.array([-0.3, u / 4]), np.array([0.02, -0.2]))
+    assert np.allclose(got, want, rtol=0, atol=1e-12)                    # the NMPC's terms are the table's
+    grad = ca.Function("g", [wl, wr, w], [ca.jacobian(ca.vertcat(*g.onset(wl, wr, w)), ca.vertcat(wl, wr, w))])
+    assert np.allclose(np.asarray(grad(0.0, 0.0, 0.0)), 0.0)             # smooth at rest: no kink for the solver
+
+
 def test_planning_margin_grows_with_the_robots_speed() -> None:
     from powerfit.nav.planning import reference_inflation_m
 

@@ -243,7 +243,7 @@ def test_the_public_recordings_ingest_as_published(recipe: str, pattern: str, ru
     assert f["run"].nunique() == runs == len(m["runs"]) and m["split"]["method"].startswith("run")
     assert mean_w[0] < f[C.POWER].mean() < mean_w[1]
     assert np.isfinite(f[[C.V, C.OMEGA, C.POWER, C.SOC, C.ACC]].to_numpy()).all()
-    assert f[C.SOC].between(0, 1).all()
+    assert f[C.SOC].between(0, 1).all() and f[[C.MOVING, C.TURNING]].stack().between(0, 1).all()
     val_runs = f.loc[f[C.SPLIT] == "val", "run"].unique()
     assert not set(val_runs) & set(f.loc[f[C.SPLIT] == "train", "run"].unique())      # whole runs held out
     if recipe == "borealtc_husky":                                        # one terrain per drive, one-hot too
@@ -260,6 +260,28 @@ def test_the_public_recordings_ingest_as_published(recipe: str, pattern: str, ru
         # in flight: the spool-up and touchdown on the ground (50-500 W; 411 rows under 10 A
         # without the trim) are left out, a handful of dips in the air stay
         assert (f[C.CURRENT] < 10).sum() < 20
+
+
+@needs_realpower
+def test_the_huskys_power_follows_the_onset_of_motion_not_its_speed() -> None:
+    """A skid-steer's current steps on as its wheels turn and as it yaws (dry friction, scrub):
+    on the Husky's held-out drives, a least-squares line per terrain on ``moving`` and
+    ``turning`` explains the power (R² 0.63) where one on the speeds and their squares does not
+    (0.42)."""
+    f = ingest_logs(sorted(REALPOWER.glob("borealtc_husky/*/pro_*.csv")), recipe="borealtc_husky").frame
+    train, y = (f[C.SPLIT] == "train").to_numpy(), f[C.POWER].to_numpy()
+    ground_mps = f[[C.WHEEL_L, C.WHEEL_R]].abs() * 0.1651
+    assert (f.loc[(ground_mps == 0).all(axis=1), [C.MOVING, C.TURNING]] == 0).all().all()       # at rest
+    assert f.loc[(ground_mps >= 0.039).any(axis=1), C.MOVING].min() > 0.49      # a wheel at its first speed step
+
+    def held_out_r2(*cols: object) -> float:
+        x = np.column_stack([np.ones(len(f)), *cols, f.filter(like="terrain_").to_numpy()])
+        coef = np.linalg.lstsq(x[train], y[train], rcond=None)[0]
+        return 1 - float(np.var(y[~train] - x[~train] @ coef) / np.var(y[~train]))
+
+    speeds = held_out_r2(f[C.V].abs(), f[C.OMEGA].abs(), f[C.V] ** 2, f[C.OMEGA] ** 2)
+    onset = held_out_r2(f[C.MOVING], f[C.TURNING])
+    assert onset > 0.55 and onset > speeds + 0.15, (onset, speeds)
 
 
 @needs_realpower

@@ -79,6 +79,18 @@ def test_power_inputs_must_be_predictable(tmp_path: Path) -> None:
         NMPC(THESIS, power=f)
 
 
+def test_a_model_on_the_motion_onset_terms_solves() -> None:
+    """A model on ``moving`` and ``turning`` (a skid-steer's dry friction and scrub) builds into
+    the controller's symbolic problem, and the first move heads for the goal."""
+    import casadi as ca
+
+    m, t = ca.SX.sym("m"), ca.SX.sym("t")
+    f = ca.Function("power_w", [m, t], [1 + 3 * m + 5 * t], ["moving", "turning"], ["power_w"])
+    s = NMPC(THESIS, power=f).solve(np.array([0.0, 0.0, 0.0, 0.9]), np.array([1.0, 0.0]))
+    assert s.success, s.status
+    assert s.v_mps > 0.05 and abs(s.omega_radps) < 0.2
+
+
 @pytest.mark.parametrize("transcription", ["single", "multiple"])
 @pytest.mark.parametrize("settings", [THESIS, FAST, replace(FAST, control_horizon=4)], ids=["thesis", "fast", "fast-Nc4"])
 def test_fatrop_and_ipopt_agree(power, settings, transcription) -> None:

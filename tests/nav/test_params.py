@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from powerfit.core.errors import ConfigError
-from powerfit.core.robot import default_platform
+from powerfit.core.robot import default_platform, load_platform
 from powerfit.mission import NavRequest
 from powerfit.nav.nmpc import FAST, PROFILES, THESIS, Profile
 from powerfit.nav.params import NAVIGATION, SECTIONS, NavParams, bundled_params_text, dump_params, load_params
@@ -102,6 +102,17 @@ def test_leverage_tells_an_idle_dominated_robot_from_one_whose_motion_costs() ->
                           plat, v_max_mps=0.2, omega_max_radps=1.0)
     assert skid["can_save_energy"] and "steering less" in skid["note"]
     assert skid["steering_cost"] == pytest.approx(20 * np.tanh(1.0) / 70 + 2.5 / 70, rel=1e-3)
+
+
+def test_a_model_on_the_motion_onset_terms_is_priced_from_the_moves() -> None:
+    """The controller supplies ``moving`` and ``turning`` from its moves as ingest derives them:
+    a Husky-like model of 25 W at rest, 100 W more once the wheels turn and 300 W more for any
+    yaw costs 425 W turning in place and 125 W at top speed, whatever the rate and the speed."""
+    m, t = ca.SX.sym("m"), ca.SX.sym("t")
+    f = ca.Function("power", [m, t], [25 + 100 * m + 300 * t], ["moving", "turning"], ["power_w"])
+    lever = power_leverage(f, load_platform("husky_a200"), v_max_mps=1.0, omega_max_radps=2.0)
+    assert lever["idle_w"] == pytest.approx(25.0)
+    assert lever["top_speed_w"] == pytest.approx(125.0, abs=1e-6) and lever["turn_in_place_w"] == pytest.approx(425.0, abs=1e-6)
 
 
 @pytest.mark.slow

@@ -6,6 +6,9 @@
 # is uncertain by about +-10 % (a lead-acid pack runs 23-28 V).
 # The terrain is a number (its folder's index) and, one-hot, a 0/1 column per terrain
 # (terrain_asphalt ...): a formula weighs levels from indicators, not from an arbitrary order.
+# Fit with the onset terms too (--features ...,moving,turning): the drivers' current steps on
+# as the wheels turn (25 W at rest, 100-230 W straight) and as the base yaws (400-570 W turning
+# in place), almost whatever the speed, and a formula cannot build those steps from the speeds.
 name: borealtc_husky
 description: Clearpath Husky A200 motor-driver currents and wheel speeds on six terrains (BorealTC)
 platform: husky_a200
