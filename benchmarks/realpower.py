@@ -7,8 +7,10 @@ the whole budget given to the search, and fit linear regression, polynomial ridg
 and 3), an MLP and gradient boosting on the same training runs with the same seed (in the same
 process, without a time limit). Printed per seed, on the held-out runs: R², NMAE (MAE / mean
 |P|, meaningful near 0 W), seconds, and the selected expression's size in nodes; then each
-model's median (and range) of R² and NMAE over the seeds. Both the search and the MLP depend on their seed by a few hundredths of R² on
-these small sets of held-out runs, so the targets are judged on the medians.
+model's median (and range) of R² and NMAE over the seeds. Both the search and the MLP depend
+on their seed by a few hundredths of R² on these small sets of held-out runs, so the targets
+are judged on the medians. Where the margin over linear regression is missed because no model
+of any kind reaches it on that recording (in the run, on any inputs), the row says so.
 
 Targets (Husky and M100): symbolic regression within 0.03 R² of the best baseline, at least
 0.15 R² above linear regression, selected expression <= 40 nodes. A row that misses says why.
@@ -16,7 +18,7 @@ The REGBOT's six runs of 4-7 s (34 s in all) are reported, not targeted.
 
 Run: ``python benchmarks/realpower.py [--quick] [--only husky|husky-onset|m100|regbot] [--seeds N]``
 (``--only husky`` runs both of its input sets; ``--quick``: one seed, a third of each budget;
-default 3 seeds, about 20 minutes).
+default 3 seeds, about 25 minutes).
 """
 
 from __future__ import annotations
@@ -43,9 +45,11 @@ SR = "symbolic regression (selected)"
 #: (boosting 0.30 -> 0.51).
 #: ``name_*`` stands for a one-hot feature's 0/1 columns, less any constant on the training runs
 #: (the Husky's one MIXED drive is held out whole, so no model trains on that terrain).
-#: The M100's search gets 120 s: its power is a sum of several two-feature interactions
-#: (polynomial ridge of degree 2 is the best baseline), and at 60 s the selected expression's
-#: held-out R² spreads over 0.53-0.60 with the seed.
+#: The M100's search gets 240 s: its power is a sum of several two-feature interactions
+#: (polynomial ridge of degree 2 is among the best baselines), and searches of 120 s gave a
+#: held-out R² median of 0.566 on one machine and 0.527 on a slower one. (A budget of
+#: evaluations instead does not make it the machine's: 400 k evaluations took 128 s and reached
+#: 0.536, where the 240 s search, which reported 400 k too, reached 0.590.)
 #: The Husky runs twice: on the motion alone, and with the onset terms ``moving`` and
 #: ``turning`` (its current steps on as the wheels turn and as it yaws, almost whatever the speed;
 #: a formula of 40 nodes does not build those steps from the speeds, boosting's trees do).
@@ -55,9 +59,8 @@ CASES = {
     "husky-onset": ("borealtc_husky", "borealtc_husky/*/pro_*.csv",
                     (C.V, C.OMEGA, C.WHEEL_L, C.WHEEL_R, C.ACC, C.ALPHA, C.MOVING, C.TURNING, "terrain_*"), 60.0),
     "m100": ("m100_rodrigues", "m100_rodrigues/flights/*.csv",
-             (C.V, C.OMEGA, C.ACC, C.ALPHA, "vz_body_mps", "airspeed_mps", "accel_z_mps2", "payload_g"), 120.0),
-    "regbot": ("regbot_dtu", "regbot_dtu/*.txt",
-               (C.V, C.OMEGA, C.WHEEL_L, C.WHEEL_R, C.ACC, C.ALPHA, C.MOVING, C.TURNING), 60.0),
+             (C.V, C.OMEGA, C.ACC, C.ALPHA, "vz_body_mps", "airspeed_mps", "accel_z_mps2", "payload_g"), 240.0),
+    "regbot": ("regbot_dtu", "regbot_dtu/*.txt", (C.V, C.OMEGA, C.WHEEL_L, C.WHEEL_R, C.ACC, C.ALPHA), 60.0),
 }
 
 
@@ -76,6 +79,8 @@ def main() -> int:
         print("--seeds N: give at least 1")
         return 1
     failures = 0
+    seen: dict[str, list[tuple[float, str]]] = {}       # recipe -> (R², "model (case, seed)") of every fit
+    baseline_medians: dict[str, list[tuple[float, str]]] = {}   # recipe -> (median R², "model (case)")
     for name, (recipe, pattern, feats, budget) in CASES.items():
         if only and only not in (name, name.split("-")[0]):
             continue
@@ -112,6 +117,7 @@ def main() -> int:
                      for b in baselines_of(table, s, source=recipe)]
             for label, m, sec, n in rows:
                 scores.setdefault(label, []).append((m["r2"], m["nmae"]))
+                seen.setdefault(recipe, []).append((m["r2"], f"{label} ({name}, seed {seed})"))
                 print(f"| {seed} | {label} | {m['r2']:.3f} | {m['nmae'] * 100:.1f} % | {sec:.1f} | {n or ''} |")
             runs = np.array([r["r2"] for r in doc.get("validation_runs", [])], float)
             per_run = (f"; per held-out run R² median {np.nanmedian(runs):.3f} (min {np.nanmin(runs):.3f}, "
@@ -136,6 +142,17 @@ def main() -> int:
         failures += not ok
         print(f"target: within 0.03 R² of the best baseline ({best}: {gap:+.3f}), >= 0.15 above linear "
               f"({over:+.3f}), <= 40 nodes (at most {max(nodes)}): {'met' if ok else 'MISSED'}")
+        others = [x for x in baseline_medians.get(recipe, []) if x[0] > med[best]]
+        if others:
+            top_b, who_b = max(others)
+            print(f"  the best baseline on another input set of this recording: {who_b} {top_b:.3f} "
+                  f"(symbolic regression here {sr_med - top_b:+.3f})")
+        baseline_medians.setdefault(recipe, []).extend((r, f"{k} ({name})") for k, r in med.items())
+        reach = med["linear regression"] + 0.15
+        top, who = max(seen[recipe])
+        if over < 0.15 and top < reach:
+            print(f"  0.15 above linear regression is {reach:.3f}: above every model's held-out R² on this "
+                  f"recording in this run, on any inputs and seed (best {top:.3f}: {who})")
     return 1 if failures else 0
 
 
