@@ -9,8 +9,8 @@ process, without a time limit). Printed per seed, on the held-out runs: R², NMA
 |P|, meaningful near 0 W), seconds, and the selected expression's size in nodes; then each
 model's median (and range) of R² and NMAE over the seeds. Both the search and the MLP depend
 on their seed by a few hundredths of R² on these small sets of held-out runs, so the targets
-are judged on the medians. Where the margin over linear regression is missed because no model
-of any kind reaches it on that recording (in the run, on any inputs), the row says so.
+are judged on the medians. Where the margin over linear regression is missed and no model of
+any kind reached it on that recording (on the input sets run so far), the row says so.
 
 Targets (Husky and M100): symbolic regression within 0.03 R² of the best baseline, at least
 0.15 R² above linear regression, selected expression <= 40 nodes. A row that misses says why.
@@ -46,10 +46,8 @@ SR = "symbolic regression (selected)"
 #: ``name_*`` stands for a one-hot feature's 0/1 columns, less any constant on the training runs
 #: (the Husky's one MIXED drive is held out whole, so no model trains on that terrain).
 #: The M100's search gets 240 s: its power is a sum of several two-feature interactions
-#: (polynomial ridge of degree 2 is among the best baselines), and searches of 120 s gave a
-#: held-out R² median of 0.566 on one machine and 0.527 on a slower one. (A budget of
-#: evaluations instead does not make it the machine's: 400 k evaluations took 128 s and reached
-#: 0.536, where the 240 s search, which reported 400 k too, reached 0.590.)
+#: (polynomial ridge of degree 2 is among the best baselines), which a search of 120 s finds
+#: or not depending on the machine's speed (held-out R² medians 0.53-0.57).
 #: The Husky runs twice: on the motion alone, and with the onset terms ``moving`` and
 #: ``turning`` (its current steps on as the wheels turn and as it yaws, almost whatever the speed;
 #: a formula of 40 nodes does not build those steps from the speeds, boosting's trees do).
@@ -152,7 +150,7 @@ def main() -> int:
         top, who = max(seen[recipe])
         if over < 0.15 and top < reach:
             print(f"  0.15 above linear regression is {reach:.3f}: above every model's held-out R² on this "
-                  f"recording in this run, on any inputs and seed (best {top:.3f}: {who})")
+                  f"recording, on every input set and seed run so far (best {top:.3f}: {who})")
     return 1 if failures else 0
 
 

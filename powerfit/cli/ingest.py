@@ -113,7 +113,7 @@ def ingest_cmd(
     csv: bool = typer.Option(False, "--csv", help="Also write the table as CSV beside the Parquet file."),
     force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
 ) -> None:
-    """Resample teleop logs onto one grid, derive power, SoC, accelerations and wheel speeds; write one table."""
+    """Resample teleop logs onto one grid, derive power, SoC, accelerations, wheel speeds and the onset terms; write one table."""
     from powerfit.core.outputs import all_or_nothing, check_outputs
     from powerfit.ingest.pipeline import IngestSettings, ingest
     from powerfit.ingest.roles import parse_topic_overrides

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from powerfit.core.columns import ONSET_RATE_RADPS, ONSET_SPEED_MPS
 from powerfit.core.errors import ConfigError
 
 __all__ = [
@@ -58,6 +59,12 @@ def _positive(owner: str, **values: float) -> None:
             raise ConfigError(f"{owner}.{name} = {value!r}: must be a positive number")
 
 
+def _nonneg(owner: str, **values: float) -> None:
+    for name, value in values.items():
+        if not (np.isfinite(value) and value >= 0):
+            raise ConfigError(f"{owner}.{name} = {value!r}: must be zero or positive")
+
+
 def _tanh_for(*values: Any) -> Any:
     """CasADi's tanh where a value is a CasADi symbol or matrix, else numpy's."""
     if any(type(x).__module__.startswith("casadi") for x in values):
@@ -65,12 +72,6 @@ def _tanh_for(*values: Any) -> Any:
 
         return casadi.tanh
     return np.tanh
-
-
-def _nonneg(owner: str, **values: float) -> None:
-    for name, value in values.items():
-        if not (np.isfinite(value) and value >= 0):
-            raise ConfigError(f"{owner}.{name} = {value!r}: must be zero or positive")
 
 
 @dataclass(frozen=True, slots=True)
@@ -126,15 +127,16 @@ class Geometry:
 
         A DC drive's current follows its motors' torque, and part of that torque steps on as
         motion starts, whatever the speed: the gearbox's and tyres' dry (Coulomb) friction once a
-        wheel turns, and a skid-steer's scrub once it yaws (the real Husky draws about 25 W at
-        rest, 100-230 W driving straight and 400-570 W turning in place, almost regardless of
-        speed). Speeds and their squares cannot express a step in a few terms; these can. They
-        are smooth (tanh of a square), so the NMPC's gradients exist at rest, and reach 0.98 at
-        twice :data:`~powerfit.core.columns.ONSET_SPEED_MPS` and
-        :data:`~powerfit.core.columns.ONSET_RATE_RADPS`."""
-        from powerfit.core.columns import ONSET_RATE_RADPS, ONSET_SPEED_MPS
-
-        tanh = _tanh_for(omega_radps, wheel_left_radps)
+        wheel turns, and a skid-steer's scrub once it turns in place (the real Husky draws about
+        25 W at rest, 100-230 W driving straight and 400-570 W turning in place, almost whatever
+        the rate). While it drives, the scrub builds with the tyres' slip angle instead (128 W at
+        0.01 rad/s, 209 W at 0.17 rad/s at 0.46 m/s; see ``husky_a200.yaml``): ``turning`` alone
+        prices a small correction at speed like a turn, a model weighs it by ``moving`` and the
+        speed. Speeds and their squares cannot express a step in a few terms; these can. They
+        are smooth (tanh of a square), so the NMPC's gradients exist at rest; they reach 0.76 at
+        :data:`~powerfit.core.columns.ONSET_SPEED_MPS` (a wheel's ground speed) and
+        :data:`~powerfit.core.columns.ONSET_RATE_RADPS`, 0.999 at twice those."""
+        tanh = _tanh_for(wheel_left_radps, wheel_right_radps, omega_radps)
         r = self.wheel_radius_m
         moving = (tanh((r * wheel_left_radps / ONSET_SPEED_MPS) ** 2)
                   + tanh((r * wheel_right_radps / ONSET_SPEED_MPS) ** 2)) / 2

@@ -3,8 +3,10 @@
 ``ingest(paths, settings) -> Table``: read ROS 1 bags, ROS 2 bags (sqlite3, MCAP), bare
 ``.db3``/``.mcap`` (ros1 or ros2 profile) and per-topic CSV exports; find the battery,
 odometry, joint-state, IMU and command topics; resample onto one even grid (integral-
-preserving, segments at gaps); derive power (discharge positive), SoC, accelerations and
-wheel speeds; split train/validation; record min–max scaling and provenance.
+preserving, segments at gaps); derive power (discharge positive), SoC, accelerations, wheel
+speeds and the onset terms ``moving`` and ``turning`` (see
+:meth:`~powerfit.core.robot.Geometry.onset`); split train/validation; record min–max scaling
+and provenance.
 """
 
 from __future__ import annotations

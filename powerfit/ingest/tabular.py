@@ -257,8 +257,8 @@ def _run(path: Path, k: int, recipe: Recipe, platform: RobotDescription, battery
         raise IngestError(f"{path}: no segment longer than two grid steps at {rate_hz} Hz (gaps > {max_gap_s} s)")
     frame = pd.concat(rows, ignore_index=True)
     frame[C.SOC] = _soc(frame, path, recipe, battery, capacity_ah, rate_hz, notes, start_v)
-    if not recipe.wheels:
-        frame = frame.drop(columns=[C.WHEEL_L, C.WHEEL_R])
+    if not recipe.wheels:                 # (a drone's: no wheels, so no share of them turning either)
+        frame = frame.drop(columns=[C.WHEEL_L, C.WHEEL_R, C.MOVING])
     return frame, meta
 
 

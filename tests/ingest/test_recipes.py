@@ -12,6 +12,7 @@ import pytest
 
 from powerfit.core import columns as C
 from powerfit.core.errors import ConfigError, IngestError, PowerfitError
+from powerfit.core.robot import load_platform
 from powerfit.ingest import IngestSettings, ingest, ingest_logs
 from powerfit.ingest.recipe import bundled_recipes, load_recipe
 
@@ -59,8 +60,6 @@ def test_units_combinations_and_geometry_give_known_values(tmp_path: Path) -> No
 def test_the_start_of_charge_reads_the_open_circuit_behind_the_sag(tmp_path: Path) -> None:
     """A Husky that drives off at once draws 15 A: its terminal voltage sits 0.75 V under the
     open circuit, which the flat lead-acid curve would read as 0.3 of charge."""
-    from powerfit.core.robot import load_platform
-
     pack = load_platform("husky_a200").battery
     volt = float(pack.ocv(0.6)) - 15.0 * pack.internal_resistance_ohm
     (tmp_path / "r.yaml").write_text(SKID.replace("current: {sum: [i1, i2], unit: mA}", "current: {column: i, unit: A}")
@@ -243,7 +242,9 @@ def test_the_public_recordings_ingest_as_published(recipe: str, pattern: str, ru
     assert f["run"].nunique() == runs == len(m["runs"]) and m["split"]["method"].startswith("run")
     assert mean_w[0] < f[C.POWER].mean() < mean_w[1]
     assert np.isfinite(f[[C.V, C.OMEGA, C.POWER, C.SOC, C.ACC]].to_numpy()).all()
-    assert f[C.SOC].between(0, 1).all() and f[[C.MOVING, C.TURNING]].stack().between(0, 1).all()
+    assert f[C.SOC].between(0, 1).all() and f[C.TURNING].between(0, 1).all()
+    # a drone has no wheels, so neither their speeds nor the share of them that turn
+    assert (C.MOVING in f) == (C.WHEEL_L in f) == (recipe != "m100_rodrigues")
     val_runs = f.loc[f[C.SPLIT] == "val", "run"].unique()
     assert not set(val_runs) & set(f.loc[f[C.SPLIT] == "train", "run"].unique())      # whole runs held out
     if recipe == "borealtc_husky":                                        # one terrain per drive, one-hot too
@@ -270,7 +271,7 @@ def test_the_huskys_power_follows_the_onset_of_motion_not_its_speed() -> None:
     (0.42)."""
     f = ingest_logs(sorted(REALPOWER.glob("borealtc_husky/*/pro_*.csv")), recipe="borealtc_husky").frame
     train, y = (f[C.SPLIT] == "train").to_numpy(), f[C.POWER].to_numpy()
-    ground_mps = f[[C.WHEEL_L, C.WHEEL_R]].abs() * 0.1651
+    ground_mps = f[[C.WHEEL_L, C.WHEEL_R]].abs() * load_platform("husky_a200").geometry.wheel_radius_m
     assert (f.loc[(ground_mps == 0).all(axis=1), [C.MOVING, C.TURNING]] == 0).all().all()       # at rest
     assert f.loc[(ground_mps >= 0.039).any(axis=1), C.MOVING].min() > 0.49      # a wheel at its first speed step
 

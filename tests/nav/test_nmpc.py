@@ -86,9 +86,15 @@ def test_a_model_on_the_motion_onset_terms_solves() -> None:
 
     m, t = ca.SX.sym("m"), ca.SX.sym("t")
     f = ca.Function("power_w", [m, t], [1 + 3 * m + 5 * t], ["moving", "turning"], ["power_w"])
-    s = NMPC(THESIS, power=f).solve(np.array([0.0, 0.0, 0.0, 0.9]), np.array([1.0, 0.0]))
+    ctrl = NMPC(THESIS, power=f)
+    s = ctrl.solve(np.array([0.0, 0.0, 0.0, 0.9]), np.array([1.0, 0.0]))
     assert s.success, s.status
     assert s.v_mps > 0.05 and abs(s.omega_radps) < 0.2
+    geo = default_platform().geometry
+    for v, w in [(0.0, 0.0), (0.1, 0.0), (0.0, 0.5), (0.1, 0.02)]:
+        moving, turning = geo.onset(*geo.wheel_speeds(v, w), w)
+        assert ctrl.predicted_power((v, w), (v, w), 0.9, 12.0) == pytest.approx(1 + 3 * moving + 5 * turning, abs=1e-12)
+    assert ctrl.predicted_power((0.0, 0.0), (0.0, 0.0), 0.9, 12.0) == pytest.approx(1.0)    # at rest: neither term
 
 
 @pytest.mark.parametrize("transcription", ["single", "multiple"])

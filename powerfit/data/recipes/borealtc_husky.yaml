@@ -7,8 +7,8 @@
 # The terrain is a number (its folder's index) and, one-hot, a 0/1 column per terrain
 # (terrain_asphalt ...): a formula weighs levels from indicators, not from an arbitrary order.
 # Fit with the onset terms too (--features ...,moving,turning): the drivers' current steps on
-# as the wheels turn (25 W at rest, 100-230 W straight) and as the base yaws (400-570 W turning
-# in place), almost whatever the speed, and a formula cannot build those steps from the speeds.
+# as the wheels turn (25 W at rest, 100-230 W straight) and as the base turns in place
+# (400-570 W), almost whatever the speed, and a search does not build those steps from the speeds.
 name: borealtc_husky
 description: Clearpath Husky A200 motor-driver currents and wheel speeds on six terrains (BorealTC)
 platform: husky_a200
