@@ -26,8 +26,9 @@ MAX_TRAIN_ROWS = 20_000
 
 def fit_baselines(Xtr: np.ndarray, ytr: np.ndarray, Xva: np.ndarray, yva: np.ndarray, seed: int,
                   budget_s: float = float("inf"), stop: StopFlag | None = None) -> tuple[list[dict[str, Any]], list[str]]:
-    """Fit each baseline on normalised inputs; metrics in the target's units. The linear ones first;
-    once ``budget_s`` (wall clock) is spent, or ``stop`` has recorded a signal (scikit-learn's MLP
+    """Fit each baseline on normalised inputs; metrics in the target's units. Cheapest first (the
+    linear ones, then boosting, then the MLP, which costs 10-50 times boosting's time); once
+    ``budget_s`` (wall clock) is spent, or ``stop`` has recorded a signal (scikit-learn's MLP
     catches Ctrl-C and returns early), the rest are skipped: (fitted, names skipped)."""
     import warnings
 
@@ -44,9 +45,9 @@ def fit_baselines(Xtr: np.ndarray, ytr: np.ndarray, Xva: np.ndarray, yva: np.nda
         "linear regression": LinearRegression(),
         "polynomial ridge (degree 2)": make_pipeline(PolynomialFeatures(2), StandardScaler(), Ridge(alpha=1e-3)),
         "polynomial ridge (degree 3)": make_pipeline(PolynomialFeatures(3), StandardScaler(), Ridge(alpha=1e-3)),
+        "gradient boosting": HistGradientBoostingRegressor(max_iter=200, random_state=seed),
         "neural network (MLP 32-32)": make_pipeline(StandardScaler(), MLPRegressor(hidden_layer_sizes=(32, 32), max_iter=300, early_stopping=True,
                                                                                    random_state=seed)),
-        "gradient boosting": HistGradientBoostingRegressor(max_iter=200, random_state=seed),
     }
     rows = Xtr.shape[0]
     if rows > MAX_TRAIN_ROWS:
