@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from powerfit.core import columns as C
+from powerfit.core.table import Table
 from powerfit.fit import FitSettings, baselines_of, fit_model
 from powerfit.ingest import ingest_logs
 
@@ -79,13 +80,16 @@ def main() -> int:
     failures = 0
     seen: dict[str, list[tuple[float, str]]] = {}       # recipe -> (R², "model (case, seed)") of every fit
     baseline_medians: dict[str, list[tuple[float, str]]] = {}   # recipe -> (median R², "model (case)")
+    tables: dict[tuple[str, str], tuple[Table, float]] = {}     # (recipe, pattern) -> (table, ingest s): the Husky's two cases
     for name, (recipe, pattern, feats, budget) in CASES.items():
         if only and only not in (name, name.split("-")[0]):
             continue
         budget = budget / 3 if quick else budget
-        t = time.perf_counter()
-        table = ingest_logs(sorted(REALPOWER.glob(pattern)), recipe=recipe)
-        ingest_s = time.perf_counter() - t
+        if (recipe, pattern) not in tables:
+            t = time.perf_counter()
+            table = ingest_logs(sorted(REALPOWER.glob(pattern)), recipe=recipe)
+            tables[recipe, pattern] = (table, time.perf_counter() - t)
+        table, ingest_s = tables[recipe, pattern]
         f = table.frame
         train = f[C.SPLIT] == "train"
         expanded: list[str] = []
