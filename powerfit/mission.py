@@ -10,12 +10,12 @@ from __future__ import annotations
 import json
 import textwrap
 from dataclasses import dataclass, field, replace
-from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from powerfit.core.choices import RobotKind
 from powerfit.core.errors import ConfigError, NavRefused, PlanningError
 from powerfit.core.interfaces import Robot
 from powerfit.core.maps import is_map_file, load_map
@@ -32,14 +32,6 @@ from powerfit.nav.predict import energy_band, predict_drive, predict_path
 from powerfit.nav.run import Avoid, NavSettings, Replanner, RunResult, run_navigation
 
 __all__ = ["NavOutcome", "NavRefused", "NavRequest", "RobotKind", "navigate", "plan", "write_refusal", "write_run"]
-
-
-class RobotKind(StrEnum):
-    """Which robot ``navigate`` drives."""
-
-    sim = "sim"      # the simulator, in-process
-    ros1 = "ros1"    # rospy: a TurtleBot3, or `powerfit simulate robot --ros1`
-    ros2 = "ros2"    # rclpy, where ROS 2 is sourced
 
 
 @dataclass(frozen=True)

@@ -55,7 +55,9 @@ def test_usage_error_exits_2() -> None:
 
 
 def test_the_cli_loads_without_the_slow_libraries_it_needs_only_at_work() -> None:
-    """Every command's module is loaded for ``--help``: scipy.signal (1.6 s) waits for an ingest."""
-    code = "import sys, powerfit.cli as c; c.register(); print('scipy.signal' in sys.modules)"
+    """Every command's module is loaded for ``--help`` and for a refused option: the libraries the
+    work needs (pandas, scipy, matplotlib, CasADi ...: 1.5 s of imports) wait for the work."""
+    slow = ("pandas", "scipy", "matplotlib", "casadi", "pyarrow", "sklearn", "dask", "rosbags", "mcap", "PIL")
+    code = f"import sys, powerfit.cli as c; c.register(); print(sorted(m for m in {slow!r} if m in sys.modules))"
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert r.stdout.strip() == "False"
+    assert r.stdout.strip() == "[]"

@@ -11,9 +11,8 @@ import typer
 from powerfit.cli._app import app, cli_errors, interactive
 from powerfit.cli._display import fit_width, shown, terminal_width
 from powerfit.core import columns as C
+from powerfit.core.choices import EngineName, Normalize
 from powerfit.core.errors import ConfigError, FitError
-from powerfit.fit.engines import EngineName
-from powerfit.fit.search import Normalize
 
 
 def _num(x: Any, width: int, digits: int) -> str:

@@ -4,19 +4,19 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pandas as pd
 import typer
 
 from powerfit.cli._app import app, cli_errors
 from powerfit.cli._display import fit_width, terminal_width
 from powerfit.cli._options import files
 from powerfit.core import columns as C
+from powerfit.core.choices import SocMethod, Split, TimeBase
 from powerfit.core.robot import load_platform
-from powerfit.core.table import Split
-from powerfit.ingest.pipeline import SocMethod, TimeBase
 
 
 def _ts(ns: int | None) -> str:
+    import pandas as pd
+
     return "-" if ns is None else pd.Timestamp(ns, unit="ns").strftime("%Y-%m-%d %H:%M:%S.%f")[:-3]
 
 

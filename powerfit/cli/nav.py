@@ -9,13 +9,12 @@ import typer
 
 from powerfit.cli._app import app, cli_errors
 from powerfit.cli._options import files, finite, platform_option, point, pose, positive
+from powerfit.core.choices import Avoid, RobotKind
 from powerfit.core.errors import ConfigError
 from powerfit.core.robot import load_platform
-from powerfit.mission import RobotKind
 from powerfit.nav.localize import Localization
 from powerfit.nav.nmpc import Mode, Profile, Shooting, Solver
 from powerfit.nav.planning import REFERENCE_INFLATION_M, Planner
-from powerfit.nav.run import Avoid
 
 #: the path's point spacing: below a millimetre a path is millions of points; above a metre it
 #: skips corners

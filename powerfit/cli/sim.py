@@ -8,10 +8,10 @@ import typer
 
 from powerfit.cli._app import cli_errors, map_app, progress_bar, simulate_app
 from powerfit.cli._options import files, platform_option, pose, positive
+from powerfit.core.choices import LogFormat
 from powerfit.core.errors import ConfigError
 from powerfit.core.maps import MAP_RESOLUTION_M
 from powerfit.core.robot import load_platform
-from powerfit.sim.logs import LogFormat
 
 #: The longest teleop session ``simulate teleop`` drives (a day; a pack is empty within hours).
 MAX_MINUTES = 1440

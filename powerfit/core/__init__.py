@@ -4,8 +4,8 @@
 battery and OCV, sensors, firmware conventions; kinematics and sensor conversions), :mod:`.interfaces`
 the ``Robot`` seam, :mod:`.errors` the error tree, :mod:`.columns` column names with units,
 :mod:`.maps` occupancy maps, :mod:`.table` the training table's schema, :mod:`.outputs` atomic
-no-clobber outputs, :mod:`.plotting`, :mod:`.signals` stopping on SIGINT/SIGTERM, and
-:mod:`.ccompile` gcc for generated C.
+no-clobber outputs, :mod:`.plotting`, :mod:`.signals` stopping on SIGINT/SIGTERM,
+:mod:`.ccompile` gcc for generated C, and :mod:`.choices` the commands' named choices (enums).
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass, field
-from enum import Enum, StrEnum
+from enum import Enum
 from pathlib import Path
 from typing import Any, TypedDict
 
@@ -19,6 +19,7 @@ import numpy as np
 import pandas as pd
 
 from powerfit.core import columns as C
+from powerfit.core.choices import Split
 from powerfit.core.errors import ConfigError, FormatError
 from powerfit.core.outputs import atomic_path, check_output
 
@@ -28,12 +29,6 @@ __all__ = ["META_KEY", "TABLE_SCHEMA_VERSION", "Split", "Table", "TableMeta", "a
 META_KEY = b"powerfit"
 TABLE_SCHEMA_VERSION = 1
 _NOT_SCALED = {C.T, C.SEGMENT, C.SPLIT, "run"}
-
-
-class Split(StrEnum):
-    run = "run"
-    block = "block"
-    random = "random"
 
 
 class TableMeta(TypedDict, total=False):

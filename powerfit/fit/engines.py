@@ -11,11 +11,11 @@ from __future__ import annotations
 import difflib
 import re
 from dataclasses import dataclass
-from enum import StrEnum
 from typing import Any, Protocol
 
 import numpy as np
 
+from powerfit.core.choices import EngineName
 from powerfit.core.errors import ConfigError, FitError
 from powerfit.model.expr import Node, parse
 
@@ -53,11 +53,6 @@ def parse_operators(text: str | None) -> tuple[str, ...]:
     if not ops:
         raise ConfigError("--operators: give at least one building block, e.g. add,mul")
     return ops
-
-
-class EngineName(StrEnum):
-    operon = "operon"
-    pysr = "pysr"
 
 
 @dataclass(frozen=True, slots=True)

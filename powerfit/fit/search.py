@@ -20,13 +20,14 @@ import functools
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
-from enum import Enum, StrEnum
+from enum import Enum
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from powerfit.core import columns as C
+from powerfit.core.choices import Normalize
 from powerfit.core.errors import ConfigError, FitError
 from powerfit.core.signals import StopFlag
 from powerfit.core.table import Split, Table, assign_split
@@ -58,11 +59,6 @@ BASELINE_SHARE = 0.3
 SELECTION_RULE = ("the simplest safe member whose validation error is not significantly worse than the best safe "
                   "member's: mean paired difference of squared errors <= 2 standard errors (a one-standard-error "
                   "rule on paired residuals); ties go to the lower validation MSE")
-
-
-class Normalize(StrEnum):
-    minmax = "minmax"
-    none = "none"
 
 
 @dataclass(frozen=True, slots=True)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import difflib
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, fields, replace
-from enum import Enum, StrEnum
+from enum import Enum
 from pathlib import Path
 from typing import Any
 
@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 
 from powerfit.core import columns as C
+from powerfit.core.choices import SocMethod, TimeBase
 from powerfit.core.errors import ConfigError, IngestError, RoleError
 from powerfit.core.outputs import distinct_inputs, sha256_of
 from powerfit.core.robot import RobotDescription, default_platform
@@ -35,18 +36,6 @@ __all__ = ["CLOCK_OFFSET_S", "IngestSettings", "SocMethod", "TimeBase", "ingest"
 
 #: A topic whose header stamps differ from log time by more than this uses another clock.
 CLOCK_OFFSET_S = 1.0
-
-
-class TimeBase(StrEnum):
-    log = "log"
-    header = "header"
-
-
-class SocMethod(StrEnum):
-    auto = "auto"
-    percentage = "percentage"
-    voltage = "voltage"
-    coulomb = "coulomb"
 
 
 @dataclass(frozen=True, slots=True)

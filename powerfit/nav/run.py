@@ -41,7 +41,6 @@ from __future__ import annotations
 import contextlib
 import time
 from dataclasses import dataclass, field
-from enum import StrEnum
 from typing import Any, TypedDict
 
 import numpy as np
@@ -49,6 +48,7 @@ import pandas as pd
 from scipy.spatial.distance import cdist
 
 from powerfit.core import columns as C
+from powerfit.core.choices import Avoid
 from powerfit.core.errors import ConfigError, PlanningError
 from powerfit.core.interfaces import Observation, Robot, TruthSample
 from powerfit.core.maps import OccupancyMap
@@ -71,13 +71,6 @@ from powerfit.nav.planning import (
 __all__ = ["Avoid", "NavSettings", "Replanner", "RunResult", "RunSummary", "local_goal_index", "obstacle_activation", "run_navigation"]
 
 BACK_OFF_MPS = 0.05                 # the stall recovery's reversing speed
-
-
-class Avoid(StrEnum):
-    """How the robot gets round an obstacle its map did not show."""
-
-    potential = "potential"    # the thesis's lidar-triggered potential field
-    replan = "replan"          # stop and plan again (thesis table 4.2's baseline)
 
 
 @dataclass(frozen=True, slots=True)
