@@ -19,12 +19,12 @@ from __future__ import annotations
 
 from collections.abc import Callable, Collection, Iterator
 from dataclasses import dataclass
-from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from powerfit.core.choices import LogFormat
 from powerfit.core.errors import ConfigError
 from powerfit.core.outputs import atomic_path
 from powerfit.core.robot import RobotDescription
@@ -46,17 +46,6 @@ TOPICS = {
 }
 
 _TF_MSG = "geometry_msgs/TransformStamped[] transforms\n"
-
-
-class LogFormat(StrEnum):
-    bag = "bag"
-    mcap = "mcap"
-    db3 = "db3"
-    csv = "csv"
-
-    @property
-    def ros2(self) -> bool:
-        return self in (LogFormat.mcap, LogFormat.db3)
 
 
 @dataclass(frozen=True, slots=True)
@@ -318,7 +307,12 @@ def _csv_columns(run: SimRun, s: Stream) -> dict[str, Any]:
 
 
 def _write_csv(run: SimRun, streams: list[Stream], folder: Path) -> int:
-    import pandas as pd
+    """One ``rostopic echo -p`` CSV per topic, written by Arrow, which formats the numbers in C++
+    (a formatter called per value in Python takes most of a long log's time). Nothing is quoted,
+    as ``rostopic`` writes it (no frame id holds a comma); numbers in shortest round-trip precision,
+    as ``rostopic``'s ``repr`` of a float."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
 
     folder.mkdir(parents=True)
     n = 0
@@ -326,7 +320,9 @@ def _write_csv(run: SimRun, streams: list[Stream], folder: Path) -> int:
         cols = _csv_columns(run, s)
         if not cols:
             continue
-        pd.DataFrame(cols).to_csv(folder / f"{s.topic.strip('/')}.csv", index=False, float_format="%.9g")
+        with open(folder / f"{s.topic.strip('/')}.csv", "wb") as out:
+            out.write((",".join(cols) + "\n").encode())
+            pacsv.write_csv(pa.table(cols), out, pacsv.WriteOptions(include_header=False, quoting_style="none"))
         n += s.log_ns.size
     return n
 
