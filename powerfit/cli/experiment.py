@@ -12,14 +12,18 @@ from powerfit.core.errors import ConfigError
 from powerfit.nav.nmpc import Profile
 
 
-def _check_common(output: Path, force: bool, runs: int, workers: int, time_limit: float) -> None:
+def _check_common(output: Path, force: bool, runs: int, workers: int, time_limit: float,
+                  scheduler: str | None) -> None:
     """The options every experiment takes, refused before any work starts."""
     from powerfit.core.outputs import check_output
+    from powerfit.experiment.runner import check_scheduler
 
     check_output(output, force=force)
     if runs < 1 or workers < 1:
         raise ConfigError(f"--runs {runs}, --workers {workers}: both must be >= 1")
     positive(time_limit, "--time-limit", "seconds")
+    if scheduler is not None:
+        check_scheduler(scheduler)
 
 
 @experiment_app.command("thesis")
@@ -50,7 +54,7 @@ def thesis_cmd(
     from powerfit.nav.powerterm import power_leverage
     from powerfit.sim import Simulator, default_platform, known_map, render_map, thesis_world
 
-    _check_common(output, force, runs, workers, time_limit)
+    _check_common(output, force, runs, workers, time_limit, scheduler)
     profs = tuple(dict.fromkeys(p.value for p in profiles))
     mpath = (model or DEFAULT_MODEL).resolve()
     if not mpath.exists():
@@ -136,7 +140,7 @@ def energy_cmd(
     from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS
     from powerfit.nav.powerterm import power_leverage
 
-    _check_common(output, force, runs, workers, time_limit)
+    _check_common(output, force, runs, workers, time_limit, scheduler)
     plats = tuple(dict.fromkeys(p.strip() for p in platforms.split(",") if p.strip()))
     robots = {p: load_platform(p) for p in plats}
     given: dict[str, Path] = {}

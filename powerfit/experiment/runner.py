@@ -19,13 +19,15 @@ import pandas as pd
 
 from powerfit.core.errors import ConfigError
 
-__all__ = ["PROFILES", "RUN_MODES", "ExperimentSettings", "RunSpec", "on_cluster", "plan_specs", "reference_paths",
-           "run_experiment", "run_one"]
+__all__ = ["PROFILES", "RUN_MODES", "SCHEDULER_TIMEOUT_S", "ExperimentSettings", "RunSpec", "check_scheduler",
+           "on_cluster", "plan_specs", "reference_paths", "run_experiment", "run_one"]
 
 #: The profiles the experiment compares, and its modes: the NMPC's modes and the run without a power term.
 PROFILES = ("thesis", "fast")
 RUN_MODES = ("no_power", "power", "energy")
 REPLAN_CONFIGS = (1, 3)
+#: How long a ``--scheduler`` is waited for (the connection, then dask's handshake).
+SCHEDULER_TIMEOUT_S = 10.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -137,6 +139,32 @@ def run_one(spec: RunSpec, reference: np.ndarray, model_path: str, time_limit_s:
     return row
 
 
+def check_scheduler(address: str, timeout_s: float = SCHEDULER_TIMEOUT_S) -> None:
+    """Refuse a ``--scheduler`` that nothing listens at, before any work starts. A TCP address
+    (``tcp://host:port`` or ``host:port``) is tried with a plain connection, which a closed port
+    refuses at once (dask's client retries until its timeout); other protocols are left to dask."""
+    import socket
+    from urllib.parse import urlsplit
+
+    url = urlsplit(address if "://" in address else f"tcp://{address}")
+    try:
+        host, port = url.hostname, url.port
+    except ValueError as err:                   # a port that is not a number
+        raise ConfigError(f"--scheduler {address}: not an address ({err}); write tcp://host:port") from err
+    if url.scheme != "tcp":
+        return
+    if not host or port is None:
+        raise ConfigError(f"--scheduler {address}: no host and port; write tcp://host:port")
+    try:
+        socket.create_connection((host, port), timeout=timeout_s).close()
+    except socket.gaierror as err:
+        raise ConfigError(f"--scheduler {address}: cannot resolve the host {host!r} ({err.strerror}); "
+                          "give the scheduler's name or IP address") from err
+    except OSError as err:
+        raise ConfigError(f"--scheduler {address}: nothing answers there ({err.strerror or type(err).__name__}); "
+                          "start `dask scheduler` or leave --scheduler out") from err
+
+
 def on_cluster(fn: Callable[..., dict[str, Any]], calls: list[tuple[Any, ...]], *, workers: int = 2,
                scheduler: str | None = None, progress: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
     """``fn(*args)`` for every ``args`` of ``calls`` on a dask cluster — a ``LocalCluster`` of
@@ -151,9 +179,9 @@ def on_cluster(fn: Callable[..., dict[str, Any]], calls: list[tuple[Any, ...]], 
         client = Client(cluster)
     else:
         try:
-            client = Client(scheduler, timeout="10s")
+            client = Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT_S:g}s")
         except (OSError, TimeoutError, ValueError, MemoryError) as err:   # (something else answering: garbage sizes)
-            raise ConfigError(f"--scheduler {scheduler}: no dask scheduler answers there within 10 s "
+            raise ConfigError(f"--scheduler {scheduler}: no dask scheduler answers there within {SCHEDULER_TIMEOUT_S:g} s "
                               f"({type(err).__name__}); start `dask scheduler` or leave --scheduler out") from err
     try:
         futures = [client.submit(fn, *args, pure=False) for args in calls]
