@@ -319,14 +319,20 @@ def singular_arguments(n: Node) -> list[tuple[Node, str]]:
 
 # -- SymPy (built node by node: no text is ever sympified) ----------------------------------
 
+def _sympy_number(v: float) -> Any:
+    """A constant as SymPy holds it: an exact integer where it is one, else a 17-digit float."""
+    import sympy as sp
+
+    return sp.Integer(int(v)) if v.is_integer() and abs(v) < 2**53 else sp.Float(v, 17)
+
+
 def to_sympy(n: Node, symbols: Mapping[str, Any] | None = None) -> Any:
     import sympy as sp
 
     symbols = symbols or {}
     op = n.op
     if op == "num":
-        v = n.value
-        return sp.Integer(int(v)) if v.is_integer() and abs(v) < 2**53 else sp.Float(v, 17)
+        return _sympy_number(n.value)
     if op == "var":
         return symbols.get(n.name) or sp.Symbol(n.name, real=True)
     args = [to_sympy(a, symbols) for a in n.args]
@@ -337,7 +343,16 @@ def to_sympy(n: Node, symbols: Mapping[str, Any] | None = None) -> Any:
     if op == "square":
         return args[0] ** 2
     if op in ("^", "pow"):
-        return args[0] ** args[1]
+        base, power = args
+        if base.is_number and power.is_number:      # no variable in either: a constant, taken in
+            try:                                    # floating point (SymPy's exact 50^(50^50) would not end)
+                v = float(base) ** float(power)
+            except (OverflowError, ZeroDivisionError) as err:
+                raise ExpressionError(f"the constant {to_string(n)} is not a finite number ({err})") from err
+            if isinstance(v, complex) or not math.isfinite(v):
+                raise ExpressionError(f"the constant {to_string(n)} is not a finite real number")
+            return _sympy_number(v)
+        return base ** power
     if op == "neg":
         return -args[0]
     a, b = args

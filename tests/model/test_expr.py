@@ -41,6 +41,19 @@ def test_sympy_conversion_preserves_values(node: Node) -> None:
     assert np.allclose(a[ok], b[ok], rtol=1e-9, atol=1e-9)
 
 
+def test_a_constant_power_is_a_float_and_refused_where_it_overflows() -> None:
+    """A power of constants is taken in floating point: SymPy's exact 50^(50^50) or
+    sqrt(2)^(2^52) would not end."""
+    import sympy as sp
+
+    assert to_sympy(parse("2^3 * v_mps", NAMES)) == 8 * sp.Symbol("v_mps", real=True)
+    assert float(to_sympy(parse("sqrt(2)^(2^4)", NAMES))) == pytest.approx(256.0)
+    for text, why in (("50^(50^50)", "not a finite number"), ("sqrt(2)^(2^52)", "not a finite number"),
+                      ("(-2)^0.5", "not a finite real number")):
+        with pytest.raises(ExpressionError, match=why):
+            to_sympy(parse(text, NAMES))
+
+
 @pytest.mark.parametrize("text", [
     "__import__('os').system('touch /tmp/pwned')", "v_mps.__class__", "(lambda: 1)()", "open('x')",
     "v_mps[0]", "eval('1')", "exec", "1 if v_mps else 2", "v_mps; 1", "globals()", "x + 1", "exp(v_mps, 2)",
