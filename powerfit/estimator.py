@@ -35,7 +35,8 @@ class PowerRegressor(RegressorMixin, BaseEstimator):
     """Symbolic regression of a power model (pyoperon by default).
 
     Parameters mirror :class:`powerfit.fit.FitSettings`: ``time_limit_s`` (the whole fit's
-    wall-clock budget), ``max_complexity`` (nodes), ``operators``, ``engine``, ``seed``,
+    wall-clock budget), ``max_evaluations`` (a budget of evaluations as well, which does not
+    depend on the machine's speed; at least 50 000), ``max_complexity`` (nodes), ``operators``, ``engine``, ``seed``,
     ``threads``, ``baselines`` (also fit linear/polynomial/MLP/boosting references, reported in
     the model file), ``target`` (the output's name). Rows are split into training and validation
     blocks in order (``val_frac`` 0.3 of each), so pass rows in time order; the member chosen is
@@ -44,8 +45,9 @@ class PowerRegressor(RegressorMixin, BaseEstimator):
 
     def __init__(self, time_limit_s: float = 10.0, max_complexity: int = 40, operators: tuple[str, ...] | None = None,
                  engine: str = "operon", seed: int = 0, threads: int = 2, baselines: bool = False,
-                 target: str = C.POWER) -> None:
+                 target: str = C.POWER, max_evaluations: int | None = None) -> None:
         self.time_limit_s = time_limit_s
+        self.max_evaluations = max_evaluations
         self.max_complexity = max_complexity
         self.operators = operators
         self.engine = engine
@@ -80,8 +82,9 @@ class PowerRegressor(RegressorMixin, BaseEstimator):
 
         kw: dict[str, Any] = {} if self.operators is None else {"operators": tuple(self.operators)}
         settings = FitSettings(target=self.target, features=features, max_complexity=self.max_complexity,
-                               time_limit_s=self.time_limit_s, seed=self.seed, threads=self.threads,
-                               engine=EngineName(self.engine), baselines=self.baselines, min_rows=MIN_SAMPLES, **kw)
+                               time_limit_s=self.time_limit_s, max_evaluations=self.max_evaluations,
+                               seed=self.seed, threads=self.threads, engine=EngineName(self.engine),
+                               baselines=self.baselines, min_rows=MIN_SAMPLES, **kw)
         doc = fit_model(table, settings, source=source)
         self.model_ = model_from_dict(doc, source)
         self._names = list(self.model_.inputs)
@@ -198,7 +201,7 @@ def load_model(path: Path | str) -> PowerRegressor:
     settings = model.doc.get("settings", {})
     est = PowerRegressor(time_limit_s=float(settings.get("time_limit_s", 10.0)),
                          max_complexity=int(settings.get("max_complexity", 40)), seed=int(model.doc["engine"].get("seed", 0)),
-                         target=model.target)
+                         target=model.target, max_evaluations=settings.get("max_evaluations"))
     est.model_ = model
     est._names = list(model.inputs)
     est.n_features_in_ = len(model.inputs)

@@ -46,16 +46,12 @@ def logs(teleop_run: SimRun, tmp_path_factory: pytest.TempPathFactory) -> dict[s
 
 
 @pytest.fixture
-def powerfit_here(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Callable[..., tuple[int, str]]:
+def powerfit_here(tmp_path: Path) -> Callable[..., tuple[int, str]]:
     """``powerfit ARGS`` run in this process, in ``tmp_path``: (exit code, stderr)."""
-    from typer.testing import CliRunner
-
-    from powerfit.cli import register
-
-    monkeypatch.chdir(tmp_path)
+    from tests.clirun import here
 
     def run(*args: str) -> tuple[int, str]:
-        res = CliRunner().invoke(register(), list(args), catch_exceptions=False, env={"CI": "1"})
-        return res.exit_code, res.stderr
+        r = here(*args, cwd=tmp_path)
+        return r.returncode, r.stderr
 
     return run

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from powerfit.core.errors import ConfigError, OutputExistsError
 from powerfit.core.outputs import MARKER, all_or_nothing, atomic_path, check_outputs
+from tests.clirun import here as _cli
 
 
 def test_folders_powerfit_wrote_are_marked_and_only_they_are_replaced(tmp_path: Path) -> None:
@@ -62,11 +61,6 @@ def test_a_failed_command_leaves_nothing_new(tmp_path: Path) -> None:
         new.write_text("written first")
         raise RuntimeError("then the plot failed")
     assert not new.exists() and old.read_text() == "kept"
-
-
-def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "powerfit", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=300)
 
 
 def test_commands_refuse_clobbering_before_any_work(tmp_path: Path) -> None:

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -13,13 +11,10 @@ import pytest
 from powerfit.core.robot import load_platform
 from powerfit.experiment import energy as E
 from powerfit.experiment.energy_report import energy_targets
+from tests.clirun import here as cli
 
 COLUMNS = {"platform", "route", "planner", "mode", "seed", "success", "collisions", "time_s", "energy_j",
            "predicted_energy_j", "lower_bound_j"}
-
-
-def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "powerfit", *args], cwd=cwd, capture_output=True, text=True, timeout=600)
 
 
 def test_twenty_pairs_cover_every_kind_and_combination() -> None:

@@ -2,21 +2,17 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
 from powerfit.experiment.runner import ExperimentSettings, plan_specs
+from tests.clirun import here as cli
+from tests.clirun import process
 
 COLUMNS = {"scenario", "profile", "mode", "avoid", "seed", "success", "collisions", "time_s", "energy_j", "compute_s",
            "lower_bound_j", "reference_bound_j"}
-
-
-def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "powerfit", *args], cwd=cwd, capture_output=True, text=True, timeout=600)
 
 
 def test_specs_cover_every_combination() -> None:
@@ -33,10 +29,13 @@ def test_experiment_local_cluster_and_scheduler_agree(tmp_path: Path) -> None:
     from dask.distributed import LocalCluster
 
     args = ["--runs", "1", "--configs", "1", "--profile", "fast"]
-    r = cli("experiment", "thesis", "-o", "local", "--workers", "2", *args, cwd=tmp_path)
+    # each in a process of its own: OMPL's generator is seeded once per process, so the reference
+    # paths (planned by the command) are the same runs only in two fresh processes
+    r = process("experiment", "thesis", "-o", "local", "--workers", "2", *args, cwd=tmp_path, timeout=600)
     assert r.returncode == 0, r.stderr
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
-        r2 = cli("experiment", "thesis", "-o", "remote", "--scheduler", cluster.scheduler_address, *args, cwd=tmp_path)
+        r2 = process("experiment", "thesis", "-o", "remote", "--scheduler", cluster.scheduler_address, *args,
+                     cwd=tmp_path, timeout=600)
     assert r2.returncode == 0, r2.stderr
     a, b = (pd.read_csv(tmp_path / d / "results.csv") for d in ("local", "remote"))
     assert COLUMNS <= set(a.columns) and len(a) == 4               # 3 modes + replan
@@ -60,7 +59,8 @@ def test_experiment_local_cluster_and_scheduler_agree(tmp_path: Path) -> None:
 def test_experiment_refuses_bad_input(tmp_path: Path) -> None:
     for bad, word, code in ((["--configs", "7"], "7", 1), (["--profile", "turbo"], "turbo", 2),
                             (["--runs", "0"], "--runs", 1), (["--model", "missing.json"], "missing.json", 1),
-                            (["--scheduler", "tcp://127.0.0.1:9"], "scheduler", 1)):
+                            (["--scheduler", "tcp://127.0.0.1:9"], "nothing answers", 1),     # a closed port: refused at once
+                            (["--scheduler", "127.0.0.1:x"], "not an address", 1)):
         r = cli("experiment", "thesis", "-o", "rep", *bad, cwd=tmp_path)
         assert r.returncode == code and word in r.stderr and "Traceback" not in r.stderr, r.stderr
         assert not (tmp_path / "rep").exists()

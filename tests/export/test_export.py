@@ -18,6 +18,7 @@ from powerfit.core.errors import ExportError
 from powerfit.export import export_model, load_power_function, power_jacobian, to_casadi
 from powerfit.model.expr import evaluate, parse
 from powerfit.model.modelfile import model_from_dict
+from tests.clirun import here as cli
 
 INPUTS = ["v_mps", "omega_radps", "soc"]
 EXPR = "6.01 + 2.5 * v_mps + 21.3 * v_mps^2 + 1.2 * abs(omega_radps) * exp(-0.3 * soc) + 0.1 * tanh(3 * omega_radps) / (1.5 + soc)"
@@ -157,10 +158,6 @@ def test_clamp_saturates_to_the_envelope(tmp_path: Path) -> None:
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     assert float(mod.power_w(5.0, 0.2, 0.5)) == pytest.approx(inside, rel=1e-12)
-
-
-def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "powerfit", *args], cwd=cwd, capture_output=True, text=True, timeout=120)
 
 
 def test_thesis_expression_is_refused_with_the_pole(tmp_path: Path) -> None:

@@ -13,12 +13,9 @@ import numpy as np
 import pytest
 
 from powerfit.core import columns as C
+from tests.clirun import here as cli
+from tests.clirun import process
 from tests.fit.test_fit import planted
-
-
-def cli(*args: str, cwd: Path, timeout: float = 300) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "powerfit", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=timeout)
 
 
 def refused(r: subprocess.CompletedProcess[str], *needles: str) -> None:
@@ -197,8 +194,7 @@ def test_show_fits_the_terminal_and_rounds_constants(columns: int, tmp_path: Pat
 
     from powerfit.model.modelfile import DEFAULT_MODEL
 
-    r = subprocess.run([sys.executable, "-m", "powerfit", "show", str(DEFAULT_MODEL)], cwd=tmp_path, capture_output=True,
-                       text=True, timeout=120, env={**os.environ, "COLUMNS": str(columns)})
+    r = process("show", str(DEFAULT_MODEL), cwd=tmp_path, env={**os.environ, "COLUMNS": str(columns)})
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
     assert len(lines) > 5 and max(len(line) for line in lines) <= columns

@@ -61,11 +61,12 @@ def test_scikit_learn_estimator_checks() -> None:
     """Every check of ``check_estimator`` passes. scikit-learn itself skips those that compare two
     fits (pipeline consistency, ...) because the estimator is tagged non-deterministic: a
     time-budgeted search does more or less on a busier machine; and the array-API check, which
-    needs SCIPY_ARRAY_API."""
+    needs SCIPY_ARRAY_API. Each of its 40 fits stops at 50 000 evaluations (a twentieth of a second
+    on its tiny sets) rather than at the time limit's whole second."""
     from sklearn.utils.estimator_checks import check_estimator
 
-    results = check_estimator(powerfit.PowerRegressor(time_limit_s=1.0, max_complexity=12, threads=1), on_fail=None,
-                              on_skip=None)
+    est = powerfit.PowerRegressor(time_limit_s=1.0, max_evaluations=50_000, max_complexity=12, threads=1)
+    results = check_estimator(est, on_fail=None, on_skip=None)
     failed = [(r["check_name"], str(r["exception"])[:200]) for r in results if r["status"] == "failed"]
     assert not failed, failed
     skipped = {r["check_name"]: str(r["exception"]) for r in results if r["status"] == "skipped"}

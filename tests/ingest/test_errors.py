@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import sqlite3
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -13,12 +12,9 @@ import pytest
 
 from powerfit.core import columns as C
 from powerfit.ingest import IngestSettings, ingest, read_table
+from tests.clirun import here as cli
+from tests.clirun import process
 from tests.ingest.synth import signals, write_bag
-
-
-def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "powerfit", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=300)
 
 
 def refused(r: subprocess.CompletedProcess[str], *needles: str) -> None:
@@ -235,8 +231,7 @@ def test_a_clock_that_jumps_back_within_one_stream_is_refused(tmp_path: Path) ->
 def test_inspect_tells_what_rosbag_info_tells_within_the_terminal(logs, tmp_path: Path) -> None:
     import os
 
-    r = subprocess.run([sys.executable, "-m", "powerfit", "inspect", str(logs["bag"])], cwd=tmp_path, capture_output=True,
-                       text=True, timeout=120, env={**os.environ, "COLUMNS": "80"})
+    r = process("inspect", str(logs["bag"]), cwd=tmp_path, env={**os.environ, "COLUMNS": "80"})
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
     assert max(len(line) for line in lines) <= 80

@@ -20,6 +20,7 @@ from powerfit.nav.params import NAVIGATION
 from powerfit.nav.planning import reference_path
 from powerfit.nav.run import Replanner, run_navigation
 from powerfit.sim import SimRobot, Simulator, bundled_world, default_platform, known_map, thesis_world
+from tests.clirun import here as cli
 from tests.export.test_export import THESIS_EQ_3_8, model_doc
 
 _REFERENCES: dict[int, np.ndarray] = {}
@@ -95,10 +96,6 @@ def test_replanning_goes_around_the_hidden_obstacle(config: int, power) -> None:
     replanned = res.log[res.log["solver_status"] == "replanned"]
     assert len(replanned) == res.summary["replans"] == len(res.replanned)
     assert (replanned["v_mps"] == 0).all()                          # the robot stood still while RRT* ran
-
-
-def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "powerfit", *args], cwd=cwd, capture_output=True, text=True, timeout=300)
 
 
 def test_nav_cli_default_run(tmp_path: Path) -> None:

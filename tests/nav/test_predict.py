@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 from pathlib import Path
 
 import casadi as ca
@@ -15,6 +14,7 @@ import pytest
 from powerfit.core.robot import default_platform
 from powerfit.mission import NavRefused, NavRequest, navigate
 from powerfit.nav.predict import energy_band, predict_path
+from tests.clirun import here
 
 
 def _model(expr) -> ca.Function:
@@ -114,11 +114,9 @@ def test_reserve_refuses_a_goal_beyond_the_battery(tmp_path: Path) -> None:
         navigate(NavRequest(world="open_room", goal=(1.5, 0.5), params="fast", platform=robot,
                             model=Path(__file__).resolve().parents[2] / "powerfit/data/models/burger_power.json",
                             reserve=0.2))
-    r = subprocess.run([sys.executable, "-m", "powerfit", "nav", "-o", "run", "--world", "open_room", "--goal", "1.5,0.5",
-                        "--platform", str(tmp_path / "tiny.yaml"), "--model",
-                        str(Path(__file__).resolve().parents[2] / "powerfit/data/models/burger_power.json"),
-                        "--reserve", "0.2", "--profile", "fast"], cwd=tmp_path, capture_output=True, text=True,
-                       timeout=300)
+    r = here("nav", "-o", "run", "--world", "open_room", "--goal", "1.5,0.5", "--platform", str(tmp_path / "tiny.yaml"),
+             "--model", str(Path(__file__).resolve().parents[2] / "powerfit/data/models/burger_power.json"),
+             "--reserve", "0.2", "--profile", "fast", cwd=tmp_path)
     assert r.returncode == 1 and "nothing was driven" in r.stderr and len(r.stderr.strip().splitlines()) == 1
     s = json.loads((tmp_path / "run" / "summary.json").read_text())         # the refusal is kept, saying why
     assert s["status"] == "beyond_reserve" and s["energy_j"] == 0.0 and s["planned_energy"]["predicted_energy_high_j"] > 0
@@ -127,8 +125,7 @@ def test_reserve_refuses_a_goal_beyond_the_battery(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_predict_command_on_a_plan_and_a_run(tmp_path: Path) -> None:
     def cli(*args: str) -> subprocess.CompletedProcess[str]:
-        return subprocess.run([sys.executable, "-m", "powerfit", *args], cwd=tmp_path, capture_output=True, text=True,
-                              timeout=300)
+        return here(*args, cwd=tmp_path)
 
     assert cli("plan", "open_room", "--start", "0,0", "--goal", "1.5,0.5", "-o", "p.csv").returncode == 0
     r = cli("predict", "p.csv")

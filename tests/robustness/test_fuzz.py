@@ -147,14 +147,11 @@ def test_option_parsing(text: str, number: float) -> None:
     ["experiment", "thesis", "-o", "e", "--configs", "1,9"], ["experiment", "thesis", "-o", "e", "--time-limit", "nan"],
     ["export", "nosuch.json", "--to", "casadi", "-o", "x.py"], ["show", "nosuch.json"],
 ])
-def test_bad_values_are_refused_in_one_line(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, args: list[str]) -> None:
-    from typer.testing import CliRunner
+def test_bad_values_are_refused_in_one_line(tmp_path: Path, args: list[str]) -> None:
+    from tests.clirun import here
 
-    from powerfit.cli import register
-
-    monkeypatch.chdir(tmp_path)
-    res = CliRunner().invoke(register(), args, catch_exceptions=False, env={"CI": "1"})
-    out = (res.stderr if hasattr(res, "stderr") else res.output).strip()
-    assert res.exit_code == 1, (args, res.output)
-    assert "Traceback" not in res.output and len(out.splitlines()) == 1, out
+    r = here(*args, cwd=tmp_path)
+    out = r.stderr.strip()
+    assert r.returncode == 1, (args, r.stdout, r.stderr)
+    assert "Traceback" not in r.stdout + r.stderr and len(out.splitlines()) == 1, out
     assert not list(tmp_path.iterdir())
