@@ -81,6 +81,7 @@ def simulate_robot_cmd(
     seed: int = typer.Option(0, "--seed", min=0, help="Seed of slip and sensor noise."),
 ) -> None:
     """The simulated TurtleBot3 as a live robot: a ROS 1 node like turtlebot3_core (cmd_vel in; odom, joint_states, battery_state, imu, scan, tf out)."""
+    from powerfit.core.signals import stop_on_signals
     from powerfit.ros.node import SimNodeSettings, run_sim_node
     from powerfit.sim import Simulator
     from powerfit.sim.api import resolve_world
@@ -94,7 +95,8 @@ def simulate_robot_cmd(
         positive(duration, "--duration", "seconds")
     sim = Simulator(load_platform(platform), w, start=st, seed=seed)
     typer.echo(f"powerfit sim node on {world} at ({sim.x:.2f}, {sim.y:.2f}, {sim.theta:.2f}), {speed:g}x real time")
-    out = run_sim_node(sim, SimNodeSettings(speed=speed, duration_s=duration, truth=truth), seed=seed)
+    with stop_on_signals() as stop:        # a signal ends the node between two ticks, the truth still written
+        out = run_sim_node(sim, SimNodeSettings(speed=speed, duration_s=duration, truth=truth), seed=seed, stop=stop)
     typer.echo(f"sim node stopped after {out['t_s']:.1f} s: {out['energy_j']:.0f} J, {out['collisions']} collisions")
 
 

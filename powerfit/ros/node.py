@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from powerfit.core.signals import StopFlag
 from powerfit.ros import import_rospy, init_ros1_node
 from powerfit.ros.robot import to_odom
 from powerfit.sim import SimRobot, Simulator, sensors
@@ -49,8 +50,13 @@ def _quat(yaw: float) -> tuple[float, float]:
 
 
 def run_sim_node(sim: Simulator, settings: SimNodeSettings, *, seed: int = 0,
-                 ready: threading.Event | None = None) -> dict[str, Any]:
-    """Run until shutdown (Ctrl-C, SIGTERM, ``rosnode kill``) or ``duration_s``; returns the truth summary."""
+                 ready: threading.Event | None = None, stop: StopFlag | None = None) -> dict[str, Any]:
+    """Run until shutdown (Ctrl-C, SIGTERM, ``rosnode kill``) or ``duration_s``; returns the truth summary.
+
+    With ``stop`` (from :func:`~powerfit.core.signals.stop_on_signals`) a signal is only recorded
+    while a tick runs, and ends the loop after it: an interrupt raised inside rospy's ``publish``
+    leaves the publisher's lock half-taken, and its failing release then replaces the interrupt
+    (no truth written)."""
     rospy = import_rospy()
     from geometry_msgs.msg import Quaternion, TransformStamped, Twist, Vector3
     from nav_msgs.msg import Odometry
@@ -91,79 +97,82 @@ def run_sim_node(sim: Simulator, settings: SimNodeSettings, *, seed: int = 0,
     wall0 = time.monotonic()
     if ready is not None:
         ready.set()
+    stop = stop if stop is not None else StopFlag()
     try:
-        while not rospy.is_shutdown() and (settings.duration_s is None or sim.t_s < settings.duration_s):
-            with lock:
-                fresh = sim.t_s - cmd["t"] <= CMD_TIMEOUT_S
-                v, w = (cmd["v"], cmd["w"]) if fresh else (0.0, 0.0)
-            n0 = len(sim.trace)
-            robot.command(v, w, TICK_S)
-            ob = robot.observe()
-            now = stamp(sim.t_s)
-            tr = sim.trace
-            idx = np.arange(n0, len(tr))
-            sub = idx[::max(1, round(IMU_PERIOD_S / sim.dt_s))]          # 200 Hz from the physics steps
-            if sub.size:
-                im = sensors.imu(p, tr, sub, rng)
-                for k, i in enumerate(sub):
-                    m = Imu()
-                    m.header.stamp, m.header.frame_id = stamp(float(tr["t_s"][i])), "imu_link"
-                    if clock is not None:                          # the clock ticks at 200 Hz, as Gazebo's would
-                        clock.publish(Clock(m.header.stamp))
-                    iz, iw = _quat(float(im["yaw"][k]))
-                    m.orientation = Quaternion(0.0, 0.0, iz, iw)
-                    m.angular_velocity = Vector3(0.0, 0.0, float(im["gz"][k]))
-                    m.linear_acceleration = Vector3(float(im["ax"][k]), float(im["ay"][k]), float(im["az"][k]))
-                    pubs["/imu"].publish(m)
-            if clock is not None:
-                clock.publish(Clock(now))
-            seq += 1
-            ox, oy, oth = to_odom(start, ob.x, ob.y, ob.theta)       # odom starts at zero, as on the robot
-            qz, qw = _quat(oth)
-            od = Odometry()
-            od.header.seq, od.header.stamp, od.header.frame_id, od.child_frame_id = seq, now, "odom", "base_footprint"
-            od.pose.pose.position.x, od.pose.pose.position.y = ox, oy
-            od.pose.pose.orientation = Quaternion(0.0, 0.0, qz, qw)
-            od.twist.twist.linear.x, od.twist.twist.angular.z = ob.v_mps, ob.omega_radps
-            pubs["/odom"].publish(od)
-            tf = TransformStamped()
-            tf.header.stamp, tf.header.frame_id, tf.child_frame_id = now, "odom", "base_footprint"
-            tf.transform.translation = Vector3(ox, oy, 0.0)
-            tf.transform.rotation = Quaternion(0.0, 0.0, qz, qw)
-            pubs["/tf"].publish(TFMessage([tf]))
-            js = JointState()
-            js.header.stamp, js.header.frame_id = now, "base_link"
-            js.name = ["wheel_left_joint", "wheel_right_joint"]
-            enc = sensors.odometry(p, sim.trace, np.array([len(sim.trace) - 1]))
-            js.position = [float(enc["pos_l"][0]), float(enc["pos_r"][0])]
-            js.velocity = [float(enc["vel_l"][0]), float(enc["vel_r"][0])]      # rad/s (ROS 1 node)
-            js.effort = [0.0, 0.0]
-            pubs["/joint_states"].publish(js)
-            bat = sensors.battery(p, sim.trace, np.array([len(sim.trace) - 1]), rng)
-            bs = BatteryState()
-            bs.header.stamp = now
-            bs.voltage = float(bat["voltage"][0])
-            bs.current = -float(bat["current"][0])          # ROS: negative while discharging
-            bs.charge = bs.capacity = float("nan")
-            bs.design_capacity = p.battery.capacity_ah
-            bs.percentage = float(p.firmware.battery_percentage(bs.voltage, ros2=False))   # turtlebot3_core
-            bs.power_supply_status, bs.power_supply_health, bs.power_supply_technology = 2, 0, 3
-            bs.present = True
-            pubs["/battery_state"].publish(bs)
-            pubs["/battery_current_raw"].publish(UInt16(int(bat["counts"][0])))
-            if robot.scans != scans:
-                scans = robot.scans
-                sc = LaserScan()
-                sc.header.stamp, sc.header.frame_id = now, "base_scan"
-                sc.angle_min, sc.angle_max, sc.angle_increment = 0.0, 2 * np.pi - inc, inc
-                sc.time_increment, sc.scan_time = 1.0 / sn.lidar_rate_hz / sn.lidar_beams, 1.0 / sn.lidar_rate_hz
-                sc.range_min, sc.range_max = sn.lidar_range_min_m, sn.lidar_range_max_m
-                sc.ranges = robot.ranges.astype(np.float32).tolist()
-                sc.intensities = [100.0] * sn.lidar_beams
-                pubs["/scan"].publish(sc)
-            lag = wall0 + sim.t_s / settings.speed - time.monotonic()
-            if lag > 0:
-                time.sleep(lag)
+        while (not rospy.is_shutdown() and not stop.raised
+               and (settings.duration_s is None or sim.t_s < settings.duration_s)):
+            with stop.deferred():        # (a signal now is recorded, and ends the loop after this tick)
+                with lock:
+                    fresh = sim.t_s - cmd["t"] <= CMD_TIMEOUT_S
+                    v, w = (cmd["v"], cmd["w"]) if fresh else (0.0, 0.0)
+                n0 = len(sim.trace)
+                robot.command(v, w, TICK_S)
+                ob = robot.observe()
+                now = stamp(sim.t_s)
+                tr = sim.trace
+                idx = np.arange(n0, len(tr))
+                sub = idx[::max(1, round(IMU_PERIOD_S / sim.dt_s))]          # 200 Hz from the physics steps
+                if sub.size:
+                    im = sensors.imu(p, tr, sub, rng)
+                    for k, i in enumerate(sub):
+                        m = Imu()
+                        m.header.stamp, m.header.frame_id = stamp(float(tr["t_s"][i])), "imu_link"
+                        if clock is not None:                          # the clock ticks at 200 Hz, as Gazebo's would
+                            clock.publish(Clock(m.header.stamp))
+                        iz, iw = _quat(float(im["yaw"][k]))
+                        m.orientation = Quaternion(0.0, 0.0, iz, iw)
+                        m.angular_velocity = Vector3(0.0, 0.0, float(im["gz"][k]))
+                        m.linear_acceleration = Vector3(float(im["ax"][k]), float(im["ay"][k]), float(im["az"][k]))
+                        pubs["/imu"].publish(m)
+                if clock is not None:
+                    clock.publish(Clock(now))
+                seq += 1
+                ox, oy, oth = to_odom(start, ob.x, ob.y, ob.theta)       # odom starts at zero, as on the robot
+                qz, qw = _quat(oth)
+                od = Odometry()
+                od.header.seq, od.header.stamp, od.header.frame_id, od.child_frame_id = seq, now, "odom", "base_footprint"
+                od.pose.pose.position.x, od.pose.pose.position.y = ox, oy
+                od.pose.pose.orientation = Quaternion(0.0, 0.0, qz, qw)
+                od.twist.twist.linear.x, od.twist.twist.angular.z = ob.v_mps, ob.omega_radps
+                pubs["/odom"].publish(od)
+                tf = TransformStamped()
+                tf.header.stamp, tf.header.frame_id, tf.child_frame_id = now, "odom", "base_footprint"
+                tf.transform.translation = Vector3(ox, oy, 0.0)
+                tf.transform.rotation = Quaternion(0.0, 0.0, qz, qw)
+                pubs["/tf"].publish(TFMessage([tf]))
+                js = JointState()
+                js.header.stamp, js.header.frame_id = now, "base_link"
+                js.name = ["wheel_left_joint", "wheel_right_joint"]
+                enc = sensors.odometry(p, sim.trace, np.array([len(sim.trace) - 1]))
+                js.position = [float(enc["pos_l"][0]), float(enc["pos_r"][0])]
+                js.velocity = [float(enc["vel_l"][0]), float(enc["vel_r"][0])]      # rad/s (ROS 1 node)
+                js.effort = [0.0, 0.0]
+                pubs["/joint_states"].publish(js)
+                bat = sensors.battery(p, sim.trace, np.array([len(sim.trace) - 1]), rng)
+                bs = BatteryState()
+                bs.header.stamp = now
+                bs.voltage = float(bat["voltage"][0])
+                bs.current = -float(bat["current"][0])          # ROS: negative while discharging
+                bs.charge = bs.capacity = float("nan")
+                bs.design_capacity = p.battery.capacity_ah
+                bs.percentage = float(p.firmware.battery_percentage(bs.voltage, ros2=False))   # turtlebot3_core
+                bs.power_supply_status, bs.power_supply_health, bs.power_supply_technology = 2, 0, 3
+                bs.present = True
+                pubs["/battery_state"].publish(bs)
+                pubs["/battery_current_raw"].publish(UInt16(int(bat["counts"][0])))
+                if robot.scans != scans:
+                    scans = robot.scans
+                    sc = LaserScan()
+                    sc.header.stamp, sc.header.frame_id = now, "base_scan"
+                    sc.angle_min, sc.angle_max, sc.angle_increment = 0.0, 2 * np.pi - inc, inc
+                    sc.time_increment, sc.scan_time = 1.0 / sn.lidar_rate_hz / sn.lidar_beams, 1.0 / sn.lidar_rate_hz
+                    sc.range_min, sc.range_max = sn.lidar_range_min_m, sn.lidar_range_max_m
+                    sc.ranges = robot.ranges.astype(np.float32).tolist()
+                    sc.intensities = [100.0] * sn.lidar_beams
+                    pubs["/scan"].publish(sc)
+                lag = wall0 + sim.t_s / settings.speed - time.monotonic()
+                if lag > 0:
+                    time.sleep(lag)
     except KeyboardInterrupt:
         pass
     finally:
