@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 from pathlib import Path
 
 import typer
@@ -33,6 +34,7 @@ def simulate_teleop_cmd(
 ) -> None:
     """Drive the simulated robot with the thesis's teleop programs and write real log files (or drive a robot over ROS 1)."""
     from powerfit.core.outputs import check_outputs
+    from powerfit.core.signals import stop_on_signals
     from powerfit.sim.api import resolve_world, simulate_teleop, teleop_world
     from powerfit.sim.logs import write_log
 
@@ -48,8 +50,12 @@ def simulate_teleop_cmd(
         if output is not None or full_discharge:
             raise ConfigError("--ros1 drives a robot over ROS; record it with `rosbag record` instead of -o, and give "
                               "--minutes instead of --full-discharge")
-        with progress_bar("teleop over ROS 1", minutes * 60) as update:
-            driver = drive_teleop_ros1(load_platform(platform), minutes, seed=seed, progress=update)
+        with stop_on_signals() as stop, progress_bar("teleop over ROS 1", minutes * 60) as update:
+            driver = drive_teleop_ros1(load_platform(platform), minutes, seed=seed, progress=update, stop=stop)
+        if stop.raised:
+            typer.echo(f"powerfit: interrupted by {signal.Signals(stop.signum or signal.SIGINT).name}; the robot was "
+                       f"sent a stop after {len(driver.log)} manoeuvres", err=True)
+            raise typer.Exit(stop.exit_code)
         typer.echo(f"drove {minutes:g} min of teleop over ROS 1: {len(driver.log)} manoeuvres")
         return
     if output is None:

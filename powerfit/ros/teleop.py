@@ -16,6 +16,7 @@ import numpy as np
 
 from powerfit.core.errors import ControlError
 from powerfit.core.robot import RobotDescription
+from powerfit.core.signals import StopFlag
 from powerfit.ros import import_rospy, init_ros1_node
 from powerfit.sim.teleop import CONTROL_PERIOD_S, TeleopDriver
 
@@ -47,7 +48,12 @@ class _RobotView:
 
 
 def drive_teleop_ros1(params: RobotDescription, minutes: float, *, seed: int = 0, cmd_topic: str = "/cmd_vel",
-                      scan_topic: str = "/scan", wait_s: float = 10.0, progress: Any = None) -> TeleopDriver:
+                      scan_topic: str = "/scan", wait_s: float = 10.0, progress: Any = None,
+                      stop: StopFlag | None = None) -> TeleopDriver:
+    """Drive a robot over ROS 1 with the teleop programs for ``minutes`` (its ROS clock); a stop is
+    sent at the end, on an error and on a signal. With ``stop`` (from
+    :func:`~powerfit.core.signals.stop_on_signals`) a signal is only recorded inside the loop, which
+    then ends: an interrupt raised inside rospy's ``publish`` would break its lock."""
     rospy = import_rospy()
     from geometry_msgs.msg import Twist
     from sensor_msgs.msg import LaserScan
@@ -69,18 +75,20 @@ def drive_teleop_ros1(params: RobotDescription, minutes: float, *, seed: int = 0
         msg.linear.x, msg.angular.z = float(v), float(w)
         pub.publish(msg)
 
+    stop = stop if stop is not None else StopFlag()
     t0 = rospy.get_time()
     next_t = t0
     try:
-        while (now := rospy.get_time()) - t0 < minutes * 60:
-            if now < next_t:
-                time.sleep(0.002)
-                continue
-            next_t += CONTROL_PERIOD_S
-            view.t_s = now - t0
-            send(*driver.command(view))
-            if progress is not None:
-                progress(view.t_s)
+        while not stop.raised and (now := rospy.get_time()) - t0 < minutes * 60:
+            with stop.deferred():
+                if now < next_t:
+                    time.sleep(0.002)
+                    continue
+                next_t += CONTROL_PERIOD_S
+                view.t_s = now - t0
+                send(*driver.command(view))
+                if progress is not None:
+                    progress(view.t_s)
     finally:
         for _ in range(3):
             send(0.0, 0.0)

@@ -158,6 +158,31 @@ def test_stale_sensors_hold_and_a_killed_nav_leaves_zero(ros, tmp_path: Path) ->
     stop(node)
 
 
+def test_a_killed_teleop_leaves_zero_and_a_stopped_node_writes_its_truth(ros, tmp_path: Path) -> None:
+    """A signal is recorded, not raised, while either publishes (an interrupt inside rospy's
+    ``publish`` breaks its lock): the teleop stops the robot and says so; the node ends its tick
+    and writes the truth."""
+    node = sim_node(ros, tmp_path, "--speed", "2")
+    with open(tmp_path / "cmd.csv", "w") as f:
+        echo = spawn(["rostopic", "echo", "-p", "/cmd_vel"], env=ros, stdout=f, stderr=subprocess.DEVNULL)
+        tele = powerfit("simulate", "teleop", "--ros1", "--minutes", "5", env=ros, cwd=tmp_path)
+        deadline = time.monotonic() + 60
+        while not (cmd_log(tmp_path / "cmd.csv")["field.linear.x"].abs() > 0.05).any():
+            assert tele.poll() is None, tele.communicate()
+            assert time.monotonic() < deadline, "teleop never drove"
+            time.sleep(0.2)
+        code, _, err = stop(tele, signal.SIGTERM)
+        time.sleep(1.0)
+        echo.send_signal(signal.SIGINT)
+        echo.wait(10)
+    assert code == 143 and "interrupted by SIGTERM" in err and "Traceback" not in err, err
+    last = cmd_log(tmp_path / "cmd.csv").iloc[-1]
+    assert last["field.linear.x"] == 0 and last["field.angular.z"] == 0
+    code, out, err = stop(node)
+    assert code == 0 and "Traceback" not in err and "sim node stopped" in out, err
+    assert len(pd.read_parquet(tmp_path / "truth.parquet")) > 100
+
+
 @pytest.mark.slow
 def test_rosbag_record_of_teleop_ingests_within_1_percent_of_truth(ros, tmp_path: Path) -> None:
     node = sim_node(ros, tmp_path, "--speed", "4")
