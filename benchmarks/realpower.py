@@ -80,7 +80,8 @@ def main() -> int:
     failures = 0
     seen: dict[str, list[tuple[float, str]]] = {}       # recipe -> (R², "model (case, seed)") of every fit
     baseline_medians: dict[str, list[tuple[float, str]]] = {}   # recipe -> (median R², "model (case)")
-    tables: dict[tuple[str, str], tuple[Table, float]] = {}     # (recipe, pattern) -> (table, ingest s): the Husky's two cases
+    # (recipe, pattern) -> (table, ingest s): the Husky's two cases share one ingest
+    tables: dict[tuple[str, str], tuple[Table, float]] = {}
     for name, (recipe, pattern, feats, budget) in CASES.items():
         if only and only not in (name, name.split("-")[0]):
             continue

@@ -36,8 +36,8 @@ class PowerRegressor(RegressorMixin, BaseEstimator):
 
     Parameters mirror :class:`powerfit.fit.FitSettings`: ``time_limit_s`` (the whole fit's
     wall-clock budget), ``max_evaluations`` (a budget of evaluations as well, which does not
-    depend on the machine's speed; at least 50 000), ``max_complexity`` (nodes), ``operators``, ``engine``, ``seed``,
-    ``threads``, ``baselines`` (also fit linear/polynomial/MLP/boosting references, reported in
+    depend on the machine's speed; at least 50 000), ``max_complexity`` (nodes), ``operators``,
+    ``engine``, ``seed``, ``threads``, ``baselines`` (also fit linear/polynomial/MLP/boosting references, reported in
     the model file), ``target`` (the output's name). Rows are split into training and validation
     blocks in order (``val_frac`` 0.3 of each), so pass rows in time order; the member chosen is
     the simplest whose validation error is not significantly worse than the best's.

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import signal
 from pathlib import Path
 
 import typer
@@ -188,7 +187,7 @@ def nav_cmd(
         typer.echo(f"  note: {lever['note']}")      # on stdout with the run's report: stderr is for errors
     if stop.raised:
         what = "the run so far" if s["status"] == "interrupted" else f"the run, which had ended ({s['status']}),"
-        typer.echo(f"powerfit: interrupted by {signal.Signals(stop.signum or signal.SIGINT).name}; the robot was "
+        typer.echo(f"powerfit: interrupted by {stop.name}; the robot was "
                    f"sent a stop and {what} is in {output}", err=True)
         raise typer.Exit(stop.exit_code)
     if not s["success"]:

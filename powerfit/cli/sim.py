@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import signal
 from pathlib import Path
 
 import typer
@@ -53,7 +52,7 @@ def simulate_teleop_cmd(
         with stop_on_signals() as stop, progress_bar("teleop over ROS 1", minutes * 60) as update:
             driver = drive_teleop_ros1(load_platform(platform), minutes, seed=seed, progress=update, stop=stop)
         if stop.raised:
-            typer.echo(f"powerfit: interrupted by {signal.Signals(stop.signum or signal.SIGINT).name}; the robot was "
+            typer.echo(f"powerfit: interrupted by {stop.name}; the robot was "
                        f"sent a stop after {len(driver.log)} manoeuvres", err=True)
             raise typer.Exit(stop.exit_code)
         typer.echo(f"drove {minutes:g} min of teleop over ROS 1: {len(driver.log)} manoeuvres")

@@ -40,6 +40,11 @@ class StopFlag:
         return self.signum is not None
 
     @property
+    def name(self) -> str:
+        """The signal's name (SIGINT where none was recorded)."""
+        return signal.Signals(self.signum or signal.SIGINT).name
+
+    @property
     def exit_code(self) -> int:
         """The shell's convention: 128 + the signal (130 for SIGINT, 143 for SIGTERM)."""
         return 128 + (self.signum or signal.SIGINT)

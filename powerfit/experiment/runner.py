@@ -181,8 +181,8 @@ def on_cluster(fn: Callable[..., dict[str, Any]], calls: list[tuple[Any, ...]], 
         try:
             client = Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT_S:g}s")
         except (OSError, TimeoutError, ValueError, MemoryError) as err:   # (something else answering: garbage sizes)
-            raise ConfigError(f"--scheduler {scheduler}: no dask scheduler answers there within {SCHEDULER_TIMEOUT_S:g} s "
-                              f"({type(err).__name__}); start `dask scheduler` or leave --scheduler out") from err
+            raise ConfigError(f"--scheduler {scheduler}: no dask scheduler answers there within "
+                              f"{SCHEDULER_TIMEOUT_S:g} s ({type(err).__name__}); start `dask scheduler` or leave --scheduler out") from err
     try:
         futures = [client.submit(fn, *args, pure=False) for args in calls]
         index = {f.key: i for i, f in enumerate(futures)}

@@ -59,8 +59,9 @@ def test_experiment_local_cluster_and_scheduler_agree(tmp_path: Path) -> None:
 def test_experiment_refuses_bad_input(tmp_path: Path) -> None:
     for bad, word, code in ((["--configs", "7"], "7", 1), (["--profile", "turbo"], "turbo", 2),
                             (["--runs", "0"], "--runs", 1), (["--model", "missing.json"], "missing.json", 1),
-                            (["--scheduler", "tcp://127.0.0.1:9"], "nothing answers", 1),     # a closed port: refused at once
-                            (["--scheduler", "127.0.0.1:x"], "not an address", 1)):
+                            (["--scheduler", "tcp://127.0.0.1:9"], "nothing answers", 1),     # a closed port
+                            (["--scheduler", "127.0.0.1:x"], "not an address", 1),
+                            (["--scheduler", "nohost.invalid:8786"], "cannot resolve", 1)):
         r = cli("experiment", "thesis", "-o", "rep", *bad, cwd=tmp_path)
         assert r.returncode == code and word in r.stderr and "Traceback" not in r.stderr, r.stderr
         assert not (tmp_path / "rep").exists()
