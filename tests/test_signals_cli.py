@@ -129,3 +129,19 @@ def test_a_signal_while_typer_parses_keeps_its_exit_code(monkeypatch: pytest.Mon
         _app.main()
     assert exc.value.code == 128 + signal.SIGTERM
     assert capsys.readouterr().err.startswith("powerfit: error: interrupted before the command started")
+
+
+def test_an_interrupt_through_exec_of_a_string_still_exits_128_plus_the_signal(tmp_path: Path) -> None:
+    """A signal landing while a library runs ``exec(str)`` (scipy.stats does, as it is imported):
+    under ``python -m`` CPython would end the process by SIGINT after our exit 143."""
+    (tmp_path / "exec_interrupted.py").write_text(
+        "import powerfit.ingest.inspect as inspect_module\n"
+        "def reader(*_args, **_kwargs):\n"
+        "    exec('import os, signal, time\\nos.kill(os.getpid(), signal.SIGTERM)\\ntime.sleep(30)')\n"
+        "inspect_module.inspect_log = reader\n"
+        "from powerfit.cli import main\n"
+        "main()\n")
+    r = subprocess.run([sys.executable, "-m", "exec_interrupted", "inspect", "x.bag"], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 128 + signal.SIGTERM, (r.returncode, r.stderr)
+    assert r.stderr.startswith("powerfit: error: interrupted") and "Traceback" not in r.stderr

@@ -14,7 +14,7 @@ import signal
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import TYPE_CHECKING, Any, NoReturn, TypeVar
 
 import typer
 from typer.core import TyperCommand, TyperGroup
@@ -257,16 +257,28 @@ def main() -> None:
         message = " ".join(err.format_message().split())
         if message:                         # (none: a bare command group, whose help was just shown)
             typer.echo(f"powerfit: error: {message} (see `{where} --help`)", err=True)
-        sys.exit(2)
+        _exit(2)
     except KeyboardInterrupt:              # outside any command (while parsing): nothing was started
         typer.echo("powerfit: error: interrupted before the command started; nothing was written", err=True)
-        sys.exit(128 + early[-1] if early else 130)
+        _exit(128 + early[-1] if early else 130)
     if early and not _FINISHED["command"]:   # a signal while typer parsed, which it turns into a silent 130
         typer.echo("powerfit: error: interrupted before the command started; nothing was written", err=True)
-        sys.exit(128 + early[-1])
+        _exit(128 + early[-1])
     # The command has ended and said how: a signal during the interpreter's exit (joining threads,
     # atexit) would raise KeyboardInterrupt outside any handler and turn its exit code into -SIGINT.
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    sys.exit(code if isinstance(code, int) else 0)
+    _exit(code if isinstance(code, int) else 0)
+
+
+def _exit(code: int) -> NoReturn:
+    """Exit with ``code``, even where a handled interrupt passed through an ``exec`` of a string.
+
+    CPython marks a ``KeyboardInterrupt`` that leaves any ``exec(str)`` as unhandled, and under
+    ``python -m`` it then ends the process by SIGINT after the exit, whatever catches the
+    interrupt later (scipy.stats builds its methods with ``exec`` while it is imported: a
+    ``kill`` then ended ``python -m powerfit ingest`` as -2 instead of 143). A new ``exec`` of a
+    string clears the mark; it runs only this constant text."""
+    exec("pass")
+    sys.exit(code)
 
