@@ -3,15 +3,24 @@ run in this process."""
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 from powerfit.sim import SimRun, simulate_teleop, write_log
 from powerfit.sim.logs import LogFormat
 
 REALDATA = Path(__file__).resolve().parents[2] / "shared" / "realdata"
+
+# Property tests: fresh random examples on a developer's runs (and a database that replays what
+# failed); in CI (`.ci/run` sets HYPOTHESIS_PROFILE=ci) the same examples on every run, so that a
+# landing is not decided by the draw: a counterexample is found where it can be replayed.
+settings.register_profile("ci", derandomize=True, database=None, print_blob=True)
+settings.register_profile("dev")
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "dev"))
 
 
 @pytest.fixture(scope="session")
