@@ -4,8 +4,7 @@ A command's refusals and its work run the same code either way (``cli_errors`` a
 and the executable's ``main`` is called in both, so its usage errors read the same. In this
 process a call saves the second of imports a new interpreter spends. A test that needs a process
 of its own says so with ``process``: a signal, a ROS environment, an installed wheel, a terminal
-width, or paths planned by OMPL that must be the same as another run's (OMPL's generator is seeded
-once per process, so a second plan in one process differs from the first).
+width, or an experiment's workers.
 """
 
 from __future__ import annotations

@@ -53,17 +53,16 @@ class ExperimentSettings:
 def reference_paths(configs: tuple[int, ...] = (1, 2, 3, 4, 5)) -> dict[int, np.ndarray]:
     """The reference path of each thesis configuration, as the experiment plans them: RRT* on the
     obstacles visible at the start, inflated by the robot's radius + 0.055 m, an iteration budget,
-    all five in configuration order (whichever are asked for). OMPL seeds its generator once per
-    process, so the same call in a fresh process gives the same paths."""
+    seed 0 (the same paths in any process, in any order)."""
     from powerfit.nav.planning import reference_path
     from powerfit.sim import default_platform, known_map, thesis_world
 
     platform = default_platform()
     out = {}
-    for c in range(1, 6):
+    for c in configs:
         w = thesis_world(c)
         out[c] = reference_path(known_map(w), (w.start[0], w.start[1]), w.goals[0], platform).path
-    return {c: out[c] for c in configs}
+    return out
 
 
 def plan_specs(s: ExperimentSettings) -> list[RunSpec]:

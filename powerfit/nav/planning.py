@@ -52,8 +52,6 @@ REFERENCE_ITERATIONS = 2000
 CHECK_INFLATION_M = 0.01
 
 
-_SEEDED: int | None = None
-
 
 class Planner(StrEnum):
     grid = "grid"
@@ -230,6 +228,21 @@ def _grid_search(grid: _Grid, start: tuple[float, float], goal: tuple[float, flo
     return np.vstack([start, pts, goal])          # each end joins its own cell's centre, inside that cell
 
 
+def _seed_ompl(seed: int) -> None:
+    """Restart OMPL's seed generator from ``seed``, so that the planner and sampler built next draw
+    the same numbers whatever ran before. Every OMPL ``RNG`` takes its seed from one process-wide
+    generator; ``RNG.setSeed`` reseeds that generator even after seeds were drawn (it then logs
+    that sampling may not be deterministic — it is, for objects created after the call — and keeps
+    the first seed for ``getSeed``: ``ompl/util/src/RandomNumbers.cpp``), so its message is muted."""
+    from ompl import util as ou
+
+    ou.setLogLevel(ou.LOG_NONE)
+    try:
+        ou.RNG.setSeed(int(seed) % (2**32 - 1) + 1)       # (0 is refused: "seed cannot be 0")
+    finally:
+        ou.setLogLevel(ou.LOG_ERROR)
+
+
 def plan_path(m: OccupancyMap, start: tuple[float, float], goal: tuple[float, float], *,
               planner: Planner | str = Planner.rrtstar, time_s: float = 0.5, seed: int = 0,
               inflation_m: float = REFERENCE_INFLATION_M, spacing_m: float = 0.02,
@@ -238,7 +251,8 @@ def plan_path(m: OccupancyMap, start: tuple[float, float], goal: tuple[float, fl
 
     The planner runs for ``time_s`` seconds, or — reproducibly, whatever the machine's load —
     for ``iterations`` iterations when given (then ``time_s`` is not used). OMPL's generator is
-    seeded once per process, so the same calls in the same order give the same paths.
+    seeded from ``seed`` on every call, so a call gives the same path whatever was planned before
+    it in the process.
 
     ``free_start_m`` > 0 clears the *inflation* (never an occupied cell) within that radius of
     the start: a robot that stands inside a margin drawn around an obstacle it has just seen
@@ -246,7 +260,6 @@ def plan_path(m: OccupancyMap, start: tuple[float, float], goal: tuple[float, fl
     """
     from ompl import base as ob
     from ompl import geometric as og
-    from ompl import util as ou
 
     planner = Planner(planner)
     if not time_s > 0:
@@ -272,12 +285,7 @@ def plan_path(m: OccupancyMap, start: tuple[float, float], goal: tuple[float, fl
         short = _pull_taut(grid, raw)
         return PlanResult(resample_path(short, spacing_m), raw, path_length(short), planner.value,
                           time.perf_counter() - t0)
-    global _SEEDED
-    ou.setLogLevel(ou.LOG_NONE)
-    if _SEEDED is None:                       # OMPL's generator can be seeded once per process
-        ou.RNG.setSeed(int(seed) + 1)
-        _SEEDED = int(seed)
-    ou.setLogLevel(ou.LOG_ERROR)
+    _seed_ompl(seed)
     x0, x1, y0, y1 = m.extent
     space = ob.RealVectorStateSpace(2)
     bounds = ob.RealVectorBounds(2)

@@ -172,14 +172,16 @@ class Replanner:
         """Plan from ``xy`` on the map with what was seen; from inside the new margin, plan with the check margin."""
         m = self.map()
         self.count += 1
+        # each replan its own samples, the same ones whichever process or run came before
+        seed = int(np.random.SeedSequence([self.seed % 2**32, self.count]).generate_state(1)[0])
         t = time.perf_counter()
         try:
             try:
                 res = plan_path(m, (float(xy[0]), float(xy[1])), goal, planner=self.planner, iterations=self.iterations,
-                                seed=self.seed, inflation_m=self.inflation_m, free_start_m=self.check_m)
+                                seed=seed, inflation_m=self.inflation_m, free_start_m=self.check_m)
             except PlanningError:
                 res = plan_path(m, (float(xy[0]), float(xy[1])), goal, planner=self.planner, iterations=self.iterations,
-                                seed=self.seed, inflation_m=self.check_m, free_start_m=self.check_m)
+                                seed=seed, inflation_m=self.check_m, free_start_m=self.check_m)
         finally:
             self.plan_s += time.perf_counter() - t
         return res.path

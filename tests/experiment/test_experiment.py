@@ -29,8 +29,7 @@ def test_experiment_local_cluster_and_scheduler_agree(tmp_path: Path) -> None:
     from dask.distributed import LocalCluster
 
     args = ["--runs", "1", "--configs", "1", "--profile", "fast"]
-    # each in a process of its own: OMPL's generator is seeded once per process, so the reference
-    # paths (planned by the command) are the same runs only in two fresh processes
+    # in processes of their own, as a user runs them: the runs are spread over the workers differently
     r = process("experiment", "thesis", "-o", "local", "--workers", "2", *args, cwd=tmp_path, timeout=600)
     assert r.returncode == 0, r.stderr
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:

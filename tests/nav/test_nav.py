@@ -3,15 +3,13 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
+from powerfit.experiment.runner import reference_paths
 from powerfit.export import load_power_function
 from powerfit.model.modelfile import DEFAULT_MODEL as MODEL
 from powerfit.nav.localize import ScanLocalizer
@@ -27,15 +25,10 @@ _REFERENCES: dict[int, np.ndarray] = {}
 
 
 def reference(config: int) -> np.ndarray:
-    """The experiment's reference path of a thesis configuration (planned in a fresh process, so the
-    same whatever this process planned before: OMPL seeds once per process)."""
-    if not _REFERENCES:
-        with tempfile.TemporaryDirectory() as d:
-            code = ("import numpy as np; from powerfit.experiment.runner import reference_paths; "
-                    f"np.savez({str(Path(d) / 'refs.npz')!r}, **{{str(c): p for c, p in reference_paths().items()}})")
-            subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
-            with np.load(Path(d) / "refs.npz") as z:
-                _REFERENCES.update({int(k): z[k] for k in z.files})
+    """The experiment's reference path of a thesis configuration (the same whatever this process
+    planned before: OMPL is seeded on every call)."""
+    if config not in _REFERENCES:
+        _REFERENCES.update(reference_paths((config,)))
     return _REFERENCES[config]
 
 

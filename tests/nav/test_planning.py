@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from powerfit.core.errors import PlanningError
 from powerfit.core.maps import OccupancyMap
 from powerfit.nav.planning import _Grid, grid_optimum_m, inflate, path_length, plan_path, segment_free
-from powerfit.sim import render_map, thesis_world
+from powerfit.sim import known_map, render_map, thesis_world
 
 
 @pytest.fixture(scope="module")
@@ -102,6 +102,20 @@ def test_an_iteration_budget_gives_the_same_path_in_every_process(tmp_path: Path
                            text=True)
         assert r.returncode == 0, r.stderr
     assert (tmp_path / "a.csv").read_text() == (tmp_path / "b.csv").read_text()
+
+
+def test_a_seed_gives_the_same_path_whatever_was_planned_before_in_the_process() -> None:
+    w = thesis_world(1)
+    m = known_map(w)
+
+    def rrt(seed: int) -> np.ndarray:
+        return plan_path(m, (0.0, 0.0), (1.8, 1.8), planner="rrtstar", iterations=400, inflation_m=0.16, seed=seed).path
+
+    first = rrt(0)
+    other = rrt(3)                           # another seed's draws in between
+    again = rrt(0)
+    assert first.shape == again.shape and np.array_equal(first, again)
+    assert first.shape != other.shape or not np.allclose(first, other)
 
 
 def test_grid_search_is_exact_fast_and_no_longer_than_the_8_connected_optimum() -> None:
