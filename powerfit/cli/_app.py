@@ -14,7 +14,7 @@ import signal
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import TYPE_CHECKING, Any, NoReturn, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import typer
 from typer.core import TyperCommand, TyperGroup
@@ -231,7 +231,22 @@ def _placeholders(group: typer.Typer) -> None:
 
 def main() -> None:
     """The ``powerfit`` executable: usage errors in the same one-line style as every other error
-    (``powerfit: error: …``, exit 2), naming the command's ``--help``."""
+    (``powerfit: error: …``, exit 2), naming the command's ``--help``.
+
+    On every way out, the mark CPython leaves where a ``KeyboardInterrupt`` passed through an
+    ``exec`` of a string is cleared: ``run_eval_code_obj`` (``Python/pythonrun.c``) sets it, and
+    under ``python -m`` ``Py_RunMain`` then ends the process by SIGINT after the exit, whatever
+    caught the interrupt (scipy.stats builds its methods with ``exec`` while it is imported: a
+    ``kill`` then ended ``python -m powerfit ingest`` as -2 instead of 143). The same function
+    clears the mark when it starts a new ``exec``, which runs only the constant ``pass``. An
+    interrupt that does leave ``main`` sets it again, on its way out of the module."""
+    try:
+        _main()
+    finally:
+        exec("pass")
+
+
+def _main() -> None:
     import signal
 
     from typer._click.exceptions import UsageError
@@ -257,28 +272,15 @@ def main() -> None:
         message = " ".join(err.format_message().split())
         if message:                         # (none: a bare command group, whose help was just shown)
             typer.echo(f"powerfit: error: {message} (see `{where} --help`)", err=True)
-        _exit(2)
+        sys.exit(2)
     except KeyboardInterrupt:              # outside any command (while parsing): nothing was started
         typer.echo("powerfit: error: interrupted before the command started; nothing was written", err=True)
-        _exit(128 + early[-1] if early else 130)
+        sys.exit(128 + early[-1] if early else 130)
     if early and not _FINISHED["command"]:   # a signal while typer parsed, which it turns into a silent 130
         typer.echo("powerfit: error: interrupted before the command started; nothing was written", err=True)
-        _exit(128 + early[-1])
+        sys.exit(128 + early[-1])
     # The command has ended and said how: a signal during the interpreter's exit (joining threads,
     # atexit) would raise KeyboardInterrupt outside any handler and turn its exit code into -SIGINT.
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _exit(code if isinstance(code, int) else 0)
-
-
-def _exit(code: int) -> NoReturn:
-    """Exit with ``code``, even where a handled interrupt passed through an ``exec`` of a string.
-
-    CPython marks a ``KeyboardInterrupt`` that leaves any ``exec(str)`` as unhandled, and under
-    ``python -m`` it then ends the process by SIGINT after the exit, whatever catches the
-    interrupt later (scipy.stats builds its methods with ``exec`` while it is imported: a
-    ``kill`` then ended ``python -m powerfit ingest`` as -2 instead of 143). A new ``exec`` of a
-    string clears the mark; it runs only this constant text."""
-    exec("pass")
-    sys.exit(code)
-
+    sys.exit(code if isinstance(code, int) else 0)

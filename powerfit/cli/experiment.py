@@ -30,7 +30,7 @@ def _check_common(output: Path, force: bool, runs: int, workers: int, time_limit
 @cli_errors
 def thesis_cmd(
     output: Path = typer.Option(..., "-o", "--output", help="Report folder: results.csv, tables, figures, report.md."),
-    runs: int = typer.Option(3, "--runs", help="Seeds per combination (sensor noise, ±1 cm start jitter)."),
+    runs: int = typer.Option(3, "--runs", help="Seeds per combination (sensor noise, ±1 cm start jitter, the replans' RRT* samples)."),
     workers: int = typer.Option(2, "--workers", help="Worker processes of the dask LocalCluster."),
     scheduler: str = typer.Option(None, "--scheduler", help="Address of an existing dask scheduler (tcp://host:port) instead of a LocalCluster."),
     model: Path = typer.Option(None, "--model", help="Power model JSON (default: the bundled TurtleBot3 model)."),

@@ -19,9 +19,11 @@ from __future__ import annotations
 
 import gc
 import itertools
+import threading
 import time
 from dataclasses import dataclass
 from enum import StrEnum
+from typing import Any
 
 import numpy as np
 
@@ -51,6 +53,9 @@ REFERENCE_INFLATION_M = 0.055
 REFERENCE_ITERATIONS = 2000
 CHECK_INFLATION_M = 0.01
 
+#: one OMPL plan at a time in a process: its seed generator is shared, and a plan's sampler is made
+#: inside ``solve``, so two threads planning at once (a multi-threaded Dask worker) could swap seeds
+_OMPL_LOCK = threading.Lock()
 
 
 class Planner(StrEnum):
@@ -243,48 +248,14 @@ def _seed_ompl(seed: int) -> None:
         ou.setLogLevel(ou.LOG_ERROR)
 
 
-def plan_path(m: OccupancyMap, start: tuple[float, float], goal: tuple[float, float], *,
-              planner: Planner | str = Planner.rrtstar, time_s: float = 0.5, seed: int = 0,
-              inflation_m: float = REFERENCE_INFLATION_M, spacing_m: float = 0.02,
-              free_start_m: float = 0.0, iterations: int | None = None) -> PlanResult:
-    """Plan a collision-free reference path from ``start`` to ``goal`` (metres).
-
-    The planner runs for ``time_s`` seconds, or — reproducibly, whatever the machine's load —
-    for ``iterations`` iterations when given (then ``time_s`` is not used). OMPL's generator is
-    seeded from ``seed`` on every call, so a call gives the same path whatever was planned before
-    it in the process.
-
-    ``free_start_m`` > 0 clears the *inflation* (never an occupied cell) within that radius of
-    the start: a robot that stands inside a margin drawn around an obstacle it has just seen
-    can still plan its way out.
-    """
+def _ompl_solve(m: OccupancyMap, grid: _Grid, start: tuple[float, float], goal: tuple[float, float],
+                planner: Planner, time_s: float, iterations: int | None,
+                seed: int) -> tuple[np.ndarray | None, Any, float]:
+    """One OMPL solve on the grid's free cells, with exact motion checks: the raw path (None where
+    the planner found no exact solution), OMPL's status and the solve's seconds."""
     from ompl import base as ob
     from ompl import geometric as og
 
-    planner = Planner(planner)
-    if not time_s > 0:
-        raise ConfigError(f"--time {time_s}: the planning budget must be > 0 s")
-    if iterations is not None and iterations < 1:
-        raise ConfigError(f"--iterations {iterations}: must be >= 1")
-    occ = inflate(m, inflation_m)
-    if free_start_m > 0:
-        rows, cols = np.indices(occ.shape)
-        cx = m.origin[0] + (cols + 0.5) * m.resolution_m
-        cy = m.origin[1] + (rows + 0.5) * m.resolution_m
-        occ &= ~((np.hypot(cx - start[0], cy - start[1]) <= free_start_m) & ~inflate(m, 0.0))
-    grid = _Grid(occ, m)
-    for name, p in (("start", start), ("goal", goal)):
-        if not grid.free(np.array(p))[()]:
-            r, c = grid.cell(np.array(p))
-            where = "outside the map" if not (0 <= r < grid.rows and 0 <= c < grid.cols) else \
-                f"in an obstacle (inflated by {inflation_m} m)"
-            raise PlanningError(f"{name} ({p[0]:.3f}, {p[1]:.3f}) is {where}; choose a free {name}")
-    if planner is Planner.grid:
-        t0 = time.perf_counter()
-        raw = _grid_search(grid, start, goal, inflation_m)
-        short = _pull_taut(grid, raw)
-        return PlanResult(resample_path(short, spacing_m), raw, path_length(short), planner.value,
-                          time.perf_counter() - t0)
     _seed_ompl(seed)
     x0, x1, y0, y1 = m.extent
     space = ob.RealVectorStateSpace(2)
@@ -324,17 +295,62 @@ def plan_path(m: OccupancyMap, start: tuple[float, float], goal: tuple[float, fl
 
         status = pl.solve(ob.PlannerTerminationCondition(done))
     solve_s = time.perf_counter() - t0
-    used = planner.value
+    raw = None
     try:
         if pdef.hasExactSolution():
             sol = pdef.getSolutionPath()
             raw = np.array([[sol.getState(i)[0], sol.getState(i)[1]] for i in range(sol.getStateCount())])
     finally:
-        exact = pdef.hasExactSolution()
         pl.clear()
         del pl, pdef, mv, si, space, a, b
         gc.collect()
-    if not exact:            # the sampler ran out of budget (a maze, a narrow door): the exact search decides
+    return raw, status, solve_s
+
+
+def plan_path(m: OccupancyMap, start: tuple[float, float], goal: tuple[float, float], *,
+              planner: Planner | str = Planner.rrtstar, time_s: float = 0.5, seed: int = 0,
+              inflation_m: float = REFERENCE_INFLATION_M, spacing_m: float = 0.02,
+              free_start_m: float = 0.0, iterations: int | None = None) -> PlanResult:
+    """Plan a collision-free reference path from ``start`` to ``goal`` (metres).
+
+    The planner runs for ``time_s`` seconds, or — reproducibly, whatever the machine's load —
+    for ``iterations`` iterations when given (then ``time_s`` is not used). OMPL's generator is
+    seeded from ``seed`` on every call, so a call gives the same path whatever was planned before
+    it in the process.
+
+    ``free_start_m`` > 0 clears the *inflation* (never an occupied cell) within that radius of
+    the start: a robot that stands inside a margin drawn around an obstacle it has just seen
+    can still plan its way out.
+    """
+
+    planner = Planner(planner)
+    if not time_s > 0:
+        raise ConfigError(f"--time {time_s}: the planning budget must be > 0 s")
+    if iterations is not None and iterations < 1:
+        raise ConfigError(f"--iterations {iterations}: must be >= 1")
+    occ = inflate(m, inflation_m)
+    if free_start_m > 0:
+        rows, cols = np.indices(occ.shape)
+        cx = m.origin[0] + (cols + 0.5) * m.resolution_m
+        cy = m.origin[1] + (rows + 0.5) * m.resolution_m
+        occ &= ~((np.hypot(cx - start[0], cy - start[1]) <= free_start_m) & ~inflate(m, 0.0))
+    grid = _Grid(occ, m)
+    for name, p in (("start", start), ("goal", goal)):
+        if not grid.free(np.array(p))[()]:
+            r, c = grid.cell(np.array(p))
+            where = "outside the map" if not (0 <= r < grid.rows and 0 <= c < grid.cols) else \
+                f"in an obstacle (inflated by {inflation_m} m)"
+            raise PlanningError(f"{name} ({p[0]:.3f}, {p[1]:.3f}) is {where}; choose a free {name}")
+    if planner is Planner.grid:
+        t0 = time.perf_counter()
+        raw = _grid_search(grid, start, goal, inflation_m)
+        short = _pull_taut(grid, raw)
+        return PlanResult(resample_path(short, spacing_m), raw, path_length(short), planner.value,
+                          time.perf_counter() - t0)
+    with _OMPL_LOCK:
+        sampled, status, solve_s = _ompl_solve(m, grid, start, goal, planner, time_s, iterations, seed)
+    used = planner.value
+    if sampled is None:      # the sampler ran out of budget (a maze, a narrow door): the exact search decides
         budget = f"{time_s} s" if iterations is None else f"{iterations} iterations"
         t1 = time.perf_counter()
         raw = _grid_search(grid, start, goal, inflation_m)
@@ -342,6 +358,7 @@ def plan_path(m: OccupancyMap, start: tuple[float, float], goal: tuple[float, fl
         used = f"grid (no {planner.value} path in {budget}: {status})"
         solve_s += time.perf_counter() - t1
     else:
+        raw = sampled
         short = _shortcut(grid, raw)
     path = resample_path(short, spacing_m)
     return PlanResult(path, raw, path_length(short), used, solve_s)
