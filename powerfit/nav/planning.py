@@ -322,7 +322,6 @@ def plan_path(m: OccupancyMap, start: tuple[float, float], goal: tuple[float, fl
     the start: a robot that stands inside a margin drawn around an obstacle it has just seen
     can still plan its way out.
     """
-
     planner = Planner(planner)
     if not time_s > 0:
         raise ConfigError(f"--time {time_s}: the planning budget must be > 0 s")

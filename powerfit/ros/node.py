@@ -70,11 +70,16 @@ class _Core:
         self.pubs = {name: rospy.Publisher(name, kind, queue_size=q) for name, kind, q in (
             ("/odom", Odometry, 10), ("/joint_states", JointState, 10), ("/battery_state", BatteryState, 10),
             ("/battery_current_raw", UInt16, 10), ("/imu", Imu, 50), ("/scan", LaserScan, 2), ("/tf", TFMessage, 10))}
-        self.clock = rospy.Publisher("/clock", Clock, queue_size=10) if own_clock else None
+        self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10) if own_clock else None
         self.seq = 0
 
     def stamp(self, t_s: float) -> Any:
         return self.rospy.Time.from_sec(self.t0 + t_s)
+
+    def clock(self, now: Any) -> None:
+        """``/clock`` at the tick, where the node owns the clock."""
+        if self.clock_pub is not None:
+            self.clock_pub.publish(self.msg.Clock(now))
 
     def imu(self, steps: np.ndarray) -> None:
         """The IMU at 200 Hz, from the physics steps ``steps`` of the last tick (the clock with it,
@@ -87,8 +92,7 @@ class _Core:
         for k, i in enumerate(sub):
             m = M.Imu()
             m.header.stamp, m.header.frame_id = self.stamp(float(tr["t_s"][i])), "imu_link"
-            if self.clock is not None:
-                self.clock.publish(M.Clock(m.header.stamp))
+            self.clock(m.header.stamp)
             iz, iw = _quat(float(im["yaw"][k]))
             m.orientation = M.Quaternion(0.0, 0.0, iz, iw)
             m.angular_velocity = M.Vector3(0.0, 0.0, float(im["gz"][k]))
@@ -194,8 +198,7 @@ def run_sim_node(sim: Simulator, settings: SimNodeSettings, *, seed: int = 0,
                 ob = robot.observe()
                 core.imu(np.arange(n0, len(sim.trace)))
                 now = core.stamp(sim.t_s)
-                if core.clock is not None:
-                    core.clock.publish(core.msg.Clock(now))
+                core.clock(now)
                 core.odometry(ob, now)
                 core.battery(now)
                 if robot.scans != scans:
