@@ -129,6 +129,8 @@ def main() -> int:
                   f"{doc['search']['train_rows']} training rows{per_run} | | | | |")
             text = doc["expression"]
             print(f"|   | selected: `{text[:300]}`{' ...' if len(text) > 300 else ''} | | | | |")
+        for w in doc["coverage"]["warnings"]:
+            print(f"warning: {w}")
         print("\n| over seeds | val R² median (min-max) | val NMAE median (min-max) |\n|---|---|---|")
         med = {}
         for label, v in scores.items():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import signal
+import textwrap
 from pathlib import Path
 from typing import Any
 
@@ -124,12 +125,31 @@ def fit_cmd(
         typer.echo(fit_width(f"held-out runs ({len(runs)}): " + ", ".join(
             f"{'/'.join(Path(r['source']).parts[-2:]) if r['source'] else 'run ' + str(r['run'])} R² {r['r2']:.3f} "
             f"NMAE {r['nmae'] * 100:.1f} %" for r in runs[:8]) + (" …" if len(runs) > 8 else ""), terminal_width()))
+    for w in _coverage(doc)[1]:
+        typer.echo(w, err=True)
     if doc["selected"] is None:
         raise FitError(f"{output}: no expression on the front is safe for a controller (see the 'safe' column); "
                        "the front was saved — try other --operators (e.g. without div) or pick one with "
                        "`powerfit show --pick K --allow-unsafe`")
     typer.echo(fit_width(f"selected #{doc['selected']}: {doc['target']['name']} = "
                          f"{shown(doc['expression'], [i['name'] for i in doc['inputs']])}", terminal_width()))
+
+
+def _coverage(doc: dict[str, Any]) -> tuple[list[dict[str, Any]], list[str]]:
+    """The model's regimes and its coverage warnings, each wrapped to the terminal. A model file
+    is data: a ``coverage`` entry of another shape (or none, from an older fit) gives nothing."""
+    cov = doc.get("coverage")
+    if not isinstance(cov, dict):
+        return [], []
+    regimes, warnings = cov.get("regimes"), cov.get("warnings")
+    if not (isinstance(regimes, list) and all(
+            isinstance(r, dict) and isinstance(r.get("regime"), str)
+            and all(isinstance(r.get(k), int | float) for k in ("train_share", "val_share")) for r in regimes)):
+        regimes = []
+    if not isinstance(warnings, list):
+        warnings = []
+    return regimes, [textwrap.fill(w, terminal_width(), initial_indent="warning: ", subsequent_indent="  ")
+                     for w in warnings if isinstance(w, str)]
 
 
 class _LiveFront:
@@ -182,6 +202,12 @@ def show_cmd(
                              f"{doc['engine']['name']} {doc['engine']['version']}, {doc['data']['rows']} rows",
                              terminal_width()))
         typer.echo(front_table(doc))
+        regimes, warnings = _coverage(doc)
+        if regimes:
+            typer.echo(fit_width("regimes, training / held-out rows: " + ", ".join(
+                f"{r['regime']} {r['train_share']:.1%} / {r['val_share']:.1%}" for r in regimes), terminal_width()))
+        for w in warnings:
+            typer.echo(w)
         sel = doc.get("selected")
         typer.echo(f"selected: #{sel}" if sel is not None else "selected: none")
         return

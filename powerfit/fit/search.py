@@ -33,6 +33,7 @@ from powerfit.core.signals import StopFlag
 from powerfit.core.table import Split, Table, assign_split
 from powerfit.core.version import __version__
 from powerfit.fit.baselines import fit_baselines
+from powerfit.fit.coverage import coverage, coverage_warnings, regimes
 from powerfit.fit.engines import DEFAULT_OPERATORS, Candidate, EngineName, make_engine
 from powerfit.fit.metrics import BENCH_POINTS, metrics, ns_per_point
 from powerfit.model.expr import (
@@ -120,6 +121,7 @@ class FitData:
     rows: int
     split_note: str
     run: np.ndarray               # run index per row (the table's, else its segment)
+    coverage: list[dict[str, Any]]    # the regimes' rows and shares, training against held out (measured rows)
 
 
 def _prepare(table: Table, s: FitSettings, source: str) -> FitData:
@@ -187,6 +189,8 @@ def _prepare(table: Table, s: FitSettings, source: str) -> FitData:
     X = sub[feats].to_numpy(float)
     run = sub["run"].to_numpy() if "run" in sub else sub[C.SEGMENT].to_numpy() if C.SEGMENT in sub \
         else np.zeros(len(sub), int)
+    labels = regimes(sub)
+    cov = coverage(labels, train) if labels is not None else []
     if s.mirror:
         X, y, train, run = _mirrored(X, y, train, run, feats, source)
     Xn = np.column_stack([(X[:, i] - norm[c]["min"]) / (norm[c]["max"] - norm[c]["min"]) for i, c in enumerate(feats)])
@@ -195,7 +199,8 @@ def _prepare(table: Table, s: FitSettings, source: str) -> FitData:
     pad = s.envelope_margin * (hi - lo)
     envelope = {c: (float(lo[i] - pad[i]), float(hi[i] + pad[i])) for i, c in enumerate(feats)}
     return FitData(features=feats, X=X, Xn=Xn, y=y, yn=yn, train=train, norm=norm, envelope=envelope,
-                   dropped=dropped, rows=len(sub), split_note=split_note, run=run)
+                   dropped=dropped, rows=len(sub), split_note=split_note, run=run,
+                   coverage=cov)
 
 
 #: What a left-right mirror does to the columns: the turn's sign flips, the wheels trade places;
@@ -437,6 +442,7 @@ def fit_model(table: Table, settings: FitSettings | None = None, *, source: str 
                  "train_rows": int(tr.sum()), "val_rows": int(va.sum()), "split": d.split_note,
                  "mirrored_rows": len(d.y) - d.rows},             # --mirror: training rows turned the other way
         "validation_runs": _per_run(members[sel] if sel is not None else None, d, table),
+        "coverage": {"regimes": d.coverage, "warnings": coverage_warnings(d.coverage)},
         "settings": {k: (v.value if isinstance(v, Enum) else v) for k, v in asdict(s).items()},
         "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "powerfit_version": __version__,
