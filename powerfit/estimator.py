@@ -13,6 +13,7 @@ This module composes the fit and export stages, like :mod:`powerfit.mission`; no
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -86,6 +87,8 @@ class PowerRegressor(RegressorMixin, BaseEstimator):
                                seed=self.seed, threads=self.threads, engine=EngineName(self.engine),
                                baselines=self.baselines, min_rows=MIN_SAMPLES, **kw)
         doc = fit_model(table, settings, source=source)
+        for w in doc["coverage"]["warnings"]:     # a regime the held-out runs hold and training barely shows
+            warnings.warn(f"{source}: {w}", UserWarning, stacklevel=3)
         self.model_ = model_from_dict(doc, source)
         self._names = list(self.model_.inputs)
         self._from_table = features is None

@@ -95,3 +95,10 @@ def test_show_passes_over_a_coverage_entry_of_another_shape(entry: object, parke
     r = cli("show", "m.json", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert "regimes," not in r.stdout and "warning" not in r.stdout
+
+
+def test_the_estimator_warns_as_python_does() -> None:
+    from powerfit import PowerRegressor
+
+    with pytest.warns(UserWarning, match="the held-out rows spend .* standing"):
+        PowerRegressor(time_limit_s=2, baselines=False).fit(Table(_parked_in_validation(), {}))
