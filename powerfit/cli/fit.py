@@ -204,8 +204,9 @@ def show_cmd(
         typer.echo(front_table(doc))
         regimes, warnings = _coverage(doc)
         if regimes:
-            typer.echo(fit_width("regimes, training / held-out rows: " + ", ".join(
-                f"{r['regime']} {r['train_share']:.1%} / {r['val_share']:.1%}" for r in regimes), terminal_width()))
+            typer.echo(textwrap.fill("regimes, training / held-out rows: " + ", ".join(
+                f"{r['regime']} {r['train_share']:.1%} / {r['val_share']:.1%}" for r in regimes), terminal_width(),
+                subsequent_indent="  "))
         for w in warnings:
             typer.echo(w)
         sel = doc.get("selected")

@@ -81,7 +81,8 @@ def test_powerfit_fit_prints_the_warning_and_still_writes_the_model(tmp_path: Pa
     assert json.loads((tmp_path / "m.json").read_text())["coverage"]["warnings"]
     r = cli("show", "m.json", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    assert "regimes, training / held-out rows: standing 0.0% / " in r.stdout
+    shown = " ".join(r.stdout.split())
+    assert "regimes, training / held-out rows: standing 0.0% / " in shown and "turning in place" in shown
     assert "warning: the held-out rows spend" in r.stdout
 
 
