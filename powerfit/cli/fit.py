@@ -136,20 +136,13 @@ def fit_cmd(
 
 
 def _coverage(doc: dict[str, Any]) -> tuple[list[dict[str, Any]], list[str]]:
-    """The model's regimes and its coverage warnings, each wrapped to the terminal. A model file
-    is data: a ``coverage`` entry of another shape (or none, from an older fit) gives nothing."""
-    cov = doc.get("coverage")
-    if not isinstance(cov, dict):
-        return [], []
-    regimes, warnings = cov.get("regimes"), cov.get("warnings")
-    if not (isinstance(regimes, list) and all(
-            isinstance(r, dict) and isinstance(r.get("regime"), str)
-            and all(isinstance(r.get(k), int | float) for k in ("train_share", "val_share")) for r in regimes)):
-        regimes = []
-    if not isinstance(warnings, list):
-        warnings = []
+    """The model's regimes (checked when the file was loaded; none from an older fit) and the
+    warnings they give, each wrapped to the terminal."""
+    from powerfit.fit.coverage import coverage_warnings
+
+    regimes = doc.get("coverage", {}).get("regimes", [])
     return regimes, [textwrap.fill(w, terminal_width(), initial_indent="warning: ", subsequent_indent="  ")
-                     for w in warnings if isinstance(w, str)]
+                     for w in coverage_warnings(regimes)]
 
 
 class _LiveFront:

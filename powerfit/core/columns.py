@@ -17,6 +17,7 @@ __all__ = [
     "ONSET_RATE_RADPS",
     "ONSET_SPEED_MPS",
     "POWER",
+    "REGIMES",
     "SEGMENT",
     "SOC",
     "SPLIT",
@@ -79,6 +80,10 @@ COLUMNS: Final[tuple[Column, ...]] = (
 #: :meth:`powerfit.core.robot.Geometry.onset`.
 ONSET_SPEED_MPS: Final = 0.02
 ONSET_RATE_RADPS: Final = 0.05
+
+#: The operating regimes a wheeled table's rows fall in, from its onset columns and speed (see
+#: :func:`powerfit.fit.coverage.regimes`); a fit reports how its training and held-out rows cover them.
+REGIMES: Final = ("standing", "driving straight", "turning while driving", "turning in place")
 
 #: Inputs of the thesis's Eureqa model (table 3.5), in its order.
 THESIS_FEATURES: Final = (V, OMEGA, WHEEL_L, WHEEL_R, ACC, ALPHA, SOC)

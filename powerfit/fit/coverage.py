@@ -26,7 +26,7 @@ from powerfit.core import columns as C
 
 __all__ = ["REGIMES", "coverage", "coverage_warnings", "regimes"]
 
-REGIMES = ("standing", "driving straight", "turning while driving", "turning in place")
+REGIMES = C.REGIMES
 
 #: A regime is short on training rows where it holds at least this share of the held-out rows
 #: and under a quarter of that share of the training rows.
@@ -35,22 +35,25 @@ TRAIN_RATIO = 0.25
 
 
 def regimes(frame: pd.DataFrame) -> np.ndarray | None:
-    """Each row's regime as an index into :data:`REGIMES`; None without the onset columns.
+    """Each row's regime as an index into :data:`REGIMES`, -1 where a column is not finite; None
+    without numeric onset columns and speed.
 
-    The onset columns are 0..1 and reach 0.76 at the bundled robots' slowest deliberate motion:
-    a half splits motion from odometry noise. In place: the body's speed below a wheel's onset
-    speed while it yaws."""
-    if C.MOVING not in frame or C.TURNING not in frame:
+    The onset columns are 0..1 and reach 0.76 at a wheel's onset speed (0.02 m/s) and the onset
+    yaw rate (0.05 rad/s), below the bundled robots' slowest deliberate motion and above their
+    odometry's noise at rest: a half splits motion from standing. In place: the body's speed below
+    a wheel's onset speed while it yaws."""
+    cols = (C.MOVING, C.TURNING, C.V)
+    if not all(c in frame and pd.api.types.is_numeric_dtype(frame[c]) for c in cols):
         return None
-    moving = frame[C.MOVING].to_numpy(float) >= 0.5
-    turning = frame[C.TURNING].to_numpy(float) >= 0.5
-    slow = np.abs(frame[C.V].to_numpy(float)) < C.ONSET_SPEED_MPS if C.V in frame else np.zeros(len(frame), bool)
-    return np.select([~moving, ~turning, ~slow], [0, 1, 2], default=3)
+    moving, turning, v = (frame[c].to_numpy(float) for c in cols)
+    labels = np.select([moving < 0.5, turning < 0.5, np.abs(v) >= C.ONSET_SPEED_MPS], [0, 1, 2], default=3)
+    return np.where(np.isfinite(moving) & np.isfinite(turning) & np.isfinite(v), labels, -1)
 
 
 def coverage(labels: np.ndarray, train: np.ndarray) -> list[dict[str, Any]]:
-    """Rows and shares of every regime in the training and the held-out rows."""
-    n_tr, n_va = max(1, int(train.sum())), max(1, int((~train).sum()))
+    """Rows and shares of every regime in the training and the held-out rows (of those labelled)."""
+    known = labels >= 0
+    n_tr, n_va = max(1, int(np.sum(known & train))), max(1, int(np.sum(known & ~train)))
     out = []
     for k, name in enumerate(REGIMES):
         tr, va = int(np.sum((labels == k) & train)), int(np.sum((labels == k) & ~train))

@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 from typing import Any, NotRequired, TypedDict
 
+from powerfit.core import columns as C
 from powerfit.core.errors import FitError
 from powerfit.model.expr import MAX_EXPRESSION_CHARS
 
@@ -89,6 +90,7 @@ class ModelDocument(TypedDict):
     settings: NotRequired[dict[str, Any]]
     created: NotRequired[str]
     powerfit_version: NotRequired[str]
+    coverage: NotRequired[dict[str, Any]]     # regimes: the operating regimes' rows and shares, train / val
 
 
 def _fail(source: str, where: str, want: str) -> FitError:
@@ -98,8 +100,16 @@ def _fail(source: str, where: str, want: str) -> FitError:
 def _number(v: Any, source: str, where: str, *, nullable: bool = False) -> None:
     if v is None and nullable:
         return
-    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+    if isinstance(v, bool) or not isinstance(v, int | float) or not _finite(v):
         raise _fail(source, where, "a finite number" + (" or null" if nullable else ""))
+
+
+def _finite(v: int | float) -> bool:
+    """Whether ``v`` is a finite float or an integer a float can hold (JSON's integers have no limit)."""
+    try:
+        return math.isfinite(v)
+    except OverflowError:
+        return False
 
 
 def _mapping(v: Any, source: str, where: str) -> dict[str, Any]:
@@ -183,4 +193,25 @@ def validate_document(doc: Any, source: str) -> ModelDocument:
         bb = _mapping(b, source, f"baselines[{k}]")
         _text(bb.get("name"), source, f"baselines[{k}].name", 100)
         _metrics(bb.get("val"), source, f"baselines[{k}].val")
+    if "coverage" in d:
+        _coverage(d["coverage"], source)
     return d  # type: ignore[return-value]
+
+
+def _coverage(v: Any, source: str) -> None:
+    """The regimes' rows and shares (``show`` prints them, and the warnings it derives from them:
+    the stored warning texts are never printed from a file)."""
+    regimes = _mapping(v, source, "coverage").get("regimes")
+    if not isinstance(regimes, list) or len(regimes) > len(C.REGIMES):
+        raise _fail(source, "coverage.regimes", f"a list of at most {len(C.REGIMES)} regimes")
+    for k, r in enumerate(regimes):
+        rr = _mapping(r, source, f"coverage.regimes[{k}]")
+        if rr.get("regime") not in C.REGIMES:
+            raise _fail(source, f"coverage.regimes[{k}].regime", "one of " + ", ".join(C.REGIMES))
+        for key in ("train_rows", "val_rows"):
+            if isinstance(rr.get(key), bool) or not isinstance(rr.get(key), int) or rr[key] < 0:
+                raise _fail(source, f"coverage.regimes[{k}].{key}", "a whole number >= 0")
+        for key in ("train_share", "val_share"):
+            _number(rr.get(key), source, f"coverage.regimes[{k}].{key}")
+            if not 0 <= rr[key] <= 1:
+                raise _fail(source, f"coverage.regimes[{k}].{key}", "a share between 0 and 1")

@@ -70,13 +70,17 @@ PATHS = [("target",), ("target", "name"), ("target", "unit"), ("target", "max"),
          ("inputs", 0, "name"), ("expression",), ("selected",), ("front",), ("front", 0), ("front", 0, "expression"),
          ("front", 0, "complexity"), ("front", 0, "val"), ("front", 0, "val", "r2"), ("front", 0, "safety"),
          ("envelope",), ("envelope", "v_mps"), ("envelope", "v_mps", 0), ("engine",), ("engine", "name"),
-         ("data",), ("data", "rows"), ("normalization",), ("schema_version",)]
+         ("data",), ("data", "rows"), ("normalization",), ("schema_version",), ("coverage",),
+         ("coverage", "regimes"), ("coverage", "regimes", 0), ("coverage", "regimes", 0, "regime"),
+         ("coverage", "regimes", 0, "train_rows"), ("coverage", "regimes", 0, "val_share")]
+COVERAGE = {"regimes": [{"regime": "standing", "train_rows": 10, "train_share": 0.1, "val_rows": 2, "val_share": 0.2}],
+            "warnings": []}
 
 
 @MANY
-@given(st.sampled_from(PATHS), JSON | st.sampled_from(["lambda", "x\"\"\"", "*/", "1e999", "-1", "nan"]))
+@given(st.sampled_from(PATHS), JSON | st.sampled_from(["lambda", "x\"\"\"", "*/", "1e999", "-1", "nan", 10**400]))
 def test_model_file_fields(path: tuple[Any, ...], value: Any) -> None:
-    doc = copy.deepcopy(model_doc())
+    doc = copy.deepcopy({**model_doc(), "coverage": COVERAGE})
     node: Any = doc
     for key in path[:-1]:
         node = node[key]
