@@ -13,6 +13,7 @@ import numpy as np
 import yaml
 
 from powerfit.core.errors import ConfigError
+from powerfit.core.numbers import brief
 from powerfit.core.outputs import atomic_path, check_output
 
 __all__ = ["MAP_RESOLUTION_M", "MAX_CELLS", "MAX_COORDINATE_M", "OccupancyMap", "is_map_file", "load_map", "map_image", "save_map"]
@@ -145,7 +146,7 @@ def load_map(path: Path | str) -> OccupancyMap:
         occ_th = float(meta.get("occupied_thresh", 0.65))
         free_th = float(meta.get("free_thresh", 0.196))
         mode = str(meta.get("mode", "trinary"))
-    except (KeyError, TypeError, ValueError, IndexError) as err:
+    except (KeyError, TypeError, ValueError, IndexError, OverflowError) as err:
         raise ConfigError(f"{path}: not a map_server map (needs image, resolution, origin; {type(err).__name__}: "
                           f"{str(err)[:60]})") from err
     try:
@@ -157,12 +158,12 @@ def load_map(path: Path | str) -> OccupancyMap:
     if not (np.isfinite(res) and 0 < res <= 10):
         raise ConfigError(f"{path}: resolution {res} must be a finite cell size in (0, 10] m")
     if len(origin) != 2 or not all(np.isfinite(origin)) or max(map(abs, origin)) > MAX_COORDINATE_M:
-        raise ConfigError(f"{path}: origin {meta['origin']!r} must start with two finite numbers x, y "
+        raise ConfigError(f"{path}: origin {brief(meta['origin'])} must start with two finite numbers x, y "
                           f"within ±{MAX_COORDINATE_M:g} m")
     if not (0 <= free_th <= occ_th <= 1):
         raise ConfigError(f"{path}: thresholds free {free_th}, occupied {occ_th} must satisfy 0 <= free <= occupied <= 1")
     if mode not in ("trinary", "scale", "raw"):
-        raise ConfigError(f"{path}: mode {mode!r}: choose trinary, scale or raw")
+        raise ConfigError(f"{path}: mode {brief(mode)}: choose trinary, scale or raw")
     try:
         img = _read_pgm(image)
     except OSError as err:

@@ -16,7 +16,6 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import itertools
-import math
 from dataclasses import dataclass, field
 from enum import StrEnum
 from importlib import resources
@@ -28,6 +27,7 @@ import yaml
 
 from powerfit.core.columns import ONSET_RATE_RADPS, ONSET_SPEED_MPS
 from powerfit.core.errors import ConfigError
+from powerfit.core.numbers import brief, finite_number
 
 __all__ = [
     "DEFAULT_PLATFORM", "Battery", "Drive", "Drivetrain", "Electronics", "Firmware", "Geometry",
@@ -55,14 +55,14 @@ class WheelSpeedUnit(StrEnum):
 
 def _positive(owner: str, **values: float) -> None:
     for name, value in values.items():
-        if not (np.isfinite(value) and value > 0):
-            raise ConfigError(f"{owner}.{name} = {value!r}: must be a positive number")
+        if not (finite_number(value) and value > 0):
+            raise ConfigError(f"{owner}.{name} = {brief(value)}: must be a positive number")
 
 
 def _nonneg(owner: str, **values: float) -> None:
     for name, value in values.items():
-        if not (np.isfinite(value) and value >= 0):
-            raise ConfigError(f"{owner}.{name} = {value!r}: must be zero or positive")
+        if not (finite_number(value) and value >= 0):
+            raise ConfigError(f"{owner}.{name} = {brief(value)}: must be zero or positive")
 
 
 def _tanh_for(*values: Any) -> Any:
@@ -95,8 +95,9 @@ class Geometry:
         _positive("geometry", wheel_radius_m=self.wheel_radius_m, wheel_separation_m=self.wheel_separation_m,
                   robot_radius_m=self.robot_radius_m, mass_kg=self.mass_kg,
                   yaw_inertia_kgm2=self.yaw_inertia_kgm2)
-        if not (math.isfinite(self.planning_margin_m) and self.planning_margin_m >= 0):
-            raise ConfigError(f"geometry.planning_margin_m = {self.planning_margin_m!r}: must be a number >= 0 (metres)")
+        if not (finite_number(self.planning_margin_m) and self.planning_margin_m >= 0):
+            raise ConfigError(f"geometry.planning_margin_m = {brief(self.planning_margin_m)}: must be a number >= 0 "
+                              "(metres)")
         try:
             object.__setattr__(self, "drive", Drive(self.drive))
         except ValueError as err:
@@ -371,9 +372,9 @@ class Firmware:
                 raise ConfigError(f"firmware.{name} = {getattr(self, name)!r}: choose "
                                   f"{', '.join(u.value for u in WheelSpeedUnit)}") from err
         _positive("firmware", percentage_ros1_nominal_v=self.percentage_ros1_nominal_v)
-        lo, hi = self.percentage_ros2_v
-        if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
-            raise ConfigError(f"firmware.percentage_ros2_v = {self.percentage_ros2_v!r}: "
+        pair = self.percentage_ros2_v
+        if not (isinstance(pair, tuple) and len(pair) == 2 and finite_number(pair[0]) and finite_number(pair[1]) and 0 < pair[0] < pair[1]):
+            raise ConfigError(f"firmware.percentage_ros2_v = {brief(pair)}: "
                               "must be two increasing positive voltages")
 
     def battery_percentage(self, voltage_v: Any, *, ros2: bool) -> Any:

@@ -42,7 +42,6 @@ from __future__ import annotations
 
 import difflib
 import functools
-import math
 import re
 from dataclasses import dataclass, field
 from importlib import resources
@@ -53,6 +52,7 @@ import yaml
 
 from powerfit.core import columns as C
 from powerfit.core.errors import ConfigError
+from powerfit.core.numbers import brief, finite_number
 
 __all__ = ["ROLE_UNITS", "Recipe", "Signal", "bundled_recipes", "load_recipe", "unit_scale"]
 
@@ -189,8 +189,8 @@ def _signal(raw: Any, where: str, role: str | None) -> Signal:
     unit = str(raw.get("unit", ""))
     scale, offset = raw.get("scale", 1.0), raw.get("offset", 0.0)
     for key, v in (("scale", scale), ("offset", offset)):
-        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-            raise ConfigError(f"{where}.{key} {v!r}: must be a finite number")
+        if not finite_number(v):
+            raise ConfigError(f"{where}.{key} {brief(v)}: must be a finite number")
     linear = False
     target = ROLE_UNITS.get(role or "")
     factor = 1.0
@@ -202,8 +202,8 @@ def _signal(raw: Any, where: str, role: str | None) -> Signal:
     elif unit:
         _dimension(unit, where)                       # a feature's unit: it must at least parse
     if kind == "nominal":
-        if isinstance(value, bool) or not isinstance(value, int | float) or not (math.isfinite(value) and value > 0):
-            raise ConfigError(f"{where}.nominal {value!r}: must be a positive number")
+        if not (finite_number(value) and value > 0):
+            raise ConfigError(f"{where}.nominal {brief(value)}: must be a positive number")
         return Signal(kind, (), 1.0, 0.0, float(value) * factor * float(scale), unit=unit)
     if kind == "folder":
         if not (isinstance(value, list) and value and all(isinstance(c, str) for c in value)):
@@ -249,8 +249,7 @@ def _keep(raw: Any, source: str) -> Keep | None:
         return None
     if not (isinstance(raw, dict) and "column" in raw and set(raw) <= {"column", "min", "max", "trim_s"}
             and any(k in raw for k in ("min", "max"))
-            and all(isinstance(raw.get(k, 0.0), int | float) and not isinstance(raw.get(k), bool)
-                    and math.isfinite(raw.get(k, 0.0)) for k in ("min", "max", "trim_s"))):
+            and all(finite_number(raw.get(k, 0.0)) for k in ("min", "max", "trim_s"))):
         raise ConfigError(f"{source}: keep is {{column: NAME, min: LOW, max: HIGH, trim_s: SECONDS}} with finite "
                           "numbers and at least one of min and max (rows outside are left out; trim_s, optional, "
                           "also leaves out each stretch's first and last seconds)")

@@ -5,11 +5,11 @@ failing later inside ``show``, ``export`` or ``nav``."""
 
 from __future__ import annotations
 
-import math
 from typing import Any, NotRequired, TypedDict
 
 from powerfit.core import columns as C
 from powerfit.core.errors import FitError
+from powerfit.core.numbers import finite_number
 from powerfit.model.expr import MAX_EXPRESSION_CHARS
 
 __all__ = ["EngineInfo", "FrontMember", "InputSpec", "Metrics", "ModelDocument", "SafetyInfo", "TargetSpec",
@@ -100,16 +100,8 @@ def _fail(source: str, where: str, want: str) -> FitError:
 def _number(v: Any, source: str, where: str, *, nullable: bool = False) -> None:
     if v is None and nullable:
         return
-    if isinstance(v, bool) or not isinstance(v, int | float) or not _finite(v):
+    if not finite_number(v):
         raise _fail(source, where, "a finite number" + (" or null" if nullable else ""))
-
-
-def _finite(v: int | float) -> bool:
-    """Whether ``v`` is a finite float or an integer a float can hold (JSON's integers have no limit)."""
-    try:
-        return math.isfinite(v)
-    except OverflowError:
-        return False
 
 
 def _mapping(v: Any, source: str, where: str) -> dict[str, Any]:

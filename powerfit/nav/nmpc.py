@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 
 from powerfit.core.errors import ConfigError
+from powerfit.core.numbers import brief
 from powerfit.core.robot import RobotDescription, default_platform
 from powerfit.nav.powerterm import cruise_energy_per_m, power_inputs
 
@@ -64,6 +65,11 @@ __all__ = [
 #: (powerfit.export.load_power_function(..., smooth_abs=...)): Ipopt needs derivatives
 #: everywhere, and the difference is at most eps per |.| term (~0.02 W for fitted models).
 CONTROLLER_SMOOTH_ABS = 0.01
+
+#: The most moves a horizon may hold: CasADi's build grows with the square of it (measured on
+#: 2 cores, the fast profile: 0.24 s at 10 moves, 7 s at 100, 28 s at 200), and a horizon of
+#: 100 moves looks 40 s ahead at the fast profile's 0.4 s, past any local goal.
+MAX_HORIZON = 100
 
 class Profile(StrEnum):
     """The NMPC's named settings (:data:`PROFILES`)."""
@@ -135,8 +141,9 @@ class NMPCSettings:
     seed_levels: tuple[int, int] | None = (3, 5)   # (v, ω) grid of seeds scored before each solve; None: warm start only
 
     def __post_init__(self) -> None:
-        if self.horizon < 1 or not 1 <= self.control_horizon <= self.horizon:
-            raise ConfigError(f"horizon {self.horizon}, control horizon {self.control_horizon}: need 1 <= Nc <= N")
+        if not 1 <= self.control_horizon <= self.horizon <= MAX_HORIZON:
+            raise ConfigError(f"horizon {brief(self.horizon)}, control horizon {brief(self.control_horizon)}: "
+                              f"need 1 <= Nc <= N <= {MAX_HORIZON}")
         if not self.dt_s > 0:
             raise ConfigError(f"dt_s = {self.dt_s}: must be > 0")
         if self.control_period_s is not None and not 0 < self.control_period_s <= self.dt_s:

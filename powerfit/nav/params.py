@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
-import math
 import re
 from dataclasses import dataclass, field, fields, replace
 from importlib import resources
@@ -22,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from powerfit.core.errors import ConfigError
+from powerfit.core.numbers import brief, finite_number
 from powerfit.nav.localize import LocalizerSettings
 from powerfit.nav.nmpc import PROFILES, NMPCSettings, Profile
 from powerfit.nav.run import NavSettings
@@ -88,8 +88,8 @@ def _value(raw: Any, f: dataclasses.Field[Any], where: str) -> Any:
         if not (isinstance(raw, int) or float(raw).is_integer()):
             raise ConfigError(f"{where} {raw!r}: must be a whole number")
         return int(raw)
-    if not math.isfinite(raw):
-        raise ConfigError(f"{where} {raw!r}: must be a finite number")
+    if not finite_number(raw):
+        raise ConfigError(f"{where} {brief(raw)}: must be a finite number")
     return float(raw)
 
 

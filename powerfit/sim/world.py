@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import difflib
 import itertools
+import math
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -36,6 +37,7 @@ import yaml
 from matplotlib.path import Path as MplPath
 
 from powerfit.core.errors import ConfigError
+from powerfit.core.numbers import brief
 
 __all__ = [
     "BUNDLED_WORLDS",
@@ -289,13 +291,31 @@ _OB_KEYS = {"wall": {"points", "thickness"}, "rect": {"center", "size", "yaw"},
             "circle": {"center", "radius"}, "polygon": {"points"}}
 
 
+def _float(x: Any) -> float:
+    """``float(x)``, with an integer too large for a float (YAML's have no limit) as infinity."""
+    try:
+        return float(x)
+    except OverflowError:
+        return math.inf
+
+
 def _pair(source: str, what: str, value: Any, n: int = 2) -> tuple[float, ...]:
     try:
-        out = tuple(float(x) for x in value)
+        out = tuple(_float(x) for x in value)
     except (TypeError, ValueError) as err:
-        raise ConfigError(f"{source}: {what} = {value!r}: expected {n} numbers") from err
+        raise ConfigError(f"{source}: {what} = {brief(value)}: expected {n} numbers") from err
     if len(out) != n or not all(np.isfinite(out)):
-        raise ConfigError(f"{source}: {what} = {value!r}: expected {n} finite numbers")
+        raise ConfigError(f"{source}: {what} = {brief(value)}: expected {n} finite numbers")
+    return out
+
+
+def _scalar(source: str, what: str, value: Any) -> float:
+    try:
+        out = _float(value)
+    except (TypeError, ValueError) as err:
+        raise ConfigError(f"{source}: {what} = {brief(value)}: expected a number") from err
+    if not np.isfinite(out):
+        raise ConfigError(f"{source}: {what} = {brief(value)}: expected a finite number")
     return out
 
 
@@ -315,7 +335,7 @@ def _obstacle(source: str, i: int, raw: Any) -> list[Obstacle]:
                           f"allowed: {sorted(_OB_KEYS[kind])}")
     hidden, label = bool(raw.get("hidden", False)), str(raw.get("label", ""))
     if kind == "circle":
-        r = float(raw.get("radius", 0))
+        r = _scalar(source, f"{where}.radius", raw.get("radius", 0))
         if not r > 0:
             raise ConfigError(f"{source}: {where}.radius = {raw.get('radius')!r}: must be > 0")
         return [Obstacle("circle", center=_pair(source, f"{where}.center", raw.get("center")),  # type: ignore[arg-type]
@@ -325,13 +345,13 @@ def _obstacle(source: str, i: int, raw: Any) -> list[Obstacle]:
         if min(size) <= 0:
             raise ConfigError(f"{source}: {where}.size = {list(size)}: both sides must be > 0")
         v = _rect(_pair(source, f"{where}.center", raw.get("center")), size,  # type: ignore[arg-type]
-                  float(raw.get("yaw", 0.0)))
+                  _scalar(source, f"{where}.yaw", raw.get("yaw", 0.0)))
         return [Obstacle("polygon", vertices=v, hidden=hidden, label=label)]
     pts = np.array([_pair(source, f"{where}.points[{j}]", p) for j, p in enumerate(raw.get("points") or [])])
     if kind == "wall":
         if len(pts) < 2:
             raise ConfigError(f"{source}: {where} (wall) needs at least 2 points")
-        thickness = float(raw.get("thickness", 0.05))
+        thickness = _scalar(source, f"{where}.thickness", raw.get("thickness", 0.05))
         if not thickness > 0:
             raise ConfigError(f"{source}: {where}.thickness = {thickness}: must be > 0")
         return [Obstacle("polygon", vertices=v, hidden=hidden, label=label)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -96,11 +97,15 @@ def test_firmware_conventions() -> None:
     ("- a\n- b\n", "a robot file is a mapping"),
     ("geometry: [\n", "not valid YAML"),
     ("geometry: {planning_margin_m: -0.1}\n", "geometry.planning_margin_m = -0.1"),
+    ("geometry: {wheel_radius_m: 1" + "0" * 400 + "}\n", "geometry.wheel_radius_m = 1" + "0" * 19 +
+     "… (401 characters): must be a positive number"),          # YAML's integers have no limit
+    ("geometry: {wheel_radius_m: fast}\n", "geometry.wheel_radius_m = 'fast': must be a positive number"),
+    ("firmware: {percentage_ros2_v: 12}\n", "firmware.percentage_ros2_v = 12: must be two increasing"),
 ])
 def test_bad_descriptions_are_refused_in_one_line(tmp_path: Path, text: str, message: str) -> None:
     f = tmp_path / "robot.yaml"
     f.write_text(text)
-    with pytest.raises(ConfigError, match=message.replace("(", r"\(").replace("[", r"\[")) as err:
+    with pytest.raises(ConfigError, match=re.escape(message)) as err:
         load_platform(f)
     assert "\n" not in str(err.value)
 

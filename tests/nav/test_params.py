@@ -66,6 +66,10 @@ def test_request_overrides_apply_in_order(tmp_path: Path) -> None:
     ("controller:\n  w_power: .nan\n", "finite"),
     ("controller:\n  w_power: yes\n", "must be a number"),
     ("controller:\n  horizon: 0\n", "1 <= Nc <= N"),
+    ("controller:\n  horizon: 101\n", "need 1 <= Nc <= N <= 100"),
+    ("controller:\n  horizon: 1" + "0" * 400 + "\n", "horizon 10000000000000000000… (401 characters)"),
+    ("controller:\n  w_power: 1" + "0" * 400 + "\n", "w_power 10000000000000000000… (401 characters): must be "
+     "a finite number"),
     ("navigation:\n  line_of_sight: 1\n", "true or false"),
     ("navigation:\n  time_limit_s: null\n", "null is not allowed"),
     ("speed: 3\n", "speed is not a section"),

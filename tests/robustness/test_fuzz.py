@@ -63,7 +63,9 @@ def test_expression_bombs(n: int, op: str) -> None:
     loads_or_refuses(parse, text, NAMES)
 
 
-JSON = st.recursive(st.none() | st.booleans() | st.integers() | st.floats(allow_nan=True) | st.text(max_size=20),
+# (an integer no float holds: YAML's and JSON's integers have no limit)
+JSON = st.recursive(st.none() | st.booleans() | st.integers() | st.just(10**400) | st.floats(allow_nan=True)
+                    | st.text(max_size=20),
                     lambda kids: st.lists(kids, max_size=4) | st.dictionaries(st.text(max_size=8), kids, max_size=4),
                     max_leaves=12)
 PATHS = [("target",), ("target", "name"), ("target", "unit"), ("target", "max"), ("inputs",), ("inputs", 0),

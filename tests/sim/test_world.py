@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -83,10 +86,24 @@ def test_realdata_map_loads(realdata) -> None:
     ({"obstacles": [{"type": "circle", "center": [0, 0], "radius": -1}]}, "radius"),
     ({"obstacles": [{"type": "rect", "center": [3, 3], "size": [1, 1]}], "start": [3, 3, 0]}, "inside an obstacle"),
     ({"obstacels": []}, "unknown keys"),
+    ({"obstacles": [{"type": "rect", "center": [1, 1], "size": [0.3, 0.3], "yaw": "east"}]},
+     "obstacles[0].yaw = 'east': expected a number"),
+    ({"obstacles": [{"type": "circle", "center": [1, 1], "radius": 10**400}]},     # YAML's integers have no limit
+     "obstacles[0].radius = 10000000000000000000… (401 characters): expected a finite number"),
+    ({"obstacles": [{"type": "rect", "center": [1, 1], "size": [10**400, 0.3]}]}, "obstacles[0].size = [100000"),
+    ({"obstacles": [{"type": "wall", "points": [[0, 0], [1, 0]], "thickness": None}]}, "thickness = None: expected"),
 ])
 def test_bad_worlds(raw: dict, needle: str) -> None:
-    with pytest.raises(ConfigError, match=needle):
+    with pytest.raises(ConfigError, match=re.escape(needle)) as err:
         world_from_dict(raw, "w.yaml")
+    assert "\n" not in str(err.value) and len(str(err.value)) < 200
+
+
+def test_a_map_whose_resolution_no_float_holds_is_refused(tmp_path: Path) -> None:
+    (tmp_path / "m.pgm").write_bytes(b"P5 2 2 255\n" + bytes([255] * 4))
+    (tmp_path / "m.yaml").write_text(f"image: m.pgm\nresolution: {10**400}\norigin: [0, 0, 0]\n")
+    with pytest.raises(ConfigError, match=r"not a map_server map .*OverflowError"):
+        load_world(tmp_path / "m.yaml")
 
 
 def test_grid_clearance_is_measured_from_the_point() -> None:
