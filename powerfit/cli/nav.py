@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import typer
 
@@ -10,6 +11,7 @@ from powerfit.cli._app import app, cli_errors
 from powerfit.cli._options import files, finite, platform_option, point, pose, positive
 from powerfit.core.choices import Avoid, RobotKind
 from powerfit.core.errors import ConfigError
+from powerfit.core.numbers import brief, finite_number
 from powerfit.core.robot import load_platform
 from powerfit.nav.localize import Localization
 from powerfit.nav.nmpc import Mode, Profile, Shooting, Solver
@@ -211,10 +213,7 @@ def predict_cmd(
     omega_max: float = typer.Option(1.0, "--omega-max", help="A path's top turn rate, rad/s (within the platform's)."),
 ) -> None:
     """The energy, time and end SoC the power model predicts for a plan or a finished run, with a band from its validation."""
-    import json
-
     import numpy as np
-    import pandas as pd
 
     from powerfit.mission import load_energy_model
     from powerfit.model.modelfile import DEFAULT_MODEL
@@ -224,11 +223,9 @@ def predict_cmd(
     robot = load_platform(platform)
     fn, band = load_energy_model(mpath)
     if source.is_dir():
-        if not (source / "log.parquet").is_file():
-            raise ConfigError(f"{source}: not a run folder (no log.parquet); pass a folder from `powerfit nav -o`")
-        summary = json.loads((source / "summary.json").read_text()) if (source / "summary.json").is_file() else {}
-        period = float(summary.get("control_period_s", 0.2))
-        p = predict_drive(fn, robot, pd.read_parquet(source / "log.parquet"), period_s=period, band=band)
+        log, summary = _run_folder(source)
+        period = summary.get("control_period_s", 0.2)
+        p = predict_drive(fn, robot, log, period_s=period, band=band)
         measured = summary.get("energy_j")
         extra = f"; measured {measured:.0f} J ({(p.energy_j - measured) / measured * 100:+.1f} %)" if measured else ""
     else:
@@ -248,3 +245,40 @@ def predict_cmd(
     typer.echo(f"{source}: {p.energy_j:.1f} J ({p.low_j:.1f} .. {p.high_j:.1f}), {p.time_s:.1f} s, end SoC "
                f"{p.end_soc:.3f}{extra}")
     typer.echo(f"  {p.how}")
+
+
+def _run_folder(folder: Path) -> tuple[Any, dict[str, Any]]:
+    """A run folder's log and summary, as far as ``predict`` reads them: a folder is data, and a
+    damaged one is refused in one line."""
+    import json
+
+    import pandas as pd
+    import pyarrow as pa
+
+    from powerfit.core import columns as C
+
+    log_path, summary_path = folder / "log.parquet", folder / "summary.json"
+    if not log_path.is_file():
+        raise ConfigError(f"{folder}: not a run folder (no log.parquet); pass a folder from `powerfit nav -o`")
+    try:
+        log = pd.read_parquet(log_path)
+    except (pa.ArrowException, OSError, ValueError) as err:
+        raise ConfigError(f"{log_path}: not a readable Parquet log ({type(err).__name__}); re-run `powerfit nav -o`") from err
+    missing = [c for c in (C.V, C.OMEGA) if c not in log]
+    if missing or not all(pd.api.types.is_numeric_dtype(log[c]) for c in (C.V, C.OMEGA)):
+        raise ConfigError(f"{log_path}: a run log needs numeric {C.V} and {C.OMEGA} columns"
+                          + (f" (lacks {', '.join(missing)})" if missing else ""))
+    summary: Any = {}
+    if summary_path.is_file():
+        try:
+            summary = json.loads(summary_path.read_text())
+        except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as err:
+            raise ConfigError(f"{summary_path}: not valid JSON ({type(err).__name__}); re-run `powerfit nav -o` "
+                              "or remove it") from err
+        if not isinstance(summary, dict):
+            raise ConfigError(f"{summary_path}: a run summary is a JSON object")
+        for key in ("control_period_s", "energy_j"):
+            value = summary.get(key)
+            if value is not None and not (finite_number(value) and value > 0):
+                raise ConfigError(f"{summary_path}: {key} {brief(value)} must be a positive number")
+    return log, summary

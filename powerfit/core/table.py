@@ -9,7 +9,6 @@ and warnings.
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path
@@ -21,6 +20,7 @@ import pandas as pd
 from powerfit.core import columns as C
 from powerfit.core.choices import Split
 from powerfit.core.errors import ConfigError, FormatError
+from powerfit.core.numbers import finite_number
 from powerfit.core.outputs import atomic_path, check_output
 
 __all__ = ["META_KEY", "TABLE_SCHEMA_VERSION", "Split", "Table", "TableMeta", "assign_split", "combine_tables", "minmax_scaler",
@@ -143,7 +143,7 @@ def _checked_meta(meta: Any, path: Path) -> TableMeta:
         raise bad("is not an object")
     scaler = meta.get("scaler", {})
     if not isinstance(scaler, dict) or not all(
-            isinstance(v, dict) and all(isinstance(v.get(k), int | float) and math.isfinite(v[k]) for k in ("min", "max"))
+            isinstance(v, dict) and all(finite_number(v.get(k)) for k in ("min", "max"))
             for v in scaler.values()):
         raise bad("'scaler' must map columns to finite {min, max}")
     if not isinstance(meta.get("constant_columns", []), list):

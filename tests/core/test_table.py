@@ -53,3 +53,22 @@ def test_a_plain_table_is_one_run_split_in_blocks_beside_an_ingested_ones_runs()
     assert set(b) == {"train", "val"} and 0.2 < (b == "val").mean() < 0.4   # blocks, as `fit` splits a lone CSV
     assert any(w.startswith("b.csv: no split column") for w in t.meta["warnings"])
     assert t.meta["runs"][-1] == {"source": "b.csv", "run": 3, "table": "b.csv"}
+
+
+@pytest.mark.parametrize("value", [10**400, float("nan"), True, "0"])
+def test_a_tampered_scaler_in_the_metadata_is_refused_in_one_line(tmp_path, value: object) -> None:
+    """JSON's integers have no limit: one no float holds is refused like NaN, not an OverflowError."""
+    import json
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from powerfit.core.errors import FormatError
+    from powerfit.core.table import META_KEY, read_table
+
+    tbl = pa.Table.from_pandas(pd.DataFrame({C.V: [0.0, 0.1]}), preserve_index=False)
+    meta = {"scaler": {C.V: {"min": 0.0, "max": value}}}
+    pq.write_table(tbl.replace_schema_metadata({META_KEY: json.dumps(meta)}), tmp_path / "t.parquet")
+    with pytest.raises(FormatError, match="'scaler' must map columns to finite") as err:
+        read_table(tmp_path / "t.parquet")
+    assert "\n" not in str(err.value)

@@ -136,3 +136,31 @@ def test_predict_command_on_a_plan_and_a_run(tmp_path: Path) -> None:
     assert r.returncode == 0 and f"measured {s['energy_j']:.0f} J" in r.stdout
     bad = cli("predict", "nope.csv")
     assert bad.returncode == 1 and len(bad.stderr.splitlines()) == 1
+
+
+@pytest.mark.parametrize(("log", "summary", "needle"), [
+    (b"PAR1 not parquet", "{}", "log.parquet: not a readable Parquet log"),
+    (None, "{bad", "summary.json: not valid JSON"),
+    (None, "[1, 2]", "summary.json: a run summary is a JSON object"),
+    (None, '{"control_period_s": "fast"}', "control_period_s 'fast' must be a positive number"),
+    (None, '{"energy_j": ' + "1" * 400 + "}", "energy_j 11111111111111111111… (400 characters) must be"),
+    ("no omega", "{}", "a run log needs numeric v_mps and omega_radps columns (lacks omega_radps)"),
+])
+def test_a_damaged_run_folder_is_refused_in_one_line(tmp_path: Path, log: bytes | str | None, summary: str,
+                                                     needle: str) -> None:
+    import pandas as pd
+
+    run = tmp_path / "run"
+    run.mkdir()
+    frame = pd.DataFrame({"t_s": [0.0, 0.2, 0.4], "v_mps": [0.0, 0.1, 0.1], "omega_radps": [0.0, 0.0, 0.1]})
+    if isinstance(log, bytes):
+        (run / "log.parquet").write_bytes(log)
+    else:
+        (frame.drop(columns=["omega_radps"]) if log == "no omega" else frame).to_parquet(run / "log.parquet")
+    (run / "summary.json").write_text(summary)
+    r = here("predict", "run", cwd=tmp_path)
+    assert r.returncode == 1 and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr, r.stderr
+    assert needle in r.stderr, r.stderr
+    (run / "summary.json").unlink()
+    if log is None:                                    # the same log without a summary: predicted
+        assert here("predict", "run", cwd=tmp_path).returncode == 0
