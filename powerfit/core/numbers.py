@@ -8,14 +8,15 @@ and names a refused value by :func:`brief`, so that its one-line error stays one
 from __future__ import annotations
 
 import math
+import numbers
 from typing import Any
 
 __all__ = ["brief", "finite_number"]
 
 
 def finite_number(v: Any) -> bool:
-    """Whether ``v`` is a number (not a bool) that a float holds finitely."""
-    if isinstance(v, bool) or not isinstance(v, int | float):
+    """Whether ``v`` is a real number (not a bool; numpy's scalars count) that a float holds finitely."""
+    if isinstance(v, bool) or not isinstance(v, numbers.Real):
         return False
     try:
         return math.isfinite(v)
