@@ -268,6 +268,8 @@ def _run_folder(folder: Path) -> tuple[Any, dict[str, Any]]:
     if missing or not all(pd.api.types.is_numeric_dtype(log[c]) for c in (C.V, C.OMEGA)):
         raise ConfigError(f"{log_path}: a run log needs numeric {C.V} and {C.OMEGA} columns"
                           + (f" (lacks {', '.join(missing)})" if missing else ""))
+    if log.empty:
+        raise ConfigError(f"{log_path}: the run log holds no rows; nothing to predict")
     summary: Any = {}
     if summary_path.is_file():
         try:
@@ -277,8 +279,8 @@ def _run_folder(folder: Path) -> tuple[Any, dict[str, Any]]:
                               "or remove it") from err
         if not isinstance(summary, dict):
             raise ConfigError(f"{summary_path}: a run summary is a JSON object")
-        for key in ("control_period_s", "energy_j"):
+        for key, top in (("control_period_s", 60.0), ("energy_j", 1e12)):
             value = summary.get(key)
-            if value is not None and not (finite_number(value) and value > 0):
-                raise ConfigError(f"{summary_path}: {key} {brief(value)} must be a positive number")
+            if value is not None and not (finite_number(value) and 0 < value <= top):
+                raise ConfigError(f"{summary_path}: {key} {brief(value)} must be a positive number up to {top:g}")
     return log, summary

@@ -59,6 +59,13 @@ def _positive(owner: str, **values: float) -> None:
             raise ConfigError(f"{owner}.{name} = {brief(value)}: must be a positive number")
 
 
+def _numbers(owner: str, **values: Any) -> None:
+    """Each value a list of finite numbers (a table's column)."""
+    for name, value in values.items():
+        if not (isinstance(value, tuple | list) and all(finite_number(x) for x in value)):
+            raise ConfigError(f"{owner}.{name} = {brief(value)}: must be a list of numbers")
+
+
 def _nonneg(owner: str, **values: float) -> None:
     for name, value in values.items():
         if not (finite_number(value) and value >= 0):
@@ -101,7 +108,7 @@ class Geometry:
         try:
             object.__setattr__(self, "drive", Drive(self.drive))
         except ValueError as err:
-            raise ConfigError(f"geometry.drive = {self.drive!r}: choose "
+            raise ConfigError(f"geometry.drive = {brief(self.drive)}: choose "
                               f"{', '.join(d.value for d in Drive)}") from err
         if self.effective_track_m is not None:
             _positive("geometry", effective_track_m=self.effective_track_m)
@@ -163,9 +170,10 @@ class Limits:
         _positive("limits", v_max_mps=self.v_max_mps, omega_max_radps=self.omega_max_radps,
                   wheel_accel_max_radps2=self.wheel_accel_max_radps2)
         vv, ww = self.wheel_limit_voltage_v, self.wheel_limit_radps
+        _numbers("limits", wheel_limit_voltage_v=vv, wheel_limit_radps=ww)
         if len(vv) != len(ww) or len(vv) < 1 or any(b <= a for a, b in itertools.pairwise(vv)):
             raise ConfigError("limits.wheel_limit_voltage_v must increase and match "
-                              f"limits.wheel_limit_radps in length (got {vv!r} and {ww!r})")
+                              f"limits.wheel_limit_radps in length (got {brief(vv)} and {brief(ww)})")
         _positive("limits", **{f"wheel_limit_radps[{i}]": w for i, w in enumerate(ww)})
 
     def wheel_limit(self, voltage_v: float | np.ndarray) -> np.ndarray:
@@ -270,12 +278,13 @@ class Battery:
         _positive("battery", cells_series=self.cells_series, capacity_ah=self.capacity_ah,
                   cutoff_v=self.cutoff_v, cells_parallel=self.cells_parallel)
         _nonneg("battery", internal_resistance_ohm=self.internal_resistance_ohm)
-        if self.chemistry not in OCV_TABLES:
-            raise ConfigError(f"battery.chemistry {self.chemistry!r}: choose {', '.join(OCV_TABLES)}")
+        if not isinstance(self.chemistry, str) or self.chemistry not in OCV_TABLES:
+            raise ConfigError(f"battery.chemistry {brief(self.chemistry)}: choose {', '.join(OCV_TABLES)}")
         if not self.ocv_soc and not self.ocv_cell_v:
             object.__setattr__(self, "ocv_soc", OCV_SOC)
             object.__setattr__(self, "ocv_cell_v", OCV_TABLES[self.chemistry])
         s, v = self.ocv_soc, self.ocv_cell_v
+        _numbers("battery", ocv_soc=s, ocv_cell_v=v)
         if len(s) != len(v) or len(s) < 2 or any(b <= a for a, b in itertools.pairwise(s)):
             raise ConfigError("battery.ocv_soc must increase and match battery.ocv_cell_v in length")
         if s[0] != 0.0 or s[-1] != 1.0:
@@ -344,10 +353,17 @@ class Sensors:
                   lidar_rate_hz=self.lidar_rate_hz, current_vcc_v=self.current_vcc_v,
                   current_adc_bits=self.current_adc_bits,
                   current_sensitivity_v_per_a=self.current_sensitivity_v_per_a)
+        _nonneg("sensors", slip_std=self.slip_std, imu_accel_noise_std=self.imu_accel_noise_std,
+                imu_gyro_noise_std=self.imu_gyro_noise_std, lidar_noise_std_m=self.lidar_noise_std_m,
+                current_noise_std_a=self.current_noise_std_a, voltage_noise_std_v=self.voltage_noise_std_v,
+                lidar_range_min_m=self.lidar_range_min_m)
+        for name in ("imu_accel_bias", "imu_gyro_bias"):
+            if not finite_number(getattr(self, name)):
+                raise ConfigError(f"sensors.{name} = {brief(getattr(self, name))}: must be a number")
         if not 0 <= self.lidar_range_min_m < self.lidar_range_max_m:
             raise ConfigError("sensors.lidar_range_min_m must lie in [0, lidar_range_max_m)")
         if self.odometry_heading not in ("encoders", "imu"):
-            raise ConfigError(f"sensors.odometry_heading {self.odometry_heading!r}: choose encoders or imu")
+            raise ConfigError(f"sensors.odometry_heading {brief(self.odometry_heading)}: choose encoders or imu")
 
 
 @dataclass(frozen=True, slots=True)
@@ -369,11 +385,12 @@ class Firmware:
             try:
                 object.__setattr__(self, name, WheelSpeedUnit(getattr(self, name)))
             except ValueError as err:
-                raise ConfigError(f"firmware.{name} = {getattr(self, name)!r}: choose "
+                raise ConfigError(f"firmware.{name} = {brief(getattr(self, name))}: choose "
                                   f"{', '.join(u.value for u in WheelSpeedUnit)}") from err
         _positive("firmware", percentage_ros1_nominal_v=self.percentage_ros1_nominal_v)
         pair = self.percentage_ros2_v
-        if not (isinstance(pair, tuple) and len(pair) == 2 and finite_number(pair[0]) and finite_number(pair[1]) and 0 < pair[0] < pair[1]):
+        if not (isinstance(pair, tuple | list) and len(pair) == 2 and all(finite_number(x) for x in pair)
+                and 0 < pair[0] < pair[1]):
             raise ConfigError(f"firmware.percentage_ros2_v = {brief(pair)}: "
                               "must be two increasing positive voltages")
 
@@ -421,7 +438,7 @@ def _build(source: str, section: str, cls: type, raw: Any) -> Any:
         if key not in names:
             hint = difflib.get_close_matches(str(key), names, n=1)
             more = f"; did you mean '{hint[0]}'?" if hint else f"; known: {', '.join(sorted(names))}"
-            raise ConfigError(f"{source}: unknown key '{section}.{key}'{more}")
+            raise ConfigError(f"{source}: unknown key {brief(key)} in section '{section}'{more}")
         if isinstance(value, list):
             value = tuple(value)
         kwargs[key] = value
@@ -446,7 +463,7 @@ def robot_from_dict(raw: Any, source: str = "<robot>") -> RobotDescription:
         else:
             hint = difflib.get_close_matches(str(key), [*_SECTION_TYPES, "name"], n=1)
             more = f"; did you mean '{hint[0]}'?" if hint else ""
-            raise ConfigError(f"{source}: unknown section '{key}'{more}")
+            raise ConfigError(f"{source}: unknown section {brief(key)}{more}")
     return RobotDescription(**kwargs)
 
 

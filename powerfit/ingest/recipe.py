@@ -82,9 +82,9 @@ def unit_scale(unit: str, target: str, where: str) -> float:
     try:
         return float((1.0 * ureg(unit)).to(target).magnitude)
     except pint.errors.DimensionalityError as err:
-        raise ConfigError(f"{where}: unit {unit!r} is not a {target} quantity; give one convertible to {target}") from err
+        raise ConfigError(f"{where}: unit {brief(unit)} is not a {target} quantity; give one convertible to {target}") from err
     except Exception as err:         # pint's parser raises several kinds for text it cannot read
-        raise ConfigError(f"{where}: unit {unit!r} does not parse; write it as e.g. m/s, rad/s, A, V, W, s") from err
+        raise ConfigError(f"{where}: unit {brief(unit)} does not parse; write it as e.g. m/s, rad/s, A, V, W, s") from err
 
 
 def _indicator(feature: str, folder: str) -> str:
@@ -183,7 +183,7 @@ def _signal(raw: Any, where: str, role: str | None) -> Signal:
     known = {*_KINDS, "unit", "scale", "offset", "one_hot"}
     extra = sorted(str(k) for k in raw if k not in known)
     if extra:
-        raise ConfigError(f"{where}: unknown key {extra[0]!r}; a signal takes {', '.join(sorted(known))}")
+        raise ConfigError(f"{where}: unknown key {brief(extra[0])}; a signal takes {', '.join(sorted(known))}")
     kind = kinds[0]
     value = raw[kind]
     unit = str(raw.get("unit", ""))
@@ -210,7 +210,7 @@ def _signal(raw: Any, where: str, role: str | None) -> Signal:
             raise ConfigError(f"{where}.folder: a list of folder names, numbered from 0")
         one_hot = raw.get("one_hot", False)
         if not isinstance(one_hot, bool):
-            raise ConfigError(f"{where}.one_hot {one_hot!r}: true or false (true: also a 0/1 column per folder)")
+            raise ConfigError(f"{where}.one_hot {brief(one_hot)}: true or false (true: also a 0/1 column per folder)")
         return Signal(kind, (), 1.0, 0.0, categories=tuple(value), one_hot=one_hot)
     if kind == "lookup":
         if not (isinstance(value, dict) and set(value) == {"file", "key", "value"}
@@ -237,7 +237,7 @@ def _dimension(unit: str, where: str = "") -> Any:
     try:
         return ureg(unit).dimensionality
     except Exception as err:
-        raise ConfigError(f"{where or 'recipe'}: unit {unit!r} does not parse; write it as e.g. m/s, rad/s, A, V, W") from err
+        raise ConfigError(f"{where or 'recipe'}: unit {brief(unit)} does not parse; write it as e.g. m/s, rad/s, A, V, W") from err
 
 
 _DELIMITERS = {"auto": None, "comma": ",", ",": ",", "whitespace": r"\s+", "semicolon": ";", ";": ";",
@@ -270,14 +270,14 @@ def recipe_from_dict(raw: Any, source: str) -> Recipe:
     extra = sorted(str(k) for k in raw if k not in known)
     if extra:
         hint = difflib.get_close_matches(extra[0], known, n=1)
-        raise ConfigError(f"{source}: unknown key {extra[0]!r}" + (f"; did you mean {hint[0]!r}?" if hint else
+        raise ConfigError(f"{source}: unknown key {brief(extra[0])}" + (f"; did you mean {hint[0]!r}?" if hint else
                                                                      f"; a recipe takes {', '.join(sorted(known))}"))
     f = raw.get("file") or {}
     if not isinstance(f, dict):
         raise ConfigError(f"{source}: 'file' is a mapping (delimiter, comment, header, names)")
     delim = str(f.get("delimiter", "auto"))
     if delim not in _DELIMITERS:
-        raise ConfigError(f"{source}: file.delimiter {delim!r}: choose auto, comma, whitespace, semicolon, tab")
+        raise ConfigError(f"{source}: file.delimiter {brief(delim)}: choose auto, comma, whitespace, semicolon, tab")
     header = f.get("header", True)
     names = f.get("names", [])
     if not isinstance(header, bool) or not isinstance(names, list):
@@ -312,6 +312,12 @@ def recipe_from_dict(raw: Any, source: str) -> Recipe:
     battery = raw.get("battery") or {}
     if not isinstance(battery, dict):
         raise ConfigError(f"{source}: 'battery' is a mapping of the robot description's battery keys")
+    if raw.get("platform") is not None and not isinstance(raw["platform"], str):
+        raise ConfigError(f"{source}: platform {brief(raw['platform'])}: a bundled platform's name or a robot YAML "
+                          "file's path")
+    if f.get("comment") is not None and not (isinstance(f["comment"], str) and len(f["comment"]) == 1):
+        raise ConfigError(f"{source}: file.comment {brief(f['comment'])}: the one character that starts a comment "
+                          "line, e.g. '%' or '#'")
     time_sig = _signal(raw.get("time", {"column": "time", "unit": "s"}), f"{source}: time", "time")
     keep = _keep(raw.get("keep"), source)
     r = Recipe(name=str(raw.get("name", Path(source).stem)), source=source, description=str(raw.get("description", "")),
@@ -352,7 +358,7 @@ def load_recipe(recipe: str | Path) -> Recipe:
         path = Path(recipe)
         if not (path.suffix.lower() in (".yaml", ".yml") and path.is_file()):
             hint = difflib.get_close_matches(text, bundled_recipes(), n=1)
-            raise ConfigError(f"--recipe {text!r}: no such recipe file or bundled recipe; " +
+            raise ConfigError(f"--recipe {brief(text)}: no such recipe file or bundled recipe; " +
                               (f"did you mean {hint[0]!r}?" if hint else f"bundled: {', '.join(bundled_recipes())}"))
         if path.stat().st_size > _MAX_BYTES:
             raise ConfigError(f"{path}: {path.stat().st_size} bytes is not a recipe")

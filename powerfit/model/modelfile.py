@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from powerfit.core.errors import FitError
+from powerfit.core.numbers import brief
 from powerfit.core.outputs import atomic_write_text
 from powerfit.model.expr import ExpressionError, Node, depth, evaluate, parse
 from powerfit.model.schema import FrontMember, ModelDocument, validate_document
@@ -137,7 +138,7 @@ def model_from_dict(doc: Any, source: str = "<model>") -> PowerModel:
         raise FitError(f"{source}: a model file is a JSON object")
     ver = doc.get("schema_version")
     if ver != MODEL_SCHEMA_VERSION:
-        raise FitError(f"{source}: unknown schema_version {ver!r} (this powerfit reads {MODEL_SCHEMA_VERSION}); "
+        raise FitError(f"{source}: unknown schema_version {brief(ver)} (this powerfit reads {MODEL_SCHEMA_VERSION}); "
                        "refit with this version or upgrade powerfit")
     doc = validate_document(doc, source)
     try:

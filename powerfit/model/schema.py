@@ -9,7 +9,7 @@ from typing import Any, NotRequired, TypedDict
 
 from powerfit.core import columns as C
 from powerfit.core.errors import FitError
-from powerfit.core.numbers import finite_number
+from powerfit.core.numbers import brief, finite_number
 from powerfit.model.expr import MAX_EXPRESSION_CHARS
 
 __all__ = ["EngineInfo", "FrontMember", "InputSpec", "Metrics", "ModelDocument", "SafetyInfo", "TargetSpec",
@@ -121,11 +121,17 @@ def _metrics(v: Any, source: str, where: str) -> None:
     for key in ("r2", "mse", "mae", "max_error", "mape"):
         if key not in m:
             raise _fail(source, f"{where}.{key}", "present")
-        if m[key] is not None and (isinstance(m[key], bool) or not isinstance(m[key], int | float)):
+        if not _score(m[key]):
             raise _fail(source, f"{where}.{key}", "a number or null")
     for key in ("nmae", "mape_floor", "mape_rows"):          # newer scores, absent from older files
-        if m.get(key) is not None and (isinstance(m[key], bool) or not isinstance(m[key], int | float)):
+        if not _score(m.get(key)):
             raise _fail(source, f"{where}.{key}", "a number or null")
+
+
+def _score(v: Any) -> bool:
+    """A score as the file may hold it: null, a float (NaN and inf where a member overflowed), or
+    a number a float holds."""
+    return v is None or (isinstance(v, float) and not isinstance(v, bool)) or finite_number(v)
 
 
 def validate_document(doc: Any, source: str) -> ModelDocument:
@@ -166,12 +172,15 @@ def validate_document(doc: Any, source: str) -> ModelDocument:
             raise _fail(source, f"front[{k}].complexity", "a whole number")
         _metrics(mm.get("train"), source, f"front[{k}].train")
         _metrics(mm.get("val"), source, f"front[{k}].val")
+        ns = mm.get("eval_ns_per_point")
+        if ns is not None and not (finite_number(ns) and ns >= 0):
+            raise _fail(source, f"front[{k}].eval_ns_per_point", "a number >= 0 or null")
         safety = _mapping(mm.get("safety"), source, f"front[{k}].safety")
         if not isinstance(safety.get("safe"), bool) or not isinstance(safety.get("reasons", []), list):
             raise _fail(source, f"front[{k}].safety", "an object with safe (true/false) and reasons (a list)")
     sel = d["selected"]
     if sel is not None and (isinstance(sel, bool) or not isinstance(sel, int) or not 0 <= sel < len(front)):
-        raise _fail(source, f"selected ({sel!r})", f"null or a member index 0..{len(front) - 1}")
+        raise _fail(source, f"selected ({brief(sel)})", f"null or a member index 0..{len(front) - 1}")
     if sel is not None and d["expression"] is None:
         raise _fail(source, "expression", "the selected member's expression")
     eng = _mapping(d["engine"], source, "engine")

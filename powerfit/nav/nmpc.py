@@ -47,6 +47,7 @@ from powerfit.nav.powerterm import cruise_energy_per_m, power_inputs
 __all__ = [
     "CONTROLLER_SMOOTH_ABS",
     "FAST",
+    "MAX_HORIZON",
     "NMPC",
     "PROFILES",
     "THESIS",
@@ -144,6 +145,11 @@ class NMPCSettings:
         if not 1 <= self.control_horizon <= self.horizon <= MAX_HORIZON:
             raise ConfigError(f"horizon {brief(self.horizon)}, control horizon {brief(self.control_horizon)}: "
                               f"need 1 <= Nc <= N <= {MAX_HORIZON}")
+        for name, top in (("rk4_steps", 20), ("guard_points", 36), ("max_iter", 10_000)):   # (each multiplies the build)
+            if not 1 <= getattr(self, name) <= top:
+                raise ConfigError(f"{name} {brief(getattr(self, name))}: need 1 .. {top}")
+        if self.seed_levels is not None and not (len(self.seed_levels) == 2 and all(1 <= n <= 50 for n in self.seed_levels)):
+            raise ConfigError(f"seed_levels {brief(self.seed_levels)}: two counts (v, omega) in 1 .. 50, or null")
         if not self.dt_s > 0:
             raise ConfigError(f"dt_s = {self.dt_s}: must be > 0")
         if self.control_period_s is not None and not 0 < self.control_period_s <= self.dt_s:

@@ -63,6 +63,11 @@ def _kind(annotation: str) -> str:
     raise TypeError(f"no YAML kind for {annotation!r}")            # a field added without a kind here
 
 
+#: The largest whole number a setting takes (each counts steps, points or iterations); the
+#: dataclasses check their own, tighter ranges.
+MAX_COUNT = 1_000_000
+
+
 def _value(raw: Any, f: dataclasses.Field[Any], where: str) -> Any:
     annotation = str(f.type)
     if raw is None:
@@ -72,21 +77,23 @@ def _value(raw: Any, f: dataclasses.Field[Any], where: str) -> Any:
     kind = _kind(annotation)
     if kind == "bool":
         if not isinstance(raw, bool):
-            raise ConfigError(f"{where} {raw!r}: must be true or false")
+            raise ConfigError(f"{where} {brief(raw)}: must be true or false")
         return raw
     if kind == "str":
         if not isinstance(raw, str):
-            raise ConfigError(f"{where} {raw!r}: must be text")
+            raise ConfigError(f"{where} {brief(raw)}: must be text")
         return raw
     if kind == "tuple":
         if not (isinstance(raw, list) and all(isinstance(v, int) and not isinstance(v, bool) for v in raw)):
-            raise ConfigError(f"{where} {raw!r}: must be a list of whole numbers, e.g. [3, 5]")
+            raise ConfigError(f"{where} {brief(raw)}: must be a list of whole numbers, e.g. [3, 5]")
         return tuple(raw)
     if isinstance(raw, bool) or not isinstance(raw, int | float):
-        raise ConfigError(f"{where} {raw!r}: must be a number")
+        raise ConfigError(f"{where} {brief(raw)}: must be a number")
     if kind == "int":
-        if not (isinstance(raw, int) or float(raw).is_integer()):
-            raise ConfigError(f"{where} {raw!r}: must be a whole number")
+        if not (isinstance(raw, int) or (finite_number(raw) and float(raw).is_integer())):
+            raise ConfigError(f"{where} {brief(raw)}: must be a whole number")
+        if not 0 <= raw <= MAX_COUNT:         # (counts of steps, points, iterations: each costs time)
+            raise ConfigError(f"{where} {brief(raw)}: must be a whole number in 0 .. {MAX_COUNT}")
         return int(raw)
     if not finite_number(raw):
         raise ConfigError(f"{where} {brief(raw)}: must be a finite number")
@@ -139,7 +146,7 @@ def load_params(source: str | Path | None, *, profile: Profile | str | None = No
     try:
         base = NavParams.of(name)
     except ValueError as err:
-        raise ConfigError(f"{path}: profile {name!r}: choose {', '.join(Profile)}") from err
+        raise ConfigError(f"{path}: profile {brief(name)}: choose {', '.join(Profile)}") from err
     parts = {key: _section(getattr(base, key), doc.get(key), str(path), key) for key in SECTIONS}
     return NavParams(base.profile, **parts, source=f"{path} over {base.source}")
 

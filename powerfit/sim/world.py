@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import difflib
 import itertools
-import math
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -37,7 +36,8 @@ import yaml
 from matplotlib.path import Path as MplPath
 
 from powerfit.core.errors import ConfigError
-from powerfit.core.numbers import brief
+from powerfit.core.maps import MAX_COORDINATE_M
+from powerfit.core.numbers import brief, finite_number
 
 __all__ = [
     "BUNDLED_WORLDS",
@@ -291,32 +291,26 @@ _OB_KEYS = {"wall": {"points", "thickness"}, "rect": {"center", "size", "yaw"},
             "circle": {"center", "radius"}, "polygon": {"points"}}
 
 
-def _float(x: Any) -> float:
-    """``float(x)``, with an integer too large for a float (YAML's have no limit) as infinity."""
-    try:
-        return float(x)
-    except OverflowError:
-        return math.inf
-
-
 def _pair(source: str, what: str, value: Any, n: int = 2) -> tuple[float, ...]:
-    try:
-        out = tuple(_float(x) for x in value)
-    except (TypeError, ValueError) as err:
-        raise ConfigError(f"{source}: {what} = {brief(value)}: expected {n} numbers") from err
-    if len(out) != n or not all(np.isfinite(out)):
-        raise ConfigError(f"{source}: {what} = {brief(value)}: expected {n} finite numbers")
-    return out
+    if not (isinstance(value, list | tuple) and len(value) == n
+            and all(finite_number(x) and abs(x) <= MAX_COORDINATE_M for x in value)):
+        raise ConfigError(f"{source}: {what} = {brief(value)}: expected {n} finite numbers within "
+                          f"±{MAX_COORDINATE_M:g}")
+    return tuple(float(x) for x in value)
 
 
 def _scalar(source: str, what: str, value: Any) -> float:
-    try:
-        out = _float(value)
-    except (TypeError, ValueError) as err:
-        raise ConfigError(f"{source}: {what} = {brief(value)}: expected a number") from err
-    if not np.isfinite(out):
-        raise ConfigError(f"{source}: {what} = {brief(value)}: expected a finite number")
-    return out
+    if not (finite_number(value) and abs(value) <= MAX_COORDINATE_M):
+        raise ConfigError(f"{source}: {what} = {brief(value)}: expected a finite number within ±{MAX_COORDINATE_M:g}")
+    return float(value)
+
+
+def _items(source: str, what: str, value: Any) -> list[Any]:
+    if value is None:
+        return []
+    if not isinstance(value, list):
+        raise ConfigError(f"{source}: {what} = {brief(value)}: expected a list")
+    return value
 
 
 def _obstacle(source: str, i: int, raw: Any) -> list[Obstacle]:
@@ -325,10 +319,10 @@ def _obstacle(source: str, i: int, raw: Any) -> list[Obstacle]:
         raise ConfigError(f"{source}: {where} must be a mapping with a 'type' "
                           f"({', '.join(_OB_KEYS)})")
     kind = raw["type"]
-    if kind not in _OB_KEYS:
+    if not isinstance(kind, str) or kind not in _OB_KEYS:
         hint = difflib.get_close_matches(str(kind), list(_OB_KEYS), n=1)
         more = f"; did you mean '{hint[0]}'?" if hint else f"; known: {', '.join(_OB_KEYS)}"
-        raise ConfigError(f"{source}: {where}.type = {kind!r} is unknown{more}")
+        raise ConfigError(f"{source}: {where}.type = {brief(kind)} is unknown{more}")
     extra = set(raw) - _OB_KEYS[kind] - {"type", "hidden", "label"}
     if extra:
         raise ConfigError(f"{source}: {where} ({kind}) has unknown keys {sorted(extra)}; "
@@ -347,7 +341,8 @@ def _obstacle(source: str, i: int, raw: Any) -> list[Obstacle]:
         v = _rect(_pair(source, f"{where}.center", raw.get("center")), size,  # type: ignore[arg-type]
                   _scalar(source, f"{where}.yaw", raw.get("yaw", 0.0)))
         return [Obstacle("polygon", vertices=v, hidden=hidden, label=label)]
-    pts = np.array([_pair(source, f"{where}.points[{j}]", p) for j, p in enumerate(raw.get("points") or [])])
+    pts = np.array([_pair(source, f"{where}.points[{j}]", p)
+                    for j, p in enumerate(_items(source, f"{where}.points", raw.get("points")))])
     if kind == "wall":
         if len(pts) < 2:
             raise ConfigError(f"{source}: {where} (wall) needs at least 2 points")
@@ -369,10 +364,10 @@ def world_from_dict(raw: Any, source: str = "<world>") -> VectorWorld:
         raise ConfigError(f"{source}: unknown keys {sorted(unknown)}; allowed: name, start, goals, "
                           "obstacles, description")
     obstacles: list[Obstacle] = []
-    for i, ob in enumerate(raw.get("obstacles") or []):
+    for i, ob in enumerate(_items(source, "obstacles", raw.get("obstacles"))):
         obstacles.extend(_obstacle(source, i, ob))
     start = _pair(source, "start", raw.get("start", [0, 0, 0]), 3)
-    goals = tuple(_pair(source, f"goals[{j}]", g) for j, g in enumerate(raw.get("goals") or []))
+    goals = tuple(_pair(source, f"goals[{j}]", g) for j, g in enumerate(_items(source, "goals", raw.get("goals"))))
     world = VectorWorld(str(raw.get("name", Path(source).stem)), obstacles, start, goals, source)  # type: ignore[arg-type]
     if obstacles and world.clearance(np.array(start[:2])) < 0:
         raise ConfigError(f"{source}: start {list(start[:2])} lies inside an obstacle")

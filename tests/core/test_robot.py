@@ -101,13 +101,25 @@ def test_firmware_conventions() -> None:
      "… (401 characters): must be a positive number"),          # YAML's integers have no limit
     ("geometry: {wheel_radius_m: fast}\n", "geometry.wheel_radius_m = 'fast': must be a positive number"),
     ("firmware: {percentage_ros2_v: 12}\n", "firmware.percentage_ros2_v = 12: must be two increasing"),
+    ("battery: {ocv_soc: [0, 0.5, 1], ocv_cell_v: [3.0, east, 4.2]}\n",
+     "battery.ocv_cell_v = (3.0, 'east', 4.2): must be a list of numbers"),
+    ("limits: {wheel_limit_voltage_v: [9, " + "1" * 400 + "], wheel_limit_radps: [4, 5]}\n",
+     "limits.wheel_limit_voltage_v = (9, " + "1" * 16 + "… (405 characters): must be a list of numbers"),
+    ("sensors: {slip_std: .nan}\n", "sensors.slip_std = nan: must be zero or positive"),
+    ("geometry:\n  " + "x" * 1000 + ": 1\n", "unknown key '" + "x" * 19 + "… (1002 characters) in section 'geometry'"),
 ])
 def test_bad_descriptions_are_refused_in_one_line(tmp_path: Path, text: str, message: str) -> None:
     f = tmp_path / "robot.yaml"
     f.write_text(text)
     with pytest.raises(ConfigError, match=re.escape(message)) as err:
         load_platform(f)
-    assert "\n" not in str(err.value)
+    assert "\n" not in str(err.value) and len(str(err.value)) < 400
+
+
+def test_a_firmware_voltage_range_may_come_as_a_list() -> None:
+    from powerfit.core.robot import Firmware
+
+    assert Firmware(percentage_ros2_v=[10.5, 12.3]).percentage_ros2_v == [10.5, 12.3]    # as code passes it
 
 
 def test_unknown_platform_name_suggests_a_bundled_one() -> None:

@@ -87,6 +87,16 @@ def test_bad_model_files(workdir: Path) -> None:
     doc["schema_version"] = 99
     (workdir / "v99.json").write_text(json.dumps(doc))
     refused(cli("show", "v99.json", cwd=workdir), "schema_version 99")
+    for where, value, needle in ((("front", 0, "val", "r2"), 10**400, "front[0].val.r2 must be a number or null"),
+                                 (("front", 0, "eval_ns_per_point"), "fast", "eval_ns_per_point must be a number"),
+                                 (("schema_version",), 10**400, "schema_version 10000000000000000000… (401")):
+        doc = json.loads((workdir / "m.json").read_text())
+        node = doc
+        for key in where[:-1]:
+            node = node[key]
+        node[where[-1]] = value                     # JSON's integers have no limit: no float holds this one
+        (workdir / "odd.json").write_text(json.dumps(doc))
+        refused(cli("show", "odd.json", cwd=workdir), needle)
 
 
 def test_fit_refusals(workdir: Path, tmp_path: Path) -> None:

@@ -145,6 +145,8 @@ def test_predict_command_on_a_plan_and_a_run(tmp_path: Path) -> None:
     (None, '{"control_period_s": "fast"}', "control_period_s 'fast' must be a positive number"),
     (None, '{"energy_j": ' + "1" * 400 + "}", "energy_j 11111111111111111111… (400 characters) must be"),
     ("no omega", "{}", "a run log needs numeric v_mps and omega_radps columns (lacks omega_radps)"),
+    ("empty", "{}", "the run log holds no rows"),
+    (None, '{"control_period_s": 1e300}', "control_period_s 1e+300 must be a positive number up to 60"),
 ])
 def test_a_damaged_run_folder_is_refused_in_one_line(tmp_path: Path, log: bytes | str | None, summary: str,
                                                      needle: str) -> None:
@@ -156,7 +158,8 @@ def test_a_damaged_run_folder_is_refused_in_one_line(tmp_path: Path, log: bytes 
     if isinstance(log, bytes):
         (run / "log.parquet").write_bytes(log)
     else:
-        (frame.drop(columns=["omega_radps"]) if log == "no omega" else frame).to_parquet(run / "log.parquet")
+        {"no omega": frame.drop(columns=["omega_radps"]), "empty": frame.iloc[:0]}.get(log, frame).to_parquet(
+            run / "log.parquet")
     (run / "summary.json").write_text(summary)
     r = here("predict", "run", cwd=tmp_path)
     assert r.returncode == 1 and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr, r.stderr

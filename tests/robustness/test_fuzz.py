@@ -70,7 +70,8 @@ JSON = st.recursive(st.none() | st.booleans() | st.integers() | st.just(10**400)
                     max_leaves=12)
 PATHS = [("target",), ("target", "name"), ("target", "unit"), ("target", "max"), ("inputs",), ("inputs", 0),
          ("inputs", 0, "name"), ("expression",), ("selected",), ("front",), ("front", 0), ("front", 0, "expression"),
-         ("front", 0, "complexity"), ("front", 0, "val"), ("front", 0, "val", "r2"), ("front", 0, "safety"),
+         ("front", 0, "complexity"), ("front", 0, "val"), ("front", 0, "val", "r2"),
+         ("front", 0, "eval_ns_per_point"), ("front", 0, "safety"),
          ("envelope",), ("envelope", "v_mps"), ("envelope", "v_mps", 0), ("engine",), ("engine", "name"),
          ("data",), ("data", "rows"), ("normalization",), ("schema_version",), ("coverage",),
          ("coverage", "regimes"), ("coverage", "regimes", 0), ("coverage", "regimes", 0, "regime"),
@@ -87,7 +88,11 @@ def test_model_file_fields(path: tuple[Any, ...], value: Any) -> None:
     for key in path[:-1]:
         node = node[key]
     node[path[-1]] = value
-    loads_or_refuses(model_from_dict, json.loads(json.dumps(doc)), "fuzz.json")
+    model = loads_or_refuses(model_from_dict, json.loads(json.dumps(doc)), "fuzz.json")
+    if model is not None:                   # what loads, show can print
+        from powerfit.cli.fit import _coverage, front_table
+
+        assert front_table(dict(model.doc)) and _coverage(dict(model.doc)) is not None
 
 
 @MANY

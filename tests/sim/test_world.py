@@ -87,11 +87,17 @@ def test_realdata_map_loads(realdata) -> None:
     ({"obstacles": [{"type": "rect", "center": [3, 3], "size": [1, 1]}], "start": [3, 3, 0]}, "inside an obstacle"),
     ({"obstacels": []}, "unknown keys"),
     ({"obstacles": [{"type": "rect", "center": [1, 1], "size": [0.3, 0.3], "yaw": "east"}]},
-     "obstacles[0].yaw = 'east': expected a number"),
+     "obstacles[0].yaw = 'east': expected a finite number"),
     ({"obstacles": [{"type": "circle", "center": [1, 1], "radius": 10**400}]},     # YAML's integers have no limit
      "obstacles[0].radius = 10000000000000000000… (401 characters): expected a finite number"),
     ({"obstacles": [{"type": "rect", "center": [1, 1], "size": [10**400, 0.3]}]}, "obstacles[0].size = [100000"),
     ({"obstacles": [{"type": "wall", "points": [[0, 0], [1, 0]], "thickness": None}]}, "thickness = None: expected"),
+    ({"obstacles": 5}, "obstacles = 5: expected a list"),
+    ({"goals": [[1, 1]], "obstacles": [{"type": [1], "center": [0, 0], "radius": 1}]}, "type = [1] is unknown"),
+    ({"obstacles": [{"type": "polygon", "points": 5}]}, "points = 5: expected a list"),
+    ({"goals": [[1e300, 0]]}, "goals[0] = [1e+300, 0]: expected 2 finite numbers within ±1e+06"),
+    ({"goals": [["1", "1"]]}, "goals[0] = ['1', '1']: expected 2 finite numbers"),
+    ({"start": [0, 0, True]}, "start = [0, 0, True]: expected 3 finite numbers"),
 ])
 def test_bad_worlds(raw: dict, needle: str) -> None:
     with pytest.raises(ConfigError, match=re.escape(needle)) as err:
