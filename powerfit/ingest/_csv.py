@@ -154,7 +154,12 @@ def read_csv_topic(path: Path, *, strict: bool = True, warnings: list[str] | Non
         return "skip"
 
     try:
-        tbl = pacsv.read_csv(path, parse_options=pacsv.ParseOptions(invalid_row_handler=on_bad),
+        # one thread: with Arrow's pool, the Python row handler runs on its workers, and a process
+        # that read a file with bad rows aborted at exit now and then ("terminate called without an
+        # active exception": 8 of 60 `inspect` runs of a REGBOT log under load, 0 of 120 so).
+        # A topic export parses in tenths of a second either way (200 k rows: 0.11 s, 0.07 s threaded).
+        tbl = pacsv.read_csv(path, read_options=pacsv.ReadOptions(use_threads=False),
+                             parse_options=pacsv.ParseOptions(invalid_row_handler=on_bad),
                              convert_options=pacsv.ConvertOptions(strings_can_be_null=True))
     except pa.ArrowInvalid as err:
         msg = str(err).splitlines()[0]
