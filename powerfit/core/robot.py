@@ -102,9 +102,7 @@ class Geometry:
         _positive("geometry", wheel_radius_m=self.wheel_radius_m, wheel_separation_m=self.wheel_separation_m,
                   robot_radius_m=self.robot_radius_m, mass_kg=self.mass_kg,
                   yaw_inertia_kgm2=self.yaw_inertia_kgm2)
-        if not (finite_number(self.planning_margin_m) and self.planning_margin_m >= 0):
-            raise ConfigError(f"geometry.planning_margin_m = {brief(self.planning_margin_m)}: must be a number >= 0 "
-                              "(metres)")
+        _nonneg("geometry", planning_margin_m=self.planning_margin_m)
         try:
             object.__setattr__(self, "drive", Drive(self.drive))
         except ValueError as err:
