@@ -13,9 +13,11 @@ non-finite number is refused in one line naming the file, the key and what it ta
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import inspect
 import re
 from dataclasses import dataclass, field, fields, replace
+from enum import StrEnum
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -23,8 +25,9 @@ from typing import Any
 from powerfit.core.errors import ConfigError
 from powerfit.core.numbers import brief, finite_number
 from powerfit.nav.localize import LocalizerSettings
-from powerfit.nav.nmpc import PROFILES, NMPCSettings, Profile
+from powerfit.nav.nmpc import PROFILES, Mode, NMPCSettings, Profile, Shooting, Solver
 from powerfit.nav.run import NavSettings
+from powerfit.nav.shooting import WITHDRAWN
 
 __all__ = ["NAVIGATION", "SECTIONS", "NavParams", "bundled_params_text", "dump_params", "load_params"]
 
@@ -55,8 +58,14 @@ class NavParams:
         return cls(p, PROFILES[p], NAVIGATION[p], LocalizerSettings(), f"the {p.value} profile")
 
 
+#: the settings' named choices, by their annotation's text: a YAML value is one of their names
+ENUMS: dict[str, type[StrEnum]] = {"Mode": Mode, "Solver": Solver, "Shooting": Shooting}
+
+
 def _kind(annotation: str) -> str:
     """The YAML value a dataclass field takes, from its annotation's text."""
+    if annotation in ENUMS:
+        return annotation
     for kind in ("tuple", "bool", "int", "float", "str"):
         if re.search(rf"\b{kind}\b", annotation):
             return kind
@@ -75,6 +84,17 @@ def _value(raw: Any, f: dataclasses.Field[Any], where: str) -> Any:
             return None
         raise ConfigError(f"{where}: null is not allowed here; give a value or remove the key")
     kind = _kind(annotation)
+    if kind in ENUMS:
+        choices = [c.value for c in ENUMS[kind]]
+        if not isinstance(raw, str):
+            raise ConfigError(f"{where} {brief(raw)}: must be text, one of {', '.join(choices)}")
+        if raw in WITHDRAWN:
+            return raw                          # the settings refuse it, saying why it was withdrawn
+        if raw not in choices:
+            near = difflib.get_close_matches(raw, choices, n=1)
+            hint = f"did you mean {near[0]}? " if near else ""
+            raise ConfigError(f"{where} {brief(raw)}: {hint}choose {', '.join(choices)}")
+        return ENUMS[kind](raw)
     if kind == "bool":
         if not isinstance(raw, bool):
             raise ConfigError(f"{where} {brief(raw)}: must be true or false")
@@ -169,7 +189,7 @@ def _yaml_value(v: Any) -> str:
     if isinstance(v, tuple):
         return "[" + ", ".join(str(x) for x in v) + "]"
     if isinstance(v, str):
-        return v
+        return str(v.value) if isinstance(v, StrEnum) else v
     return repr(v)
 
 

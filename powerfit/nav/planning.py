@@ -34,6 +34,7 @@ from powerfit.core.robot import RobotDescription
 __all__ = [
     "CHECK_INFLATION_M",
     "REFERENCE_INFLATION_M",
+    "Grid",
     "PlanResult",
     "Planner",
     "inflate",
@@ -86,7 +87,10 @@ def inflate(m: OccupancyMap, radius_m: float, *, unknown_is_occupied: bool = Tru
     return dist <= radius_m + 1e-9
 
 
-class _Grid:
+class Grid:
+    """An occupancy grid as the planner checks it: a point's cell, and whether points are free
+    (outside the grid is not free)."""
+
     def __init__(self, occ: np.ndarray, m: OccupancyMap) -> None:
         self.occ, self.res, self.origin = occ, m.resolution_m, np.asarray(m.origin, float)
         self.rows, self.cols = occ.shape
@@ -103,7 +107,7 @@ class _Grid:
         return out
 
 
-def segment_free(grid: _Grid, a: np.ndarray, b: np.ndarray) -> bool:
+def segment_free(grid: Grid, a: np.ndarray, b: np.ndarray) -> bool:
     """Exact: every grid cell the segment a→b passes through is free."""
     a, b = np.asarray(a, float), np.asarray(b, float)
     d = b - a
@@ -134,7 +138,7 @@ def resample_path(p: np.ndarray, spacing_m: float = 0.02) -> np.ndarray:
     return np.vstack(out)
 
 
-def _shortcut(grid: _Grid, p: np.ndarray) -> np.ndarray:
+def _shortcut(grid: Grid, p: np.ndarray) -> np.ndarray:
     """Greedy: from each kept vertex jump to the farthest vertex in exact line of sight."""
     out, i = [p[0]], 0
     while i < len(p) - 1:
@@ -155,7 +159,7 @@ def _corners(cells: np.ndarray) -> np.ndarray:
     return np.r_[0, turn, len(cells) - 1]
 
 
-def _pull_taut(grid: _Grid, p: np.ndarray) -> np.ndarray:
+def _pull_taut(grid: Grid, p: np.ndarray) -> np.ndarray:
     """From each kept vertex, the farthest later vertex in exact line of sight (binary search on
     the vertices, then a check of the next ones: visibility along a grid path is nearly monotone)."""
     out, i = [p[0]], 0
@@ -208,7 +212,7 @@ def _squeezes(rc: np.ndarray, occ: np.ndarray) -> np.ndarray:
     return ends[(ends != rc[-1]).any(axis=1)] if len(ends) else ends      # the goal cell itself stays
 
 
-def _grid_search(grid: _Grid, start: tuple[float, float], goal: tuple[float, float], inflation_m: float) -> np.ndarray:
+def _grid_search(grid: Grid, start: tuple[float, float], goal: tuple[float, float], inflation_m: float) -> np.ndarray:
     from skimage.graph import MCP_Geometric
 
     costs = np.where(grid.occ, -1.0, 1.0)                 # negative: impassable
@@ -248,7 +252,7 @@ def _seed_ompl(seed: int) -> None:
         ou.setLogLevel(ou.LOG_ERROR)
 
 
-def _ompl_solve(m: OccupancyMap, grid: _Grid, start: tuple[float, float], goal: tuple[float, float],
+def _ompl_solve(m: OccupancyMap, grid: Grid, start: tuple[float, float], goal: tuple[float, float],
                 planner: Planner, time_s: float, iterations: int | None,
                 seed: int) -> tuple[np.ndarray | None, Any, float]:
     """One OMPL solve on the grid's free cells, with exact motion checks: the raw path (None where
@@ -333,7 +337,7 @@ def plan_path(m: OccupancyMap, start: tuple[float, float], goal: tuple[float, fl
         cx = m.origin[0] + (cols + 0.5) * m.resolution_m
         cy = m.origin[1] + (rows + 0.5) * m.resolution_m
         occ &= ~((np.hypot(cx - start[0], cy - start[1]) <= free_start_m) & ~inflate(m, 0.0))
-    grid = _Grid(occ, m)
+    grid = Grid(occ, m)
     for name, p in (("start", start), ("goal", goal)):
         if not grid.free(np.array(p))[()]:
             r, c = grid.cell(np.array(p))
@@ -370,7 +374,7 @@ def grid_optimum_m(m: OccupancyMap, inflated: np.ndarray, start: tuple[float, fl
     path on that grid must not exceed; inf where the free space does not connect them."""
     from skimage.graph import MCP_Geometric
 
-    grid = _Grid(inflated, m)                      # the planner's own cell of a point
+    grid = Grid(inflated, m)                      # the planner's own cell of a point
 
     def cell(p: tuple[float, float]) -> tuple[int, int]:
         r, c = grid.cell(np.asarray(p, float))
@@ -395,7 +399,7 @@ def pull_taut(m: OccupancyMap, inflated: np.ndarray, path: np.ndarray) -> np.nda
     """``path`` pulled taut on the inflated map: each kept vertex joined to the farthest later one
     in exact line of sight. The route keeps its way round every obstacle; a staircase of lattice
     moves becomes the few straight legs a robot can follow without steering all the way."""
-    return _pull_taut(_Grid(inflated, m), np.asarray(path, float))
+    return _pull_taut(Grid(inflated, m), np.asarray(path, float))
 
 
 def reference_path(known: OccupancyMap, start: tuple[float, float], goal: tuple[float, float],

@@ -60,8 +60,8 @@ from powerfit.nav.nmpc import NMPC, guard_points
 from powerfit.nav.planning import (
     CHECK_INFLATION_M,
     REFERENCE_ITERATIONS,
+    Grid,
     Planner,
-    _Grid,
     inflate,
     plan_path,
     reference_inflation_m,
@@ -128,11 +128,11 @@ class Replanner:
         self.check_m = platform.geometry.robot_radius_m + CHECK_INFLATION_M
         self.corridor_m = platform.geometry.robot_radius_m
         self.sight_m = max(self.check_m, self.inflation_m - 0.015)
-        self._sight_grids: tuple[_Grid, ...] | None = None
+        self._sight_grids: tuple[Grid, ...] | None = None
         self.reach_m = reach_m
         self.seen = np.zeros(known.shape, bool)
         self._known_occupied = known.occupied
-        self._check_grid: _Grid | None = _Grid(inflate(known, self.check_m), known)
+        self._check_grid: Grid | None = Grid(inflate(known, self.check_m), known)
         self._cell_grid = self._check_grid              # cell lookup: the same geometry throughout
         self.count = 0
         self.plan_s = 0.0
@@ -187,11 +187,11 @@ class Replanner:
         return res.path
 
     @property
-    def _check(self) -> _Grid:
+    def _check(self) -> Grid:
         """The map with what was seen, inflated by the check margin (rebuilt after new cells)."""
         if self._check_grid is None:
             m = self.map()
-            self._check_grid = _Grid(inflate(m, self.check_m), m)
+            self._check_grid = Grid(inflate(m, self.check_m), m)
         return self._check_grid
 
     def chord_free(self, a: np.ndarray, b: np.ndarray) -> bool:
@@ -203,7 +203,7 @@ class Replanner:
         the lidar has shown is left to the obstacle term, which steers round it toward a goal
         beyond it."""
         if self._sight_grids is None:
-            self._sight_grids = tuple(_Grid(inflate(self.known, r, unknown_is_occupied=False), self.known)
+            self._sight_grids = tuple(Grid(inflate(self.known, r, unknown_is_occupied=False), self.known)
                                       for r in (self.sight_m, self.check_m))
         for grid in self._sight_grids:                       # a robot inside the margin: the thinner one
             if grid.free(np.asarray(a, float))[()]:

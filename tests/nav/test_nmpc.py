@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -10,17 +11,17 @@ import pytest
 
 from powerfit.core.errors import ConfigError, ControlError
 from powerfit.export import load_power_function
+from powerfit.nav.layout import ParamLayout
 from powerfit.nav.nmpc import (
     CONTROLLER_SMOOTH_ABS,
     FAST,
     NMPC,
     THESIS,
     ShootingMPC,
-    _shift,
-    cruise_energy_per_m,
     guard_points,
-    replace,
 )
+from powerfit.nav.powerterm import cruise_energy_per_m
+from powerfit.nav.shooting import Problem, _shift
 from powerfit.sim import Simulator, bundled_world, default_platform
 from tests.export.test_export import model_doc
 
@@ -66,7 +67,7 @@ def test_a_failed_solve_stops_and_reports(power) -> None:
         raise RuntimeError("Error in Function::call for 'mpc' [IpoptInterface] at .../casadi/core/function.cpp")
 
     ctrl.mpc._solver = broken
-    s = ctrl.solve(np.array([0.0, 0.0, 0.0, 0.9]), np.array([1.0, 0.0]))
+    s = ctrl.solve(np.array([0.0, 0.0, 0.0, 0.9]), np.array([1.0, 0.0]), voltage_v=11.8)
     assert (s.v_mps, s.omega_radps) == (0.0, 0.0) and not s.success and "IpoptInterface" in s.status
 
 
@@ -87,7 +88,7 @@ def test_a_model_on_the_motion_onset_terms_solves() -> None:
     m, t = ca.SX.sym("m"), ca.SX.sym("t")
     f = ca.Function("power_w", [m, t], [1 + 3 * m + 5 * t], ["moving", "turning"], ["power_w"])
     ctrl = NMPC(THESIS, power=f)
-    s = ctrl.solve(np.array([0.0, 0.0, 0.0, 0.9]), np.array([1.0, 0.0]))
+    s = ctrl.solve(np.array([0.0, 0.0, 0.0, 0.9]), np.array([1.0, 0.0]), voltage_v=11.8)
     assert s.success, s.status
     assert s.v_mps > 0.05 and abs(s.omega_radps) < 0.2
     geo = default_platform().geometry
@@ -108,7 +109,7 @@ def test_fatrop_and_ipopt_agree(power, settings, transcription) -> None:
         ctrl, u = NMPC(replace(settings, solver=solver, transcription=t), power=power), (0.0, 0.0)
         assert ctrl.mpc.multiple == (t == "multiple" and settings.control_horizon > 1)
         for _ in range(3):
-            s = ctrl.solve(np.array([0.0, 0.0, 0.0, 0.9]), np.array([0.5, 0.1]), u_prev=u)
+            s = ctrl.solve(np.array([0.0, 0.0, 0.0, 0.9]), np.array([0.5, 0.1]), u_prev=u, voltage_v=11.8)
             u = (s.v_mps, s.omega_radps)
         assert s.success, s.status
         first.append(u)
@@ -123,9 +124,9 @@ def test_seeds_leave_a_parked_local_minimum(power) -> None:
     v = 0 turning does not move the predicted positions). Warm-started from rest the solver
     parks there; the seeded start finds a turning arc of clearly lower cost."""
     state, goal = np.array([0.0, 0.0, 2.5, 0.9]), np.array([0.6, 0.0])
-    parked = NMPC(replace(THESIS, seed_levels=None), power=power).solve(state, goal)
+    parked = NMPC(replace(THESIS, seed_levels=None), power=power).solve(state, goal, voltage_v=11.8)
     seeded_ctrl = NMPC(THESIS, power=power)
-    seeded = seeded_ctrl.solve(state, goal)
+    seeded = seeded_ctrl.solve(state, goal, voltage_v=11.8)
     assert parked.success and seeded.success
     assert parked.v_mps < 1e-3
     assert seeded.v_mps > 0.05 and abs(seeded.omega_radps) > 0.3
@@ -156,8 +157,9 @@ def test_receding_horizon_matches_lqr_on_a_linear_problem(solver, multiple) -> N
         x = ca.solve(ca.DM(A), x_next - ca.mtimes(ca.DM(B), u))     # the state the move started from
         return {"x": ca.bilin(ca.DM(Q), x, x), "u": ca.bilin(ca.DM(R), u, u)}
 
-    mpc = ShootingMPC(2, 1, 0, step, stage, {"x": 1.0, "u": 1.0}, horizon=20, control_horizon=20,
-                      lbu=np.array([-1e3]), ubu=np.array([1e3]), solver=solver, multiple=multiple)
+    problem = Problem(ParamLayout.of(x0=2, u_prev=1), step, stage, {"x": 1.0, "u": 1.0}, horizon=20,
+                      control_horizon=20, lbu=np.array([-1e3]), ubu=np.array([1e3]))
+    mpc = ShootingMPC(problem, solver=solver, multiple=multiple)
     x, cost = x0.copy(), 0.0
     for _ in range(200):
         s = mpc.solve(np.concatenate([x, [0.0]]))
@@ -212,7 +214,7 @@ def test_jit_compiles_once_and_solves_the_same(power, tmp_path, monkeypatch) -> 
         pytest.skip("no gcc on PATH")
     monkeypatch.setenv("POWERFIT_CACHE_DIR", str(tmp_path))
     state, goal = np.array([0.0, 0.0, 0.1, 0.9]), np.array([0.6, 0.3])
-    plain = NMPC(THESIS, power=power).solve(state, goal, u_prev=(0.1, 0.0))
+    plain = NMPC(THESIS, power=power).solve(state, goal, u_prev=(0.1, 0.0), voltage_v=11.8)
     first = NMPC(replace(THESIS, jit=True), power=power)
     libs = sorted((tmp_path / "casadi").glob("*.so"))
     assert len(libs) == 2                                      # the NLP, and the helpers (terms, seed scores)
@@ -220,7 +222,7 @@ def test_jit_compiles_once_and_solves_the_same(power, tmp_path, monkeypatch) -> 
     again = NMPC(replace(THESIS, jit=True), power=power)
     assert sorted((tmp_path / "casadi").glob("*.so")) == libs and [p.stat().st_mtime_ns for p in libs] == stamps
     for ctrl in (first, again):
-        s = ctrl.solve(state, goal, u_prev=(0.1, 0.0))
+        s = ctrl.solve(state, goal, u_prev=(0.1, 0.0), voltage_v=11.8)
         assert s.success and np.allclose([s.v_mps, s.omega_radps], [plain.v_mps, plain.omega_radps], atol=1e-8)
 
 

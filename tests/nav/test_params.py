@@ -70,7 +70,7 @@ def test_request_overrides_apply_in_order(tmp_path: Path) -> None:
     ("controller:\n  rk4_steps: 0\n", "rk4_steps 0: need 1 .. 20"),
     ("controller:\n  seed_levels: [3, 500]\n", "seed_levels (3, 500): two counts"),
     ("localization:\n  iterations: 10000000\n", "iterations 10000000: must be a whole number in 0 .. 1000000"),
-    ("controller:\n  solver: [" + "1, " * 2000 + "1]\n", "solver [1, 1, 1, 1, 1, 1, 1… (6003 characters): must be text"),
+    ("controller:\n  solver: [" + "1, " * 2000 + "1]\n", "solver [1, 1, 1, 1, 1, 1, 1… (6003 characters): must be text, one of ipopt, fatrop"),
     ("controller:\n  horizon: 1" + "0" * 400 + "\n", "horizon 10000000000000000000… (401 characters)"),
     ("controller:\n  w_power: 1" + "0" * 400 + "\n", "w_power 10000000000000000000… (401 characters): must be "
      "a finite number"),

@@ -13,16 +13,16 @@ from hypothesis import strategies as st
 
 from powerfit.core.errors import PlanningError
 from powerfit.core.maps import OccupancyMap
-from powerfit.nav.planning import _Grid, grid_optimum_m, inflate, path_length, plan_path, segment_free
+from powerfit.nav.planning import Grid, grid_optimum_m, inflate, path_length, plan_path, segment_free
 from powerfit.sim import known_map, render_map, thesis_world
 
 
 @pytest.fixture(scope="module")
-def grid() -> tuple[_Grid, np.ndarray]:
+def grid() -> tuple[Grid, np.ndarray]:
     rng = np.random.default_rng(3)
     occ = rng.random((40, 40)) < 0.15
     m = OccupancyMap(occ.astype(float), 0.05, (0.0, 0.0))
-    return _Grid(occ, m), occ
+    return Grid(occ, m), occ
 
 
 @settings(max_examples=300, deadline=None)
@@ -57,7 +57,7 @@ def test_path_is_free_and_near_the_grid_optimum(config: int) -> None:
     m = render_map(w.without(hidden=True), 0.05)
     r = plan_path(m, (0.0, 0.0), w.goals[0], time_s=0.5, seed=2)
     occ = inflate(m, 0.055)
-    g = _Grid(occ, m)
+    g = Grid(occ, m)
     assert all(segment_free(g, p, q) for p, q in zip(r.path[:-1], r.path[1:], strict=False))
     assert np.allclose(r.path[0], (0, 0)) and np.allclose(r.path[-1], w.goals[0])
     steps = np.linalg.norm(np.diff(r.path, axis=0), axis=1)
@@ -128,7 +128,7 @@ def test_grid_search_is_exact_fast_and_no_longer_than_the_8_connected_optimum() 
     occ = inflate(m, 0.16)
     r = plan_path(m, g.start[:2], g.goal, planner="grid", inflation_m=0.16)
     assert r.planner == "grid"
-    free = _Grid(occ, m)
+    free = Grid(occ, m)
     assert all(segment_free(free, p, q) for p, q in zip(r.path[:-1], r.path[1:], strict=False))
     assert r.length_m <= grid_optimum_m(m, occ, g.start[:2], g.goal) + 1e-9
     rrt = plan_path(m, g.start[:2], g.goal, planner="rrtstar", inflation_m=0.16, iterations=50)

@@ -32,7 +32,7 @@ controller:
   alpha_max_radps2: 2.0
   rk4_steps: 1
   solver: ipopt
-  transcription: single                 # or "multiple": fatrop's stage-wise layout (long horizons)
+  transcription: single                 # or multiple: fatrop's stage-wise layout (long horizons)
   max_iter: 100
   jit: false                            # compile the NLP's functions to C with gcc (cached per machine; ~2x faster solves)
   seed_levels: [3, 5]                   # (v, ω) grid of seeds scored before each solve; None: warm start only
