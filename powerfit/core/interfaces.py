@@ -2,7 +2,8 @@
 
 A robot gives an :class:`Observation` (the pose and twist it believes, the latest lidar scan,
 battery voltage and current) and takes velocity commands; ``stop()`` must always leave it
-commanded to zero. A simulated robot also tells the truth the robot itself cannot know
+commanded to zero. It says where its pose comes from (``localization``) and how often it held
+still for stale sensors (``sensor_holds``). A simulated robot also tells the truth the robot itself cannot know
 (:class:`TruthSample` each period, :class:`RunTruth` at the end); a real robot returns
 ``None`` for both, and the navigator then judges by what the robot reports.
 """
@@ -78,4 +79,15 @@ class Robot(Protocol):
     @property
     def energy_j(self) -> float:
         """Energy the robot measured (battery topic or sensor) since the run began."""
+        ...
+
+    @property
+    def localization(self) -> str:
+        """Where the pose it observes comes from: ``odom`` (its odometry) or ``tf`` (a localizer's
+        map -> odom, on a ROS robot)."""
+        ...
+
+    @property
+    def sensor_holds(self) -> int:
+        """Periods it held still for stale sensors (0 for a robot that never holds)."""
         ...

@@ -95,7 +95,7 @@ class RosRobotCore:
         self._latest: dict[str, Any] = {}
         self._wall: dict[str, float] = {}
         self.energy_j = 0.0
-        self.holds = 0
+        self.sensor_holds = 0             # periods held still for stale odometry or scan
         self._last_bat: tuple[float, float] | None = None
         self._t0 = 0.0
         self._odom_history: deque[tuple[float, float, float, float]] = deque(maxlen=ODOM_HISTORY)
@@ -177,7 +177,7 @@ class RosRobotCore:
 
     def observe(self) -> Observation:
         if not self._fresh():                         # stale sensors: stop and hold until they are back
-            self.holds += 1
+            self.sensor_holds += 1
             deadline = time.monotonic() + self.wait_s
             while not self._fresh():
                 self._publish(0.0, 0.0)

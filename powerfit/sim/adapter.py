@@ -86,6 +86,14 @@ class SimRobot:
     def energy_j(self) -> float:
         return self.sim.energy_j
 
+    @property
+    def localization(self) -> str:
+        return "odom"                    # its encoders' (and gyro's) dead reckoning
+
+    @property
+    def sensor_holds(self) -> int:
+        return 0                         # its sensors are never stale
+
     def truth(self) -> TruthSample:
         sim = self.sim
         return TruthSample(sim.x, sim.y, sim.theta, bool(sim.collisions), sim.step_power_w)

@@ -124,7 +124,10 @@ class _CountingStops(SimRobot):
 def test_the_rotation_shim_turns_only_a_standstill_facing_away() -> None:
     """The NMPC's cost sees the heading only through later moves: at a standstill with the local
     goal behind, turn toward it (the shorter way); a moving solve or a goal ahead is left alone."""
-    from powerfit.nav.run import NavSettings, _rotate_shim
+    from powerfit.nav.behaviours import RotateToPath
+    from powerfit.nav.run import NavSettings
+
+    _rotate_shim = RotateToPath.turn
 
     s = NavSettings()
     pose = np.array([0.0, 0.0, 0.0])
@@ -148,7 +151,7 @@ def test_a_robot_facing_away_turns_in_place_and_the_summary_counts_it() -> None:
     robot = SimRobot(Simulator(default_platform(), world, start=(0.0, 0.0, np.pi), seed=0), seed=0)
     res = run_navigation(robot, path, (1.0, 0.0), NMPC(profile("fast")), replanner=Replanner(known, default_platform()),
                          localizer=ScanLocalizer(known, (0.0, 0.0, np.pi)))
-    spun = res.log["solver_status"] == "rotate to path"
+    spun = res.log["step"] == "rotate"
     assert res.summary["success"] and res.summary["rotations"] >= 1 and spun.any()
     assert spun.sum() >= res.summary["rotations"] and (res.log.loc[spun, "v_mps"] == 0.0).all()
     first = res.log.index[spun][0]

@@ -174,14 +174,14 @@ def test_within_its_stopping_distance_of_a_return_the_energy_term_yields() -> No
     """Energy mode never buys its saving with clearance: a return within the stopping distance
     (v^2 / 2a) plus the safety guard's margin of the robot's edge, in any direction (a turn
     sweeps the robot's side into what lies beside it), sets the term aside."""
-    from powerfit.nav.run import _within_stopping
+    from powerfit.nav.run import within_stopping
 
     ctrl = replace(FAST, accel_max_mps2=1.0, clearance_margin_m=0.1)
     wall = np.array([[1.0, 0.0], [5.0, 5.0]])
-    assert _within_stopping(wall, np.zeros(2), 1.0, 0.5, ctrl)                 # 0.5 + 0.5 + 0.1 = 1.1 m reach
-    assert _within_stopping(np.array([[0.0, -1.05]]), np.zeros(2), 1.0, 0.5, ctrl)   # beside it, as well
-    assert not _within_stopping(wall, np.zeros(2), 0.5, 0.5, ctrl)             # 0.5 + 0.125 + 0.1 m
-    assert not _within_stopping(np.empty((0, 2)), np.zeros(2), 1.0, 0.5, ctrl)
+    assert within_stopping(wall, np.zeros(2), 1.0, 0.5, ctrl.accel_max_mps2, ctrl.clearance_margin_m)                 # 0.5 + 0.5 + 0.1 = 1.1 m reach
+    assert within_stopping(np.array([[0.0, -1.05]]), np.zeros(2), 1.0, 0.5, ctrl.accel_max_mps2, ctrl.clearance_margin_m)   # beside it, as well
+    assert not within_stopping(wall, np.zeros(2), 0.5, 0.5, ctrl.accel_max_mps2, ctrl.clearance_margin_m)             # 0.5 + 0.125 + 0.1 m
+    assert not within_stopping(np.empty((0, 2)), np.zeros(2), 1.0, 0.5, ctrl.accel_max_mps2, ctrl.clearance_margin_m)
     path = np.column_stack([np.linspace(1.86, 1.0, 44), np.zeros(44)])
     for yields in (True, False):          # the Burger's edge 1 cm from open_room's wall (its face at 1.975 m)
         sim = Simulator(default_platform(), bundled_world("open_room"), start=(1.86, 0.0, np.pi), seed=0)

@@ -86,7 +86,7 @@ def test_replanning_goes_around_the_hidden_obstacle(config: int, power) -> None:
     res, sim = navigate(w, w.goals[0], power=power, seed=config, avoid="replan", config=config)
     check_run(res, sim, field_acted=False)
     assert res.summary["replans"] >= 1 and res.summary["oa_active_fraction"] == 0
-    replanned = res.log[res.log["solver_status"] == "replanned"]
+    replanned = res.log[res.log["step"] == "replan"]
     assert len(replanned) == res.summary["replans"] == len(res.replanned)
     assert (replanned["v_mps"] == 0).all()                          # the robot stood still while RRT* ran
 
@@ -103,7 +103,7 @@ def test_nav_cli_default_run(tmp_path: Path) -> None:
     assert s["localization_error_max_m"] < 0.10 and s["odometry_drift_m"] >= 0
     log = pd.read_parquet(tmp_path / "run" / "log.parquet")
     assert {"x", "y", "theta", "v_mps", "omega_radps", "power_true_w", "soc", "voltage_v", "cost_goal", "cost_power",
-            "cost_obstacle", "oa_active", "solve_ms", "solver_status"} <= set(log.columns)
+            "cost_obstacle", "oa_active", "solve_ms", "step", "solver_status"} <= set(log.columns)
     for png in ("path.png", "timeseries.png"):
         assert (tmp_path / "run" / png).read_bytes()[:4] == b"\x89PNG"
     assert s["profile"] == "thesis" and s["mode"] == "power" and s["avoid"] == "potential"
@@ -152,6 +152,9 @@ class _BlockedRobot:
     def __init__(self) -> None:
         self.t, self.stops, self.commands = 0.0, 0, []
 
+    localization = "odom"
+    sensor_holds = 0
+
     def truth(self) -> None:
         return None
 
@@ -186,7 +189,7 @@ def test_a_stalled_potential_field_run_recovers_by_replanning() -> None:
         s = res.summary
         expected = s["recoveries"]
         assert s["status"] == "timeout" and allowed[0] <= expected <= allowed[1], s
-        assert (res.log["solver_status"] == "recovery replan").sum() == expected
+        assert (res.log["step"] == "recovery").sum() == expected
         assert len(res.replanned) == expected and robot.stops >= expected + 1    # stopped for each, and at the end
         for p in res.replanned:
             assert np.allclose(p[0], (0.0, 0.0), atol=0.03) and np.allclose(p[-1], (1.2, 0.0))
@@ -195,7 +198,7 @@ def test_a_stalled_potential_field_run_recovers_by_replanning() -> None:
                          settings=NavSettings(time_limit_s=7.0, stall_s=2.0, back_off_m=0.15))
     assert res.summary["recoveries"] >= 1 and any(v < 0 for v, _ in robot.commands)
     log = res.log                                 # the back-off is logged, held 0.15 m / 0.05 m/s until the next row
-    k = np.flatnonzero(log["solver_status"].to_numpy() == "back off")
+    k = np.flatnonzero(log["step"].to_numpy() == "back_off")
     assert len(k) == res.summary["recoveries"] and (log["v_mps"].iloc[k] == -0.05).all()
     assert log["t_s"].iloc[k[0] + 1] - log["t_s"].iloc[k[0]] == pytest.approx(3.0 + 0.2, abs=0.05)
 

@@ -27,6 +27,9 @@ class _Treadmill:
         self.t, self.moves, self.stops, self.after_signal = 0.0, 0, 0, 0
         self.flag = None
 
+    localization = "odom"
+    sensor_holds = 0
+
     def truth(self) -> None:
         return None
 
