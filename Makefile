@@ -6,7 +6,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.powerfit-installed
 DEMO   ?= demo-out
 
-.PHONY: test demo setup cli-doc bench clean
+.PHONY: test test-serial demo setup cli-doc bench clean
 
 setup: $(STAMP)
 
@@ -16,10 +16,18 @@ $(STAMP): pyproject.toml constraints.txt
 	$(PY) -m pip install -q -c constraints.txt -e '.[test]'
 	touch $(STAMP)
 
+# the tests run on both cores (pytest-xdist), each file on one worker so that its module fixtures
+# are built once; the last line states the suite's time
 test: $(STAMP)
-	$(PY) -m ruff check powerfit tests benchmarks models
-	$(PY) -m mypy powerfit
-	$(PY) -m pytest -q --durations=15
+	@start=$$(date +%s); \
+	$(PY) -m ruff check powerfit tests benchmarks models && \
+	$(PY) -m mypy powerfit && \
+	$(PY) -m pytest -q -n 2 --dist loadfile --durations=15; rc=$$?; \
+	echo "make test: $$(( $$(date +%s) - start )) s (exit $$rc)"; exit $$rc
+
+# one process, for a debugger or a single test: make test-serial ARGS=tests/nav
+test-serial: $(STAMP)
+	$(PY) -m pytest -q $(ARGS)
 
 demo: $(STAMP)
 	$(VENV)/bin/powerfit demo -o $(DEMO) --force

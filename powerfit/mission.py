@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import json
 import textwrap
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +26,7 @@ from powerfit.core.signals import StopFlag
 from powerfit.model.modelfile import DEFAULT_MODEL
 from powerfit.nav.localize import Localization, ScanLocalizer
 from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, NMPC, Mode, NMPCSettings, Profile, Shooting, Solver
-from powerfit.nav.params import NavParams, dump_params, load_params
+from powerfit.nav.params import NavOverrides, NavParams, dump_params, resolve_params
 from powerfit.nav.planning import Planner, PlanResult, inflate, reference_inflation_m, reference_path
 from powerfit.nav.powerterm import power_leverage
 from powerfit.nav.predict import energy_band, predict_drive, predict_path
@@ -43,8 +44,8 @@ class NavRequest:
     name (``"thesis"``, ``"fast"``), a parameter YAML file (:mod:`powerfit.nav.params`) or a
     :class:`~powerfit.nav.params.NavParams`; None: the thesis profile. ``profile``, ``mode``,
     ``solver``, ``shooting``, ``jit``, ``power_weight`` and ``time_limit_s``, when given,
-    override it (as the command line's options override the file). After construction
-    ``params`` is always the resolved :class:`NavParams`."""
+    override it (as the command line's options override the file); :attr:`resolved` is what
+    :func:`~powerfit.nav.params.resolve_params` makes of them, checked on construction."""
 
     world: str = "thesis_config1"
     start: tuple[float, float, float] | None = None      # default: the world's start
@@ -71,8 +72,7 @@ class NavRequest:
     objective: str = "shortest"             # the reference path: shortest (the planner's) or energy (the model's)
 
     def __post_init__(self) -> None:
-        for name, enum in (("profile", Profile), ("mode", Mode), ("solver", Solver), ("shooting", Shooting),
-                           ("avoid", Avoid), ("robot", RobotKind), ("localization", Localization), ("planner", Planner)):
+        for name, enum in (("avoid", Avoid), ("robot", RobotKind), ("localization", Localization), ("planner", Planner)):
             value = getattr(self, name)
             if value is None:
                 continue
@@ -91,40 +91,18 @@ class NavRequest:
         if self.localization is Localization.tf and self.robot is RobotKind.sim:
             raise ConfigError("--localization tf reads a localizer's map -> odom from ROS /tf; the simulator has none "
                               "— use scan (powerfit's own) or odom")
-        object.__setattr__(self, "params", self._resolve_params())
-
-    def _resolve_params(self) -> NavParams:
-        p = self.params
-        if isinstance(p, NavParams):
-            params = p if self.profile is None or self.profile is p.profile else \
-                replace(NavParams.of(self.profile), navigation=p.navigation, localization=p.localization)
-        elif p is None or (isinstance(p, str) and p in tuple(Profile)):
-            params = NavParams.of(self.profile or p or Profile.thesis)
-        else:
-            params = load_params(p, profile=self.profile)
-        ctrl = params.controller
-        changes: dict[str, Any] = {key: getattr(self, key).value for key in ("mode", "solver") if getattr(self, key)}
-        if self.shooting is not None:
-            changes["transcription"] = str(self.shooting)
-        if self.jit is not None:
-            changes["jit"] = self.jit
-        if self.power_weight is not None:
-            if not (np.isfinite(self.power_weight) and self.power_weight >= 0):
-                raise ConfigError(f"--power-weight {self.power_weight}: must be a finite number >= 0")
-            changes["w_energy" if changes.get("mode", ctrl.mode) == "energy" else "w_power"] = self.power_weight
-        nav = params.navigation
-        if self.time_limit_s is not None:
-            if not (np.isfinite(self.time_limit_s) and self.time_limit_s > 0):
-                raise ConfigError(f"--time-limit {self.time_limit_s}: must be a finite number > 0 seconds")
-            nav = replace(nav, time_limit_s=self.time_limit_s)
-        if not (np.isfinite(nav.time_limit_s) and nav.time_limit_s > 0):
-            raise ConfigError(f"navigation.time_limit_s {nav.time_limit_s}: must be a finite number > 0 seconds")
-        return replace(params, controller=replace(ctrl, **changes), navigation=nav)
+        self.resolved                       # noqa: B018 (resolved, and so checked, now)
 
     @property
+    def overrides(self) -> NavOverrides:
+        return NavOverrides(profile=self.profile, mode=self.mode, solver=self.solver,  # type: ignore[arg-type]
+                            shooting=self.shooting, jit=self.jit,  # type: ignore[arg-type]
+                            power_weight=self.power_weight, time_limit_s=self.time_limit_s)
+
+    @cached_property
     def resolved(self) -> NavParams:
-        assert isinstance(self.params, NavParams)
-        return self.params
+        """What the drive runs with (:func:`~powerfit.nav.params.resolve_params`)."""
+        return resolve_params(self.params, self.overrides, platform=self.platform)
 
     @property
     def settings(self) -> NavSettings:

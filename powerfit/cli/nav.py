@@ -8,7 +8,7 @@ from typing import Any
 import typer
 
 from powerfit.cli._app import app, cli_errors
-from powerfit.cli._options import files, finite, platform_option, point, pose, positive
+from powerfit.cli._options import files, platform_option, point, pose, positive
 from powerfit.core.choices import Avoid, RobotKind
 from powerfit.core.errors import ConfigError
 from powerfit.core.numbers import brief, finite_number
@@ -135,29 +135,19 @@ def nav_cmd(
     force: bool = typer.Option(False, "--force", help="Replace an existing run folder."),
 ) -> None:
     """Drive the robot to a goal on a map: reference path, localization on the map, then the energy-aware NMPC with potential-field avoidance."""
-    from dataclasses import replace
-
     from powerfit.core.outputs import check_outputs
     from powerfit.core.signals import stop_on_signals
     from powerfit.mission import NavRefused, NavRequest, navigate, write_refusal, write_run
-    from powerfit.nav.params import load_params
+    from powerfit.nav.params import NavOverrides, resolve_params
 
-    base = load_params(params, profile=profile)
-    nav_changes: dict[str, object] = {}
-    if monitor_margin is not None:
-        finite(monitor_margin, "--monitor-margin")
-        nav_changes["monitor_margin_m"] = monitor_margin if monitor_margin >= 0 else None
-    if recover_after is not None:
-        if not (recover_after >= 0 and recover_after < float("inf")):
-            raise ConfigError(f"--recover-after {recover_after}: must be a finite number >= 0 seconds (0: never)")
-        nav_changes["stall_s"] = recover_after
-    if time_limit is not None:
-        nav_changes["time_limit_s"] = positive(time_limit, "--time-limit", "seconds")
+    robot_description = load_platform(platform)
+    resolved = resolve_params(params, NavOverrides(
+        profile=profile, mode=mode, solver=solver, shooting=shooting, jit=True if jit else None,
+        power_weight=power_weight, time_limit_s=time_limit, stall_s=recover_after, monitor_margin_m=monitor_margin),
+        platform=robot_description)
     req = NavRequest(
         world=world, start=pose(start, "--start") if start else None, goal=point(goal, "--goal") if goal else None,
-        platform=load_platform(platform), model=model, power_term=not no_power,
-        params=replace(base, navigation=replace(base.navigation, **nav_changes)),  # type: ignore[arg-type]
-        mode=mode, solver=solver, shooting=shooting, jit=True if jit else None, power_weight=power_weight,
+        platform=robot_description, model=model, power_term=not no_power, params=resolved,
         avoid=avoid, robot=robot, localization=localization, planner=planner,
         topics=(odom_topic, scan_topic, battery_topic, cmd_topic), wait_s=positive(wait, "--wait", "seconds"),
         seed=seed, reserve=reserve, objective=objective)

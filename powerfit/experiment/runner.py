@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -89,8 +89,8 @@ def run_one(spec: RunSpec, reference: np.ndarray, model_path: str, time_limit_s:
             start_jitter_m: float = 0.01, keep_log: bool = False) -> dict[str, Any]:
     """Drive one run on the simulator; the row of results.csv (and the log when ``keep_log``)."""
     from powerfit.nav.localize import ScanLocalizer
-    from powerfit.nav.nmpc import NMPC, Profile, profile
-    from powerfit.nav.params import NAVIGATION
+    from powerfit.nav.nmpc import NMPC
+    from powerfit.nav.params import NavOverrides, resolve_params
     from powerfit.nav.run import Replanner, run_navigation
     from powerfit.sim import SimRobot, Simulator, default_platform, known_map, thesis_world
 
@@ -100,16 +100,16 @@ def run_one(spec: RunSpec, reference: np.ndarray, model_path: str, time_limit_s:
     jitter = rng.uniform(-start_jitter_m, start_jitter_m, 2)
     start = (w.start[0] + jitter[0], w.start[1] + jitter[1], w.start[2])
     power = None if spec.mode == "no_power" else _power(model_path)
-    settings = profile(spec.profile, mode="power" if spec.mode == "no_power" else spec.mode)
-    ctrl = NMPC(settings, power=power, platform=params)
+    nav = resolve_params(spec.profile, NavOverrides(mode="power" if spec.mode == "no_power" else spec.mode,  # type: ignore[arg-type]
+                                                    time_limit_s=time_limit_s), platform=params)
+    ctrl = NMPC(nav.controller, power=power, platform=params)
     known = known_map(w)
     replanner = Replanner(known, params, seed=spec.seed)     # replans, or recovers a stall
     sim = Simulator(params, w, start=start, seed=1000 * spec.scenario + spec.seed)
     t = time.perf_counter()
     res = run_navigation(SimRobot(sim, seed=spec.seed), reference, w.goals[0], ctrl,
-                         settings=replace(NAVIGATION[Profile(spec.profile)], time_limit_s=time_limit_s),
-                         avoid=spec.avoid, replanner=replanner,
-                         localizer=ScanLocalizer(known, start))
+                         settings=nav.navigation, avoid=spec.avoid, replanner=replanner,
+                         localizer=ScanLocalizer(known, start, settings=nav.localization))
     wall = time.perf_counter() - t
     s = res.summary
     log = res.log
@@ -117,7 +117,7 @@ def run_one(spec: RunSpec, reference: np.ndarray, model_path: str, time_limit_s:
 
     tr = sim.trace
     xy = np.column_stack([tr["x"], tr["y"]])
-    driven_bound_j = driven_path_bound(xy, params, voltage_v=float(tr["voltage_v"][0]), v_max_mps=settings.v_max_mps)
+    driven_bound_j = driven_path_bound(xy, params, voltage_v=float(tr["voltage_v"][0]), v_max_mps=nav.controller.v_max_mps)
     pred, true = log["power_predicted_w"].to_numpy(), log["power_true_w"].to_numpy()
     ok = np.isfinite(pred) & np.isfinite(true) & (true > 0)
     row: dict[str, Any] = {**asdict(spec), "success": bool(s["success"]), "status": s["status"],

@@ -24,12 +24,14 @@ from typing import Any
 
 from powerfit.core.errors import ConfigError
 from powerfit.core.numbers import brief, finite_number
+from powerfit.core.robot import RobotDescription
 from powerfit.nav.localize import LocalizerSettings
 from powerfit.nav.nmpc import PROFILES, Mode, NMPCSettings, Profile, Shooting, Solver
 from powerfit.nav.run import NavSettings
 from powerfit.nav.shooting import WITHDRAWN
 
-__all__ = ["NAVIGATION", "SECTIONS", "NavParams", "bundled_params_text", "dump_params", "load_params"]
+__all__ = ["NAVIGATION", "SECTIONS", "NavOverrides", "NavParams", "bundled_params_text", "dump_params", "load_params",
+           "resolve_params"]
 
 #: YAML section -> the settings class it fills.
 SECTIONS: dict[str, type] = {"controller": NMPCSettings, "navigation": NavSettings, "localization": LocalizerSettings}
@@ -169,6 +171,76 @@ def load_params(source: str | Path | None, *, profile: Profile | str | None = No
         raise ConfigError(f"{path}: profile {brief(name)}: choose {', '.join(Profile)}") from err
     parts = {key: _section(getattr(base, key), doc.get(key), str(path), key) for key in SECTIONS}
     return NavParams(base.profile, **parts, source=f"{path} over {base.source}")
+
+
+@dataclass(frozen=True, slots=True)
+class NavOverrides:
+    """What a command line (or a script) says over a profile and a parameter file; None: not said."""
+
+    profile: Profile | None = None
+    mode: Mode | None = None
+    solver: Solver | None = None
+    shooting: Shooting | None = None
+    jit: bool | None = None
+    power_weight: float | None = None       # w_power (power mode) or w_energy (energy mode)
+    time_limit_s: float | None = None
+    stall_s: float | None = None            # 0: never recover
+    monitor_margin_m: float | None = None   # negative: the collision monitor off
+
+    def __post_init__(self) -> None:
+        for name, enum in (("profile", Profile), ("mode", Mode), ("solver", Solver), ("shooting", Shooting)):
+            value = getattr(self, name)
+            if value is not None and value not in tuple(enum):
+                near = difflib.get_close_matches(str(value), [e.value for e in enum], n=1)
+                hint = f"did you mean {near[0]}? " if near else ""
+                raise ConfigError(f"{name} {brief(value)}: {hint}choose {', '.join(enum)}")
+            if value is not None:
+                object.__setattr__(self, name, enum(value))
+        for name, option, floor in (("power_weight", "--power-weight", 0.0), ("stall_s", "--recover-after", 0.0)):
+            value = getattr(self, name)
+            if value is not None and not (finite_number(value) and value >= floor):
+                raise ConfigError(f"{option} {brief(value)}: must be a finite number >= {floor:g}")
+        if self.time_limit_s is not None and not (finite_number(self.time_limit_s) and self.time_limit_s > 0):
+            raise ConfigError(f"--time-limit {brief(self.time_limit_s)}: must be a finite number > 0 seconds")
+        if self.monitor_margin_m is not None and not finite_number(self.monitor_margin_m):
+            raise ConfigError(f"--monitor-margin {brief(self.monitor_margin_m)}: must be a finite number of metres "
+                              "(negative: the monitor off)")
+
+
+def resolve_params(source: NavParams | Path | str | None = None, overrides: NavOverrides | None = None, *,
+                   platform: RobotDescription | None = None) -> NavParams:
+    """The one resolution of what a drive runs with: a named profile, or a parameter file over
+    its profile, or parameters already built (``source``); then the ``overrides``; then the
+    controller's speed limits within the ``platform``'s. The CLI, :class:`powerfit.mission.NavRequest`
+    and the experiments all call this; nothing downstream applies an override again."""
+    o = overrides if overrides is not None else NavOverrides()
+    if isinstance(source, NavParams):
+        base = source if o.profile is None or o.profile is source.profile else \
+            replace(NavParams.of(o.profile), navigation=source.navigation, localization=source.localization)
+    elif source is None or (isinstance(source, str) and source in tuple(Profile)):
+        base = NavParams.of(o.profile or source or Profile.thesis)
+    else:
+        base = load_params(source, profile=o.profile)
+    ctrl, nav = base.controller, base.navigation
+    changes: dict[str, Any] = {k: v for k, v in (("mode", o.mode), ("solver", o.solver), ("transcription", o.shooting),
+                                                 ("jit", o.jit)) if v is not None}
+    if o.power_weight is not None:
+        changes["w_energy" if changes.get("mode", ctrl.mode) is Mode.energy else "w_power"] = o.power_weight
+    if platform is not None:                 # the profile's limits, within the robot's
+        lim = platform.limits
+        changes.update(v_max_mps=min(ctrl.v_max_mps, lim.v_max_mps), v_min_mps=max(ctrl.v_min_mps, -lim.v_max_mps),
+                       omega_max_radps=min(ctrl.omega_max_radps, lim.omega_max_radps))
+    loop: dict[str, Any] = {}
+    if o.time_limit_s is not None:
+        loop["time_limit_s"] = o.time_limit_s
+    if o.stall_s is not None:
+        loop["stall_s"] = o.stall_s
+    if o.monitor_margin_m is not None:
+        loop["monitor_margin_m"] = o.monitor_margin_m if o.monitor_margin_m >= 0 else None
+    nav = replace(nav, **loop)
+    if not (finite_number(nav.time_limit_s) and nav.time_limit_s > 0):
+        raise ConfigError(f"navigation.time_limit_s {brief(nav.time_limit_s)}: must be a finite number > 0 seconds")
+    return replace(base, controller=replace(ctrl, **changes), navigation=nav)
 
 
 def _comments(cls: type) -> dict[str, str]:

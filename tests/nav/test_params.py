@@ -135,3 +135,32 @@ def test_nav_cli_runs_with_a_parameter_file_and_says_what_the_power_term_can_do(
     assert s["power_leverage"]["can_save_energy"] is False and "cannot save energy" in r.stdout
     again = load_params(tmp_path / "run" / "params.yaml")
     assert again.controller.w_power == 0.002 and again.navigation.time_limit_s == 90
+
+
+def test_one_resolution_serves_the_cli_the_request_and_the_experiments(tmp_path: Path) -> None:
+    """resolve_params is the one place options meet a profile and a file: the options win, the
+    loop's options land in the navigation section, and the controller's limits stay within the
+    robot's; a request resolves through it to the same parameters."""
+    from powerfit.core.robot import load_platform
+    from powerfit.nav.params import NavOverrides, resolve_params
+
+    f = tmp_path / "nav.yaml"
+    f.write_text("profile: fast\ncontroller:\n  v_max_mps: 5.0\n  omega_max_radps: 9.0\nnavigation:\n  stall_s: 3\n")
+    burger = load_platform("turtlebot3_burger")
+    p = resolve_params(f, NavOverrides(mode="energy", power_weight=0.4, stall_s=0.0, monitor_margin_m=-1.0,
+                                       time_limit_s=42.0), platform=burger)
+    assert p.profile is Profile.fast and p.controller.mode == "energy" and p.controller.w_energy == 0.4
+    assert p.controller.w_power == FAST.w_power                                    # energy mode: w_energy only
+    assert p.navigation.stall_s == 0.0 and p.navigation.monitor_margin_m is None and p.navigation.time_limit_s == 42.0
+    assert p.controller.v_max_mps == burger.limits.v_max_mps < 5.0                 # within the robot's limits
+    assert p.controller.omega_max_radps == burger.limits.omega_max_radps < 9.0
+    assert resolve_params("thesis").controller == THESIS                           # a profile as bundled
+    assert NavRequest(params=f, mode="energy", power_weight=0.4, time_limit_s=42.0).resolved.controller == \
+        p.controller                                                               # the request: the same resolution
+    for bad, word in ((NavOverrides, {"mode": "energi"}), (NavOverrides, {"stall_s": -1.0}),
+                      (NavOverrides, {"monitor_margin_m": float("inf")})):
+        with pytest.raises(ConfigError) as err:
+            bad(**word)
+        assert "\n" not in str(err.value)
+    with pytest.raises(ConfigError, match="did you mean energy"):
+        NavOverrides(mode="energi")
