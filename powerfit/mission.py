@@ -21,15 +21,15 @@ from powerfit.core.errors import ConfigError, NavRefused, PlanningError
 from powerfit.core.interfaces import Robot
 from powerfit.core.maps import is_map_file, load_map
 from powerfit.core.outputs import atomic_path, check_output
-from powerfit.core.robot import DEFAULT_PLATFORM, RobotDescription, default_platform
+from powerfit.core.robot import RobotDescription, default_platform
 from powerfit.core.signals import StopFlag
-from powerfit.model.modelfile import DEFAULT_MODEL
+from powerfit.model.modelfile import BUNDLED_MODELS, bundled_model
 from powerfit.nav.localize import Localization, ScanLocalizer
-from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS, NMPC, Mode, NMPCSettings, Profile, Shooting, Solver
+from powerfit.nav.nmpc import NMPC, Mode, NMPCSettings, Profile, Shooting, Solver
 from powerfit.nav.params import NavOverrides, NavParams, dump_params, resolve_params
 from powerfit.nav.planning import Planner, PlanResult, inflate, reference_inflation_m, reference_path
 from powerfit.nav.powerterm import power_leverage
-from powerfit.nav.predict import energy_band, predict_drive, predict_path
+from powerfit.nav.predict import predict_drive, predict_path
 from powerfit.nav.run import Avoid, NavSettings, Replanner, RunResult, run_navigation
 
 __all__ = ["NavOutcome", "NavRefused", "NavRequest", "RobotKind", "navigate", "plan", "write_refusal", "write_run"]
@@ -175,27 +175,11 @@ def energy_reference(m: Any, start: tuple[float, float, float], goal: tuple[floa
                       f"{e.quickest_time_s:.1f} s)", e.solve_s)
 
 
-def load_energy_model(path: Path) -> tuple[Any, tuple[float, str]]:
-    """A power model file, read once: its CasADi function (clamped to its envelope) and the band of
-    its energy predictions (:func:`powerfit.nav.predict.energy_band`)."""
-    from powerfit.export import load_power_function, to_casadi
-    from powerfit.model.modelfile import load_model
-
-    if path.suffix.lower() == ".json":
-        pm = load_model(path)
-        return to_casadi(pm, clamp=True), energy_band(dict(pm.doc))
-    return load_power_function(path, clamp=True), energy_band(None)
-
-
-def _energy_model(req: NavRequest, model: Path, power: Any) -> tuple[Any, tuple[float, str]] | None:
-    """The model that predicts the drive's energy (the controller's, or the platform's model when
-    the power term is off) and its band; None where there is no model of this robot."""
-    if req.model is None and req.platform.name != DEFAULT_PLATFORM:
-        return None
-    if not model.exists():
-        return None
-    fn, band = load_energy_model(model)
-    return (power if power is not None else fn), band
+def model_of(req: NavRequest) -> Path | None:
+    """The power model file of a drive: the one given, else the platform's bundled model, else None."""
+    if req.model is not None:
+        return Path(req.model)
+    return bundled_model(req.platform.name) if req.platform.name in BUNDLED_MODELS else None
 
 
 def plan(world: str | Path = "thesis_config1", start: tuple[float, ...] | None = None,
@@ -241,10 +225,10 @@ def navigate(req: NavRequest, *, stop: StopFlag | None = None) -> NavOutcome:
     goal = req.goal if req.goal is not None else (tuple(w.goals[0]) if w.goals else None)
     if goal is None:
         raise ConfigError(f"{req.world}: the world names no goal; pass --goal X,Y")
-    model = Path(req.model) if req.model is not None else DEFAULT_MODEL
+    model = model_of(req)
     if req.power_term:
-        if req.model is None and req.platform.name != DEFAULT_PLATFORM:
-            raise ConfigError(f"the bundled power model is the {DEFAULT_PLATFORM}'s, not the {req.platform.name}'s; "
+        if model is None:
+            raise ConfigError(f"no bundled power model of {req.platform.name!r} (bundled: {', '.join(BUNDLED_MODELS)}); "
                               "pass --model MODEL.json (from `powerfit fit` on its logs) or --no-power")
         if not model.exists():
             raise ConfigError(f"{model}: no power model; pass --model MODEL.json (from `powerfit fit`) or --no-power")
@@ -271,20 +255,22 @@ def navigate(req: NavRequest, *, stop: StopFlag | None = None) -> NavOutcome:
         raise
 
 
-def _drive(req: NavRequest, w: Any, start: tuple[float, float, float], goal: tuple[float, float], model: Path,
+def _drive(req: NavRequest, w: Any, start: tuple[float, float, float], goal: tuple[float, float], model: Path | None,
            robot: Robot | None, stop: StopFlag | None) -> NavOutcome:
-    from powerfit.export import load_power_function
+    from powerfit.export import load_power
     from powerfit.sim import VectorWorld, known_map, render_map
 
-    power = load_power_function(model, clamp=True, smooth_abs=CONTROLLER_SMOOTH_ABS) if req.power_term else None
+    pf = load_power(model) if model is not None and model.exists() else None     # read once, for every use
+    power = pf if req.power_term else None
     m = load_map(req.world) if is_map_file(req.world) else known_map(w)   # a map keeps its unknown cells
     settings = req.controller
     ctrl = NMPC(settings, power=power, platform=req.platform)
     try:
         if req.objective == "energy":
-            fn = power if power is not None else load_power_function(model, clamp=True,
-                                                                     smooth_abs=CONTROLLER_SMOOTH_ABS)
-            ref = energy_reference(m, start, (float(goal[0]), float(goal[1])), fn, req.platform,
+            if pf is None:
+                raise ConfigError(f"--objective energy plans with a power model, and the {req.platform.name} has no "
+                                  "bundled one: pass --model MODEL.json")
+            ref = energy_reference(m, start, (float(goal[0]), float(goal[1])), pf.controller, req.platform,
                                    v_max_mps=ctrl.s.v_max_mps, omega_max_radps=ctrl.s.omega_max_radps,
                                    accel_mps2=ctrl.s.accel_max_mps2)
         else:
@@ -292,11 +278,12 @@ def _drive(req: NavRequest, w: Any, start: tuple[float, float, float], goal: tup
                                  seed=req.seed, planner=req.reference_planner)
     except PlanningError as err:        # nothing has moved: keep the refusal as a run folder that says why
         raise _refused(req, m, start, goal, "no_path", str(err)) from err
-    leverage = power_leverage(power, req.platform, v_max_mps=ctrl.s.v_max_mps,
+    leverage = power_leverage(power.controller, req.platform, v_max_mps=ctrl.s.v_max_mps,
                               omega_max_radps=ctrl.s.omega_max_radps) if power is not None else None
     robot = robot if robot is not None else _robot(req, w, start)
     try:                            # until the drive's own loop (which stops it in the end), stop on any failure
-        judge = _energy_model(req, model, power)
+        # the drive's energy is predicted by the model the NMPC optimised, else the exact one
+        judge = None if pf is None else (pf.controller if power is not None else pf.function, pf.band)
         soc0 = float(robot.observe().soc)
         planned = None
         if judge is not None:
@@ -328,6 +315,7 @@ def _drive(req: NavRequest, w: Any, start: tuple[float, float, float], goal: tup
                "params": req.resolved.source, "monitor_margin_m": req.settings.monitor_margin_m,
                "control_period_s": req.settings.control_period_s,
                "power_term": power is not None, "model": str(model) if power is not None else None,
+               "model_sha256": pf.sha256 if power is not None and pf is not None else None,
                "reference_path_m": ref.length_m, "plan_s": ref.solve_s, "planner": ref.planner,
                "objective": req.objective,
                "plan_inflation_m": reference_inflation_m(req.platform), "power_leverage": leverage}

@@ -38,7 +38,7 @@ def plan_cmd(
     hide_hidden: bool = typer.Option(True, "--known-only/--all-obstacles", help="For worlds: plan on what is visible at the start (hidden obstacles left out), as the thesis."),
     platform: str = platform_option(),
     objective: str = typer.Option("shortest", "--objective", help="shortest (the --planner's path) or energy: the route and manoeuvres of least energy under --model (a state lattice over position and heading), printed beside the quickest route's."),
-    model: Path = typer.Option(None, "--model", help="Power model JSON or CasADi Function for --objective energy (default: the bundled TurtleBot3 model)."),
+    model: Path = typer.Option(None, "--model", help="Power model JSON or CasADi Function for --objective energy (default: the bundled model of --platform)."),
     v_max: float = typer.Option(0.2, "--v-max", help="--objective energy: top speed, m/s (within the platform's)."),
     omega_max: float = typer.Option(1.0, "--omega-max", help="--objective energy: top turn rate, rad/s (within the platform's)."),
     force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
@@ -75,14 +75,11 @@ def plan_cmd(
     if objective not in ("shortest", "energy"):
         raise ConfigError(f"--objective {objective!r}: choose shortest or energy")
     if objective == "energy":
-        from powerfit.export import load_power_function
+        from powerfit.export import load_power
         from powerfit.mission import energy_reference
-        from powerfit.model.modelfile import DEFAULT_MODEL
+        from powerfit.model.modelfile import bundled_model
 
-        mpath = model or DEFAULT_MODEL
-        if model is None and robot.name != "turtlebot3_burger":
-            raise ConfigError(f"the bundled power model is the TurtleBot3's, not the {robot.name}'s; pass --model MODEL.json")
-        fn = load_power_function(mpath, clamp=True)
+        fn = load_power(model or bundled_model(robot.name)).function     # the platform's own unless one is given
         lim = robot.limits
         r = energy_reference(m, (s[0], s[1], float(np.arctan2(g[1] - s[1], g[0] - s[0]))), g, fn, robot,
                              v_max_mps=min(positive(v_max, "--v-max", "m/s"), lim.v_max_mps),
@@ -108,7 +105,7 @@ def nav_cmd(
     start: str = typer.Option(None, "--start", help="Start X,Y[,TH] in metres and radians; TH 0 (facing +x) when left out (default: the world's start)."),
     goal: str = typer.Option(None, "--goal", help="Goal X,Y in metres (default: the world's first goal)."),
     platform: str = platform_option(),
-    model: Path = typer.Option(None, "--model", help="Power model: a model JSON (from `powerfit fit`) or a CasADi Function file (`powerfit export --to function`); default: the bundled TurtleBot3 model."),
+    model: Path = typer.Option(None, "--model", help="Power model: a model JSON (from `powerfit fit`) or a CasADi Function file (`powerfit export --to function`); default: the bundled model of --platform (TurtleBot3 Burger, Husky A200)."),
     no_power: bool = typer.Option(False, "--no-power", help="Drop the power term (weight 0)."),
     params: Path = typer.Option(None, "--params", help="Parameter YAML (controller weights, horizons and limits; navigation tolerances, recoveries and monitor; localization), over its profile; copy a bundled one from powerfit/data/params/ (thesis.yaml, fast.yaml). Options given here override it."),
     profile: Profile = typer.Option(None, "--profile", help="NMPC profile: thesis (N 4, Nc 1, dt 1.8 s) or fast (N 10, dt 0.4 s re-solved every 0.2 s, safety guard); default: the --params file's, else thesis."),
@@ -196,7 +193,7 @@ def nav_cmd(
 @cli_errors
 def predict_cmd(
     source: Path = typer.Argument(..., help="A run folder (from `powerfit nav`) or a reference path CSV (x,y; from `powerfit plan`)."),
-    model: Path = typer.Option(None, "--model", help="Power model JSON (default: the bundled TurtleBot3 model)."),
+    model: Path = typer.Option(None, "--model", help="Power model JSON or CasADi Function (default: the bundled model of --platform)."),
     platform: str = platform_option(),
     soc: float = typer.Option(1.0, "--soc", help="State of charge at the start of a path (a run folder has its own)."),
     v_max: float = typer.Option(0.2, "--v-max", help="A path's top speed, m/s (within the platform's)."),
@@ -205,13 +202,13 @@ def predict_cmd(
     """The energy, time and end SoC the power model predicts for a plan or a finished run, with a band from its validation."""
     import numpy as np
 
-    from powerfit.mission import load_energy_model
-    from powerfit.model.modelfile import DEFAULT_MODEL
+    from powerfit.export import load_power
+    from powerfit.model.modelfile import bundled_model
     from powerfit.nav.predict import predict_drive, predict_path
 
-    mpath = model or DEFAULT_MODEL
     robot = load_platform(platform)
-    fn, band = load_energy_model(mpath)
+    pf = load_power(model or bundled_model(robot.name))      # the platform's own model unless one is given
+    fn, band = pf.function, pf.band
     if source.is_dir():
         log, summary = _run_folder(source)
         period = summary.get("control_period_s", 0.2)

@@ -12,9 +12,10 @@ from powerfit.export.api import (
     checked_node,
     export_model,
     load_function_file,
+    load_power,
     load_power_function,
     power_jacobian,
     to_casadi,
 )
 
-__all__ = ["Target", "checked_node", "export_model", "load_function_file", "load_power_function", "power_jacobian", "to_casadi"]
+__all__ = ["Target", "checked_node", "export_model", "load_function_file", "load_power", "load_power_function", "power_jacobian", "to_casadi"]

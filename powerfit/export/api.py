@@ -19,9 +19,10 @@ from powerfit.core.outputs import atomic_path, check_output, check_outputs, sha2
 from powerfit.export.targets import casadi_expr, header_lines, matlab_code, python_code
 from powerfit.model.expr import Node, to_sympy, variables
 from powerfit.model.modelfile import PowerModel, load_model
+from powerfit.model.power import PowerFunction
 from powerfit.model.safety import check_safety
 
-__all__ = ["Target", "checked_node", "export_model", "load_power_function", "power_jacobian", "to_casadi"]
+__all__ = ["Target", "checked_node", "export_model", "load_power", "load_power_function", "power_jacobian", "to_casadi"]
 
 
 class Target(StrEnum):
@@ -151,6 +152,12 @@ def load_function_file(path: Path | str) -> Any:
     return f
 
 
+def _refuse_code(path: Path) -> None:
+    if path.suffix in (".py", ".so", ".c", ".m"):
+        raise ExportError(f"{path}: an exported module is code and is never loaded; pass the model JSON, or "
+                          "a CasADi Function file from `powerfit export MODEL.json --to function -o F.casadi`")
+
+
 def load_power_function(path: Path | str, *, clamp: bool = False, smooth_abs: float | None = None) -> Any:
     """A CasADi power function from a model JSON (parsed as data, safety-checked) or a CasADi
     Function file (``.casadi``, from ``export --to function``: an expression graph, loaded only
@@ -158,10 +165,32 @@ def load_power_function(path: Path | str, *, clamp: bool = False, smooth_abs: fl
     path = Path(path)
     if path.suffix == ".casadi":
         return load_function_file(path)
-    if path.suffix in (".py", ".so", ".c", ".m"):
-        raise ExportError(f"{path}: an exported module is code and is never loaded; pass the model JSON, or "
-                          "a CasADi Function file from `powerfit export MODEL.json --to function -o F.casadi`")
+    _refuse_code(path)
     return to_casadi(load_model(path), clamp=clamp, smooth_abs=smooth_abs)
+
+
+def load_power(path: Path | str) -> PowerFunction:
+    """The :class:`~powerfit.model.power.PowerFunction` of a model JSON or a ``.casadi`` file:
+    read and checked once, its exact and controller copies built from one parse. A ``.casadi``
+    file carries no envelope nor validation (its band is the assumed ±10 %)."""
+    from powerfit.model.modelfile import bundled_platform
+    from powerfit.model.power import CONTROLLER_SMOOTH_ABS, PowerFunction, energy_band
+
+    path = Path(path)
+    if path.suffix == ".casadi":
+        f = load_function_file(path)
+        return PowerFunction(f, f, tuple(f.name_in()), {}, energy_band(None), path, sha256_of(path),
+                             bundled_platform(path))
+    _refuse_code(path)
+    model = load_model(path)
+    exact = to_casadi(model, clamp=True)
+    names = tuple(exact.name_in())
+    doc = dict(model.doc)
+    named = doc.get("platform")
+    platform = named if isinstance(named, str) else bundled_platform(path)
+    return PowerFunction(exact, to_casadi(model, clamp=True, smooth_abs=CONTROLLER_SMOOTH_ABS), names,
+                         {n: (float(model.envelope[n][0]), float(model.envelope[n][1])) for n in names
+                          if n in model.envelope}, energy_band(doc), path, sha256_of(path), platform)
 
 
 def _write(path: Path, text: str, force: bool) -> None:

@@ -24,7 +24,7 @@ from powerfit.core.outputs import atomic_write_text
 from powerfit.model.expr import ExpressionError, Node, depth, evaluate, parse
 from powerfit.model.schema import FrontMember, ModelDocument, validate_document
 
-__all__ = ["BUNDLED_MODELS", "DEFAULT_MODEL", "MODEL_SCHEMA_VERSION", "PowerModel", "bundled_model", "load_model", "model_from_dict", "save_model"]
+__all__ = ["BUNDLED_MODELS", "DEFAULT_MODEL", "MODEL_SCHEMA_VERSION", "PowerModel", "bundled_model", "bundled_platform", "load_model", "model_from_dict", "save_model"]
 
 MODEL_SCHEMA_VERSION = 1
 #: The power model of the simulated TurtleBot3 Burger that ``nav``, ``experiment`` and the demo use
@@ -32,6 +32,12 @@ MODEL_SCHEMA_VERSION = 1
 DEFAULT_MODEL = Path(str(resources.files("powerfit").joinpath("data", "models", "burger_power.json")))
 #: The bundled model of each simulated robot (``models/README.md`` tells how each was fitted).
 BUNDLED_MODELS = {"turtlebot3_burger": "burger_power.json", "husky_a200": "husky_power.json"}
+
+
+def bundled_platform(path: Path | str) -> str | None:
+    """The robot a bundled model file belongs to; None for any other file."""
+    target = Path(path).resolve()
+    return next((name for name in BUNDLED_MODELS if bundled_model(name).resolve() == target), None)
 
 
 def bundled_model(platform: str) -> Path:

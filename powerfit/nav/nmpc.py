@@ -33,16 +33,20 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from enum import StrEnum
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from powerfit.core.errors import ConfigError
 from powerfit.core.numbers import brief
 from powerfit.core.robot import RobotDescription, default_platform
+from powerfit.model.power import CONTROLLER_SMOOTH_ABS, PowerFunction
 from powerfit.nav.layout import ParamLayout
 from powerfit.nav.powerterm import cruise_energy_per_m, power_inputs
 from powerfit.nav.shooting import Problem, ShootingMPC, Solution, Solver, check_solver
+
+if TYPE_CHECKING:
+    import casadi
 
 __all__ = [
     "CONTROLLER_SMOOTH_ABS",
@@ -63,10 +67,6 @@ __all__ = [
     "profile",
 ]
 
-#: The controller's copy of a power model replaces |x| by sqrt(x^2 + eps^2) with this eps
-#: (powerfit.export.load_power_function(..., smooth_abs=...)): Ipopt needs derivatives
-#: everywhere, and the difference is at most eps per |.| term (~0.02 W for fitted models).
-CONTROLLER_SMOOTH_ABS = 0.01
 
 #: The most moves a horizon may hold: CasADi's build grows with the square of it (measured on
 #: 2 cores, the fast profile: 0.24 s at 10 moves, 7 s at 100, 28 s at 200), and a horizon of
@@ -211,8 +211,12 @@ class NMPC:
     """The navigation controller: :class:`~powerfit.nav.shooting.ShootingMPC` with the thesis's
     cost, built once for a robot (its geometry, limits and pack) and a power model."""
 
-    def __init__(self, settings: NMPCSettings = THESIS, *, power: Any | None = None,
+    def __init__(self, settings: NMPCSettings = THESIS, *, power: PowerFunction | casadi.Function | None = None,
                  platform: RobotDescription | None = None) -> None:
+        """``power``: a :class:`~powerfit.model.power.PowerFunction` (its controller's copy is
+        used) or a CasADi function of canonical inputs; None: no power term."""
+        if isinstance(power, PowerFunction):
+            power = power.controller
         platform = platform if platform is not None else default_platform()
         lim = platform.limits             # the profile's limits, within the robot's
         s = self.s = replace(settings, v_max_mps=min(settings.v_max_mps, lim.v_max_mps),

@@ -21,6 +21,7 @@ import pandas as pd
 
 from powerfit.core import columns as C
 from powerfit.core.robot import RobotDescription
+from powerfit.model.power import energy_band
 from powerfit.nav.powerterm import evaluate_power, power_leverage
 
 __all__ = ["EnergyPrediction", "energy_band", "measured_motion", "predict_drive", "predict_path"]
@@ -46,22 +47,6 @@ class EnergyPrediction:
         return {"predicted_energy_j": self.energy_j, "predicted_energy_low_j": self.low_j,
                 "predicted_energy_high_j": self.high_j, "predicted_time_s": self.time_s,
                 "predicted_end_soc": self.end_soc, "prediction_band": self.band_frac, "prediction": self.how}
-
-
-def energy_band(doc: dict[str, Any] | None) -> tuple[float, str]:
-    """The model's relative energy band from its validation (see the module docstring)."""
-    if not doc:
-        return 0.1, "no validation record: ±10 % assumed"
-    runs = [r for r in doc.get("validation_runs", []) if r.get("energy_error") is not None]
-    if len(runs) >= 2:
-        worst = max(abs(float(r["energy_error"])) for r in runs)
-        return worst, f"±{worst * 100:.1f} %: the largest whole-run energy error on {len(runs)} held-out runs"
-    sel = doc.get("selected")
-    val = doc["front"][sel]["val"] if sel is not None else {}
-    nmae = val.get("nmae")
-    if nmae is not None and np.isfinite(nmae):
-        return float(nmae), f"±{nmae * 100:.1f} %: the validation NMAE (no held-out runs to score whole runs on)"
-    return 0.1, "no validation score: ±10 % assumed"
 
 
 def _end_soc(platform: RobotDescription, energy_j: float, soc0: float) -> float:

@@ -1,0 +1,63 @@
+"""The power model as the stages downstream of the fit use it: one typed value, built once.
+
+A :class:`PowerFunction` holds the model's CasADi function twice — exact (clamped to its
+envelope: predictions, energy planning, reports) and the controller's copy (each |x| smoothed,
+``CONTROLLER_SMOOTH_ABS``: the NMPC needs derivatives everywhere) — with its inputs, the input
+box its data covered, the band of its energy predictions from its own validation, the file it
+came from with its digest, and the robot it belongs to where that is known. It is made from a
+model JSON or a ``.casadi`` Function file by :func:`powerfit.export.load_power`, once per drive,
+and handed to the NMPC, prediction, energy planning and the reports; nothing reads the file again.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    import casadi
+
+__all__ = ["CONTROLLER_SMOOTH_ABS", "PowerFunction", "energy_band"]
+
+#: The controller's copy of a power model replaces |x| by sqrt(x^2 + eps^2) with this eps: Ipopt
+#: needs derivatives everywhere, and the difference is at most eps per |.| term (~0.02 W for
+#: fitted models).
+CONTROLLER_SMOOTH_ABS = 0.01
+
+
+@dataclass(frozen=True)
+class PowerFunction:
+    """A power model, ready for a controller and for predictions (see the module docstring)."""
+
+    function: casadi.Function            # exact, clamped to the envelope (W from canonical inputs)
+    controller: casadi.Function          # the same with |x| smoothed, for the NMPC
+    inputs: tuple[str, ...]
+    envelope: dict[str, tuple[float, float]]   # the input box its data covered (empty for a .casadi file)
+    band: tuple[float, str]              # (± share, how it was found) of its energy predictions
+    source: Path
+    sha256: str
+    platform: str | None = None          # the robot it was fitted for, where known
+
+    @property
+    def band_frac(self) -> float:
+        return self.band[0]
+
+
+def energy_band(doc: dict[str, Any] | None) -> tuple[float, str]:
+    """A model's relative energy band from its validation: the largest whole-run energy error it
+    made on held-out runs, else its validation NMAE, else ±10 % assumed, said so."""
+    if not doc:
+        return 0.1, "no validation record: ±10 % assumed"
+    runs = [r for r in doc.get("validation_runs", []) if r.get("energy_error") is not None]
+    if len(runs) >= 2:
+        worst = max(abs(float(r["energy_error"])) for r in runs)
+        return worst, f"±{worst * 100:.1f} %: the largest whole-run energy error on {len(runs)} held-out runs"
+    sel = doc.get("selected")
+    val = doc["front"][sel]["val"] if sel is not None else {}
+    nmae = val.get("nmae")
+    if nmae is not None and np.isfinite(nmae):
+        return float(nmae), f"±{nmae * 100:.1f} %: the validation NMAE (no held-out runs to score whole runs on)"
+    return 0.1, "no validation score: ±10 % assumed"
