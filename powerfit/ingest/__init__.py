@@ -12,11 +12,12 @@ and provenance.
 from __future__ import annotations
 
 from powerfit.core.table import Split, Table, read_table
-from powerfit.ingest._formats import LogFile, TopicInfo, open_log
+from powerfit.ingest._formats import open_log
 from powerfit.ingest.inspect import TopicReport, inspect_log
+from powerfit.ingest.interfaces import LogFile, LogReader, Topic, TopicInfo
 from powerfit.ingest.pipeline import IngestSettings, SocMethod, TimeBase, ingest, ingest_logs
 from powerfit.ingest.roles import Role, assign_roles, parse_topic_overrides
 
-__all__ = ["IngestSettings", "LogFile", "Role", "SocMethod", "Split", "Table", "TimeBase", "TopicInfo",
+__all__ = ["IngestSettings", "LogFile", "LogReader", "Role", "SocMethod", "Split", "Table", "TimeBase", "Topic", "TopicInfo",
            "TopicReport", "assign_roles", "ingest", "ingest_logs", "inspect_log", "open_log", "parse_topic_overrides",
            "read_table"]

@@ -18,15 +18,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
 
 from powerfit.core.errors import FormatError
-
-if TYPE_CHECKING:
-    from powerfit.ingest._formats import LogFile
+from powerfit.ingest.interfaces import LogFile, Topic, TopicInfo
 
 __all__ = ["CsvTopic", "epoch_unit_scale", "open_csv", "read_csv_topic"]
 
@@ -82,10 +79,6 @@ class CsvTopic:
     dialect: str
     time_unit: str
 
-    @property
-    def raws(self) -> list[None]:            # count, as RawTopic
-        return [None] * len(self.frame)
-
     def _column(self, path: str) -> np.ndarray | None:
         f = self.frame
         for name in (f"field.{path}", path):
@@ -125,6 +118,10 @@ class CsvTopic:
             if sec in f.columns and nsec in f.columns:
                 return (f[sec].to_numpy(np.int64) * 10**9 + f[nsec].to_numpy(np.int64))
         return None
+
+    def joint_names(self) -> list[str]:
+        f = self.frame
+        return [str(f[c].iloc[0]) for c in (f"field.name{k}" for k in range(64)) if c in f and len(f)]
 
     def first_message(self) -> None:
         return None
@@ -218,7 +215,6 @@ def read_csv_topic(path: Path, *, strict: bool = True, warnings: list[str] | Non
 
 
 def open_csv(path: Path, *, strict: bool = True) -> LogFile:
-    from powerfit.ingest._formats import LogFile, TopicInfo
 
     files = sorted(path.glob("*.csv")) if path.is_dir() else [path]
     topics = {}
@@ -230,7 +226,7 @@ def open_csv(path: Path, *, strict: bool = True) -> LogFile:
         topics[t.name] = TopicInfo(t.name, t.msgtype, len(t.frame))
     dialects = sorted({t.dialect for t in data.values()})
 
-    def read(names: list[str]) -> dict[str, CsvTopic]:
+    def read(names: list[str]) -> dict[str, Topic]:
         return {n: data[n] for n in names if n in data}
 
-    return LogFile(path, f"csv ({', '.join(dialects)})", topics, read, warnings)  # type: ignore[arg-type]
+    return LogFile(path, f"csv ({', '.join(dialects)})", topics, read, warnings)

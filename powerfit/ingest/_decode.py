@@ -122,6 +122,10 @@ class RawTopic:
     def first_message(self) -> Any:
         return self.deserialize(self.raws[0]) if self.raws else None
 
+    def joint_names(self) -> list[str]:
+        first = self.first_message()
+        return [str(n) for n in getattr(first, "name", [])] if first is not None else []
+
 
 def _layout(ts: Any, msgtype: str, msg: Any, cdr: bool) -> dict[str, tuple[int, str, int]]:
     """Offsets of every base-typed field: path -> (offset, dtype, count)."""

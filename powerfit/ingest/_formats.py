@@ -19,62 +19,19 @@ from __future__ import annotations
 
 import sqlite3
 from collections.abc import Iterable
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from powerfit.core.errors import FormatError
+from powerfit.ingest._csv import open_csv
 from powerfit.ingest._decode import Packed, Packer, RawTopic, ros2_name
+from powerfit.ingest.interfaces import LogFile, Topic, TopicInfo
 
 __all__ = ["TYPESTORES", "LogFile", "TopicInfo", "open_log"]
 
 TYPESTORES = {"noetic": "ROS1_NOETIC", "humble": "ROS2_HUMBLE", "jazzy": "ROS2_JAZZY"}
-
-
-@dataclass(frozen=True, slots=True)
-class TopicInfo:
-    name: str
-    msgtype: str
-    count: int
-
-
-@dataclass
-class LogFile:
-    """An opened log: its format, its topics, and a way to read raw messages.
-
-    Reads are cached per topic, so asking twice costs nothing; :meth:`close` releases the
-    underlying reader (``with open_log(p) as lf:`` does it for you).
-    """
-
-    path: Path
-    format: str
-    topics: dict[str, TopicInfo]
-    _reader: Any = field(repr=False, default=None)
-    warnings: list[str] = field(default_factory=list)
-    _close: Any = field(repr=False, default=None)
-    _cache: dict[str, Any] = field(repr=False, default_factory=dict)
-
-    def read(self, names: Iterable[str]) -> dict[str, RawTopic]:
-        wanted = [n for n in names if n in self.topics]
-        missing = [n for n in wanted if n not in self._cache]
-        if missing:
-            got = self._reader(missing)
-            for n in missing:
-                self._cache[n] = got.get(n)
-        return {n: self._cache[n] for n in wanted if self._cache[n] is not None}
-
-    def close(self) -> None:
-        if self._close is not None:
-            self._close()
-            self._close = None
-
-    def __enter__(self) -> LogFile:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
 
 def _typestore(name: str | None, ros2: bool) -> Any:
@@ -116,14 +73,14 @@ def _open_ros1(path: Path, typestore: str | None) -> LogFile:
     warnings = _ros1_warnings(path, ts, {(c.msgtype, c.msgdef) for c in bag.connections}, typestore)
     topics = _topic_table((c.topic, c.msgtype, c.count) for c in bag.connections)
 
-    def read(names: list[str]) -> dict[str, RawTopic]:
+    def read(names: list[str]) -> dict[str, Topic]:
         conns = [c for c in bag.connections if c.topic in names]
         try:
             got = bag.read(c.id for c in conns)
         except BagFormatError:
             with _open_ros1_rosbags(path, typestore) as lf:
                 return lf.read(names)
-        out: dict[str, RawTopic] = {}
+        out: dict[str, Topic] = {}
         for name in {c.topic for c in conns}:
             parts = [got[c.id] for c in conns if c.topic == name]
             if len(parts) == 1:
@@ -173,7 +130,7 @@ def _open_ros1_rosbags(path: Path, typestore: str | None) -> LogFile:
     warnings = _ros1_warnings(path, ts, defs, typestore)
     topics = _topic_table((c.topic, c.msgtype, c.msgcount) for c in reader.connections)
 
-    def read(names: list[str]) -> dict[str, RawTopic]:
+    def read(names: list[str]) -> dict[str, Topic]:
         conns = [c for c in reader.connections if c.topic in names]
         buckets: dict[str, tuple[list[int], list[bytes]]] = {}
         for conn, t, raw in reader.messages(connections=conns):
@@ -201,7 +158,7 @@ def _open_ros2(path: Path, typestore: str | None) -> LogFile:
     topics = {c.topic: TopicInfo(c.topic, c.msgtype, c.msgcount) for c in reader.connections}
     storage = "mcap" if any(path.glob("*.mcap")) else "sqlite3"
 
-    def read(names: list[str]) -> dict[str, RawTopic]:
+    def read(names: list[str]) -> dict[str, Topic]:
         packers = {n: Packer() for n in names if n in topics}
         conns = [c for c in reader.connections if c.topic in names]
         for conn, t, raw in reader.messages(connections=conns):
@@ -232,8 +189,8 @@ def _open_db3(path: Path, typestore: str | None) -> LogFile:
     ids = {name: i for i, name, _ in rows}
     topics = {name: TopicInfo(name, typ, int(counts.get(i, 0))) for i, name, typ in rows}
 
-    def read(names: list[str]) -> dict[str, RawTopic]:
-        out = {}
+    def read(names: list[str]) -> dict[str, Topic]:
+        out: dict[str, Topic] = {}
         con = connect()
         try:
             for n in names:
@@ -313,7 +270,7 @@ def _open_mcap(path: Path, typestore: str | None, recover: bool) -> LogFile:
     topics = _topic_table((ch.topic, ros2_name(schemas[ch.schema_id].name) if ch.schema_id in schemas else "unknown",
                            int(counts.get(cid, 0))) for cid, ch in channels.items())
 
-    def read(names: list[str]) -> dict[str, RawTopic]:
+    def read(names: list[str]) -> dict[str, Topic]:
         if summary is not None:
             packers: dict[str, Packer] = {}
             with path.open("rb") as f:
@@ -336,8 +293,6 @@ def open_log(path: Path | str, *, typestore: str | None = None, recover: bool = 
 
     ``strict=False`` tolerates malformed CSV rows (skipped, with a warning) for inspection.
     """
-    from powerfit.ingest._csv import open_csv
-
     path = Path(path)
     if not path.exists():
         raise FormatError(f"{path}: no such file or folder")

@@ -7,7 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from powerfit.ingest._formats import LogFile, open_log
+from powerfit.ingest._formats import open_log
+from powerfit.ingest.interfaces import LogFile
 
 __all__ = ["TopicReport", "inspect_log"]
 

@@ -20,9 +20,9 @@ from powerfit.core.robot import RobotDescription, default_platform
 from powerfit.core.table import TABLE_SCHEMA_VERSION, Split, Table, TableMeta, assign_split, minmax_scaler
 from powerfit.core.version import __version__
 from powerfit.ingest import derive
-from powerfit.ingest._formats import LogFile, TopicInfo, open_log
+from powerfit.ingest._formats import open_log
+from powerfit.ingest.interfaces import LogFile, TopicInfo
 from powerfit.ingest.resample import (
-    BACKWARD_JUMP_S,
     Series,
     clean,
     find_segments,
@@ -31,11 +31,9 @@ from powerfit.ingest.resample import (
     resample_mean,
 )
 from powerfit.ingest.roles import REQUIRED, Role, assign_roles, check_current_topic
+from powerfit.ingest.streams import CLOCK_OFFSET_S, RunStreams, read_run, split_at_clock_jumps
 
 __all__ = ["CLOCK_OFFSET_S", "IngestSettings", "SocMethod", "TimeBase", "ingest", "ingest_logs"]
-
-#: A topic whose header stamps differ from log time by more than this uses another clock.
-CLOCK_OFFSET_S = 1.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -102,122 +100,6 @@ def _span(lf: LogFile, topics: dict[str, Any]) -> tuple[int, int] | None:
 
 def _fmt_time(ns: int) -> str:
     return str(pd.Timestamp(ns, unit="ns"))
-
-
-def _times(topic: Any, base: TimeBase, warnings: list[str], clocks: dict[str, float]) -> np.ndarray:
-    """Times (s) of a topic's messages in the chosen base; records the header clock offset."""
-    log_s = topic.log_ns.astype(np.float64) / 1e9
-    hdr = topic.header_ns()
-    if hdr is not None and hdr.size:
-        offset = float(np.median(topic.log_ns - hdr)) / 1e9
-        clocks[topic.name] = offset
-        if abs(offset) > CLOCK_OFFSET_S:
-            warnings.append(f"{topic.name}: header stamps sit in another clock than log time "
-                            f"(offset {offset:.6g} s, e.g. sim time vs epoch)")
-    if base is TimeBase.header:
-        if hdr is None:
-            warnings.append(f"{topic.name}: has no header; its log time is used")
-            return log_s
-        return hdr.astype(np.float64) / 1e9
-    return log_s
-
-
-def _field(topic: Any, paths: Sequence[str], where: str) -> dict[str, np.ndarray]:
-    try:
-        return topic.fields(list(paths))
-    except KeyError as err:
-        raise IngestError(f"{where}: topic {topic.name} has no field {err.args[0]!r}") from err
-
-
-def _wheel_order(topic: Any) -> tuple[int, int]:
-    names: list[str] = []
-    first = topic.first_message()
-    if first is not None:
-        names = list(first.name)
-    elif hasattr(topic, "frame"):
-        names = [str(topic.frame[c].iloc[0]) for c in (f"field.name{k}" for k in range(64)) if c in topic.frame]
-    li = next((i for i, n in enumerate(names) if "left" in n.lower()), 0)
-    ri = next((i for i, n in enumerate(names) if "right" in n.lower()), 1)
-    return li, ri
-
-
-def _read_run(run: _Run, roles: dict[Role, str], s: IngestSettings, warnings: list[str],
-              clocks: dict[str, float]) -> dict[str, Any]:
-    """Gather each role's cleaned series for one run (its logs merged)."""
-    want = {r: n for r, n in roles.items()}
-    if s.current_topic:
-        want[Role.current] = s.current_topic
-    data: dict[Role, list[Any]] = {}
-    for lf in run.logs:
-        got = lf.read([n for n in want.values() if n in lf.topics])
-        for role, name in want.items():
-            if name in got:
-                data.setdefault(role, []).append(got[name])
-    where = ", ".join(str(lf.path) for lf in run.logs)
-    out: dict[str, Any] = {"where": where}
-
-    def series(role: Role, paths: Sequence[str], optional: Sequence[str] = ()) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        ts: list[np.ndarray] = []
-        cols: dict[str, list[np.ndarray]] = {p: [] for p in [*paths, *optional]}
-        for topic in data[role]:
-            t = _times(topic, s.time, warnings, clocks)
-            ts.append(t)
-            f = _field(topic, paths, where)
-            for p in optional:                  # fields a CSV export may lack: NaN when absent
-                try:
-                    f.update(topic.fields([p]))
-                except KeyError:
-                    f[p] = np.full(t.size, np.nan)
-            for p in cols:
-                cols[p].append(f[p])
-        return np.concatenate(ts), {p: np.concatenate(v) for p, v in cols.items()}
-
-    for role in REQUIRED:
-        if role not in data:
-            raise RoleError(f"{where}: no {role.value} topic ({roles[role]}) in this run")
-    t, f = series(Role.battery, ["voltage"], optional=["current", "percentage"])
-    out["battery_t"], out["voltage"], out["percentage"] = t, f["voltage"], f["percentage"]
-    current = f["current"]
-    if Role.current in want:
-        if Role.current not in data:
-            raise RoleError(f"{where}: --current-topic {s.current_topic} is not in this run")
-        ct, cf = series(Role.current, ["data"])
-        cur = s.robot.sensors.acs712_current(cf["data"]) if s.current_raw else cf["data"]
-        out["current_src"] = f"{s.current_topic} ({'ACS712 counts, thesis eq. 2.1-2.3' if s.current_raw else 'A'})"
-        # raw here: cleaned (and the voltage put on the current's stamps) once split at clock jumps
-        out["power_t"], out["current_samples"], out["voltage_at_current"] = ct, cur, None
-    else:
-        usable = np.isfinite(current) & (current != 0)
-        if usable.mean() < 0.5:
-            cands = [n for lf in run.logs for n, ti in lf.topics.items()
-                     if "current" in n.lower() and n != roles[Role.battery]]
-            hint = (f" (candidate: {cands[0]}" + (" — raw ADC counts? add --current-raw)" if "raw" in cands[0] else ")")
-                    if cands else "")
-            raise RoleError(f"{where}: no topic carries battery current: {roles[Role.battery]}.current is "
-                            f"{'NaN' if not np.isfinite(current).any() else 'zero'} in {100 * (1 - usable.mean()):.0f}% "
-                            "of messages; stock TurtleBot3 firmware does not publish it — pass "
-                            f"--current-topic NAME (amperes, or --current-raw for ACS712 ADC counts){hint}")
-        out["current_src"] = f"{roles[Role.battery]}.current"
-        out["power_t"], out["current_samples"], out["voltage_at_current"] = t, current, f["voltage"]
-    t, f = series(Role.odom, ["twist.twist.linear.x", "twist.twist.angular.z"])
-    out["odom_t"], out["v"], out["omega"] = t, f["twist.twist.linear.x"], f["twist.twist.angular.z"]
-    if Role.joint_states in data:
-        t, f = series(Role.joint_states, ["velocity"])
-        vel = f["velocity"]
-        if vel.ndim == 2 and vel.shape[1] >= 2:
-            li, ri = _wheel_order(data[Role.joint_states][0])
-            out["joint_t"], out["wheels"] = t, vel[:, [li, ri]]
-        else:
-            warnings.append(f"{roles[Role.joint_states]}: velocity has fewer than two joints; wheel speeds from v, omega")
-    if Role.imu in data:
-        t, f = series(Role.imu, ["linear_acceleration.x"])
-        out["imu_t"], out["ax"] = t, f["linear_acceleration.x"]
-    if Role.cmd_vel in data:
-        ct = data[Role.cmd_vel][0].msgtype
-        pre = "twist." if ct.endswith("TwistStamped") else ""
-        t, f = series(Role.cmd_vel, [pre + "linear.x", pre + "angular.z"])
-        out["cmd_t"], out["cmd_v"], out["cmd_w"] = t, f[pre + "linear.x"], f[pre + "angular.z"]
-    return out
 
 
 def _group_runs(logs: list[LogFile], spans: list[tuple[int, int] | None], carried: list[set[str]],
@@ -340,7 +222,7 @@ def _ingest(logs: list[LogFile], paths: Sequence[Path | str], s: IngestSettings,
                               f"{' and '.join(sorted(r.value for r in set(REQUIRED) - present))} cannot be "
                               f"aligned with the rest ({'; '.join(others)}); export all topics with the same "
                               "clock (record time) or ingest each run on its own")
-        for piece in _split_at_clock_jumps(_read_run(run, roles, s, warnings, clocks), warnings):
+        for piece in split_at_clock_jumps(read_run(run.logs, roles, s, warnings, clocks), warnings):
             frame, segs = _resample_run(piece, roles, s, warnings, clocks, run_id, seg_id)
             run_id += 1
             seg_id += len(segs)
@@ -379,91 +261,50 @@ def _ingest(logs: list[LogFile], paths: Sequence[Path | str], s: IngestSettings,
     return Table(frame, meta)
 
 
-#: Each time array of :func:`_read_run`'s result and the value arrays stamped by it.
-_REQUIRED_STAMPS = ("battery_t", "power_t", "odom_t")
-_STAMPED = {"battery_t": ("voltage", "percentage"), "power_t": ("current_samples", "voltage_at_current"),
-            "odom_t": ("v", "omega"), "joint_t": ("wheels",), "imu_t": ("ax",), "cmd_t": ("cmd_v", "cmd_w")}
-
-
-def _split_at_clock_jumps(d: dict[str, Any], warnings: list[str]) -> list[dict[str, Any]]:
-    """One run's data cut where the clock jumps back by more than :data:`BACKWARD_JUMP_S`: each
-    piece is a recording of its own (a log that restarted its clock), resampled as its own run.
-    Every role topic must jump the same number of times, else the pieces cannot be paired."""
-    keys = [k for k in _STAMPED if k in d]
-    cuts = {k: np.flatnonzero(np.diff(d[k]) < -BACKWARD_JUMP_S) + 1 for k in keys}
-    counts = {k: c.size for k, c in cuts.items()}
-    if not any(counts.values()):
-        return [d]
-    required = {counts[k] for k in _REQUIRED_STAMPS if k in counts}
-    if len(required) > 1:
-        detail = ", ".join(f"{k.removesuffix('_t')} {n}" for k, n in counts.items())
-        raise IngestError(f"{d['where']}: the clock jumps back a different number of times per topic ({detail}): "
-                          "the recordings in this log cannot be told apart — split it into one file per recording")
-    (n_jumps,) = required
-    for k in [k for k in keys if counts[k] != n_jumps]:      # an optional topic not in every recording
-        warnings.append(f"{d['where']}: {k.removesuffix('_t')} jumps back {counts[k]} times, the battery and "
-                        f"odometry {n_jumps}: left out of the split recordings")
-        keys.remove(k)
-        d = {n: v for n, v in d.items() if n != k and n not in _STAMPED[k]}
-    k0 = keys[0]
-    t = d[k0]
-    where = ", ".join(f"{t[c - 1]:.3f} -> {t[c]:.3f} s" for c in cuts[k0])
-    warnings.append(f"{d['where']}: the clock jumps back ({where}): {counts[k0] + 1} recordings, kept as separate runs")
-    pieces = []
-    for j in range(counts[k0] + 1):
-        piece = {k: v for k, v in d.items() if k not in keys and all(k not in vs for vs in _STAMPED.values())}
-        for k in keys:
-            edges = np.r_[0, cuts[k], d[k].size]
-            sl = slice(edges[j], edges[j + 1])
-            piece[k] = d[k][sl]
-            for name in _STAMPED[k]:
-                piece[name] = d[name][sl] if d.get(name) is not None else None
-        if d.get("power_t") is d.get("battery_t"):          # one stream: keep it one (warned once)
-            piece["power_t"] = piece["battery_t"]
-        pieces.append(piece)
-    return pieces
-
-
-def _resample_run(d: dict[str, Any], roles: dict[Role, str], s: IngestSettings, warnings: list[str],
+def _resample_run(d: RunStreams, roles: dict[Role, str], s: IngestSettings, warnings: list[str],
                   clocks: dict[str, float], run_index: int, seg0: int) -> tuple[pd.DataFrame, list[dict[str, Any]]]:
     if s.time is TimeBase.header:
         used = {n: o for n, o in clocks.items() if n in roles.values()}
         if used and max(used.values()) - min(used.values()) > CLOCK_OFFSET_S:
             detail = ", ".join(f"{n} {o:+.6g} s" for n, o in sorted(used.items()))
-            raise IngestError(f"{d['where']}: clock mismatch — header stamps of the role topics sit in different "
+            raise IngestError(f"{d.where}: clock mismatch — header stamps of the role topics sit in different "
                               f"clocks (log time minus header: {detail}); use --time log")
     bname = roles[Role.battery]
-    if d["voltage_at_current"] is None:          # a current topic of its own: the battery voltage at its stamps
-        cs = clean(d["power_t"], d["current_samples"], s.current_topic or "current", warnings)
-        vs = clean(d["battery_t"], d["voltage"], bname + ".voltage", [])    # reported once, below
-        d = {**d, "power_t": cs.t, "current_samples": cs.y, "voltage_at_current": np.interp(cs.t, vs.t, vs.y)}
-    power_raw, current_dp, sign_note = derive.power_with_sign(d["voltage_at_current"], d["current_samples"])
-    P = clean(d["power_t"], power_raw, f"{bname} (power)", warnings)
-    I = clean(d["power_t"], current_dp, f"{bname} (current)", [])    # same stamps: reported once, above
-    V = clean(d["battery_t"], d["voltage"], f"{bname}.voltage", [] if d["power_t"] is d["battery_t"] else warnings)
-    pct = clean(d["battery_t"], d["percentage"], f"{bname}.percentage", []) if np.isfinite(d["percentage"]).any() else None
-    odom = clean(d["odom_t"], np.column_stack([d["v"], d["omega"]]), roles[Role.odom], warnings)
+    bat, pw = d.battery, d.power
+    if "voltage" in pw.y:
+        power_t, current, volt = pw.t, pw.y["current"], pw.y["voltage"]
+    else:                                        # a current topic of its own: the battery voltage at its stamps
+        cs = clean(pw.t, pw.y["current"], s.current_topic or "current", warnings)
+        vs = clean(bat.t, bat.y["voltage"], bname + ".voltage", [])    # reported once, below
+        power_t, current, volt = cs.t, cs.y, np.interp(cs.t, vs.t, vs.y)
+    power_raw, current_dp, sign_note = derive.power_with_sign(volt, current)
+    P = clean(power_t, power_raw, f"{bname} (power)", warnings)
+    I = clean(power_t, current_dp, f"{bname} (current)", [])    # same stamps: reported once, above
+    V = clean(bat.t, bat.y["voltage"], f"{bname}.voltage", [] if d.power_on_battery else warnings)
+    pct = clean(bat.t, bat.y["percentage"], f"{bname}.percentage", []) \
+        if np.isfinite(bat.y["percentage"]).any() else None
+    odom = clean(d.odom.t, np.column_stack([d.odom.y["v"], d.odom.y["omega"]]), roles[Role.odom], warnings)
     cont = [P, V, odom]
     wheels = imu = None
-    if "wheels" in d:
-        wheels = clean(d["joint_t"], d["wheels"], roles[Role.joint_states], warnings)
+    if d.joints is not None:
+        wheels = clean(d.joints.t, d.joints.y["wheels"], roles[Role.joint_states], warnings)
         cont.append(wheels)
-    if "ax" in d:
-        imu = clean(d["imu_t"], d["ax"], roles[Role.imu], warnings)
+    if d.imu is not None:
+        imu = clean(d.imu.t, d.imu.y["ax"], roles[Role.imu], warnings)
         cont.append(imu)
     for sr, name in ((P, "battery"), (odom, "odom")):
         if sr.t.size < 2:
-            raise IngestError(f"{d['where']}: {name} has fewer than two valid samples")
+            raise IngestError(f"{d.where}: {name} has fewer than two valid samples")
     start = max(x.t[0] for x in cont)
     end = min(x.t[-1] for x in cont)
     if not end > start:
-        raise IngestError(f"{d['where']}: the role topics never overlap in time "
+        raise IngestError(f"{d.where}: the role topics never overlap in time "
                           f"({', '.join(f'{x.t[0]:.3f}..{x.t[-1]:.3f}' for x in cont)}); clock mismatch?")
     segs = find_segments(cont, start, end, s.max_gap_s)
     t0 = start
     rows: list[pd.DataFrame] = []
     seg_meta: list[dict[str, Any]] = []
-    notes: dict[str, Any] = {"current_sign": sign_note, "current_source": d["current_src"]}
+    notes: dict[str, Any] = {"current_sign": sign_note, "current_source": d.current_src}
     for _j, (a, b) in enumerate(segs):
         g = grid_for(a, b, s.rate_hz)
         if g.size < 2:
@@ -497,13 +338,13 @@ def _resample_run(d: dict[str, Any], roles: dict[Role, str], s: IngestSettings, 
         row[C.CURRENT] = resample_mean(I, g, s.rate_hz)
         row[C.POWER] = resample_mean(P, g, s.rate_hz)
         row[C.SOC] = _soc(row, pct, s, notes, warnings, np.interp(pct.t, V.t, V.y) if pct is not None else None)
-        if "cmd_t" in d:
-            cmd = clean(d["cmd_t"], np.column_stack([d["cmd_v"], d["cmd_w"]]), roles[Role.cmd_vel], [])
+        if d.cmd is not None:
+            cmd = clean(d.cmd.t, np.column_stack([d.cmd.y["v"], d.cmd.y["omega"]]), roles[Role.cmd_vel], [])
             held = resample_hold(cmd, g)
             row["cmd_v_mps"], row["cmd_omega_radps"] = held[:, 0], held[:, 1]
         rows.append(row)
     if not rows:
-        raise IngestError(f"{d['where']}: no segment longer than two grid steps (gaps > {s.max_gap_s} s everywhere)")
+        raise IngestError(f"{d.where}: no segment longer than two grid steps (gaps > {s.max_gap_s} s everywhere)")
     frame = pd.concat(rows, ignore_index=True)
     frame.attrs["notes"] = notes
     return frame, seg_meta

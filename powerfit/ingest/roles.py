@@ -12,7 +12,7 @@ from collections.abc import Mapping
 from enum import StrEnum
 
 from powerfit.core.errors import ConfigError, RoleError
-from powerfit.ingest._formats import TopicInfo
+from powerfit.ingest.interfaces import TopicInfo
 
 __all__ = ["REQUIRED", "ROLE_TYPES", "Role", "assign_roles", "check_current_topic", "parse_topic_overrides"]
 
