@@ -29,10 +29,24 @@ from powerfit.nav.nmpc import NMPC, Mode, NMPCSettings, Profile, Shooting, Solve
 from powerfit.nav.params import NavOverrides, NavParams, dump_params, resolve_params
 from powerfit.nav.planning import Planner, PlanResult, inflate, reference_inflation_m, reference_path
 from powerfit.nav.powerterm import power_leverage
-from powerfit.nav.predict import predict_drive, predict_path
+from powerfit.nav.predict import EnergyPrediction, predict_drive, predict_path
 from powerfit.nav.run import Avoid, NavSettings, Replanner, RunResult, run_navigation
 
-__all__ = ["NavOutcome", "NavRefused", "NavRequest", "RobotKind", "navigate", "plan", "write_refusal", "write_run"]
+__all__ = [
+    "NavOutcome",
+    "NavRefused",
+    "NavRequest",
+    "PlanRequest",
+    "RobotKind",
+    "load_run",
+    "model_of",
+    "navigate",
+    "plan",
+    "predict",
+    "write_plan",
+    "write_refusal",
+    "write_run",
+]
 
 
 @dataclass(frozen=True)
@@ -375,3 +389,144 @@ def write_run(out: NavOutcome, output: Path, *, force: bool = False) -> None:
                           f"localization {s['localization']}, {s['robot']} robot",
                  planner=str(s.get("planner", "")),
                  estimate={"scan": "pose on the map", "tf": "pose on the map (tf)"}.get(str(s["localization"]), "odometry"))
+
+
+def load_run(folder: Path) -> tuple[Any, dict[str, Any]]:
+    """A run folder's log and summary, as far as ``predict`` reads them: a folder is data, and a
+    damaged one is refused in one line."""
+    import pandas as pd
+    import pyarrow as pa
+
+    from powerfit.core import columns as C
+    from powerfit.core.numbers import brief, finite_number
+
+    log_path, summary_path = folder / "log.parquet", folder / "summary.json"
+    if not log_path.is_file():
+        raise ConfigError(f"{folder}: not a run folder (no log.parquet); pass a folder from `powerfit nav -o`")
+    try:
+        log = pd.read_parquet(log_path)
+    except (pa.ArrowException, OSError, ValueError) as err:
+        raise ConfigError(f"{log_path}: not a readable Parquet log ({type(err).__name__}); re-run `powerfit nav -o`") from err
+    missing = [c for c in (C.V, C.OMEGA) if c not in log]
+    if missing or not all(pd.api.types.is_numeric_dtype(log[c]) for c in (C.V, C.OMEGA)):
+        raise ConfigError(f"{log_path}: a run log needs numeric {C.V} and {C.OMEGA} columns"
+                          + (f" (lacks {', '.join(missing)})" if missing else ""))
+    if log.empty:
+        raise ConfigError(f"{log_path}: the run log holds no rows; nothing to predict")
+    summary: Any = {}
+    if summary_path.is_file():
+        try:
+            summary = json.loads(summary_path.read_text())
+        except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as err:
+            raise ConfigError(f"{summary_path}: not valid JSON ({type(err).__name__}); re-run `powerfit nav -o` "
+                              "or remove it") from err
+        if not isinstance(summary, dict):
+            raise ConfigError(f"{summary_path}: a run summary is a JSON object")
+        for key, top in (("control_period_s", 60.0), ("energy_j", 1e12)):
+            value = summary.get(key)
+            if value is not None and not (finite_number(value) and 0 < value <= top):
+                raise ConfigError(f"{summary_path}: {key} {brief(value)} must be a positive number up to {top:g}")
+    return log, summary
+
+
+def predict(source: Path, *, model: Path | None = None, platform: RobotDescription | None = None, soc: float = 1.0,
+            v_max_mps: float = 0.2, omega_max_radps: float = 1.0) -> tuple[EnergyPrediction, float | None]:
+    """What ``powerfit predict`` tells: the energy the power model (default: the platform's
+    bundled one) predicts for a finished run (a run folder) or a reference path (a path CSV:
+    driven from ``soc`` at up to the given speeds, within the platform's), and the energy the run
+    measured (None for a path)."""
+    from powerfit.export import load_power
+    from powerfit.nav.predict import predict_drive, predict_path
+
+    robot = platform if platform is not None else default_platform()
+    pf = load_power(model or bundled_model(robot.name))      # the platform's own model unless one is given
+    if source.is_dir():
+        log, summary = load_run(source)
+        p = predict_drive(pf.function, robot, log, period_s=summary.get("control_period_s", 0.2), band=pf.band)
+        return p, summary.get("energy_j")
+    if not 0 < soc <= 1:
+        raise ConfigError(f"--soc {soc}: a state of charge in (0, 1]")
+    try:
+        path = np.loadtxt(source, delimiter=",", skiprows=1, ndmin=2)
+    except (OSError, ValueError) as err:
+        raise ConfigError(f"{source}: not a path CSV with a header and x,y columns ({err})") from err
+    if path.ndim != 2 or path.shape[1] < 2 or len(path) < 2:
+        raise ConfigError(f"{source}: a path needs at least two x,y rows")
+    lim = robot.limits
+    return predict_path(pf.function, robot, path[:, :2], v_max_mps=min(v_max_mps, lim.v_max_mps),
+                        omega_max_radps=min(omega_max_radps, lim.omega_max_radps), soc0=soc, band=pf.band), None
+
+
+#: the path's point spacing: below a millimetre a path is millions of points; above a metre it
+#: skips corners
+MIN_SPACING_M, MAX_SPACING_M = 0.001, 1.0
+
+
+@dataclass(frozen=True)
+class PlanRequest:
+    """One ``powerfit plan``: a reference path on a map_server map or a world (bundled name or
+    YAML; ``known_only``: what is visible at the start), inflated for the platform
+    (``inflation_m`` None: its radius plus the planning margin, as nav plans)."""
+
+    source: str
+    start: tuple[float, float]
+    goal: tuple[float, float]
+    platform: RobotDescription = field(default_factory=default_platform)
+    planner: Planner = Planner.grid
+    time_s: float = 0.5
+    iterations: int | None = None
+    seed: int = 0
+    inflation_m: float | None = None
+    spacing_m: float = 0.02
+    known_only: bool = True
+    objective: str = "shortest"             # or energy: the route and manoeuvres of least energy
+    model: Path | None = None               # energy: default the platform's bundled model
+    v_max_mps: float = 0.2                  # energy: within the platform's
+    omega_max_radps: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not MIN_SPACING_M <= self.spacing_m <= MAX_SPACING_M:
+            raise ConfigError(f"--spacing {self.spacing_m}: give {MIN_SPACING_M} to {MAX_SPACING_M} m between path "
+                              "points (the NMPC's local goal is counted in points; 0.02 is the thesis's)")
+        if self.iterations is not None and self.iterations < 1:
+            raise ConfigError(f"--iterations {self.iterations}: must be >= 1")
+        if self.inflation_m is not None and not (np.isfinite(self.inflation_m) and self.inflation_m >= 0):
+            raise ConfigError(f"--inflate {self.inflation_m}: must be a finite number of metres >= 0")
+        if self.objective not in ("shortest", "energy"):
+            raise ConfigError(f"--objective {self.objective!r}: choose shortest or energy")
+
+    @property
+    def inflation(self) -> float:
+        return self.inflation_m if self.inflation_m is not None else reference_inflation_m(self.platform)
+
+
+def write_plan(req: PlanRequest, output: Path, png: Path, *, force: bool = False) -> PlanResult:
+    """Plan ``req`` and write the path CSV (x, y in metres) and its figure, both or neither."""
+    from powerfit.core.outputs import all_or_nothing
+    from powerfit.nav.planning import plan_path
+    from powerfit.nav.plot import plot_plan
+    from powerfit.sim import known_map, render_map, resolve_world
+
+    if is_map_file(req.source):               # map_server maps keep their unknown cells (planned as occupied)
+        m = load_map(req.source)
+    else:
+        w = resolve_world(req.source)
+        m = known_map(w) if req.known_only else render_map(w)
+    s, g, robot = req.start, req.goal, req.platform
+    if req.objective == "energy":
+        from powerfit.export import load_power
+
+        fn = load_power(req.model or bundled_model(robot.name)).function     # the platform's own unless one is given
+        lim = robot.limits
+        r = energy_reference(m, (s[0], s[1], float(np.arctan2(g[1] - s[1], g[0] - s[0]))), g, fn, robot,
+                             v_max_mps=min(req.v_max_mps, lim.v_max_mps),
+                             omega_max_radps=min(req.omega_max_radps, lim.omega_max_radps), accel_mps2=0.3)
+    else:
+        r = plan_path(m, s, g, planner=req.planner, time_s=req.time_s, seed=req.seed, inflation_m=req.inflation,
+                      spacing_m=req.spacing_m, iterations=req.iterations)
+    with all_or_nothing([output, png]):
+        with atomic_path(output, force=force) as tmp:
+            np.savetxt(tmp, r.path, delimiter=",", header="x,y", comments="", fmt="%.6f")
+        plot_plan(m, inflate(m, req.inflation), r.path, s, g, png, force=force,
+                  title=f"{r.planner}: {r.length_m:.3f} m in {r.solve_s:.2f} s (inflation {req.inflation} m)")
+    return r

@@ -3,23 +3,16 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 import typer
 
 from powerfit.cli._app import app, cli_errors
 from powerfit.cli._options import files, platform_option, point, pose, positive
 from powerfit.core.choices import Avoid, RobotKind
-from powerfit.core.errors import ConfigError
-from powerfit.core.numbers import brief, finite_number
 from powerfit.core.robot import load_platform
 from powerfit.nav.localize import Localization
 from powerfit.nav.nmpc import Mode, Profile, Shooting, Solver
 from powerfit.nav.planning import REFERENCE_INFLATION_M, Planner
-
-#: the path's point spacing: below a millimetre a path is millions of points; above a metre it
-#: skips corners
-MIN_SPACING_M, MAX_SPACING_M = 0.001, 1.0
 
 
 @app.command("plan")
@@ -44,55 +37,17 @@ def plan_cmd(
     force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
 ) -> None:
     """Plan a reference path on an occupancy grid: an exact grid search pulled taut (or OMPL's RRT*), resampled."""
-    import numpy as np
-
-    from powerfit.core.maps import is_map_file, load_map
-    from powerfit.core.outputs import all_or_nothing, atomic_path, check_outputs
-    from powerfit.nav.planning import inflate as inflate_map
-    from powerfit.nav.planning import plan_path, reference_inflation_m
-    from powerfit.nav.plot import plot_plan
-    from powerfit.sim import known_map, render_map, resolve_world
+    from powerfit.core.outputs import check_outputs
+    from powerfit.mission import PlanRequest, write_plan
 
     png = output.with_suffix(".png")
     check_outputs([output, png], force=force, inputs=files(source, platform, model))
-    s, g = point(start, "--start"), point(goal, "--goal")
-    positive(time_s, "--time", "seconds")
-    if not (MIN_SPACING_M <= positive(spacing, "--spacing", "metres") <= MAX_SPACING_M):
-        raise ConfigError(f"--spacing {spacing}: give {MIN_SPACING_M} to {MAX_SPACING_M} m between path points "
-                          "(the NMPC's local goal is counted in points; 0.02 is the thesis's)")
-    if iterations is not None and iterations < 1:
-        raise ConfigError(f"--iterations {iterations}: must be >= 1")
-    robot = load_platform(platform)
-    if inflate is None:
-        inflate = reference_inflation_m(robot)
-    elif not (np.isfinite(inflate) and inflate >= 0):
-        raise ConfigError(f"--inflate {inflate}: must be a finite number of metres >= 0")
-    if is_map_file(source):                   # map_server maps keep their unknown cells (planned as occupied)
-        m = load_map(source)
-    else:
-        w = resolve_world(source)
-        m = known_map(w) if hide_hidden else render_map(w)
-    if objective not in ("shortest", "energy"):
-        raise ConfigError(f"--objective {objective!r}: choose shortest or energy")
-    if objective == "energy":
-        from powerfit.export import load_power
-        from powerfit.mission import energy_reference
-        from powerfit.model.modelfile import bundled_model
-
-        fn = load_power(model or bundled_model(robot.name)).function     # the platform's own unless one is given
-        lim = robot.limits
-        r = energy_reference(m, (s[0], s[1], float(np.arctan2(g[1] - s[1], g[0] - s[0]))), g, fn, robot,
-                             v_max_mps=min(positive(v_max, "--v-max", "m/s"), lim.v_max_mps),
-                             omega_max_radps=min(positive(omega_max, "--omega-max", "rad/s"), lim.omega_max_radps),
-                             accel_mps2=0.3)
-    else:
-        r = plan_path(m, s, g, planner=planner, time_s=time_s, seed=seed, inflation_m=inflate, spacing_m=spacing,
-                      iterations=iterations)
-    with all_or_nothing([output, png]):
-        with atomic_path(output, force=force) as tmp:
-            np.savetxt(tmp, r.path, delimiter=",", header="x,y", comments="", fmt="%.6f")
-        plot_plan(m, inflate_map(m, inflate), r.path, s, g, png, force=force,
-                  title=f"{r.planner}: {r.length_m:.3f} m in {r.solve_s:.2f} s (inflation {inflate} m)")
+    req = PlanRequest(source, point(start, "--start"), point(goal, "--goal"), platform=load_platform(platform),
+                      planner=planner, time_s=positive(time_s, "--time", "seconds"), iterations=iterations, seed=seed,
+                      inflation_m=inflate, spacing_m=positive(spacing, "--spacing", "metres"), known_only=hide_hidden,
+                      objective=objective, model=model, v_max_mps=positive(v_max, "--v-max", "m/s"),
+                      omega_max_radps=positive(omega_max, "--omega-max", "rad/s"))
+    r = write_plan(req, output, png, force=force)
     typer.echo(f"wrote {output} ({len(r.path)} points every {spacing} m) and {png}: {r.planner} path of "
                f"{r.length_m:.3f} m, planned in {r.solve_s:.2f} s")
 
@@ -200,74 +155,11 @@ def predict_cmd(
     omega_max: float = typer.Option(1.0, "--omega-max", help="A path's top turn rate, rad/s (within the platform's)."),
 ) -> None:
     """The energy, time and end SoC the power model predicts for a plan or a finished run, with a band from its validation."""
-    import numpy as np
+    from powerfit.mission import predict
 
-    from powerfit.export import load_power
-    from powerfit.model.modelfile import bundled_model
-    from powerfit.nav.predict import predict_drive, predict_path
-
-    robot = load_platform(platform)
-    pf = load_power(model or bundled_model(robot.name))      # the platform's own model unless one is given
-    fn, band = pf.function, pf.band
-    if source.is_dir():
-        log, summary = _run_folder(source)
-        period = summary.get("control_period_s", 0.2)
-        p = predict_drive(fn, robot, log, period_s=period, band=band)
-        measured = summary.get("energy_j")
-        extra = f"; measured {measured:.0f} J ({(p.energy_j - measured) / measured * 100:+.1f} %)" if measured else ""
-    else:
-        if not 0 < soc <= 1:
-            raise ConfigError(f"--soc {soc}: a state of charge in (0, 1]")
-        try:
-            path = np.loadtxt(source, delimiter=",", skiprows=1, ndmin=2)
-        except (OSError, ValueError) as err:
-            raise ConfigError(f"{source}: not a path CSV with a header and x,y columns ({err})") from err
-        if path.ndim != 2 or path.shape[1] < 2 or len(path) < 2:
-            raise ConfigError(f"{source}: a path needs at least two x,y rows")
-        lim = robot.limits
-        p = predict_path(fn, robot, path[:, :2], v_max_mps=min(positive(v_max, "--v-max", "m/s"), lim.v_max_mps),
-                         omega_max_radps=min(positive(omega_max, "--omega-max", "rad/s"), lim.omega_max_radps),
-                         soc0=soc, band=band)
-        extra = ""
+    p, measured = predict(source, model=model, platform=load_platform(platform), soc=soc,
+                          v_max_mps=positive(v_max, "--v-max", "m/s"), omega_max_radps=positive(omega_max, "--omega-max", "rad/s"))
+    extra = f"; measured {measured:.0f} J ({(p.energy_j - measured) / measured * 100:+.1f} %)" if measured else ""
     typer.echo(f"{source}: {p.energy_j:.1f} J ({p.low_j:.1f} .. {p.high_j:.1f}), {p.time_s:.1f} s, end SoC "
                f"{p.end_soc:.3f}{extra}")
     typer.echo(f"  {p.how}")
-
-
-def _run_folder(folder: Path) -> tuple[Any, dict[str, Any]]:
-    """A run folder's log and summary, as far as ``predict`` reads them: a folder is data, and a
-    damaged one is refused in one line."""
-    import json
-
-    import pandas as pd
-    import pyarrow as pa
-
-    from powerfit.core import columns as C
-
-    log_path, summary_path = folder / "log.parquet", folder / "summary.json"
-    if not log_path.is_file():
-        raise ConfigError(f"{folder}: not a run folder (no log.parquet); pass a folder from `powerfit nav -o`")
-    try:
-        log = pd.read_parquet(log_path)
-    except (pa.ArrowException, OSError, ValueError) as err:
-        raise ConfigError(f"{log_path}: not a readable Parquet log ({type(err).__name__}); re-run `powerfit nav -o`") from err
-    missing = [c for c in (C.V, C.OMEGA) if c not in log]
-    if missing or not all(pd.api.types.is_numeric_dtype(log[c]) for c in (C.V, C.OMEGA)):
-        raise ConfigError(f"{log_path}: a run log needs numeric {C.V} and {C.OMEGA} columns"
-                          + (f" (lacks {', '.join(missing)})" if missing else ""))
-    if log.empty:
-        raise ConfigError(f"{log_path}: the run log holds no rows; nothing to predict")
-    summary: Any = {}
-    if summary_path.is_file():
-        try:
-            summary = json.loads(summary_path.read_text())
-        except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as err:
-            raise ConfigError(f"{summary_path}: not valid JSON ({type(err).__name__}); re-run `powerfit nav -o` "
-                              "or remove it") from err
-        if not isinstance(summary, dict):
-            raise ConfigError(f"{summary_path}: a run summary is a JSON object")
-        for key, top in (("control_period_s", 60.0), ("energy_j", 1e12)):
-            value = summary.get(key)
-            if value is not None and not (finite_number(value) and 0 < value <= top):
-                raise ConfigError(f"{summary_path}: {key} {brief(value)} must be a positive number up to {top:g}")
-    return log, summary
