@@ -9,15 +9,14 @@ envelope is refused unless ``allow_unsafe``.
 from __future__ import annotations
 
 import re
-import tempfile
 from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
 from powerfit.core.errors import ExportError, PowerfitError
-from powerfit.core.outputs import atomic_path, check_output, check_outputs, sha256_of
-from powerfit.export.targets import casadi_expr, header_lines, matlab_code, python_code
-from powerfit.model.expr import Node, to_sympy, variables
+from powerfit.core.outputs import check_outputs, sha256_of
+from powerfit.export.targets import casadi_expr, header_lines
+from powerfit.model.expr import Node, variables
 from powerfit.model.modelfile import PowerModel, load_model
 from powerfit.model.power import PowerFunction
 from powerfit.model.safety import check_safety
@@ -193,101 +192,22 @@ def load_power(path: Path | str) -> PowerFunction:
                           if n in model.envelope}, energy_band(doc), path, sha256_of(path), platform)
 
 
-def _write(path: Path, text: str, force: bool) -> None:
-    with atomic_path(path, force=force) as tmp:
-        tmp.write_text(text)
-
-
 def export_model(model_path: Path | str, target: Target | str, output: Path | str, *, force: bool = False,
                  clamp: bool = False, allow_unsafe: bool = False, all_inputs: bool = False) -> list[Path]:
     """Write ``target`` code for the model at ``model_path``; returns the files written. The code
-    takes the inputs the expression uses, in the model's order (``all_inputs``: all of them)."""
+    takes the inputs the expression uses, in the model's order (``all_inputs``: all of them).
+    Each target is one writer of :data:`powerfit.export.writers.WRITERS`."""
+    from powerfit.export.writers import WRITERS, ExportJob, outputs_of
+
     target = Target(target)
     model_path, output = Path(model_path), Path(output)
     if clamp and target in (Target.sympy, Target.latex):
         raise ExportError(f"--clamp saturates the inputs of code that runs; {target.value} is a formula — drop --clamp "
                           "or export to casadi, function, c, numpy or matlab")
-    outs = [output.with_suffix(".c"), output.with_suffix(".h")] if target is Target.c else [output]
-    check_outputs(outs, force=force, inputs=[model_path])
+    check_outputs(outputs_of(target, output), force=force, inputs=[model_path])
     model = load_model(model_path)
     node = checked_node(model, allow_unsafe=allow_unsafe)
-    sha = sha256_of(model_path)
-    head = header_lines(model, model_path, sha)
     names = used_inputs(model, node, all_inputs=all_inputs)
-    envelope = {n: model.envelope[n] for n in names if n in model.envelope}
-    if target is Target.c:
-        outs = [output.with_suffix(".c"), output.with_suffix(".h")]
-        for p in outs:
-            check_output(p, force=force)
-        f = to_casadi(model, clamp=clamp, allow_unsafe=allow_unsafe, all_inputs=all_inputs)
-        jac = power_jacobian(f)
-        import casadi as ca
-
-        with tempfile.TemporaryDirectory(prefix="powerfit-codegen-") as work:
-            gen = ca.CodeGenerator("pf_codegen.c", {"with_header": True})
-            gen.add(f)
-            gen.add(jac)
-            gen.generate(f"{work}/")                # CasADi writes pf_codegen.c and .h into work/
-            body = (Path(work) / "pf_codegen.c").read_text().replace('#include "pf_codegen.h"',
-                                                                       f'#include "{outs[1].name}"')
-            _write(outs[0], "/* " + "\n * ".join(head) + "\n */\n" + body, force)
-            _write(outs[1], (Path(work) / "pf_codegen.h").read_text(), force)
-        return outs
-    check_output(output, force=force)
-    if target is Target.function:
-        f = to_casadi(model, clamp=clamp, allow_unsafe=allow_unsafe, all_inputs=all_inputs)
-        with atomic_path(output, force=force) as tmp:
-            f.save(str(tmp))
-        return [output]
-    if target is Target.casadi:
-        body = python_code(node, "ca")
-        clamp_lines = [f"    {n} = ca.fmin(ca.fmax({n}, {lo!r}), {hi!r})" for n, (lo, hi) in envelope.items()] if clamp else []
-        text = "\n".join([
-            '"""Power model exported by powerfit for CasADi (physical units in, watts out).', "",
-            *head, "", "Needs only casadi. `power_function()` returns a casadi.Function named "
-            f"'{model.target}' with inputs {', '.join(names)}; `power_jacobian()` its gradient.", '"""', "",
-            "import casadi as ca", "",
-            f"INPUTS = {tuple(names)!r}", f"ENVELOPE = {envelope!r}", f"CLAMPED = {clamp!r}", "", "",
-            f"def _expr({', '.join(names)}):", *clamp_lines, f"    return {body}", "", "",
-            "def power_function() -> ca.Function:",
-            "    syms = [ca.SX.sym(n) for n in INPUTS]",
-            f"    return ca.Function({model.target!r}, syms, [_expr(*syms)], list(INPUTS), [{model.target!r}])", "", "",
-            "def power_jacobian() -> ca.Function:",
-            "    syms = [ca.SX.sym(n) for n in INPUTS]",
-            "    out = _expr(*syms)",
-            f"    return ca.Function({model.target + '_jacobian'!r}, syms, [ca.gradient(out, s) for s in syms], list(INPUTS),",
-            f"                       ['d{model.target}_d' + n for n in INPUTS])", ""])
-    elif target is Target.numpy:
-        body = python_code(node, "np")
-        clamp_lines = [f"    {n} = np.clip({n}, {lo!r}, {hi!r})" for n, (lo, hi) in envelope.items()] if clamp else []
-        text = "\n".join(['"""Power model exported by powerfit as a vectorised NumPy function.', "", *head, '"""', "",
-                          "import numpy as np", "", f"INPUTS = {tuple(names)!r}", "", "",
-                          f"def {model.target}({', '.join(names)}):",
-                          f'    """{model.target} [W] from arrays (broadcast) of {", ".join(names)}."""',
-                          *[f"    {n} = np.asarray({n}, dtype=float)" for n in names], *clamp_lines,
-                          "    with np.errstate(all='ignore'):", f"        return {body}", ""])
-    elif target is Target.matlab:
-        fname = output.stem
-        if not fname.isidentifier():
-            raise ExportError(f"{output}: a MATLAB function file needs a name that is a valid identifier")
-        clamp_lines = [f"{n} = min(max({n}, {lo!r}), {hi!r});" for n, (lo, hi) in envelope.items()] if clamp else []
-        text = "\n".join([f"function P = {fname}({', '.join(names)})",
-                          *[f"% {h}" for h in head], "% Element-wise: inputs may be arrays of one size.",
-                          *clamp_lines, f"P = {matlab_code(node)};", "end", ""])
-    elif target is Target.sympy:
-        import sympy as sp
-
-        text = sp.srepr(to_sympy(node)) + "\n"
-    else:
-        import sympy as sp
-
-        pretty = {"v_mps": "v", "omega_radps": r"\omega", "wheel_left_radps": r"\omega_L",
-                  "wheel_right_radps": r"\omega_R", "a_mps2": "a", "alpha_radps2": r"\alpha",
-                  "soc": r"\mathrm{SoC}", "voltage_v": "V", "current_a": "I"}
-        syms = {n: sp.Symbol(n, real=True) for n in names}
-        shown = {syms[n]: pretty.get(n, r"\mathrm{" + n.replace("_", r"\_") + "}") for n in names}
-        rhs = sp.latex(to_sympy(node, syms), symbol_names=shown, full_prec=False)
-        legend = ", ".join(f"${shown[syms[n]]}$ = {n}" for n in names)
-        text = f"% {legend}; numbers shown to 15 significant digits\nP = {rhs}\n"
-    _write(output, text, force)
-    return [output]
+    job = ExportJob(model, node, names, {n: model.envelope[n] for n in names if n in model.envelope},
+                    header_lines(model, model_path, sha256_of(model_path)), output, clamp, allow_unsafe, all_inputs)
+    return WRITERS[target](job, force)

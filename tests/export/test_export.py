@@ -228,3 +228,10 @@ def test_exported_code_takes_the_inputs_it_uses(tmp_path: Path) -> None:
     r = subprocess.run([sys.executable, "-m", "powerfit", "export", str(p), "--to", "casadi", "-o", "m.py"],
                        cwd=tmp_path, capture_output=True, text=True)
     assert r.returncode == 0 and "inputs v_mps, omega_radps" in r.stdout, r.stderr
+
+
+def test_every_target_has_one_writer() -> None:
+    from powerfit.export import Target
+    from powerfit.export.writers import WRITERS
+
+    assert set(WRITERS) == set(Target)
