@@ -341,34 +341,20 @@ def baselines_of(table: Table, settings: FitSettings | None = None, *, source: s
     return fit_baselines(d.Xn[d.train], d.y[d.train], d.Xn[va], d.y[va], s.seed)[0]
 
 
-def fit_model(table: Table, settings: FitSettings | None = None, *, source: str = "<table>",
-              on_chunk: Callable[[ChunkReport], None] | None = None, sha256: str = "",
-              stop: StopFlag | None = None) -> dict[str, Any]:
-    """Fit a power model; returns the model document (see :mod:`powerfit.model.modelfile`).
+@dataclass
+class _SearchRun:
+    """What the chunked search left: its front, the chunks run, the rows it searched on."""
 
-    With ``stop`` (from :func:`~powerfit.core.signals.stop_on_signals`) a signal ends the search
-    and keeps its front: the flag is checked after every phase, because scikit-learn's MLP
-    catches the interrupt itself and the engine's import must not be cut half-way."""
-    s = settings or FitSettings()
-    t0 = time.perf_counter()
-    d = _prepare(table, s, source)
-    feats, tr = d.features, d.train
-    va = ~tr
-    baselines: list[dict[str, Any]] = []
-    skipped: list[str] = []
-    interrupted = False
-    if s.baselines:
-        try:
-            baselines, skipped = fit_baselines(d.Xn[tr], d.y[tr], d.Xn[va], d.y[va], s.seed,
-                                               budget_s=BASELINE_SHARE * s.time_limit_s, stop=stop)
-        except KeyboardInterrupt:            # stopped during the baselines: skip them, keep a short search
-            interrupted = True
-    # the engine imports pyoperon (and scikit-learn): a signal that cut an import half-way would
-    # break the next one, so with a flag it is only recorded until the import is done
-    with stop.deferred() if stop is not None else contextlib.nullcontext():
-        engine = make_engine(s.engine, feats, s.operators, max_length=s.max_complexity, threads=s.threads,
-                             seed=s.seed)
-    interrupted = interrupted or (stop is not None and stop.raised)
+    front: list[Candidate]
+    chunks: int
+    interrupted: bool
+    pick: np.ndarray
+
+
+def _run_search(engine: Any, d: FitData, s: FitSettings, t0: float, interrupted: bool,
+                on_chunk: Callable[[ChunkReport], None] | None, stop: StopFlag | None) -> _SearchRun:
+    """The search in chunks until its deadline (or a signal), reporting each chunk's front."""
+    tr, va = d.train, ~d.train
     # search: leave time for scoring and safety checks of the front (measured: ~0.1 s a member)
     deadline = t0 + s.time_limit_s - min(0.25 * s.time_limit_s, 1.0 + 0.04 * s.time_limit_s)
     chunk_s = max(1.0, (deadline - time.perf_counter()) / s.chunks)
@@ -378,7 +364,7 @@ def fit_model(table: Table, settings: FitSettings | None = None, *, source: str 
     chunk = 0
     pick = stratified_rows(d.yn[tr], d.run[tr], s.search_rows, s.seed)
     Xtr, ytr = d.Xn[tr][pick], d.yn[tr][pick]          # constants are polished, and scores taken, on every row
-    env_va = {c: d.Xn[va, i] for i, c in enumerate(feats)}
+    env_va = {c: d.Xn[va, i] for i, c in enumerate(d.features)}
     while not interrupted:
         left = deadline - time.perf_counter()
         if (chunk > 0 and left < 1.0) or (s.max_evaluations is not None and chunk >= s.chunks):
@@ -409,6 +395,39 @@ def fit_model(table: Table, settings: FitSettings | None = None, *, source: str 
         # stopped inside the first chunk: one more second of search, so that a stopped fit still
         # leaves a model (a second Ctrl-C here ends it with nothing)
         front = engine.step(Xtr, ytr, 1.0, per_chunk_evals)
+    return _SearchRun(front, chunk, interrupted, pick)
+
+
+def fit_model(table: Table, settings: FitSettings | None = None, *, source: str = "<table>",
+              on_chunk: Callable[[ChunkReport], None] | None = None, sha256: str = "",
+              stop: StopFlag | None = None) -> dict[str, Any]:
+    """Fit a power model; returns the model document (see :mod:`powerfit.model.modelfile`).
+
+    With ``stop`` (from :func:`~powerfit.core.signals.stop_on_signals`) a signal ends the search
+    and keeps its front: the flag is checked after every phase, because scikit-learn's MLP
+    catches the interrupt itself and the engine's import must not be cut half-way."""
+    s = settings or FitSettings()
+    t0 = time.perf_counter()
+    d = _prepare(table, s, source)
+    feats, tr = d.features, d.train
+    va = ~tr
+    baselines: list[dict[str, Any]] = []
+    skipped: list[str] = []
+    interrupted = False
+    if s.baselines:
+        try:
+            baselines, skipped = fit_baselines(d.Xn[tr], d.y[tr], d.Xn[va], d.y[va], s.seed,
+                                               budget_s=BASELINE_SHARE * s.time_limit_s, stop=stop)
+        except KeyboardInterrupt:            # stopped during the baselines: skip them, keep a short search
+            interrupted = True
+    # the engine imports pyoperon (and scikit-learn): a signal that cut an import half-way would
+    # break the next one, so with a flag it is only recorded until the import is done
+    with stop.deferred() if stop is not None else contextlib.nullcontext():
+        engine = make_engine(s.engine, feats, s.operators, max_length=s.max_complexity, threads=s.threads,
+                             seed=s.seed)
+    interrupted = interrupted or (stop is not None and stop.raised)
+    run = _run_search(engine, d, s, t0, interrupted, on_chunk, stop)
+    front, chunk, interrupted, pick = run.front, run.chunks, run.interrupted, run.pick
     if not front:
         raise FitError(f"{source}: the search returned no expression; give it more --time-limit")
     members, sq = _score_front(front, d, s)

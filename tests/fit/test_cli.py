@@ -31,8 +31,10 @@ def workdir(tmp_path_factory) -> Path:
     d = tmp_path_factory.mktemp("fitcli")
     frame, _ = planted(n=1500)
     frame.to_csv(d / "t.csv", index=False)
-    r = cli("fit", "t.csv", "-o", "m.json", "--features", "v_mps,omega_radps", "--time-limit", "6", "--plot", "fit.png",
-            cwd=d)
+    # an evaluation budget bounds the search, and 30 s leaves the baselines their share however
+    # loaded the machine (the suite runs on both cores)
+    r = cli("fit", "t.csv", "-o", "m.json", "--features", "v_mps,omega_radps", "--time-limit", "30",
+            "--max-evaluations", "100000", "--plot", "fit.png", cwd=d)
     assert r.returncode == 0, r.stderr
     return d
 

@@ -20,7 +20,7 @@ def _planted(n: int = 400, seed: int = 0) -> tuple[pd.DataFrame, np.ndarray]:
 
 def test_fit_predict_and_the_model_it_holds(tmp_path: Path) -> None:
     X, y = _planted()
-    est = powerfit.PowerRegressor(time_limit_s=3.0).fit(X, y)
+    est = powerfit.PowerRegressor(time_limit_s=30.0, max_evaluations=100_000).fit(X, y)    # the same on a loaded machine
     assert est.score(X, y) > 0.99 and list(est.feature_names_in_) == ["v_mps", "omega_radps"]
     eq = est.equations_
     assert {"complexity", "loss", "score", "expression", "safe", "selected"} <= set(eq.columns)

@@ -27,7 +27,10 @@ def planted(n: int = 2000, noise: float = 0.005, seed: int = 0) -> tuple[pd.Data
 @pytest.fixture(scope="module")
 def planted_fit() -> tuple[dict, callable]:
     frame, f = planted()
-    doc = fit_model(Table(frame, {}), FitSettings(features=(C.V, C.OMEGA), time_limit_s=8, baselines=True, seed=3))
+    # an evaluation budget, not a time budget: the same front however loaded the machine (the
+    # suite runs on both cores); 200 000 evaluations take about 6 s alone
+    doc = fit_model(Table(frame, {}), FitSettings(features=(C.V, C.OMEGA), time_limit_s=60, max_evaluations=200_000,
+                                                  baselines=True, seed=3))
     return doc, f
 
 
