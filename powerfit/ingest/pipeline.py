@@ -261,15 +261,10 @@ def _ingest(logs: list[LogFile], paths: Sequence[Path | str], s: IngestSettings,
     return Table(frame, meta)
 
 
-def _resample_run(d: RunStreams, roles: dict[Role, str], s: IngestSettings, warnings: list[str],
-                  clocks: dict[str, float], run_index: int, seg0: int) -> tuple[pd.DataFrame, list[dict[str, Any]]]:
-    if s.time is TimeBase.header:
-        used = {n: o for n, o in clocks.items() if n in roles.values()}
-        if used and max(used.values()) - min(used.values()) > CLOCK_OFFSET_S:
-            detail = ", ".join(f"{n} {o:+.6g} s" for n, o in sorted(used.items()))
-            raise IngestError(f"{d.where}: clock mismatch — header stamps of the role topics sit in different "
-                              f"clocks (log time minus header: {detail}); use --time log")
-    bname = roles[Role.battery]
+def _battery_series(d: RunStreams, bname: str, s: IngestSettings,
+                    warnings: list[str]) -> tuple[Series, Series, Series, Series | None, str]:
+    """The run's cleaned power, current (discharge positive), voltage and percentage, and how the
+    current's sign was read."""
     bat, pw = d.battery, d.power
     if "voltage" in pw.y:
         power_t, current, volt = pw.t, pw.y["current"], pw.y["voltage"]
@@ -283,6 +278,18 @@ def _resample_run(d: RunStreams, roles: dict[Role, str], s: IngestSettings, warn
     V = clean(bat.t, bat.y["voltage"], f"{bname}.voltage", [] if d.power_on_battery else warnings)
     pct = clean(bat.t, bat.y["percentage"], f"{bname}.percentage", []) \
         if np.isfinite(bat.y["percentage"]).any() else None
+    return P, I, V, pct, sign_note
+
+
+def _resample_run(d: RunStreams, roles: dict[Role, str], s: IngestSettings, warnings: list[str],
+                  clocks: dict[str, float], run_index: int, seg0: int) -> tuple[pd.DataFrame, list[dict[str, Any]]]:
+    if s.time is TimeBase.header:
+        used = {n: o for n, o in clocks.items() if n in roles.values()}
+        if used and max(used.values()) - min(used.values()) > CLOCK_OFFSET_S:
+            detail = ", ".join(f"{n} {o:+.6g} s" for n, o in sorted(used.items()))
+            raise IngestError(f"{d.where}: clock mismatch — header stamps of the role topics sit in different "
+                              f"clocks (log time minus header: {detail}); use --time log")
+    P, I, V, pct, sign_note = _battery_series(d, roles[Role.battery], s, warnings)
     odom = clean(d.odom.t, np.column_stack([d.odom.y["v"], d.odom.y["omega"]]), roles[Role.odom], warnings)
     cont = [P, V, odom]
     wheels = imu = None

@@ -109,32 +109,13 @@ def energy_aware_path(m: OccupancyMap, inflated: np.ndarray, start: tuple[float,
         return _search(m, inflated, start, goal, power, robot, v_max_mps, omega_max_radps, accel_mps2, m.resolution_m)
 
 
-def _search(m: OccupancyMap, inflated: np.ndarray, start: tuple[float, float, float], goal: tuple[float, float],
-            power: Any, robot: RobotDescription, v_max_mps: float, omega_max_radps: float, accel_mps2: float,
-            cell_m: float) -> EnergyPlan:
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import dijkstra
-
-    t0 = time.perf_counter()
-    blocked, k = _blocked(m, inflated, cell_m)
-    cell = k * m.resolution_m
-    ny, nx = blocked.shape
-    ox, oy = m.origin
-
-    def index(x: float, y: float, what: str) -> tuple[int, int]:
-        c, r = int((x - ox) / cell), int((y - oy) / cell)
-        if not (0 <= r < ny and 0 <= c < nx):
-            raise PlanningError(f"{what} ({x:.2f}, {y:.2f}) is outside the map")
-        if blocked[r, c]:
-            raise PlanningError(f"{what} ({x:.2f}, {y:.2f}) is in an inflated obstacle: no energy-aware path")
-        return r, c
-
-    rs, cs = index(start[0], start[1], "start")
-    rg, cg = index(goal[0], goal[1], "goal")
-    cost = _costs(power, robot, v_max_mps, omega_max_radps, accel_mps2, cell)
-    free = ~blocked
+def _edges(free: np.ndarray, cost: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The lattice's edges over the free cells (source node, target node, energy, time): from each
+    cell and heading straight on, or arcing to the next heading either way, to the neighbour it
+    faces, and in place to any other heading. A node is (row · nx + column) · 8 + heading."""
+    ny, nx = free.shape
+    H = len(_DIRS)
     R, Cc = np.nonzero(free)
-    H = 8
     node = lambda r, c, h: (r * nx + c) * H + h          # noqa: E731
     src, dst, e, t = [], [], [], []
     for h in range(H):
@@ -159,6 +140,63 @@ def _search(m: OccupancyMap, inflated: np.ndarray, start: tuple[float, float, fl
             t.append(np.full(R.size, cost[turn][1]))
     src_a, dst_a = np.concatenate(src), np.concatenate(dst)
     e_a, t_a = np.concatenate(e), np.concatenate(t)
+    return src_a, dst_a, e_a, t_a
+
+
+def _tally(chain: list[int], cost: dict[str, Any], grid: tuple[float, float, float, int],
+           start: tuple[float, float, float], goal: tuple[float, float]) -> tuple[np.ndarray, float, float, int]:
+    """A route's points (cell centres, from the start to the goal), energy, time and turns in place."""
+    ox, oy, cell, nx = grid
+    H = len(_DIRS)
+    cells = np.array([divmod(c // H, nx) for c in chain])
+    heads = np.array([c % H for c in chain])
+    energy = dur = 0.0
+    turns = 0
+    for a, b, ha, hb in zip(cells[:-1], cells[1:], heads[:-1], heads[1:], strict=True):
+        if (a == b).all():
+            dh = (hb - ha) % H
+            ce, ct = cost[f"turn{min(dh, H - dh)}"]
+            turns += 1
+        else:
+            diag = bool((a != b).all())
+            kind = ("arc_diagonal" if diag else "arc") if ha != hb else ("diagonal" if diag else "straight")
+            ce, ct = cost[kind]
+        energy += ce
+        dur += ct
+    xy = np.column_stack([ox + (cells[:, 1] + 0.5) * cell, oy + (cells[:, 0] + 0.5) * cell])
+    keep = np.r_[True, np.any(np.diff(xy, axis=0) != 0, axis=1)]
+    xy = xy[keep]
+    xy[0], xy[-1] = start[:2], goal
+    return xy, energy, dur, turns
+
+
+
+def _search(m: OccupancyMap, inflated: np.ndarray, start: tuple[float, float, float], goal: tuple[float, float],
+            power: Any, robot: RobotDescription, v_max_mps: float, omega_max_radps: float, accel_mps2: float,
+            cell_m: float) -> EnergyPlan:
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    t0 = time.perf_counter()
+    blocked, k = _blocked(m, inflated, cell_m)
+    cell = k * m.resolution_m
+    ny, nx = blocked.shape
+    ox, oy = m.origin
+
+    def index(x: float, y: float, what: str) -> tuple[int, int]:
+        c, r = int((x - ox) / cell), int((y - oy) / cell)
+        if not (0 <= r < ny and 0 <= c < nx):
+            raise PlanningError(f"{what} ({x:.2f}, {y:.2f}) is outside the map")
+        if blocked[r, c]:
+            raise PlanningError(f"{what} ({x:.2f}, {y:.2f}) is in an inflated obstacle: no energy-aware path")
+        return r, c
+
+    rs, cs = index(start[0], start[1], "start")
+    rg, cg = index(goal[0], goal[1], "goal")
+    cost = _costs(power, robot, v_max_mps, omega_max_radps, accel_mps2, cell)
+    src_a, dst_a, e_a, t_a = _edges(~blocked, cost)
+    H = len(_DIRS)
+    node = lambda r, c, h: (r * nx + c) * H + h          # noqa: E731
     n = ny * nx * H
     h0 = round(start[2] / (np.pi / 4)) % H
     s_node = node(rs, cs, h0)
@@ -176,28 +214,7 @@ def _search(m: OccupancyMap, inflated: np.ndarray, start: tuple[float, float, fl
             chain.append(int(pred[chain[-1]]))
         routes[name] = chain[::-1]
 
-    def tally(chain: list[int]) -> tuple[np.ndarray, float, float, int]:
-        cells = np.array([divmod(c // H, nx) for c in chain])
-        heads = np.array([c % H for c in chain])
-        energy = dur = 0.0
-        turns = 0
-        for a, b, ha, hb in zip(cells[:-1], cells[1:], heads[:-1], heads[1:], strict=True):
-            if (a == b).all():
-                dh = (hb - ha) % H
-                ce, ct = cost[f"turn{min(dh, H - dh)}"]
-                turns += 1
-            else:
-                diag = bool((a != b).all())
-                kind = ("arc_diagonal" if diag else "arc") if ha != hb else ("diagonal" if diag else "straight")
-                ce, ct = cost[kind]
-            energy += ce
-            dur += ct
-        xy = np.column_stack([ox + (cells[:, 1] + 0.5) * cell, oy + (cells[:, 0] + 0.5) * cell])
-        keep = np.r_[True, np.any(np.diff(xy, axis=0) != 0, axis=1)]
-        xy = xy[keep]
-        xy[0], xy[-1] = start[:2], goal
-        return xy, energy, dur, turns
-
-    pe, ee, te, turns = tally(routes["energy"])
-    pq, eq, tq, _ = tally(routes["time"])
+    grid = (ox, oy, cell, nx)
+    pe, ee, te, turns = _tally(routes["energy"], cost, grid, start, goal)
+    pq, eq, tq, _ = _tally(routes["time"], cost, grid, start, goal)
     return EnergyPlan(pe, ee, te, turns, pq, eq, tq, time.perf_counter() - t0, float(cost["v"]))
