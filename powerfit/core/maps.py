@@ -40,11 +40,11 @@ class OccupancyMap:
 
     @property
     def occupied(self) -> np.ndarray:
-        return np.nan_to_num(self.prob, nan=0.0) > self.occupied_thresh
+        return np.asarray(np.nan_to_num(self.prob, nan=0.0) > self.occupied_thresh, bool)
 
     @property
     def shape(self) -> tuple[int, int]:
-        return self.prob.shape  # type: ignore[return-value]
+        return self.prob.shape
 
     @property
     def extent(self) -> tuple[float, float, float, float]:

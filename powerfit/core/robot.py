@@ -313,7 +313,7 @@ class Battery:
         the internal resistance added back (a Husky at 15 A sags 0.75 V, which the flat lead-acid
         curve reads as 0.3 of SoC). A current that is not finite is taken as no load."""
         i = np.nan_to_num(np.asarray(discharge_a, float), nan=0.0, posinf=0.0, neginf=0.0)
-        return np.asarray(terminal_v, float) + i * self.internal_resistance_ohm
+        return np.asarray(np.asarray(terminal_v, float) + i * self.internal_resistance_ohm, float)
 
 
 @dataclass(frozen=True, slots=True)
@@ -342,8 +342,8 @@ class Sensors:
     def acs712_current(self, counts: Any) -> np.ndarray:
         """Thesis eq. 2.1-2.3: I = (VCC/(2^bits - 1)·raw − VCC/2) / sensitivity (A, discharge positive)."""
         full = 2 ** self.current_adc_bits - 1
-        return ((self.current_vcc_v / full * np.asarray(counts, float) - self.current_vcc_v / 2)
-                / self.current_sensitivity_v_per_a)
+        return np.asarray((self.current_vcc_v / full * np.asarray(counts, float) - self.current_vcc_v / 2)
+                          / self.current_sensitivity_v_per_a, float)
 
     def __post_init__(self) -> None:
         _positive("sensors", encoder_ticks_per_rev=self.encoder_ticks_per_rev,

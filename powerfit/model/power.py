@@ -13,19 +13,31 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
 if TYPE_CHECKING:
     import casadi
 
-__all__ = ["CONTROLLER_SMOOTH_ABS", "PowerFunction", "energy_band"]
+__all__ = ["CONTROLLER_SMOOTH_ABS", "PowerCallable", "PowerFunction", "energy_band"]
 
 #: The controller's copy of a power model replaces |x| by sqrt(x^2 + eps^2) with this eps: Ipopt
 #: needs derivatives everywhere, and the difference is at most eps per |.| term (~0.02 W for
 #: fitted models).
 CONTROLLER_SMOOTH_ABS = 0.01
+
+
+class PowerCallable(Protocol):
+    """What prediction and planning call: a function of named canonical inputs (``v_mps``,
+    ``omega_radps``, ...) to watts, as a CasADi ``Function`` is (or the simulator's true power,
+    for the bounds); called with numbers, arrays or CasADi symbols in its input order."""
+
+    def n_in(self) -> int: ...
+
+    def name_in(self, i: int) -> str: ...
+
+    def __call__(self, *args: Any) -> Any: ...
 
 
 @dataclass(frozen=True)

@@ -29,6 +29,7 @@ import numpy as np
 from powerfit.core.errors import ControlError, PlanningError
 from powerfit.core.maps import OccupancyMap
 from powerfit.core.robot import RobotDescription
+from powerfit.model.power import PowerCallable
 from powerfit.nav.powerterm import evaluate_power, power_leverage
 
 __all__ = ["EnergyPlan", "energy_aware_path"]
@@ -50,11 +51,11 @@ class EnergyPlan:
     cruise_mps: float
 
 
-def _p(power: Any, robot: RobotDescription, v: Any, w: Any, a: Any = 0.0) -> np.ndarray:
+def _p(power: PowerCallable, robot: RobotDescription, v: Any, w: Any, a: Any = 0.0) -> np.ndarray:
     return evaluate_power(power, robot.geometry, v, w, a, 0.0, 0.9, robot.battery.nominal_v)
 
 
-def _costs(power: Any, robot: RobotDescription, v_max: float, omega_max: float, accel: float,
+def _costs(power: PowerCallable, robot: RobotDescription, v_max: float, omega_max: float, accel: float,
            cell: float) -> dict[str, Any]:
     vv, ww = np.meshgrid(np.linspace(-v_max, v_max, 21), np.linspace(-omega_max, omega_max, 21))
     grid = _p(power, robot, vv.ravel(), ww.ravel())
@@ -97,7 +98,7 @@ def _blocked(m: OccupancyMap, inflated: np.ndarray, cell: float) -> tuple[np.nda
 
 
 def energy_aware_path(m: OccupancyMap, inflated: np.ndarray, start: tuple[float, float, float],
-                      goal: tuple[float, float], power: Any, robot: RobotDescription, *, v_max_mps: float,
+                      goal: tuple[float, float], power: PowerCallable, robot: RobotDescription, *, v_max_mps: float,
                       omega_max_radps: float, accel_mps2: float = 0.3, cell_m: float = _CELL_M) -> EnergyPlan:
     """The least-energy route from ``start`` (x, y, heading) to ``goal`` (see the module docstring);
     where the coarse cells close a narrow passage, the search runs again on the map's own cells."""
@@ -116,7 +117,9 @@ def _edges(free: np.ndarray, cost: dict[str, Any]) -> tuple[np.ndarray, np.ndarr
     ny, nx = free.shape
     H = len(_DIRS)
     R, Cc = np.nonzero(free)
-    node = lambda r, c, h: (r * nx + c) * H + h          # noqa: E731
+    def node(r: np.ndarray, c: np.ndarray, h: int) -> np.ndarray:
+        return np.asarray((r * nx + c) * H + h, np.int64)
+
     src, dst, e, t = [], [], [], []
     for h in range(H):
         dx, dy = _DIRS[h]
@@ -172,7 +175,7 @@ def _tally(chain: list[int], cost: dict[str, Any], grid: tuple[float, float, flo
 
 
 def _search(m: OccupancyMap, inflated: np.ndarray, start: tuple[float, float, float], goal: tuple[float, float],
-            power: Any, robot: RobotDescription, v_max_mps: float, omega_max_radps: float, accel_mps2: float,
+            power: PowerCallable, robot: RobotDescription, v_max_mps: float, omega_max_radps: float, accel_mps2: float,
             cell_m: float) -> EnergyPlan:
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import dijkstra
@@ -196,7 +199,10 @@ def _search(m: OccupancyMap, inflated: np.ndarray, start: tuple[float, float, fl
     cost = _costs(power, robot, v_max_mps, omega_max_radps, accel_mps2, cell)
     src_a, dst_a, e_a, t_a = _edges(~blocked, cost)
     H = len(_DIRS)
-    node = lambda r, c, h: (r * nx + c) * H + h          # noqa: E731
+
+    def node(r: int, c: int, h: int) -> int:
+        return int((r * nx + c) * H + h)
+
     n = ny * nx * H
     h0 = round(start[2] / (np.pi / 4)) % H
     s_node = node(rs, cs, h0)

@@ -117,7 +117,7 @@ class ScanLocalizer:
         from scipy.ndimage import map_coordinates
 
         q = (np.asarray(pts, float).reshape(-1, 2) - self._origin) / self._res - 0.5
-        return map_coordinates(self._field, np.vstack([q[:, 1], q[:, 0]]), order=1, mode="nearest")
+        return np.asarray(map_coordinates(self._field, np.vstack([q[:, 1], q[:, 0]]), order=1, mode="nearest"), float)
 
     # -- estimation ------------------------------------------------------------------------
     def pose(self, odom_pose: tuple[float, float, float] | np.ndarray) -> np.ndarray:
@@ -128,7 +128,7 @@ class ScanLocalizer:
         """Points given in the odometry frame, on the map."""
         t = self.map_from_odom
         c, s = math.cos(t[2]), math.sin(t[2])
-        return odom_xy @ np.array([[c, s], [-s, c]]) + t[:2]
+        return np.asarray(odom_xy @ np.array([[c, s], [-s, c]]) + t[:2], float)
 
     def unexplained(self, map_xy: np.ndarray) -> np.ndarray:
         """The returns (map frame) the map does not explain: farther than ``outlier_m`` from it."""

@@ -65,7 +65,7 @@ def _arcs(pose: np.ndarray, v: np.ndarray, omega: float, period_s: float, m: Mon
     heading = pose[2] + omega * 0.5 * (t[:, 1:] + t[:, :-1])               # midpoint heading of each piece
     ds = np.diff(dist, axis=1)
     xy = np.cumsum(np.stack([ds * np.cos(heading), ds * np.sin(heading)], axis=-1), axis=1)
-    return pose[:2] + xy
+    return np.asarray(pose[:2] + xy, float)
 
 
 def limit_speed(scan_xy: np.ndarray, pose: np.ndarray, v_mps: float, omega_radps: float, period_s: float,

@@ -189,7 +189,7 @@ def guard_points(scan_xy: np.ndarray, xy: np.ndarray, n: int, *, reach_m: float 
     sector = ((np.arctan2(rel[:, 1], rel[:, 0]) + np.pi) / (2 * np.pi) * n).astype(int) % n
     order = np.lexsort((d, sector))
     first = np.r_[True, sector[order][1:] != sector[order][:-1]]
-    return pts[order][first]
+    return np.asarray(pts[order][first], float)
 
 
 

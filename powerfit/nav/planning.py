@@ -84,7 +84,7 @@ def inflate(m: OccupancyMap, radius_m: float, *, unknown_is_occupied: bool = Tru
     if radius_m <= 0:
         return occ.copy()
     dist = distance_transform_edt(~occ) * m.resolution_m
-    return dist <= radius_m + 1e-9
+    return np.asarray(dist <= radius_m + 1e-9, bool)
 
 
 class Grid:
@@ -156,7 +156,7 @@ def _corners(cells: np.ndarray) -> np.ndarray:
         return np.arange(len(cells))
     d = np.diff(cells, axis=0)
     turn = np.flatnonzero(np.any(d[1:] != d[:-1], axis=1)) + 1
-    return np.r_[0, turn, len(cells) - 1]
+    return np.asarray(np.r_[0, turn, len(cells) - 1], int)
 
 
 def _pull_taut(grid: Grid, p: np.ndarray) -> np.ndarray:
@@ -209,7 +209,7 @@ def _squeezes(rc: np.ndarray, occ: np.ndarray) -> np.ndarray:
     a = rc[i]
     both = occ[a[:, 0] + d[i, 0], a[:, 1]] & occ[a[:, 0], a[:, 1] + d[i, 1]]
     ends = rc[i[both] + 1]
-    return ends[(ends != rc[-1]).any(axis=1)] if len(ends) else ends      # the goal cell itself stays
+    return np.asarray(ends[(ends != rc[-1]).any(axis=1)] if len(ends) else ends)      # the goal cell itself stays
 
 
 def _grid_search(grid: Grid, start: tuple[float, float], goal: tuple[float, float], inflation_m: float) -> np.ndarray:
@@ -272,7 +272,7 @@ def _ompl_solve(m: OccupancyMap, grid: Grid, start: tuple[float, float], goal: t
     si = ob.SpaceInformation(space)
     si.setStateValidityChecker(lambda s: bool(grid.free(np.array([s[0], s[1]]))[()]))
 
-    class ExactMotion(ob.MotionValidator):
+    class ExactMotion(ob.MotionValidator):  # type: ignore[misc]  # (OMPL's bindings carry no types)
         def checkMotion(self, s1, s2, *rest):  # type: ignore[no-untyped-def]
             return segment_free(grid, np.array([s1[0], s1[1]]), np.array([s2[0], s2[1]]))
 

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from powerfit.core.maps import OccupancyMap
 from powerfit.core.plotting import figure, save_png
@@ -30,7 +32,8 @@ def plot_plan(m: OccupancyMap, inflated: np.ndarray, path: np.ndarray, start: tu
     save_png(fig, out, force=force)
 
 
-def plot_run(world_map: OccupancyMap, inflated: np.ndarray, path: np.ndarray, log, goal, out_dir: Path, *,
+def plot_run(world_map: OccupancyMap, inflated: np.ndarray, path: np.ndarray, log: pd.DataFrame,
+             goal: Sequence[float] | np.ndarray, out_dir: Path, *,
              true_xy: np.ndarray | None = None, hidden: np.ndarray | None = None, title: str = "",
              replanned: list[np.ndarray] | None = None, force: bool = False, subtitle: str = "",
              planner: str = "", estimate: str = "pose estimate") -> list[Path]:
@@ -67,7 +70,7 @@ def plot_run(world_map: OccupancyMap, inflated: np.ndarray, path: np.ndarray, lo
     return [p1, p2]
 
 
-def _timeseries(log, out: Path, *, title: str, force: bool) -> None:
+def _timeseries(log: pd.DataFrame, out: Path, *, title: str, force: bool) -> None:
     """Speed and turn rate; measured, true and predicted power; cumulative energy and SoC; how far
     the pose estimate and the odometry were from the truth (simulation) — against time."""
     has_truth = "true_x" in log and np.isfinite(log["true_x"]).any()

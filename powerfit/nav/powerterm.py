@@ -18,11 +18,12 @@ import numpy as np
 from powerfit.core import columns as C
 from powerfit.core.errors import ControlError
 from powerfit.core.robot import Geometry, RobotDescription
+from powerfit.model.power import PowerCallable
 
 __all__ = ["cruise_energy_per_m", "evaluate_power", "power_inputs", "power_leverage"]
 
 
-def power_inputs(power: Any, v: Any, w: Any, acc: Any, alpha: Any, soc: Any, volt: Any, geometry: Geometry) -> list[Any]:
+def power_inputs(power: PowerCallable, v: Any, w: Any, acc: Any, alpha: Any, soc: Any, volt: Any, geometry: Geometry) -> list[Any]:
     """The arguments of ``power`` (a CasADi Function) in its input order, from a move."""
     wl, wr = geometry.wheel_speeds(v, w)
     moving, turning = geometry.onset(wl, wr, w)
@@ -38,7 +39,7 @@ def power_inputs(power: Any, v: Any, w: Any, acc: Any, alpha: Any, soc: Any, vol
     return args
 
 
-def evaluate_power(power: Any, geometry: Geometry, v: Any, w: Any, acc: Any = 0.0, alpha: Any = 0.0,
+def evaluate_power(power: PowerCallable, geometry: Geometry, v: Any, w: Any, acc: Any = 0.0, alpha: Any = 0.0,
                    soc: Any = 0.9, voltage_v: Any = 12.0) -> np.ndarray:
     """The model's power (W) for moves given as numbers or arrays (broadcast together)."""
     v, w, acc, alpha, soc, voltage_v = np.broadcast_arrays(
@@ -46,14 +47,14 @@ def evaluate_power(power: Any, geometry: Geometry, v: Any, w: Any, acc: Any = 0.
     return np.asarray(power(*power_inputs(power, v, w, acc, alpha, soc, voltage_v, geometry)), float).ravel()
 
 
-def cruise_energy_per_m(power: Any, geometry: Geometry, *, v_max_mps: float = 0.2, soc: float = 0.9,
+def cruise_energy_per_m(power: PowerCallable, geometry: Geometry, *, v_max_mps: float = 0.2, soc: float = 0.9,
                         voltage_v: float = 12.0) -> float:
     """Least energy per metre (J/m) of straight, steady driving at up to ``v_max_mps`` under ``power``."""
     v = np.linspace(0.1 * v_max_mps, v_max_mps, 64)
     return float(np.min(evaluate_power(power, geometry, v, 0.0, soc=soc, voltage_v=voltage_v) / v))
 
 
-def power_leverage(power: Any, platform: RobotDescription, *, v_max_mps: float, omega_max_radps: float,
+def power_leverage(power: PowerCallable, platform: RobotDescription, *, v_max_mps: float, omega_max_radps: float,
                    soc: float = 0.9) -> dict[str, Any]:
     """What the power term can change, from the model alone (steady moves, no acceleration).
 

@@ -21,7 +21,7 @@ import pandas as pd
 
 from powerfit.core import columns as C
 from powerfit.core.robot import RobotDescription
-from powerfit.model.power import energy_band
+from powerfit.model.power import PowerCallable, energy_band
 from powerfit.nav.powerterm import evaluate_power, power_leverage
 
 __all__ = ["EnergyPrediction", "energy_band", "measured_motion", "predict_drive", "predict_path"]
@@ -81,7 +81,7 @@ def measured_motion(log: pd.DataFrame, period_s: float) -> tuple[np.ndarray, np.
     return v, w, held, int(np.count_nonzero(ok))
 
 
-def predict_drive(power: Any, platform: RobotDescription, log: pd.DataFrame, *, period_s: float,
+def predict_drive(power: PowerCallable, platform: RobotDescription, log: pd.DataFrame, *, period_s: float,
                   band: tuple[float, str] = (0.1, "")) -> EnergyPrediction:
     """The model's energy over a driven log: one row per command, each held until the next row's
     time (the last for ``period_s``), so a stall recovery's reversing and the waits while a path is
@@ -109,7 +109,7 @@ def predict_drive(power: Any, platform: RobotDescription, log: pd.DataFrame, *, 
                             f"the model over the {what}; band {band[1]}")
 
 
-def predict_path(power: Any, platform: RobotDescription, path: np.ndarray, *, v_max_mps: float,
+def predict_path(power: PowerCallable, platform: RobotDescription, path: np.ndarray, *, v_max_mps: float,
                  omega_max_radps: float, accel_mps2: float = 0.3, soc0: float = 1.0,
                  band: tuple[float, str] = (0.1, ""), dt_s: float = 0.1) -> EnergyPrediction:
     """The model's energy to drive ``path`` (n × 2, metres) from rest to rest."""

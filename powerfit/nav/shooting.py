@@ -427,7 +427,7 @@ class ShootingMPC:
         targets = self._targets if self._targets is not None else np.zeros((0, len(u_prev)))
         delta = targets[:, None, :] - np.asarray(u_prev, float)[None, None, :]
         ramp = np.asarray(u_prev, float) + np.clip(delta, -self._reach, self._reach)
-        return np.clip(ramp, self._lbu, self._ubu).reshape(len(targets), -1)
+        return np.asarray(np.clip(ramp, self._lbu, self._ubu), float).reshape(len(targets), -1)
 
     def _start(self, p: np.ndarray) -> np.ndarray:
         """The primal start: the warm start, or the best seed when that scores clearly better."""
