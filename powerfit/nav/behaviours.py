@@ -12,7 +12,13 @@ navigator runs them in order; a behaviour that took the period over ends it.
   grown from its lidar, waiting, idle, for as long as planning really took.
 - :class:`StallRecovery` (the potential field): no progress along the path for ``stall_s``, or
   the collision monitor holding the robot still for ``held_s``, backs the robot off
-  ``back_off_m`` (when nothing is behind) and replans from where it stands.
+  ``back_off_m`` (when nothing is behind) and replans from where it stands. It escalates where
+  stalls repeat instead of repeating itself: the second stall within ``place_m`` of an earlier
+  one replans with wider clearance (the exact grid search, its margin widened by 10 cm, else
+  5 cm, where the corridor allows: the potential field then sees the walls further off), the
+  third also sets the field aside until the robot is past that place (tracking as the
+  replanning baseline does, the local goal pulled back to a clear chord, the collision monitor
+  on guard), and the ``give_up_after``-th ends the run as ``stuck``, saying where and what was tried.
 - :class:`EnergyEasing` (the NMPC's energy mode): ``energy_ease_s`` without progress, or the
   monitor holding the robot for half of ``held_s``, sets the energy term aside — plain tracking —
   until the robot progresses again: a corner whose turn the term prices above the progress it
@@ -42,9 +48,13 @@ if TYPE_CHECKING:
     from powerfit.nav.navigator import Navigator
 
 __all__ = ["BACK_OFF_MPS", "Behaviour", "EnergyEasing", "Period", "Phase", "Replan", "RotateToPath", "StallRecovery",
-           "within_stopping"]
+           "Stuck", "within_stopping"]
 
 BACK_OFF_MPS = 0.05                 # the stall recovery's reversing speed
+
+
+class Stuck(PlanningError):
+    """The stall recovery has tried everything it has at one place: the run ends, saying so."""
 
 
 class Phase(Enum):
@@ -97,15 +107,16 @@ def within_stopping(scan: np.ndarray, xy: np.ndarray, v_mps: float, radius_m: fl
     return bool(np.min(np.sum((scan - xy) ** 2, axis=1)) < reach**2)
 
 
-def _replan_here(nav: Navigator, period: Period, kind: StepKind) -> None:
+def _replan_here(nav: Navigator, period: Period, kind: StepKind, *, wider_m: tuple[float, ...] = ()) -> None:
     """Plan again from where the robot stands and wait, stopped, as long as planning took
-    (:class:`~powerfit.core.errors.PlanningError` when there is no path from here)."""
+    (:class:`~powerfit.core.errors.PlanningError` when there is no path from here); ``wider_m``:
+    first with the margin widened by these (:meth:`~powerfit.nav.replan.Replanner.replan`)."""
     replanner = nav.replanner
     if replanner is None:
         raise PlanningError("replanning needs a Replanner (the map the robot knows)")
     st, goal = nav.state, nav.goal_xy
     t_plan = replanner.plan_s
-    path = replanner.replan(period.xy, (float(goal[0]), float(goal[1])))
+    path = replanner.replan(period.xy, (float(goal[0]), float(goal[1])), wider_m=wider_m)
     nav.replanned.append(path)
     waited = replanner.plan_s - t_plan
     nav.robot.command(0.0, 0.0, waited)          # the robot waits while the planner runs
@@ -127,15 +138,34 @@ class Replan:
         return True
 
 
+#: the stall recovery's replans where stalls repeat: the margin widened by these (m), widest first
+WIDER_M = (0.10, 0.05)
+#: how far past a stall's place the field stays set aside, in path points (0.02 m each)
+FIELD_OFF_POINTS = 25
+
+
 class StallRecovery:
-    """No progress for ``stall_s`` (or held by the monitor for ``held_s``): back off, replan."""
+    """No progress for ``stall_s`` (or held by the monitor for ``held_s``): back off, replan —
+    escalating where stalls repeat (see the module docstring)."""
 
     phase = Phase.before_solve
+
+    def __init__(self, place_m: float = 0.3, give_up_after: int = 5) -> None:
+        self.place_m, self.give_up_after = place_m, give_up_after
+        self.places: list[np.ndarray] = []            # where each stall happened
 
     def act(self, nav: Navigator, period: Period) -> bool:
         s, st = nav.settings, nav.state
         if not (s.stall_s > 0 and (period.ob.t_s - st.t_progress > s.stall_s or st.held_s >= s.held_s)):
             return False
+        here = period.xy.copy()
+        before = sum(bool(np.hypot(*(p - here)) <= self.place_m) for p in self.places)   # earlier stalls here
+        self.places.append(here)
+        if before + 1 >= self.give_up_after:
+            raise Stuck(f"stalled {before + 1} times within {self.place_m:g} m of ({here[0]:.2f}, {here[1]:.2f}): "
+                        "backing off and replanning, a replan with wider clearance and setting the potential field "
+                        "aside there did not get the robot past; the passage is too tight for this profile's field "
+                        "— try --profile fast, or --avoid replan")
         nav.robot.stop()
         if self._back_off(nav, period):           # logged like any command: its energy counts in the prediction
             nav.recorder.add(Step(StepKind.back_off, period.ob, period.pose, (-BACK_OFF_MPS, 0.0),
@@ -143,12 +173,17 @@ class StallRecovery:
                                   nearest_obstacle_m=period.nearest_m))
             ob = nav.robot.observe()
             period.ob, period.truth, period.pose = ob, nav.robot.truth(), nav.pose_of(ob)
+        how = "replan" if before == 0 else "wider replan" if before == 1 else "field set aside"
         try:
-            _replan_here(nav, period, StepKind.recovery)
+            _replan_here(nav, period, StepKind.recovery, wider_m=WIDER_M if before else ())
         except PlanningError:
             pass
         else:
             nav.recorder.recoveries += 1
+            nav.recorder.recovery_kinds[how] = nav.recorder.recovery_kinds.get(how, 0) + 1
+            if before >= 2:                           # past this place the field is set aside
+                near = int(np.argmin(np.hypot(*(st.path - here).T)))
+                st.field_off_until = near + FIELD_OFF_POINTS
             return True
         st.t_progress, st.held_s = period.ob.t_s, 0.0           # no way round from here: keep trying the field
         nav.robot.command(0.0, 0.0, s.control_period_s)

@@ -26,7 +26,7 @@ from powerfit.core.errors import ConfigError
 from powerfit.core.interfaces import Observation, Robot
 from powerfit.core.robot import RobotDescription
 from powerfit.core.signals import StopFlag
-from powerfit.nav.behaviours import Behaviour, Period, Phase, default_behaviours
+from powerfit.nav.behaviours import Behaviour, Period, Phase, Stuck, default_behaviours
 from powerfit.nav.localize import LostError, ScanLocalizer
 from powerfit.nav.monitor import CollisionMonitor, MonitorSettings
 from powerfit.nav.nmpc import Mode, NMPCSettings, guard_points
@@ -66,12 +66,14 @@ class LoopState:
     scan: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))    # its returns on the map
     react: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))   # the returns the field reacts to
     loc_ms: float = float("nan")          # the last scan match's time, until a step logs it
+    field_off_until: int = -1             # the potential field is set aside until this path point
     status: str = "timeout"
     error: str | None = None
 
     def restart(self, path: np.ndarray, t_s: float) -> None:
         """A new path, tracked from its start, from standing still at ``t_s``."""
         self.path, self.u, self.last, self.best, self.t_progress, self.held_s = path, (0.0, 0.0), 0, 0, t_s, 0.0
+        self.field_off_until = -1
 
 
 def local_goal_index(path: np.ndarray, xy: np.ndarray, last: int, lookahead: int) -> tuple[int, int]:
@@ -173,6 +175,8 @@ class Navigator:
                     break
         except LostError as err:          # stop, keep the log, say why
             st.status, st.error = "lost", str(err)
+        except Stuck as err:              # the recoveries ran out at one place
+            st.status, st.error = "stuck", str(err)
         except KeyboardInterrupt:
             if stop is None:              # no one asked for the run so far: the caller's Ctrl-C, as usual
                 raise
@@ -247,7 +251,7 @@ class Navigator:
         st, rp, xy = self.state, self.replanner, period.xy
         if rp is None:
             return
-        if self.avoid == "replan":
+        if self.avoid == "replan" or st.last < st.field_off_until:    # no field: a chord clear of what is known
             while period.goal_index > st.last + 1 and not rp.chord_free(xy, st.path[period.goal_index]):
                 period.goal_index -= 1
             period.active = False

@@ -48,7 +48,7 @@ class RunSummary(TypedDict, total=False):
     simulator's truth; on a real robot what its odometry and battery topic report."""
 
     success: bool                     # simulation: judged on the true pose (see judged_by)
-    status: str                       # reached, missed (believed reached, truly not), collision, timeout, lost, interrupted
+    status: str                       # reached, missed (believed reached, truly not), collision, timeout, lost, stuck, interrupted
     error: str                        # why the run ended early (lost)
     judged_by: str                    # "simulator truth" or the robot's estimate that decided success
     localization: str                 # scan (matched to the map), tf (a localizer's map->odom), odom
@@ -72,6 +72,7 @@ class RunSummary(TypedDict, total=False):
     replans: int
     replan_s: float
     recoveries: int                   # stalls: backed off and replanned
+    recovery_kinds: dict[str, int]    # how: replan, wider replan (a stall's second time at a place), field set aside
     rotations: int                    # standstills facing away from the local goal: turned in place toward it
     energy_eased_s: float             # energy mode: seconds its term was set aside for want of progress
     monitor_limited: int
@@ -132,6 +133,7 @@ class Recorder:
         self.period_s = control_period_s
         self.steps: list[Step] = []
         self.recoveries = 0               # stalls backed off and replanned
+        self.recovery_kinds: dict[str, int] = {}   # how each was recovered (replan, wider replan, field set aside)
         self.eased_s = 0.0                # energy mode: time with its term set aside
         self.t_wall = time.perf_counter()
 
@@ -173,6 +175,7 @@ class Recorder:
             summary["oa_active_fraction"] = float(log["oa_active"].mean())
             summary["compute_s"] = float(log["solve_ms"].sum() / 1e3)
         summary["recoveries"] = self.recoveries
+        summary["recovery_kinds"] = dict(self.recovery_kinds)
         summary["energy_eased_s"] = self.eased_s
         turning = np.array([k is StepKind.rotate for k in kinds], int)
         summary["rotations"] = int(np.count_nonzero(np.diff(np.r_[0, turning]) == 1))

@@ -83,19 +83,28 @@ class Replanner:
         return OccupancyMap(prob, self.known.resolution_m, self.known.origin, self.known.occupied_thresh,
                             self.known.free_thresh)
 
-    def replan(self, xy: np.ndarray, goal: tuple[float, float]) -> np.ndarray:
-        """Plan from ``xy`` on the map with what was seen; from inside the new margin, plan with the check margin."""
+    def replan(self, xy: np.ndarray, goal: tuple[float, float], *, wider_m: tuple[float, ...] = ()) -> np.ndarray:
+        """Plan from ``xy`` on the map with what was seen; from inside the new margin, plan with the
+        check margin. ``wider_m``: first try the exact grid search with the margin widened by each
+        of these in turn (a path that keeps further from the walls, where the corridor allows)."""
         m = self.map()
         self.count += 1
         # each replan its own samples, the same ones whichever process or run came before
         seed = int(np.random.SeedSequence([self.seed % 2**32, self.count]).generate_state(1)[0])
+        start = (float(xy[0]), float(xy[1]))
         t = time.perf_counter()
         try:
+            for extra in wider_m:
+                try:
+                    return plan_path(m, start, goal, planner=Planner.grid, inflation_m=self.inflation_m + extra,
+                                     free_start_m=self.check_m).path
+                except PlanningError:
+                    continue
             try:
-                res = plan_path(m, (float(xy[0]), float(xy[1])), goal, planner=self.planner, iterations=self.iterations,
+                res = plan_path(m, start, goal, planner=self.planner, iterations=self.iterations,
                                 seed=seed, inflation_m=self.inflation_m, free_start_m=self.check_m)
             except PlanningError:
-                res = plan_path(m, (float(xy[0]), float(xy[1])), goal, planner=self.planner, iterations=self.iterations,
+                res = plan_path(m, start, goal, planner=self.planner, iterations=self.iterations,
                                 seed=seed, inflation_m=self.check_m, free_start_m=self.check_m)
         finally:
             self.plan_s += time.perf_counter() - t

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -201,6 +202,46 @@ def test_a_stalled_potential_field_run_recovers_by_replanning() -> None:
     k = np.flatnonzero(log["step"].to_numpy() == "back_off")
     assert len(k) == res.summary["recoveries"] and (log["v_mps"].iloc[k] == -0.05).all()
     assert log["t_s"].iloc[k[0] + 1] - log["t_s"].iloc[k[0]] == pytest.approx(3.0 + 0.2, abs=0.05)
+
+
+def test_stalls_at_one_place_escalate_and_end_saying_why() -> None:
+    """A robot that cannot move stalls at the same place again and again: the recovery replans,
+    then replans with wider clearance, then sets the field aside there, and the fifth stall ends
+    the run as stuck, naming the place and what was tried — instead of replanning until the time
+    limit."""
+    from powerfit.nav.run import NavSettings
+
+    m = known_map(bundled_world("open_room"))
+    path = np.column_stack([np.linspace(0.0, 1.2, 61), np.zeros(61)])
+    res = run_navigation(_BlockedRobot(), path, (1.2, 0.0), NMPC(THESIS), avoid="potential",
+                         replanner=Replanner(m, default_platform()),
+                         settings=NavSettings(time_limit_s=300.0, stall_s=2.0, back_off_m=0.0))
+    s = res.summary
+    assert s["status"] == "stuck" and not s["success"] and s["time_s"] < 30.0, s
+    assert s["recoveries"] == 4 and s["recovery_kinds"] == {"replan": 1, "wider replan": 1, "field set aside": 2}
+    assert "stalled 5 times within 0.3 m of (0.00, 0.00)" in s["error"] and "--profile fast" in s["error"]
+    field_off = res.log[res.log["step"] == "drive"]
+    assert not field_off["oa_active"].iloc[-5:].any()          # after the third stall: no potential field
+
+
+@pytest.mark.slow
+def test_a_maze_whose_field_holds_the_robot_is_passed_by_escalating() -> None:
+    """The thesis profile's potential field holds the robot at a corner of a generated 0.7 m maze
+    (seed 0): plain back-off-and-replan recovered 21 times there in 285 s; escalating, the robot
+    passes every corner within three recoveries at one place."""
+    from powerfit.mission import NavRequest, navigate
+    from powerfit.sim.mapgen import generate
+
+    g = generate("maze", 0)
+    with tempfile.TemporaryDirectory() as d:
+        world = g.save(Path(d) / "maze.yaml")
+        out = navigate(NavRequest(world=str(world), start=g.start, goal=g.goal, profile="thesis"))
+    s = out.summary
+    assert s["success"] and s["collisions"] == 0 and s["recoveries"] <= 8, s
+    assert s["recovery_kinds"].get("wider replan", 0) >= 1
+    stalls = out.result.log[out.result.log["step"] == "recovery"][["x", "y"]].to_numpy()
+    per_place = [int((np.hypot(*(stalls - p).T) <= 0.3).sum()) for p in stalls]
+    assert max(per_place, default=0) <= 3
 
 
 @pytest.mark.slow
