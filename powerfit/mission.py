@@ -24,6 +24,7 @@ from powerfit.core.outputs import atomic_path, check_output
 from powerfit.core.robot import RobotDescription, default_platform
 from powerfit.core.signals import StopFlag
 from powerfit.model.modelfile import BUNDLED_MODELS, bundled_model
+from powerfit.model.power import PowerFunction
 from powerfit.nav.localize import Localization, ScanLocalizer
 from powerfit.nav.nmpc import NMPC, Mode, NMPCSettings, Profile, Shooting, Solver
 from powerfit.nav.params import NavOverrides, NavParams, dump_params, resolve_params
@@ -84,6 +85,7 @@ class NavRequest:
     seed: int = 0
     reserve: float | None = None            # refuse a goal the battery cannot reach keeping this SoC share
     objective: str = "shortest"             # the reference path: shortest (the planner's) or energy (the model's)
+    allow_other_model: bool = False         # drive with a model fitted for another robot (the summary says so)
 
     def __post_init__(self) -> None:
         for name, enum in (("avoid", Avoid), ("robot", RobotKind), ("localization", Localization), ("planner", Planner)):
@@ -140,6 +142,20 @@ class NavOutcome:
     reference: PlanResult
     plot_args: dict[str, Any]
     params: NavParams | None = None
+    platform: RobotDescription | None = None   # the robot as it was driven (platform.yaml in the run folder)
+
+
+def check_model(pf: PowerFunction, platform: RobotDescription, *, allow_other: bool = False,
+                insist: str | None = "--allow-other-model", fix: str = "--model") -> str | None:
+    """Refuse a model fitted for another robot, naming both (``allow_other``: use it, and say
+    so; ``insist``: the option that allows it, None where nothing does); the note to record, if
+    any (another robot's model allowed, or the robot's description changed since the fit)."""
+    other = pf.fitted_for_other(platform)
+    if other is not None and not allow_other:
+        anyway = f", or {insist} to use it anyway" if insist else ""
+        raise ConfigError(f"{other}; pass {fix} with a model of the {platform.name} (from `powerfit fit` on its "
+                          f"logs){anyway}")
+    return other or pf.description_changed(platform)
 
 
 def _refused(req: NavRequest, m: Any, start: tuple[float, ...], goal: tuple[float, ...], status: str,
@@ -275,6 +291,7 @@ def _drive(req: NavRequest, w: Any, start: tuple[float, float, float], goal: tup
     from powerfit.sim import VectorWorld, known_map, render_map
 
     pf = load_power(model) if model is not None and model.exists() else None     # read once, for every use
+    note = check_model(pf, req.platform, allow_other=req.allow_other_model) if pf is not None else None
     power = pf if req.power_term else None
     m = load_map(req.world) if is_map_file(req.world) else known_map(w)   # a map keeps its unknown cells
     settings = req.controller
@@ -296,8 +313,9 @@ def _drive(req: NavRequest, w: Any, start: tuple[float, float, float], goal: tup
                               omega_max_radps=ctrl.s.omega_max_radps) if power is not None else None
     robot = robot if robot is not None else _robot(req, w, start)
     try:                            # until the drive's own loop (which stops it in the end), stop on any failure
-        # the drive's energy is predicted by the model the NMPC optimised, else the exact one
-        judge = None if pf is None else (pf.controller if power is not None else pf.function, pf.band)
+        # the drive's energy is predicted by the exact model (the NMPC's copy smooths each |x|), as
+        # `powerfit predict RUN` prices it afterwards
+        judge = None if pf is None else (pf.function, pf.band)
         soc0 = float(robot.observe().soc)
         planned = None
         if judge is not None:
@@ -328,8 +346,11 @@ def _drive(req: NavRequest, w: Any, start: tuple[float, float, float], goal: tup
                "w_power": settings.w_power, "w_energy": settings.w_energy,
                "params": req.resolved.source, "monitor_margin_m": req.settings.monitor_margin_m,
                "control_period_s": req.settings.control_period_s,
-               "power_term": power is not None, "model": str(model) if power is not None else None,
-               "model_sha256": pf.sha256 if power is not None and pf is not None else None,
+               # the model of the run: the controller's (with power_term) and the prediction's
+               "power_term": power is not None, "model": str(model) if pf is not None else None,
+               "model_sha256": pf.sha256 if pf is not None else None,
+               "model_platform": pf.platform if pf is not None else None, "platform_sha256": req.platform.digest(),
+               **({"model_note": note} if note else {}),
                "reference_path_m": ref.length_m, "plan_s": ref.solve_s, "planner": ref.planner,
                "objective": req.objective,
                "plan_inflation_m": reference_inflation_m(req.platform), "power_leverage": leverage}
@@ -344,7 +365,7 @@ def _drive(req: NavRequest, w: Any, start: tuple[float, float, float], goal: tup
     plot_args = {"known": m, "inflated": inflate(m, reference_inflation_m(req.platform)), "goal": goal,
                  "true_xy": truth.xy if truth is not None else None,
                  "hidden": render_map(w).occupied & ~m.occupied if isinstance(w, VectorWorld) else None}
-    return NavOutcome(res, summary, ref, plot_args, req.resolved)
+    return NavOutcome(res, summary, ref, plot_args, req.resolved, req.platform)
 
 
 def write_refusal(err: NavRefused, output: Path, *, force: bool = False) -> None:
@@ -382,6 +403,8 @@ def write_run(out: NavOutcome, output: Path, *, force: bool = False) -> None:
         (tmp / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
         if out.params is not None:
             (tmp / "params.yaml").write_text(dump_params(out.params), encoding="utf-8")
+        if out.platform is not None:        # the robot as driven: `predict RUN` prices it as this one
+            (tmp / "platform.yaml").write_text(out.platform.dump(), encoding="utf-8")
         plot_run(a["known"], a["inflated"], out.reference.path, out.result.log, a["goal"], tmp,
                  true_xy=a["true_xy"], hidden=a["hidden"], replanned=out.result.replanned,
                  title=f"{Path(str(s['world'])).stem}: {s['status']} in {s['time_s']:.1f} s, {s.get('energy_j', 0):.0f} J",
@@ -430,20 +453,31 @@ def load_run(folder: Path) -> tuple[Any, dict[str, Any]]:
 
 
 def predict(source: Path, *, model: Path | None = None, platform: RobotDescription | None = None, soc: float = 1.0,
-            v_max_mps: float = 0.2, omega_max_radps: float = 1.0) -> tuple[EnergyPrediction, float | None]:
-    """What ``powerfit predict`` tells: the energy the power model (default: the platform's
-    bundled one) predicts for a finished run (a run folder) or a reference path (a path CSV:
-    driven from ``soc`` at up to the given speeds, within the platform's), and the energy the run
-    measured (None for a path)."""
-    from powerfit.export import load_power
+            v_max_mps: float = 0.2, omega_max_radps: float = 1.0,
+            allow_other_model: bool = False) -> tuple[EnergyPrediction, float | None]:
+    """What ``powerfit predict`` tells: the energy a power model predicts for a finished run (a
+    run folder) or a reference path (a path CSV: driven from ``soc`` at up to the given speeds,
+    within the platform's), and the energy the run measured (None for a path).
+
+    A run is priced as the robot it drove (its ``platform.yaml``, else the platform its summary
+    names) with the model it drove with (its summary's, when that file is still the one it used),
+    unless ``platform`` or ``model`` say otherwise; a path, as ``platform`` (default: the
+    TurtleBot3) with its bundled model. A model fitted for another robot is refused
+    (:func:`check_model`)."""
     from powerfit.nav.predict import predict_drive, predict_path
+
+    if source.is_dir():
+        log, summary = load_run(source)
+        robot = platform if platform is not None else _run_platform(source, summary)
+        pf = _run_model(model, summary, robot)
+        check_model(pf, robot, allow_other=allow_other_model)
+        p = predict_drive(pf.function, robot, log, period_s=summary.get("control_period_s", 0.2), band=pf.band)
+        return p, summary.get("energy_j")
+    from powerfit.export import load_power
 
     robot = platform if platform is not None else default_platform()
     pf = load_power(model or bundled_model(robot.name))      # the platform's own model unless one is given
-    if source.is_dir():
-        log, summary = load_run(source)
-        p = predict_drive(pf.function, robot, log, period_s=summary.get("control_period_s", 0.2), band=pf.band)
-        return p, summary.get("energy_j")
+    check_model(pf, robot, allow_other=allow_other_model)
     if not 0 < soc <= 1:
         raise ConfigError(f"--soc {soc}: a state of charge in (0, 1]")
     try:
@@ -455,6 +489,38 @@ def predict(source: Path, *, model: Path | None = None, platform: RobotDescripti
     lim = robot.limits
     return predict_path(pf.function, robot, path[:, :2], v_max_mps=min(v_max_mps, lim.v_max_mps),
                         omega_max_radps=min(omega_max_radps, lim.omega_max_radps), soc0=soc, band=pf.band), None
+
+
+def _run_platform(folder: Path, summary: dict[str, Any]) -> RobotDescription:
+    """The robot a run drove: its run folder's description, else the bundled one its summary names."""
+    from powerfit.core.robot import bundled_platforms, load_platform
+
+    if (folder / "platform.yaml").is_file():
+        return load_platform(folder / "platform.yaml")
+    name = summary.get("platform")
+    if name is None:
+        return default_platform()
+    if name not in bundled_platforms():
+        raise ConfigError(f"{folder}: the run drove the {name!r}, whose description is not in the folder nor bundled; "
+                          "pass --platform ITS.yaml")
+    return load_platform(name)
+
+
+def _run_model(model: Path | None, summary: dict[str, Any], robot: RobotDescription) -> PowerFunction:
+    """The model to price a run with: the one given, else the run's own (when the file is still the
+    one it used), else the robot's bundled one."""
+    from powerfit.core.outputs import sha256_of
+    from powerfit.export import load_power
+
+    if model is not None:
+        return load_power(model)
+    own = summary.get("model")
+    if isinstance(own, str) and Path(own).is_file() and summary.get("model_sha256") in (None, sha256_of(Path(own))):
+        return load_power(Path(own))
+    if robot.name not in BUNDLED_MODELS:
+        raise ConfigError(f"the run's model {own!r} is gone or changed, and the {robot.name} has no bundled model; "
+                          "pass --model MODEL.json")
+    return load_power(bundled_model(robot.name))
 
 
 #: the path's point spacing: below a millimetre a path is millions of points; above a metre it
@@ -516,7 +582,9 @@ def write_plan(req: PlanRequest, output: Path, png: Path, *, force: bool = False
     if req.objective == "energy":
         from powerfit.export import load_power
 
-        fn = load_power(req.model or bundled_model(robot.name)).function     # the platform's own unless one is given
+        pf = load_power(req.model or bundled_model(robot.name))     # the platform's own unless one is given
+        check_model(pf, robot, insist=None)
+        fn = pf.function
         lim = robot.limits
         r = energy_reference(m, (s[0], s[1], float(np.arctan2(g[1] - s[1], g[0] - s[0]))), g, fn, robot,
                              v_max_mps=min(req.v_max_mps, lim.v_max_mps),

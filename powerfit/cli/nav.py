@@ -83,6 +83,7 @@ def nav_cmd(
     recover_after: float = typer.Option(None, "--recover-after", help="Potential field: no progress along the path for this many seconds -> stop and replan from here (0: never); default 10."),
     monitor_margin: float = typer.Option(None, "--monitor-margin", help="Collision monitor: slow any command whose arc and stop would come this close (m, beyond the robot's radius) to a lidar return seen in the last 2 s, or still in the lidar's blind zone; negative: monitor off; default 0.01."),
     objective: str = typer.Option("shortest", "--objective", help="Reference path: shortest (the planner's) or energy (the route and manoeuvres of least energy under the power model)."),
+    allow_other_model: bool = typer.Option(False, "--allow-other-model", help="Drive with a model fitted for another robot (refused otherwise); the summary says so."),
     reserve: float = typer.Option(None, "--reserve", help="Refuse (exit 1, nothing driven) a goal whose predicted energy, with its band, would take the pack below this share of its charge, e.g. 0.2; without it, such a goal is only warned about."),
     force: bool = typer.Option(False, "--force", help="Replace an existing run folder."),
 ) -> None:
@@ -102,7 +103,7 @@ def nav_cmd(
         platform=robot_description, model=model, power_term=not no_power, params=resolved,
         avoid=avoid, robot=robot, localization=localization, planner=planner,
         topics=(odom_topic, scan_topic, battery_topic, cmd_topic), wait_s=positive(wait, "--wait", "seconds"),
-        seed=seed, reserve=reserve, objective=objective)
+        seed=seed, reserve=reserve, objective=objective, allow_other_model=allow_other_model)
     check_outputs([output], force=force, inputs=files(model, world, params, platform))
     with stop_on_signals() as stop:
         try:
@@ -148,8 +149,9 @@ def nav_cmd(
 @cli_errors
 def predict_cmd(
     source: Path = typer.Argument(..., help="A run folder (from `powerfit nav`) or a reference path CSV (x,y; from `powerfit plan`)."),
-    model: Path = typer.Option(None, "--model", help="Power model JSON or CasADi Function (default: the bundled model of --platform)."),
-    platform: str = platform_option(),
+    model: Path = typer.Option(None, "--model", help="Power model JSON or CasADi Function (default: a run's own model, else the bundled model of the platform)."),
+    platform: str = typer.Option(None, "--platform", help="Robot description: a bundled name or a YAML file (default: the robot a run folder drove, else turtlebot3_burger)."),
+    allow_other_model: bool = typer.Option(False, "--allow-other-model", help="Price with a model fitted for another robot (refused otherwise)."),
     soc: float = typer.Option(1.0, "--soc", help="State of charge at the start of a path (a run folder has its own)."),
     v_max: float = typer.Option(0.2, "--v-max", help="A path's top speed, m/s (within the platform's)."),
     omega_max: float = typer.Option(1.0, "--omega-max", help="A path's top turn rate, rad/s (within the platform's)."),
@@ -157,8 +159,9 @@ def predict_cmd(
     """The energy, time and end SoC the power model predicts for a plan or a finished run, with a band from its validation."""
     from powerfit.mission import predict
 
-    p, measured = predict(source, model=model, platform=load_platform(platform), soc=soc,
-                          v_max_mps=positive(v_max, "--v-max", "m/s"), omega_max_radps=positive(omega_max, "--omega-max", "rad/s"))
+    p, measured = predict(source, model=model, platform=load_platform(platform) if platform else None, soc=soc,
+                          v_max_mps=positive(v_max, "--v-max", "m/s"),
+                          omega_max_radps=positive(omega_max, "--omega-max", "rad/s"), allow_other_model=allow_other_model)
     extra = f"; measured {measured:.0f} J ({(p.energy_j - measured) / measured * 100:+.1f} %)" if measured else ""
     typer.echo(f"{source}: {p.energy_j:.1f} J ({p.low_j:.1f} .. {p.high_j:.1f}), {p.time_s:.1f} s, end SoC "
                f"{p.end_soc:.3f}{extra}")

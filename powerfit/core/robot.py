@@ -17,7 +17,7 @@ import dataclasses
 import difflib
 import itertools
 from dataclasses import dataclass, field
-from enum import StrEnum
+from enum import Enum, StrEnum
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -420,6 +420,30 @@ class RobotDescription:
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
+
+    def plain(self) -> dict[str, Any]:
+        """The description as plain YAML/JSON values (choices as their names, tuples as lists):
+        what :func:`load_platform` reads back as an equal description."""
+        def plain(o: Any) -> Any:
+            if isinstance(o, dict):
+                return {k: plain(v) for k, v in o.items()}
+            if isinstance(o, list | tuple):
+                return [plain(v) for v in o]
+            return o.value if isinstance(o, Enum) else o
+
+        out: dict[str, Any] = plain(self.to_dict())
+        return out
+
+    def digest(self) -> str:
+        """A SHA-256 of the description's values: two descriptions with one digest are the same robot."""
+        import hashlib
+        import json
+
+        return hashlib.sha256(json.dumps(self.plain(), sort_keys=True).encode()).hexdigest()
+
+    def dump(self) -> str:
+        """The description as a YAML file that :func:`load_platform` reads back exactly."""
+        return str(yaml.safe_dump(self.plain(), sort_keys=False))
 
 
 _SECTION_TYPES: dict[str, type] = {

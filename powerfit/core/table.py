@@ -37,6 +37,7 @@ class TableMeta(TypedDict, total=False):
     schema_version: int
     powerfit_version: str
     platform: str                                  # the robot description's name
+    platform_sha256: str                           # and its digest (RobotDescription.digest)
     sources: list[dict[str, Any]]                  # path, sha256, format of each log
     topics: dict[str, str]                         # role -> topic
     rate_hz: float
@@ -208,6 +209,7 @@ def combine_tables(tables: list[Table], names: list[str]) -> Table:
     if len(tables) == 1:
         return tables[0]
     robots = {t.meta["platform"] for t in tables if t.meta.get("platform")}
+    digests = {t.meta["platform_sha256"] for t in tables if t.meta.get("platform_sha256")}
     if len(robots) > 1:
         raise ConfigError(f"{', '.join(names)}: tables of different robots ({', '.join(sorted(robots))}); a model "
                           "is of one robot: fit each robot's tables on their own")
@@ -241,6 +243,8 @@ def combine_tables(tables: list[Table], names: list[str]) -> Table:
                        "voltage_nominal": any(bool(t.meta.get("voltage_nominal")) for t in tables)}
     if robots:
         meta["platform"] = robots.pop()
+    if len(digests) == 1:                   # (descriptions of one name that differ: no one digest)
+        meta["platform_sha256"] = digests.pop()
     return Table(frame, meta)
 
 

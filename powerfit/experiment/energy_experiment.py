@@ -45,6 +45,7 @@ def prepare_energy(platforms: str, models: list[str], *, pairs: int, runs: int, 
     """The runs of the experiment; ``models`` as the CLI takes them (``PLATFORM=MODEL.json``)."""
     from powerfit.core.robot import load_platform
     from powerfit.export import load_power
+    from powerfit.mission import check_model
     from powerfit.nav.powerterm import power_leverage
 
     plats = tuple(dict.fromkeys(p.strip() for p in platforms.split(",") if p.strip()))
@@ -62,6 +63,7 @@ def prepare_energy(platforms: str, models: list[str], *, pairs: int, runs: int, 
     for p, robot in robots.items():
         path = (given.get(p) or bundled_model(p)).resolve()
         pf = load_power(path)                       # refuse a bad model before starting any worker
+        check_model(pf, robot, insist=None, fix=f"--model {p}=MODEL.json")
         paths[p] = path
         lim = E.nav_params(robot).controller
         lever = power_leverage(pf.controller, robot, v_max_mps=min(lim.v_max_mps, robot.limits.v_max_mps),

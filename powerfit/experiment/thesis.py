@@ -49,6 +49,9 @@ def prepare_thesis(settings: ExperimentSettings, model: Path | None) -> ThesisPl
     if not mpath.exists():
         raise ConfigError(f"{mpath}: no power model; pass --model MODEL.json (from `powerfit fit`)")
     pf = load_power(mpath)                      # refuse a bad model before starting any worker
+    from powerfit.mission import check_model
+
+    check_model(pf, default_platform(), insist=None)
     leverage = power_leverage(pf.controller, default_platform(), v_max_mps=THESIS.v_max_mps,
                               omega_max_radps=THESIS.omega_max_radps)
     specs = plan_specs(settings)

@@ -186,10 +186,12 @@ def load_power(path: Path | str) -> PowerFunction:
     names = tuple(exact.name_in())
     doc = dict(model.doc)
     named = doc.get("platform")
-    platform = named if isinstance(named, str) else bundled_platform(path)
+    recorded: dict[str, Any] = named if isinstance(named, dict) else {}
+    platform = recorded.get("name") or bundled_platform(path)
     return PowerFunction(exact, to_casadi(model, clamp=True, smooth_abs=CONTROLLER_SMOOTH_ABS), names,
                          {n: (float(model.envelope[n][0]), float(model.envelope[n][1])) for n in names
-                          if n in model.envelope}, energy_band(doc), path, sha256_of(path), platform)
+                          if n in model.envelope}, energy_band(doc), path, sha256_of(path), platform,
+                         recorded.get("sha256"))
 
 
 def export_model(model_path: Path | str, target: Target | str, output: Path | str, *, force: bool = False,

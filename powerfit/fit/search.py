@@ -457,6 +457,7 @@ def fit_model(table: Table, settings: FitSettings | None = None, *, source: str 
                    "max_evaluations": s.max_evaluations, "interrupted": interrupted,
                    "search_rows": int(pick.size), "train_rows": int(tr.sum()),
                    "evaluations": getattr(engine, "evaluations", None)},
+        "platform": _platform_of(table),
         "data": {"path": source, "sha256": sha256, "rows": d.rows, "dropped_rows": d.dropped,
                  "train_rows": int(tr.sum()), "val_rows": int(va.sum()), "split": d.split_note,
                  "mirrored_rows": len(d.y) - d.rows},             # --mirror: training rows turned the other way
@@ -466,6 +467,15 @@ def fit_model(table: Table, settings: FitSettings | None = None, *, source: str 
         "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "powerfit_version": __version__,
     }
+
+
+def _platform_of(table: Table) -> dict[str, Any] | None:
+    """The robot the table was ingested for (name and description digest); None for a plain table."""
+    name = table.meta.get("platform")
+    if not isinstance(name, str):
+        return None
+    digest = table.meta.get("platform_sha256")
+    return {"name": name, "sha256": digest if isinstance(digest, str) else None}
 
 
 def _per_run(member: dict[str, Any] | None, d: FitData, table: Table) -> list[dict[str, Any]]:

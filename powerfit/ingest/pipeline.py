@@ -251,7 +251,7 @@ def _ingest(logs: list[LogFile], paths: Sequence[Path | str], s: IngestSettings,
         "constant_columns": constant,
         "split": {"method": split_note, "val_frac": s.val_frac, "seed": s.seed,
                   "train_rows": int((labels == "train").sum()), "val_rows": int((labels == "val").sum())},
-        "platform": s.robot.name,
+        "platform": s.robot.name, "platform_sha256": s.robot.digest(),
         "settings": {k: (v.value if isinstance(v, Enum) else v) for k, v in asdict(s).items()
                      if k not in ("topics", "platform")},
         "warnings": warnings,

@@ -332,7 +332,7 @@ def ingest_with_recipe(paths: Sequence[Path | str], recipe: Recipe, platform: Ro
         "constant_columns": constant,
         "split": {"method": note, "val_frac": val_frac, "seed": seed, "train_rows": int((labels == "train").sum()),
                   "val_rows": int((labels == "val").sum())},
-        "platform": platform.name,
+        "platform": platform.name, "platform_sha256": platform.digest(),
         "settings": {key: (val.value if isinstance(val, Enum) else val) for key, val in asdict(settings).items()
                      if key not in ("topics", "platform")} if settings is not None else {},
         "warnings": warnings,

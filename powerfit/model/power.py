@@ -20,6 +20,8 @@ import numpy as np
 if TYPE_CHECKING:
     import casadi
 
+    from powerfit.core.robot import RobotDescription
+
 __all__ = ["CONTROLLER_SMOOTH_ABS", "PowerCallable", "PowerFunction", "energy_band"]
 
 #: The controller's copy of a power model replaces |x| by sqrt(x^2 + eps^2) with this eps: Ipopt
@@ -52,10 +54,27 @@ class PowerFunction:
     source: Path
     sha256: str
     platform: str | None = None          # the robot it was fitted for, where known
+    platform_sha256: str | None = None   # the digest of that robot's description, where the file records it
 
     @property
     def band_frac(self) -> float:
         return self.band[0]
+
+    def fitted_for_other(self, platform: RobotDescription) -> str | None:
+        """Why this model is not ``platform``'s (naming both), or None when it is or cannot be told
+        (a file that records no robot)."""
+        if self.platform is None or self.platform == platform.name:
+            return None
+        return (f"{self.source} was fitted for the {self.platform}, not the {platform.name}: its watts are another "
+                f"robot's")
+
+    def description_changed(self, platform: RobotDescription) -> str | None:
+        """A note when the model is of this robot's name but was fitted on another version of its
+        description (its values changed since), else None."""
+        if self.platform != platform.name or self.platform_sha256 is None or self.platform_sha256 == platform.digest():
+            return None
+        return (f"{self.source} was fitted for a {platform.name} description whose values differ from this one's "
+                "(edited since?); its predictions are of the robot as it was")
 
 
 def energy_band(doc: dict[str, Any] | None) -> tuple[float, str]:

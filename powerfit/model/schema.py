@@ -83,6 +83,7 @@ class ModelDocument(TypedDict):
     envelope: dict[str, list[float]]      # name -> [lo, hi], physical units
     engine: EngineInfo
     data: dict[str, Any]                  # table path, sha256, rows ...
+    platform: dict[str, Any] | None       # the robot it was fitted for: name, sha256 of its description
     baselines: NotRequired[list[dict[str, Any]]]
     selection: NotRequired[dict[str, Any]]
     envelope_margin: NotRequired[float]
@@ -162,6 +163,12 @@ def validate_document(doc: Any, source: str) -> ModelDocument:
         _number(box[1], source, f"envelope.{name}[1]")
         if box[0] > box[1]:
             raise _fail(source, f"envelope.{name} ({box[0]} > {box[1]})", "[lo, hi] with lo <= hi")
+    plat = d.get("platform")
+    if plat is not None:
+        p = _mapping(plat, source, "platform")
+        _text(p.get("name"), source, "platform.name", 128)
+        if p.get("sha256") is not None:
+            _text(p.get("sha256"), source, "platform.sha256", 64)
     front = d["front"]
     if not isinstance(front, list):
         raise _fail(source, "front", "a list")

@@ -56,3 +56,56 @@ def test_a_drive_takes_its_robots_own_bundled_model_or_refuses() -> None:
     assert model_of(jackal) is None
     with pytest.raises(ConfigError, match=r"no bundled power model of 'jackal'.*--model MODEL.json"):
         navigate(jackal)
+
+
+def test_a_model_knows_the_robot_it_was_fitted_for_and_another_robots_is_refused() -> None:
+    """The table's robot (name and description digest) goes into the model file; loading it, the
+    power function knows it; nav, plan, predict and the experiments refuse it for another robot
+    in one line naming both, unless told to insist (then they say so)."""
+    import pandas as pd
+
+    from powerfit.core import columns as C
+    from powerfit.core.errors import ConfigError
+    from powerfit.core.robot import load_platform
+    from powerfit.core.table import Table
+    from powerfit.fit import FitSettings, fit_model
+    from powerfit.mission import check_model
+    from powerfit.model.modelfile import save_model
+
+    jackal, burger = load_platform("jackal"), load_platform("turtlebot3_burger")
+    rng = np.random.default_rng(0)
+    v, w = rng.uniform(0, 1, 600), rng.uniform(-1, 1, 600)
+    frame = pd.DataFrame({C.V: v, C.OMEGA: w, C.POWER: 30 + 20 * v**2 + 5 * w**2,
+                          C.SPLIT: np.where(np.arange(600) % 10 < 7, "train", "val")})
+    doc = fit_model(Table(frame, {"platform": "jackal", "platform_sha256": jackal.digest()}),
+                    FitSettings(features=(C.V, C.OMEGA), time_limit_s=30, max_evaluations=50_000, baselines=False))
+    assert doc["platform"] == {"name": "jackal", "sha256": jackal.digest()}
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "jackal.json"
+        save_model(doc, path)
+        pf = load_power(path)
+    assert pf.platform == "jackal" and pf.platform_sha256 == jackal.digest()
+    assert check_model(pf, jackal) is None
+    with pytest.raises(ConfigError) as err:
+        check_model(pf, burger)
+    msg = str(err.value)
+    assert "fitted for the jackal, not the turtlebot3_burger" in msg and "--allow-other-model" in msg and "\n" not in msg
+    assert "another robot" in (check_model(pf, burger, allow_other=True) or "")
+    from dataclasses import replace
+
+    heavier = replace(jackal, battery=replace(jackal.battery, capacity_ah=2 * jackal.battery.capacity_ah))
+    assert "values differ" in (check_model(pf, heavier) or "")        # the same name, another description
+
+
+def test_a_description_round_trips_and_its_digest_tells_robots_apart(tmp_path) -> None:
+    from powerfit.core.robot import load_platform
+
+    for name in ("turtlebot3_burger", "husky_a200", "jackal"):
+        r = load_platform(name)
+        (tmp_path / f"{name}.yaml").write_text(r.dump())
+        assert load_platform(tmp_path / f"{name}.yaml") == r
+        assert load_platform(tmp_path / f"{name}.yaml").digest() == r.digest()
+    assert load_platform("jackal").digest() != load_platform("husky_a200").digest()

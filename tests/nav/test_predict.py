@@ -113,10 +113,10 @@ def test_reserve_refuses_a_goal_beyond_the_battery(tmp_path: Path) -> None:
     with pytest.raises(NavRefused, match=r"holds .* J above the --reserve 0.2; charge"):
         navigate(NavRequest(world="open_room", goal=(1.5, 0.5), params="fast", platform=robot,
                             model=Path(__file__).resolve().parents[2] / "powerfit/data/models/burger_power.json",
-                            reserve=0.2))
+                            reserve=0.2, allow_other_model=True))                 # (the Burger's model, insisted on)
     r = here("nav", "-o", "run", "--world", "open_room", "--goal", "1.5,0.5", "--platform", str(tmp_path / "tiny.yaml"),
              "--model", str(Path(__file__).resolve().parents[2] / "powerfit/data/models/burger_power.json"),
-             "--reserve", "0.2", "--profile", "fast", cwd=tmp_path)
+             "--reserve", "0.2", "--profile", "fast", "--allow-other-model", cwd=tmp_path)
     assert r.returncode == 1 and "nothing was driven" in r.stderr and len(r.stderr.strip().splitlines()) == 1
     s = json.loads((tmp_path / "run" / "summary.json").read_text())         # the refusal is kept, saying why
     assert s["status"] == "beyond_reserve" and s["energy_j"] == 0.0 and s["planned_energy"]["predicted_energy_high_j"] > 0
@@ -167,3 +167,29 @@ def test_a_damaged_run_folder_is_refused_in_one_line(tmp_path: Path, log: bytes 
     (run / "summary.json").unlink()
     if log is None:                                    # the same log without a summary: predicted
         assert here("predict", "run", cwd=tmp_path).returncode == 0
+
+
+def test_a_run_is_priced_as_the_robot_it_drove_and_another_robots_model_is_refused(tmp_path: Path) -> None:
+    """A Husky's run folder keeps its description and model: `predict RUN` with no options prices
+    it as the Husky with the Husky's model, as nav did; the TurtleBot3's model is refused for it,
+    by nav too, in one line and with nothing written."""
+    from powerfit.model.modelfile import bundled_model
+
+    def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+        return here(*args, cwd=cwd)
+
+    r = cli("nav", "--platform", "husky_a200", "--world", "open_field", "--goal", "2,0", "--profile", "fast",
+            "-o", "run", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    s = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert s["model_platform"] == "husky_a200" and len(s["platform_sha256"]) == 64 and (tmp_path / "run" / "platform.yaml").is_file()
+    p = cli("predict", "run", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert f"{s['predicted_energy_j']:.1f} J" in p.stdout                  # the same figure as nav's
+    burger = str(bundled_model("turtlebot3_burger"))
+    for args in (["predict", "run", "--model", burger],
+                 ["nav", "--platform", "husky_a200", "--model", burger, "--world", "open_field", "--goal", "2,0", "-o", "b"]):
+        bad = cli(*args, cwd=tmp_path)
+        assert bad.returncode == 1 and "fitted for the turtlebot3_burger, not the husky_a200" in bad.stderr, bad.stderr
+        assert len(bad.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "b").exists()
