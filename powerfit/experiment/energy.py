@@ -114,18 +114,16 @@ def nav_params(platform: Any) -> Any:
     margin of 5 cm instead of 1 cm (the localizer's error on 0.1 m cells is a few centimetres),
     with the NMPC's safety guard grown in proportion (10 cm instead of 2 cm), so that it keeps the
     robot outside the monitor's margin instead of inside it, where the two would fight."""
-    from powerfit.nav.params import NavParams
+    from powerfit.nav.params import NavParams, for_platform
 
     p = NavParams.of("fast")
     k, f = _scale(platform)
     if k <= 1.0:
         return p
     cells = k / f                              # the map's cells over the TurtleBot3 maps' 0.05 m
-    c, n, lim = p.controller, p.navigation, platform.limits
-    speed = max(1.0, lim.v_max_mps / c.v_max_mps)
-    accel = min(c.accel_max_mps2 * speed, lim.wheel_accel_max_radps2 * platform.geometry.wheel_radius_m)
-    ctrl = replace(c, v_max_mps=lim.v_max_mps, v_min_mps=max(c.v_min_mps * speed, -lim.v_max_mps),
-                   omega_max_radps=lim.omega_max_radps, accel_max_mps2=accel,
+    c, n = p.controller, p.navigation
+    # the robot's own speeds, as nav takes them (for_platform); margins and tolerances for the maps' cells
+    ctrl = replace(for_platform(p, platform).controller,
                    clearance_margin_m=c.clearance_margin_m * MONITOR_MARGIN_M / (n.monitor_margin_m or MONITOR_MARGIN_M))
     nav = replace(n, lookahead_points=round(n.lookahead_points * k), activation_range_m=n.activation_range_m * k,
                   back_off_m=n.back_off_m * k, goal_tolerance_m=0.15, success_tolerance_m=0.25,

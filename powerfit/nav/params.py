@@ -30,8 +30,8 @@ from powerfit.nav.nmpc import PROFILES, Mode, NMPCSettings, Profile, Shooting, S
 from powerfit.nav.run import NavSettings
 from powerfit.nav.shooting import WITHDRAWN
 
-__all__ = ["NAVIGATION", "SECTIONS", "NavOverrides", "NavParams", "bundled_params_text", "dump_params", "load_params",
-           "resolve_params"]
+__all__ = ["NAVIGATION", "SECTIONS", "NavOverrides", "NavParams", "bundled_params_text", "dump_params", "for_platform",
+           "load_params", "resolve_params"]
 
 #: YAML section -> the settings class it fills.
 SECTIONS: dict[str, type] = {"controller": NMPCSettings, "navigation": NavSettings, "localization": LocalizerSettings}
@@ -139,13 +139,16 @@ def _section(base: Any, raw: Any, source: str, name: str) -> Any:
         raise ConfigError(f"{source}: {name}: {err}") from err
 
 
-def load_params(source: str | Path | None, *, profile: Profile | str | None = None) -> NavParams:
+def load_params(source: str | Path | None, *, profile: Profile | str | None = None,
+                platform: RobotDescription | None = None) -> NavParams:
     """Parameters from a YAML file (any subset of its keys) over a profile: ``profile``, else
-    the file's ``profile`` key, else thesis. ``source`` None: the profile as bundled."""
+    the file's ``profile`` key, else thesis, made the ``platform``'s (:func:`for_platform`) when
+    one is given. ``source`` None: the profile as bundled."""
     import yaml
 
     if source is None:
-        return NavParams.of(profile or Profile.thesis)
+        base = NavParams.of(profile or Profile.thesis)
+        return for_platform(base, platform) if platform is not None else base
     path = Path(source)
     if not path.is_file():
         raise ConfigError(f"{path}: no such parameter file; copy a bundled one "
@@ -169,6 +172,8 @@ def load_params(source: str | Path | None, *, profile: Profile | str | None = No
         base = NavParams.of(name)
     except ValueError as err:
         raise ConfigError(f"{path}: profile {brief(name)}: choose {', '.join(Profile)}") from err
+    if platform is not None:
+        base = for_platform(base, platform)
     parts = {key: _section(getattr(base, key), doc.get(key), str(path), key) for key in SECTIONS}
     return NavParams(base.profile, **parts, source=f"{path} over {base.source}")
 
@@ -207,20 +212,63 @@ class NavOverrides:
                               "(negative: the monitor off)")
 
 
+#: the robot the profiles are stated for: the TurtleBot3 Burger's radius (m)
+REFERENCE_RADIUS_M = 0.105
+#: the most a robot may move between two solves, in its own radii
+MAX_RADII_A_PERIOD = 4.0
+#: Nav2's default xy_goal_tolerance: the most a scaled success tolerance grows to (m)
+MAX_SUCCESS_TOLERANCE_M = 0.25
+
+
+def for_platform(p: NavParams, platform: RobotDescription) -> NavParams:
+    """A profile as stated for the TurtleBot3 Burger, made the ``platform``'s. A faster robot
+    drives at its own speed and turn-rate limits — as far as its control period allows: it moves
+    at most ``MAX_RADII_A_PERIOD`` of its radii between solves (the thesis profile's Burger moves
+    3.4, solving every 1.8 s) — with the acceleration in proportion within its wheels' limit, where
+    that is over 1.1 times the profile's speed; a larger one (``k`` = radius /
+    0.105 m > 1) also looks ahead, switches the field on, backs off and stops ``k`` times as far
+    (the success tolerance at most Nav2's 0.25 m, the stop 0.15 m, well inside it), with the collision monitor's margin and the
+    safety guard's ``k`` times the Burger's (at most 5 and 10 cm). The Burger itself, and a robot
+    like it, keeps the profile as it is."""
+    c, n, lim, geo = p.controller, p.navigation, platform.limits, platform.geometry
+    k = max(1.0, geo.robot_radius_m / REFERENCE_RADIUS_M)
+    period_s = c.control_period_s if c.control_period_s is not None else c.dt_s
+    v_max = min(lim.v_max_mps, MAX_RADII_A_PERIOD * geo.robot_radius_m / period_s)
+    speed = max(1.0, v_max / c.v_max_mps)
+    if speed <= 1.1 and k <= 1.0:
+        return p
+    accel = min(c.accel_max_mps2 * speed, lim.wheel_accel_max_radps2 * geo.wheel_radius_m)
+    ctrl = replace(c, v_max_mps=max(v_max, c.v_max_mps), v_min_mps=max(c.v_min_mps * speed, -lim.v_max_mps),
+                   omega_max_radps=max(c.omega_max_radps, min(lim.omega_max_radps, c.omega_max_radps * speed)),
+                   accel_max_mps2=accel)
+    nav = n
+    if k > 1.0:
+        ctrl = replace(ctrl, clearance_margin_m=min(0.10, c.clearance_margin_m * k))
+        nav = replace(n, lookahead_points=round(n.lookahead_points * k), activation_range_m=n.activation_range_m * k,
+                      back_off_m=n.back_off_m * k,
+                      goal_tolerance_m=min(MAX_SUCCESS_TOLERANCE_M * 0.6, n.goal_tolerance_m * k),
+                      success_tolerance_m=min(MAX_SUCCESS_TOLERANCE_M, n.success_tolerance_m * k),
+                      monitor_margin_m=None if n.monitor_margin_m is None else min(0.05, n.monitor_margin_m * k))
+    return replace(p, controller=ctrl, navigation=nav, source=f"{p.source} scaled to the {platform.name}")
+
+
 def resolve_params(source: NavParams | Path | str | None = None, overrides: NavOverrides | None = None, *,
                    platform: RobotDescription | None = None) -> NavParams:
     """The one resolution of what a drive runs with: a named profile, or a parameter file over
     its profile, or parameters already built (``source``); then the ``overrides``; then the
-    controller's speed limits within the ``platform``'s. The CLI, :class:`powerfit.mission.NavRequest`
-    and the experiments all call this; nothing downstream applies an override again."""
+    controller's speed limits within the ``platform``'s. A profile (by name, or under a file) is
+    first made the platform's (:func:`for_platform`); parameters already built are taken as they
+    are. The CLI, :class:`powerfit.mission.NavRequest` and the experiments all call this; nothing
+    downstream applies an override again."""
     o = overrides if overrides is not None else NavOverrides()
     if isinstance(source, NavParams):
         base = source if o.profile is None or o.profile is source.profile else \
             replace(NavParams.of(o.profile), navigation=source.navigation, localization=source.localization)
     elif source is None or (isinstance(source, str) and source in tuple(Profile)):
         base = NavParams.of(o.profile or source or Profile.thesis)
+        base = for_platform(base, platform) if platform is not None else base
     else:
-        base = load_params(source, profile=o.profile)
+        base = load_params(source, profile=o.profile, platform=platform)
     ctrl, nav = base.controller, base.navigation
     changes: dict[str, Any] = {k: v for k, v in (("mode", o.mode), ("solver", o.solver), ("transcription", o.shooting),
                                                  ("jit", o.jit)) if v is not None}

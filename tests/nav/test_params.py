@@ -164,3 +164,23 @@ def test_one_resolution_serves_the_cli_the_request_and_the_experiments(tmp_path:
         assert "\n" not in str(err.value)
     with pytest.raises(ConfigError, match="did you mean energy"):
         NavOverrides(mode="energi")
+
+
+def test_the_profiles_scale_with_the_robot() -> None:
+    """fast on a 2 m/s Jackal drives at 2 m/s (it was capped at the Burger's 0.2 m/s); the thesis
+    profile, solving every 1.8 s, moves at most four radii between solves; margins and tolerances
+    grow with the robot's size; the Burger keeps the profiles exactly."""
+    from powerfit.core.robot import load_platform
+    from powerfit.nav.params import MAX_RADII_A_PERIOD, NavOverrides, resolve_params
+
+    burger, jackal, husky = (load_platform(n) for n in ("turtlebot3_burger", "jackal", "husky_a200"))
+    assert resolve_params("fast", platform=burger).controller == FAST
+    assert resolve_params("thesis", platform=burger).controller == THESIS
+    fast = resolve_params("fast", platform=jackal)
+    assert fast.controller.v_max_mps == jackal.limits.v_max_mps == 2.0 and fast.controller.omega_max_radps == 4.0
+    thesis = resolve_params("thesis", platform=jackal).controller
+    assert thesis.v_max_mps == pytest.approx(MAX_RADII_A_PERIOD * 0.34 / THESIS.dt_s) and thesis.v_max_mps < 2.0
+    nav = resolve_params(None, NavOverrides(profile="fast"), platform=husky).navigation
+    assert nav.success_tolerance_m == 0.25 and nav.goal_tolerance_m == 0.15 < nav.success_tolerance_m
+    assert nav.activation_range_m == pytest.approx(0.45 * 0.6 / 0.105)
+    assert "scaled to the husky_a200" in resolve_params("fast", platform=husky).source
