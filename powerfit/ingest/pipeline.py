@@ -21,6 +21,7 @@ from powerfit.core.table import TABLE_SCHEMA_VERSION, Split, Table, TableMeta, a
 from powerfit.core.version import __version__
 from powerfit.ingest import derive
 from powerfit.ingest._formats import open_log
+from powerfit.ingest.checks import robot_warnings
 from powerfit.ingest.interfaces import LogFile, TopicInfo
 from powerfit.ingest.resample import (
     Series,
@@ -238,6 +239,7 @@ def _ingest(logs: list[LogFile], paths: Sequence[Path | str], s: IngestSettings,
     scaler, constant = minmax_scaler(frame, labels == "train")
     for c in constant:
         warnings.append(f"column {c} is constant on the training rows; kept, flagged, excluded from default features")
+    warnings += robot_warnings(frame, s.robot, where)
     meta: TableMeta = {
         "schema_version": TABLE_SCHEMA_VERSION,
         "powerfit_version": __version__,

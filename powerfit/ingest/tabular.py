@@ -29,6 +29,7 @@ from powerfit.core.robot import Battery, RobotDescription
 from powerfit.core.table import TABLE_SCHEMA_VERSION, Split, Table, TableMeta, assign_split, minmax_scaler
 from powerfit.core.version import __version__
 from powerfit.ingest import derive
+from powerfit.ingest.checks import robot_warnings
 from powerfit.ingest.recipe import Recipe, Signal, delimiter_regex
 from powerfit.ingest.resample import clean, find_segments, grid_for, resample_mean
 
@@ -320,6 +321,7 @@ def ingest_with_recipe(paths: Sequence[Path | str], recipe: Recipe, platform: Ro
     scaler, constant = minmax_scaler(frame, labels == "train")
     for c in constant:
         warnings.append(f"column {c} is constant on the training rows; kept, flagged, excluded from default features")
+    warnings += robot_warnings(frame, platform, ", ".join(str(p) for p in files[:3]) + (" ..." if len(files) > 3 else ""))
     v = recipe.signals.get("voltage")
     power_source = ("motor-side V*I summed over the motors (the electronics are not included)"
                     if "power" in recipe.signals and recipe.signals["power"].kind == "products" else

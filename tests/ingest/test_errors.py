@@ -240,3 +240,22 @@ def test_inspect_tells_what_rosbag_info_tells_within_the_terminal(logs, tmp_path
     total = int(next(line for line in lines if line.startswith("messages:")).split()[1])
     counts = [int(line.split()[1]) for line in lines if line.startswith("  /")]
     assert total == sum(counts) and len(counts) >= 7
+
+
+def test_a_log_beyond_the_robots_limits_is_named(tmp_path: Path) -> None:
+    """A Husky's session ingested as a TurtleBot3: its speeds are 3.6x the Burger's limit, and the
+    table says so, naming the value, the limit and the way out; as the Husky, nothing is said."""
+    import pandas as pd
+
+    from powerfit.core import columns as C
+    from powerfit.core.robot import load_platform
+    from powerfit.ingest.checks import robot_warnings
+
+    husky, burger = load_platform("husky_a200"), load_platform("turtlebot3_burger")
+    frame = pd.DataFrame({C.V: np.linspace(0, 0.75, 200), C.OMEGA: np.linspace(-1, 1, 200),
+                          C.POWER: np.full(200, 150.0)})
+    said = robot_warnings(frame, burger, "h.bag")
+    assert len(said) == 1 and "speed reaches 0.746 m/s, 3.5x the turtlebot3_burger's limit 0.2108 m/s" in said[0]
+    assert "--platform" in said[0] and robot_warnings(frame, husky, "h.bag") == []
+    frame[C.POWER] = -5.0
+    assert any("current's sign reversed" in w for w in robot_warnings(frame, husky, "h.bag"))
