@@ -169,10 +169,14 @@ class PowerRegressor(RegressorMixin, BaseEstimator):
 
     def save(self, path: Path | str, *, force: bool = False) -> Path:
         """Write the model file (`powerfit show`, `export` and `nav --model` read it)."""
+        from powerfit.core.errors import OutputExistsError
         from powerfit.model.modelfile import save_model
 
         check_is_fitted(self, "model_")
-        save_model(self.model_.doc, Path(path), force=force)
+        try:
+            save_model(self.model_.doc, Path(path), force=force)
+        except OutputExistsError as err:          # (the CLI's words name its option; a script's, the argument)
+            raise OutputExistsError(f"{path}: the file exists; pass force=True to overwrite it") from err
         return Path(path)
 
     @property

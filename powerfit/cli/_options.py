@@ -40,10 +40,15 @@ def point(text: str, option: str) -> tuple[float, float]:
 
 
 def pose(text: str, option: str) -> tuple[float, float, float]:
-    """``X,Y[,TH]`` in metres and radians; without TH the robot faces +x (heading 0)."""
+    """``X,Y[,TH]`` in metres and radians; without TH the robot faces +x (heading 0). A heading
+    beyond ±2π is refused: it reads as degrees given for radians."""
     n = 2 if text.count(",") == 1 else 3
     vals = _floats(text, option, n, "0,0,0", "2 or 3")
-    return vals[0], vals[1], vals[2] if n == 3 else 0.0
+    th = vals[2] if n == 3 else 0.0
+    if abs(th) > 2 * math.pi:
+        raise ConfigError(f"{option} {text!r}: heading {th:g} is in radians (|TH| <= 2π); for {th:g}° pass "
+                          f"{vals[0]:g},{vals[1]:g},{math.radians(th):.4f}")
+    return vals[0], vals[1], th
 
 
 def int_list(text: str, option: str, allowed: range) -> tuple[int, ...]:

@@ -131,7 +131,9 @@ def _section(base: Any, raw: Any, source: str, name: str) -> Any:
     changes = {}
     for key, value in raw.items():
         if key not in known:
-            raise ConfigError(f"{source}: {name}.{key} is not a setting; {name} takes {', '.join(known)}")
+            near = difflib.get_close_matches(str(key), list(known), n=1)
+            hint = f"did you mean {name}.{near[0]}?" if near else f"{name} takes {', '.join(known)}"
+            raise ConfigError(f"{source}: {name}.{key} is not a setting; {hint}")
         changes[key] = _value(value, known[key], f"{source}: {name}.{key}")
     try:
         return replace(base, **changes)

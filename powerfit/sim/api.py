@@ -32,6 +32,11 @@ def resolve_world(world: str | Path | None, default: str = "open_room") -> World
     if not path.exists():
         raise ConfigError(f"{world}: no such world file, and not a bundled world "
                           f"({', '.join(BUNDLED_WORLDS)})")
+    if path.suffix.lower() in (".pgm", ".png", ".bmp", ".jpg", ".jpeg"):
+        beside = next((p for p in sorted(path.parent.glob("*.yaml")) if path.name in p.read_text(errors="replace")),
+                      None)
+        hint = f" ({beside})" if beside is not None else ""
+        raise ConfigError(f"{world}: a map's image, not its description; pass the map_server YAML that names it{hint}")
     return load_world(path)
 
 

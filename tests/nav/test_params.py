@@ -61,7 +61,7 @@ def test_request_overrides_apply_in_order(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize(("text", "needle"), [
-    ("controller:\n  w_powr: 1\n", "controller.w_powr is not a setting; controller takes horizon"),
+    ("controller:\n  w_powr: 1\n", "controller.w_powr is not a setting; did you mean controller.w_power?"),
     ("controller:\n  horizon: 2.5\n", "whole number"),
     ("controller:\n  w_power: .nan\n", "finite"),
     ("controller:\n  w_power: yes\n", "must be a number"),

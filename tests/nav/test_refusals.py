@@ -15,6 +15,7 @@ import pandas as pd
 import pytest
 
 from powerfit.core.maps import OccupancyMap, save_map
+from tests.clirun import here
 
 #: ``powerfit ARGS`` run in this process (the ``powerfit_here`` fixture): (exit code, stderr)
 Cli = Callable[..., tuple[int, str]]
@@ -73,3 +74,31 @@ def test_a_lost_robot_stops_and_its_run_is_kept(tmp_path: Path, monkeypatch: pyt
     assert s["status"] == "lost" and not s["success"] and "localization lost" in s["error"]
     log = pd.read_parquet(tmp_path / "run" / "log.parquet")
     assert 0 < len(log) <= 20 and log["t_s"].iloc[-1] < 4.0          # 15 scans at 5 Hz, then stop
+
+
+def test_trap_inputs_get_the_way_out(tmp_path: Path) -> None:
+    """A map's image for --world, a heading in degrees, a misspelt --params key and a model saved
+    over a file from a script: each refused in one line that names the way out."""
+    import powerfit
+    from powerfit.core.errors import OutputExistsError
+
+    (tmp_path / "rooms.pgm").write_bytes(b"P5\n2 2\n255\n\x00\x00\x00\x00")
+    (tmp_path / "rooms.yaml").write_text("image: rooms.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n"
+                                         "occupied_thresh: 0.65\nfree_thresh: 0.196\nnegate: 0\n")
+    r = here("nav", "-o", "run", "--world", "rooms.pgm", "--goal", "1,0", cwd=tmp_path)
+    assert r.returncode == 1 and "pass the map_server YAML that names it" in r.stderr and "rooms.yaml" in r.stderr
+    r = here("nav", "-o", "run", "--start", "1.5,3,90", cwd=tmp_path)
+    assert r.returncode == 1 and "heading 90 is in radians" in r.stderr and "1.5,3,1.5708" in r.stderr
+    (tmp_path / "p.yaml").write_text("navigation:\n  stal_s: 3\n")
+    r = here("nav", "-o", "run", "--params", "p.yaml", cwd=tmp_path)
+    assert r.returncode == 1 and "did you mean navigation.stall_s?" in r.stderr
+    for run in (r,):
+        assert len(run.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "run").exists()
+    (tmp_path / "m.json").write_text("{}")
+    est = powerfit.PowerRegressor.__new__(powerfit.PowerRegressor)
+    from powerfit.model.modelfile import bundled_model, load_model
+
+    est.model_ = load_model(bundled_model("turtlebot3_burger"))
+    with pytest.raises(OutputExistsError, match="pass force=True"):
+        est.save(tmp_path / "m.json")
