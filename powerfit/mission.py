@@ -452,12 +452,23 @@ def load_run(folder: Path) -> tuple[Any, dict[str, Any]]:
     return log, summary
 
 
+def path_speeds(platform: RobotDescription, v_max_mps: float | None, omega_max_radps: float | None) -> tuple[float, float]:
+    """The top speed and turn rate a path is priced (or planned) at: those given, else the thesis
+    profile's as the one resolution makes them the robot's (:func:`~powerfit.nav.params.resolve_params`),
+    within the robot's limits either way."""
+    ctrl = resolve_params(None, platform=platform).controller
+    lim = platform.limits
+    v = v_max_mps if v_max_mps is not None else ctrl.v_max_mps
+    w = omega_max_radps if omega_max_radps is not None else ctrl.omega_max_radps
+    return min(v, lim.v_max_mps), min(w, lim.omega_max_radps)
+
+
 def predict(source: Path, *, model: Path | None = None, platform: RobotDescription | None = None, soc: float = 1.0,
-            v_max_mps: float = 0.2, omega_max_radps: float = 1.0,
+            v_max_mps: float | None = None, omega_max_radps: float | None = None,
             allow_other_model: bool = False) -> tuple[EnergyPrediction, float | None]:
     """What ``powerfit predict`` tells: the energy a power model predicts for a finished run (a
     run folder) or a reference path (a path CSV: driven from ``soc`` at up to the given speeds,
-    within the platform's), and the energy the run measured (None for a path).
+    within the platform's: default :func:`path_speeds`), and the energy the run measured (None for a path).
 
     A run is priced as the robot it drove (its ``platform.yaml``, else the platform its summary
     names) with the model it drove with (its summary's, when that file is still the one it used),
@@ -486,9 +497,8 @@ def predict(source: Path, *, model: Path | None = None, platform: RobotDescripti
         raise ConfigError(f"{source}: not a path CSV with a header and x,y columns ({err})") from err
     if path.ndim != 2 or path.shape[1] < 2 or len(path) < 2:
         raise ConfigError(f"{source}: a path needs at least two x,y rows")
-    lim = robot.limits
-    return predict_path(pf.function, robot, path[:, :2], v_max_mps=min(v_max_mps, lim.v_max_mps),
-                        omega_max_radps=min(omega_max_radps, lim.omega_max_radps), soc0=soc, band=pf.band), None
+    v, w = path_speeds(robot, v_max_mps, omega_max_radps)
+    return predict_path(pf.function, robot, path[:, :2], v_max_mps=v, omega_max_radps=w, soc0=soc, band=pf.band), None
 
 
 def _run_platform(folder: Path, summary: dict[str, Any]) -> RobotDescription:
@@ -547,8 +557,8 @@ class PlanRequest:
     known_only: bool = True
     objective: str = "shortest"             # or energy: the route and manoeuvres of least energy
     model: Path | None = None               # energy: default the platform's bundled model
-    v_max_mps: float = 0.2                  # energy: within the platform's
-    omega_max_radps: float = 1.0
+    v_max_mps: float | None = None          # energy: default path_speeds (within the platform's)
+    omega_max_radps: float | None = None
 
     def __post_init__(self) -> None:
         if not MIN_SPACING_M <= self.spacing_m <= MAX_SPACING_M:
@@ -585,10 +595,9 @@ def write_plan(req: PlanRequest, output: Path, png: Path, *, force: bool = False
         pf = load_power(req.model or bundled_model(robot.name))     # the platform's own unless one is given
         check_model(pf, robot, insist=None)
         fn = pf.function
-        lim = robot.limits
+        v_top, w_top = path_speeds(robot, req.v_max_mps, req.omega_max_radps)
         r = energy_reference(m, (s[0], s[1], float(np.arctan2(g[1] - s[1], g[0] - s[0]))), g, fn, robot,
-                             v_max_mps=min(req.v_max_mps, lim.v_max_mps),
-                             omega_max_radps=min(req.omega_max_radps, lim.omega_max_radps), accel_mps2=0.3)
+                             v_max_mps=v_top, omega_max_radps=w_top, accel_mps2=0.3)
     else:
         r = plan_path(m, s, g, planner=req.planner, time_s=req.time_s, seed=req.seed, inflation_m=req.inflation,
                       spacing_m=req.spacing_m, iterations=req.iterations)

@@ -32,8 +32,8 @@ def plan_cmd(
     platform: str = platform_option(),
     objective: str = typer.Option("shortest", "--objective", help="shortest (the --planner's path) or energy: the route and manoeuvres of least energy under --model (a state lattice over position and heading), printed beside the quickest route's."),
     model: Path = typer.Option(None, "--model", help="Power model JSON or CasADi Function for --objective energy (default: the bundled model of --platform)."),
-    v_max: float = typer.Option(0.2, "--v-max", help="--objective energy: top speed, m/s (within the platform's)."),
-    omega_max: float = typer.Option(1.0, "--omega-max", help="--objective energy: top turn rate, rad/s (within the platform's)."),
+    v_max: float = typer.Option(None, "--v-max", help="--objective energy: top speed, m/s (default: the thesis profile's, made the platform's)."),
+    omega_max: float = typer.Option(None, "--omega-max", help="--objective energy: top turn rate, rad/s (default: the thesis profile's, made the platform's)."),
     force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
 ) -> None:
     """Plan a reference path on an occupancy grid: an exact grid search pulled taut (or OMPL's RRT*), resampled."""
@@ -45,8 +45,9 @@ def plan_cmd(
     req = PlanRequest(source, point(start, "--start"), point(goal, "--goal"), platform=load_platform(platform),
                       planner=planner, time_s=positive(time_s, "--time", "seconds"), iterations=iterations, seed=seed,
                       inflation_m=inflate, spacing_m=positive(spacing, "--spacing", "metres"), known_only=hide_hidden,
-                      objective=objective, model=model, v_max_mps=positive(v_max, "--v-max", "m/s"),
-                      omega_max_radps=positive(omega_max, "--omega-max", "rad/s"))
+                      objective=objective, model=model,
+                      v_max_mps=positive(v_max, "--v-max", "m/s") if v_max is not None else None,
+                      omega_max_radps=positive(omega_max, "--omega-max", "rad/s") if omega_max is not None else None)
     r = write_plan(req, output, png, force=force)
     typer.echo(f"wrote {output} ({len(r.path)} points every {spacing} m) and {png}: {r.planner} path of "
                f"{r.length_m:.3f} m, planned in {r.solve_s:.2f} s")
@@ -153,15 +154,16 @@ def predict_cmd(
     platform: str = typer.Option(None, "--platform", help="Robot description: a bundled name or a YAML file (default: the robot a run folder drove, else turtlebot3_burger)."),
     allow_other_model: bool = typer.Option(False, "--allow-other-model", help="Price with a model fitted for another robot (refused otherwise)."),
     soc: float = typer.Option(1.0, "--soc", help="State of charge at the start of a path (a run folder has its own)."),
-    v_max: float = typer.Option(0.2, "--v-max", help="A path's top speed, m/s (within the platform's)."),
-    omega_max: float = typer.Option(1.0, "--omega-max", help="A path's top turn rate, rad/s (within the platform's)."),
+    v_max: float = typer.Option(None, "--v-max", help="A path's top speed, m/s (default: the thesis profile's, made the platform's)."),
+    omega_max: float = typer.Option(None, "--omega-max", help="A path's top turn rate, rad/s (default: the thesis profile's, made the platform's)."),
 ) -> None:
     """The energy, time and end SoC the power model predicts for a plan or a finished run, with a band from its validation."""
     from powerfit.mission import predict
 
     p, measured = predict(source, model=model, platform=load_platform(platform) if platform else None, soc=soc,
-                          v_max_mps=positive(v_max, "--v-max", "m/s"),
-                          omega_max_radps=positive(omega_max, "--omega-max", "rad/s"), allow_other_model=allow_other_model)
+                          v_max_mps=positive(v_max, "--v-max", "m/s") if v_max is not None else None,
+                          omega_max_radps=positive(omega_max, "--omega-max", "rad/s") if omega_max is not None else None,
+                          allow_other_model=allow_other_model)
     extra = f"; measured {measured:.0f} J ({(p.energy_j - measured) / measured * 100:+.1f} %)" if measured else ""
     typer.echo(f"{source}: {p.energy_j:.1f} J ({p.low_j:.1f} .. {p.high_j:.1f}), {p.time_s:.1f} s, end SoC "
                f"{p.end_soc:.3f}{extra}")

@@ -184,3 +184,14 @@ def test_the_profiles_scale_with_the_robot() -> None:
     assert nav.success_tolerance_m == 0.25 and nav.goal_tolerance_m == 0.15 < nav.success_tolerance_m
     assert nav.activation_range_m == pytest.approx(0.45 * 0.6 / 0.105)
     assert "scaled to the husky_a200" in resolve_params("fast", platform=husky).source
+
+
+def test_a_paths_speeds_come_from_the_same_resolution() -> None:
+    """predict PATH and plan --objective energy price a path at the thesis profile's speeds made
+    the robot's (the Burger's 0.2 m/s, a Husky's own 1 m/s), unless given, within its limits."""
+    from powerfit.core.robot import load_platform
+    from powerfit.mission import path_speeds
+
+    assert path_speeds(load_platform("turtlebot3_burger"), None, None) == (THESIS.v_max_mps, THESIS.omega_max_radps)
+    assert path_speeds(load_platform("husky_a200"), None, None) == (1.0, 2.0)
+    assert path_speeds(load_platform("husky_a200"), 5.0, 0.5) == (1.0, 0.5)
