@@ -113,7 +113,7 @@ def nav_cmd(
             with stop.deferred():
                 write_refusal(err, output, force=force)
             typer.echo(f"powerfit: error: {str(err).splitlines()[0]}; nothing was driven and the refusal is in "
-                       f"{output}", err=True)
+                       f"{output} (add --force to the corrected command to replace it)", err=True)
             raise typer.Exit(stop.exit_code if stop.raised else 1) from None
         with stop.deferred():          # a signal now is noted, and the run folder still written whole
             write_run(out, output, force=force)
