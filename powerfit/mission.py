@@ -15,16 +15,17 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pandas as pd
 
 from powerfit.core.choices import RobotKind
 from powerfit.core.errors import ConfigError, NavRefused, PlanningError
 from powerfit.core.interfaces import Robot
-from powerfit.core.maps import is_map_file, load_map
+from powerfit.core.maps import OccupancyMap, is_map_file, load_map
 from powerfit.core.outputs import atomic_path, check_output
 from powerfit.core.robot import RobotDescription, default_platform
 from powerfit.core.signals import StopFlag
 from powerfit.model.modelfile import BUNDLED_MODELS, bundled_model
-from powerfit.model.power import PowerFunction
+from powerfit.model.power import PowerCallable, PowerFunction
 from powerfit.nav.localize import Localization, ScanLocalizer
 from powerfit.nav.nmpc import NMPC, Mode, NMPCSettings, Profile, Shooting, Solver
 from powerfit.nav.params import NavOverrides, NavParams, dump_params, resolve_params
@@ -188,7 +189,7 @@ def _robot(req: NavRequest, world: Any, start: tuple[float, float, float]) -> Ro
     return Ros2Robot(req.platform, topics, wait_s=req.wait_s, origin=start, map_from_tf=tf)
 
 
-def energy_reference(m: Any, start: tuple[float, float, float], goal: tuple[float, float], power: Any,
+def energy_reference(m: OccupancyMap, start: tuple[float, float, float], goal: tuple[float, float], power: PowerCallable,
                      robot: RobotDescription, *, v_max_mps: float, omega_max_radps: float,
                      accel_mps2: float) -> PlanResult:
     """The energy-aware reference path as the controller takes it: the lattice's route (which way
@@ -414,7 +415,7 @@ def write_run(out: NavOutcome, output: Path, *, force: bool = False) -> None:
                  estimate={"scan": "pose on the map", "tf": "pose on the map (tf)"}.get(str(s["localization"]), "odometry"))
 
 
-def load_run(folder: Path) -> tuple[Any, dict[str, Any]]:
+def load_run(folder: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
     """A run folder's log and summary, as far as ``predict`` reads them: a folder is data, and a
     damaged one is refused in one line."""
     import pandas as pd

@@ -34,6 +34,9 @@ from typing import Any
 import numpy as np
 
 from powerfit.core.errors import ConfigError, PowerfitError
+from powerfit.core.maps import OccupancyMap
+from powerfit.core.robot import RobotDescription
+from powerfit.nav.params import NavParams
 
 __all__ = ["MODES", "PLANNERS", "PLATFORMS", "EnergySpec", "Pair", "pair_map", "pairs", "run_energy_one", "specs"]
 
@@ -83,7 +86,7 @@ def _pair_of(route: str) -> Pair:
     return Pair(kind, int(seed))
 
 
-def _scale(platform: Any) -> tuple[float, int]:
+def _scale(platform: RobotDescription) -> tuple[float, int]:
     """The map's scale for this robot (radius / 0.105 m, at least 1) and the factor its cells are
     split by, so that they stay near 0.1 m: with larger cells the planners' inflation (measured
     from cell centres) would fall short of the robot's radius by more than its 0.055 m margin."""
@@ -91,7 +94,8 @@ def _scale(platform: Any) -> tuple[float, int]:
     return k, max(1, math.ceil(k / 2))
 
 
-def pair_map(route: str, platform: Any) -> tuple[Any, tuple[float, float, float], tuple[float, float]]:
+def pair_map(route: str, platform: RobotDescription) -> tuple[OccupancyMap, tuple[float, float, float],
+                                                                tuple[float, float]]:
     """The pair's map scaled to the robot (coordinates times radius / 0.105 m, at least 1; see
     :func:`_scale`), its start pose and its goal."""
     from powerfit.core.maps import OccupancyMap
@@ -104,7 +108,7 @@ def pair_map(route: str, platform: Any) -> tuple[Any, tuple[float, float, float]
     return m, (g.start[0] * k, g.start[1] * k, g.start[2]), (g.goal[0] * k, g.goal[1] * k)
 
 
-def nav_params(platform: Any) -> Any:
+def nav_params(platform: RobotDescription) -> NavParams:
     """The fast profile for this robot. For one larger than the TurtleBot3 (the maps scaled by
     ``k`` = radius / 0.105 m): the robot's own speed and turn-rate limits (the profiles' 0.2 m/s is
     the TurtleBot3 thesis's), acceleration in proportion within its wheels' limit, the look-ahead, activation range and
