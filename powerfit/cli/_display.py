@@ -27,6 +27,26 @@ def fit_width(text: str, width: int) -> str:
     return text if len(text) <= width else text[: max(1, width - 1)] + "…"
 
 
+#: the narrowest column a wrapped text keeps beside its row; narrower, it goes below the row
+MIN_WRAP_COLUMN = 30
+
+
+def wrap_after(prefix: str, text: str, width: int) -> list[str]:
+    """``prefix`` then the whole of ``text``, wrapped at spaces (or inside a long token) to
+    ``width``: beside the prefix, continued under its own first character, or — where the prefix
+    leaves less than :data:`MIN_WRAP_COLUMN` — on indented lines below it. Nothing is cut."""
+    import textwrap
+
+    def wrap(s: str, w: int) -> list[str]:
+        return textwrap.wrap(s, max(8, w), break_on_hyphens=False, break_long_words=True) or [""]
+
+    room = width - len(prefix)
+    if room >= MIN_WRAP_COLUMN:
+        parts = wrap(text, room)
+        return [prefix + parts[0]] + [" " * len(prefix) + p for p in parts[1:]]
+    return [fit_width(prefix.rstrip(), width)] + ["      " + p for p in wrap(text, width - 6)]
+
+
 def shown(expression: str, inputs: list[str], digits: int = 4) -> str:
     """The expression as SymPy prints it, constants to ``digits`` significant digits; the text
     itself when it does not parse (it is printed, never evaluated)."""

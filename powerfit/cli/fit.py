@@ -10,7 +10,7 @@ from typing import Any
 import typer
 
 from powerfit.cli._app import app, cli_errors, interactive
-from powerfit.cli._display import fit_width, shown, terminal_width
+from powerfit.cli._display import fit_width, shown, terminal_width, wrap_after
 from powerfit.core import columns as C
 from powerfit.core.choices import EngineName, Normalize
 from powerfit.core.errors import ConfigError, FitError
@@ -40,13 +40,15 @@ def front_table(doc: dict[str, Any], width: int | None = None) -> str:
         return (f"{_num(v.get('r2'), 8, 4)} {_num(v.get('mae'), 8, 4)} {_num(v.get('max_error'), 8, 3)} "
                 f"{_num(v.get('mape'), 7, 2)} {_num(ns, 7, 1)}")
 
+    out = [fit_width(lines[0], width)]
     for k, m in enumerate(doc["front"]):
         mark = "*" if k == doc.get("selected") else " "
-        lines.append(f"{mark} {k:>3} {m['complexity']:>4} {cells(m['val'], m.get('eval_ns_per_point'))} "
-                     f"{'yes ' if m['safety']['safe'] else 'NO  '}  {shown(m['expression'], inputs)}")
+        out += wrap_after(f"{mark} {k:>3} {m['complexity']:>4} {cells(m['val'], m.get('eval_ns_per_point'))} "
+                          f"{'yes ' if m['safety']['safe'] else 'NO  '}  ", shown(m["expression"], inputs), width)
     for b in doc.get("baselines", []):
-        lines.append(f"  {'-':>3} {'-':>4} {cells(b['val'], b.get('eval_ns_per_point'))}  -    [baseline] {b['name']}")
-    return "\n".join(fit_width(line, width) for line in lines)
+        out += wrap_after(f"  {'-':>3} {'-':>4} {cells(b['val'], b.get('eval_ns_per_point'))}  -    ",
+                          f"[baseline] {b['name']}", width)
+    return "\n".join(out)
 
 
 @app.command("fit")
@@ -131,8 +133,8 @@ def fit_cmd(
         raise FitError(f"{output}: no expression on the front is safe for a controller (see the 'safe' column); "
                        "the front was saved — try other --operators (e.g. without div) or pick one with "
                        "`powerfit show --pick K --allow-unsafe`")
-    typer.echo(fit_width(f"selected #{doc['selected']}: {doc['target']['name']} = "
-                         f"{shown(doc['expression'], [i['name'] for i in doc['inputs']])}", terminal_width()))
+    typer.echo("\n".join(wrap_after(f"selected #{doc['selected']}: {doc['target']['name']} = ",
+                                    shown(doc["expression"], [i["name"] for i in doc["inputs"]]), terminal_width())))
 
 
 def _coverage(doc: dict[str, Any]) -> tuple[list[dict[str, Any]], list[str]]:

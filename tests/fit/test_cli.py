@@ -210,8 +210,29 @@ def test_show_fits_the_terminal_and_rounds_constants(columns: int, tmp_path: Pat
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
     assert len(lines) > 5 and max(len(line) for line in lines) <= columns
-    shown = [re.split(r" (?:yes|NO) {2,}", line, maxsplit=1)[1] for line in lines if re.search(r" (?:yes|NO) {2,}", line)]
+    # the expressions: beside their rows where there is room, else on the indented lines below them
+    shown = [re.split(r" (?:yes|NO)(?: {2,}|$)", line, maxsplit=1)[1] if re.search(r" (?:yes|NO)(?: {2,}|$)", line)
+             else line.strip() for line in lines if re.search(r" (?:yes|NO)(?: {2,}|$)", line) or line.startswith("      ")]
     numbers = [m for e in shown for m in re.findall(r"\d+\.\d+", e.rstrip("…"))]
     assert numbers and max(len(m.replace(".", "").lstrip("0")) for m in numbers) <= 4
     assert json.loads(DEFAULT_MODEL.read_text())["expression"].count(".") > 0 and \
         re.search(r"\d\.\d{8,}", json.loads(DEFAULT_MODEL.read_text())["expression"])   # full precision in the file
+
+
+def test_the_front_shows_whole_expressions_at_80_columns() -> None:
+    """At 80 columns each member's expression is wrapped below its row, whole; wide enough, beside
+    it; no line is wider than the terminal and nothing is cut."""
+    from powerfit.cli._display import shown
+    from powerfit.cli.fit import front_table
+    from powerfit.model.modelfile import bundled_model
+
+    doc = json.loads(bundled_model("husky_a200").read_text())
+    inputs = [i["name"] for i in doc["inputs"]]
+    for width in (80, 200):
+        text = front_table(doc, width)
+        assert max(len(line) for line in text.splitlines()) <= width and "…" not in text
+        flat = "".join(text.split())                 # (a wrap may fall inside a long product)
+        for m in doc["front"]:
+            assert "".join(shown(m["expression"], inputs).split()) in flat
+        for b in doc["baselines"]:
+            assert "".join(f"[baseline] {b['name']}".split()) in flat
