@@ -369,6 +369,25 @@ def _drive(req: NavRequest, w: Any, start: tuple[float, float, float], goal: tup
     return NavOutcome(res, summary, ref, plot_args, req.resolved, req.platform)
 
 
+#: the statuses of a run folder that holds only a refusal (nothing was driven)
+REFUSALS = ("no_path", "beyond_reserve")
+
+
+def is_refusal(folder: Path) -> bool:
+    """Whether ``folder`` is a run folder powerfit wrote for a refused goal: a retry of the
+    corrected command may replace it without ``--force`` (it holds nothing that was driven)."""
+    from powerfit.core.outputs import MARKER
+
+    summary = folder / "summary.json"
+    if not (folder.is_dir() and (folder / MARKER).is_file() and summary.is_file()):
+        return False
+    try:
+        s = json.loads(summary.read_text())
+    except (OSError, ValueError):
+        return False
+    return isinstance(s, dict) and s.get("status") in REFUSALS and s.get("judged_by") == "nothing driven"
+
+
 def write_refusal(err: NavRefused, output: Path, *, force: bool = False) -> None:
     """The run folder of a goal refused before the robot moved: summary.json (status ``no_path``
     or ``beyond_reserve``, the reason in ``error``), an empty log.parquet with the run log's

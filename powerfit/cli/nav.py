@@ -91,7 +91,7 @@ def nav_cmd(
     """Drive the robot to a goal on a map: reference path, localization on the map, then the energy-aware NMPC with potential-field avoidance."""
     from powerfit.core.outputs import check_outputs
     from powerfit.core.signals import stop_on_signals
-    from powerfit.mission import NavRefused, NavRequest, navigate, write_refusal, write_run
+    from powerfit.mission import NavRefused, NavRequest, is_refusal, navigate, write_refusal, write_run
     from powerfit.nav.params import NavOverrides, resolve_params
 
     robot_description = load_platform(platform)
@@ -105,6 +105,7 @@ def nav_cmd(
         avoid=avoid, robot=robot, localization=localization, planner=planner,
         topics=(odom_topic, scan_topic, battery_topic, cmd_topic), wait_s=positive(wait, "--wait", "seconds"),
         seed=seed, reserve=reserve, objective=objective, allow_other_model=allow_other_model)
+    force = force or is_refusal(output)      # a refusal's folder never blocks the corrected command
     check_outputs([output], force=force, inputs=files(model, world, params, platform))
     with stop_on_signals() as stop:
         try:
@@ -113,7 +114,7 @@ def nav_cmd(
             with stop.deferred():
                 write_refusal(err, output, force=force)
             typer.echo(f"powerfit: error: {str(err).splitlines()[0]}; nothing was driven and the refusal is in "
-                       f"{output} (add --force to the corrected command to replace it)", err=True)
+                       f"{output} (the corrected command replaces it)", err=True)
             raise typer.Exit(stop.exit_code if stop.raised else 1) from None
         with stop.deferred():          # a signal now is noted, and the run folder still written whole
             write_run(out, output, force=force)

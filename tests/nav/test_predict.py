@@ -120,6 +120,11 @@ def test_reserve_refuses_a_goal_beyond_the_battery(tmp_path: Path) -> None:
     assert r.returncode == 1 and "nothing was driven" in r.stderr and len(r.stderr.strip().splitlines()) == 1
     s = json.loads((tmp_path / "run" / "summary.json").read_text())         # the refusal is kept, saying why
     assert s["status"] == "beyond_reserve" and s["energy_j"] == 0.0 and s["planned_energy"]["predicted_energy_high_j"] > 0
+    again = here("nav", "-o", "run", "--world", "open_room", "--goal", "1.5,0.5", "--profile", "fast", cwd=tmp_path)
+    assert again.returncode == 0, again.stderr                               # the refusal does not block the retry
+    assert json.loads((tmp_path / "run" / "summary.json").read_text())["status"] == "reached"
+    third = here("nav", "-o", "run", "--world", "open_room", "--goal", "1.5,0.5", "--profile", "fast", cwd=tmp_path)
+    assert third.returncode == 1 and "output exists; pass --force" in third.stderr    # a driven run is kept
 
 
 @pytest.mark.slow

@@ -51,7 +51,8 @@ def test_a_goal_without_a_path_is_refused_and_kept(tmp_path: Path, powerfit_here
     assert (tmp_path / "run" / "path.png").read_bytes()[:4] == b"\x89PNG"
     assert (tmp_path / "run" / "params.yaml").is_file()
     rc, err = powerfit_here("nav", "-o", "run", "--world", str(split_room), "--start", start, "--goal", goal)
-    assert rc == 1 and "exists" in err and "--force" in err             # a refusal is an output like a run
+    assert rc == 1 and "exists" not in err and said in err              # a refusal's folder does not block a retry
+    assert json.loads((tmp_path / "run" / "summary.json").read_text())["status"] == "no_path"
 
 
 def test_a_lost_robot_stops_and_its_run_is_kept(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
