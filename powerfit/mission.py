@@ -537,18 +537,22 @@ def _run_platform(folder: Path, summary: dict[str, Any]) -> RobotDescription:
 
 
 def _run_model(model: Path | None, summary: dict[str, Any], robot: RobotDescription) -> PowerFunction:
-    """The model to price a run with: the one given, else the run's own (when the file is still the
-    one it used), else the robot's bundled one."""
+    """The model to price a run with: the one given, else the run's own, else (a run that drove
+    with none) the robot's bundled one. A run's own model that is gone or changed since is
+    refused, never swapped for another without a word."""
     from powerfit.core.outputs import sha256_of
     from powerfit.export import load_power
 
     if model is not None:
         return load_power(model)
     own = summary.get("model")
-    if isinstance(own, str) and Path(own).is_file() and summary.get("model_sha256") in (None, sha256_of(Path(own))):
+    if isinstance(own, str):
+        if not Path(own).is_file() or summary.get("model_sha256") not in (None, sha256_of(Path(own))):
+            raise ConfigError(f"the run's model {own} is gone or changed since the run; pass --model MODEL.json to "
+                              "price it with another")
         return load_power(Path(own))
     if robot.name not in BUNDLED_MODELS:
-        raise ConfigError(f"the run's model {own!r} is gone or changed, and the {robot.name} has no bundled model; "
+        raise ConfigError(f"the run drove without a model and the {robot.name} has no bundled one; "
                           "pass --model MODEL.json")
     return load_power(bundled_model(robot.name))
 

@@ -129,6 +129,8 @@ def nav_cmd(
                    f"{s['predicted_energy_j']:.0f} J for the drive ({s.get('prediction_error_pct', float('nan')):+.1f} %), "
                    f"{s['planned_energy']['predicted_energy_j']:.0f} J for the reference path before it; "
                    f"end SoC {s['predicted_end_soc']:.3f}")
+    if s.get("model_note"):             # another robot's model insisted on, or the description changed since
+        typer.echo(f"  note: {s['model_note']}")
     lever = s.get("power_leverage")
     if lever and not lever["can_save_energy"]:
         typer.echo(f"  note: {lever['note']}")      # on stdout with the run's report: stderr is for errors

@@ -46,6 +46,7 @@ def prepare_energy(platforms: str, models: list[str], *, pairs: int, runs: int, 
     from powerfit.core.robot import load_platform
     from powerfit.export import load_power
     from powerfit.mission import check_model
+    from powerfit.model.modelfile import bundled_model
     from powerfit.nav.powerterm import power_leverage
 
     plats = tuple(dict.fromkeys(p.strip() for p in platforms.split(",") if p.strip()))
@@ -56,8 +57,6 @@ def prepare_energy(platforms: str, models: list[str], *, pairs: int, runs: int, 
         if not sep or name not in robots:
             raise ConfigError(f"--model {item!r}: write PLATFORM=MODEL.json with PLATFORM one of {', '.join(plats)}")
         given[name] = Path(file)
-    from powerfit.model.modelfile import bundled_model
-
     paths: dict[str, Path] = {}
     leverage: dict[str, str] = {}
     for p, robot in robots.items():

@@ -40,6 +40,7 @@ class ThesisResult:
 def prepare_thesis(settings: ExperimentSettings, model: Path | None) -> ThesisPlan:
     """What :func:`run_thesis` will run, with the model checked (``model`` None: the bundled one)."""
     from powerfit.export import load_power
+    from powerfit.mission import check_model
     from powerfit.model.modelfile import DEFAULT_MODEL
     from powerfit.nav.nmpc import THESIS
     from powerfit.nav.powerterm import power_leverage
@@ -49,8 +50,6 @@ def prepare_thesis(settings: ExperimentSettings, model: Path | None) -> ThesisPl
     if not mpath.exists():
         raise ConfigError(f"{mpath}: no power model; pass --model MODEL.json (from `powerfit fit`)")
     pf = load_power(mpath)                      # refuse a bad model before starting any worker
-    from powerfit.mission import check_model
-
     check_model(pf, default_platform(), insist=None)
     leverage = power_leverage(pf.controller, default_platform(), v_max_mps=THESIS.v_max_mps,
                               omega_max_radps=THESIS.omega_max_radps)
@@ -86,10 +85,9 @@ def run_thesis(plan: ThesisPlan, output: Path, *, workers: int = 2, scheduler: s
     df["lower_bound_j"] = df["scenario"].map({c: b.energy_j for c, b in bounds.items()})         # every obstacle known
     df["reference_bound_j"] = df["scenario"].map({c: b.energy_j for c, b in ref_bounds.items()})  # on the reference path
     c = s.configs[0]
-    maps = {c: known_map(thesis_world(c))}
     with atomic_path(output, force=force) as tmp:
         tmp.mkdir()
-        figures = _figures(tmp, plan, df, logs, refs, maps[c], c)
+        figures = _figures(tmp, plan, df, logs, refs, known_map(thesis_world(c)), c)
         targets = write_report(tmp, df, {"full": bounds, "reference": ref_bounds}, figures,
                                {"runs": s.runs, "workers": workers, "scheduler": scheduler, "wall_s": wall,
                                 "model": plan.model_label, "configs": s.configs, "leverage": plan.leverage})

@@ -179,7 +179,6 @@ class StallRecovery:
         except PlanningError:
             pass
         else:
-            nav.recorder.recoveries += 1
             nav.recorder.recovery_kinds[how] = nav.recorder.recovery_kinds.get(how, 0) + 1
             if before >= 2:                           # past this place the field is set aside
                 near = int(np.argmin(np.hypot(*(st.path - here).T)))

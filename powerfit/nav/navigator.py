@@ -164,6 +164,7 @@ class Navigator:
         st = self.state = LoopState(path)
         self.goal_xy = np.asarray(goal, float)
         self.recorder = Recorder(self.settings.control_period_s)
+        self.replanned = []
         stop = self.stop_flag
         try:
             while True:

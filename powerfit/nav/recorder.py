@@ -132,10 +132,14 @@ class Recorder:
     def __init__(self, control_period_s: float) -> None:
         self.period_s = control_period_s
         self.steps: list[Step] = []
-        self.recoveries = 0               # stalls backed off and replanned
-        self.recovery_kinds: dict[str, int] = {}   # how each was recovered (replan, wider replan, field set aside)
+        self.recovery_kinds: dict[str, int] = {}   # how each stall was recovered (replan, wider replan, field set aside)
         self.eased_s = 0.0                # energy mode: time with its term set aside
         self.t_wall = time.perf_counter()
+
+    @property
+    def recoveries(self) -> int:
+        """Stalls backed off and replanned."""
+        return sum(self.recovery_kinds.values())
 
     def add(self, step: Step) -> None:
         self.steps.append(step)

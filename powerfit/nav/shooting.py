@@ -119,6 +119,11 @@ def _add(into: dict[str, Any], terms: dict[str, Any]) -> None:
         into[name] = into[name] + term
 
 
+def _move(U: Any, k: int) -> Any:
+    """Move ``k`` of the free moves ``U`` (nu × Nc): after the control horizon, the last repeats."""
+    return U[:, min(k, U.shape[1] - 1)]
+
+
 def _scalar(aux: Any) -> Any:
     import casadi as ca
 
@@ -145,7 +150,7 @@ class Rollout:
         U = ca.SX.sym("U", pb.nu, pb.control_horizon)
 
         def move(k: int) -> Any:
-            return U[:, min(k, pb.control_horizon - 1)]
+            return _move(U, k)
 
         x, rollout, terms = p.x0, [p.x0], {name: 0 for name in pb.weights}
         first_aux = None
@@ -168,7 +173,7 @@ class Rollout:
         return cls(U, rollout, terms, first_aux, g, lo, hi)
 
     def move(self, k: int) -> Any:
-        return self.U[:, min(k, self.U.shape[1] - 1)]
+        return _move(self.U, k)
 
 
 @dataclass
@@ -205,9 +210,9 @@ class Transcription(Protocol):
 
     def accept(self, w: np.ndarray) -> None: ...
 
-    def reset(self) -> None: ...
-
-    def fresh_start(self) -> None: ...
+    def reset(self) -> None:
+        """Forget any start carried from the last solve (a failure, or a better seed)."""
+        ...
 
 
 class SingleShooting:
@@ -239,9 +244,6 @@ class SingleShooting:
         pass
 
     def reset(self) -> None:
-        pass
-
-    def fresh_start(self) -> None:
         pass
 
 
@@ -297,7 +299,7 @@ class MultipleShooting:
         zs = [ca.vertcat(ro.states[0], p.u_prev)] + [ca.vertcat(ro.states[k + 1], ro.move(k)) for k in range(N)]
         lifted = [e for k in range(N) for e in (zs[k], ro.move(k))] + [zs[N]]
         self._lift = ca.Function("lift", [ca.vec(ro.U), P], [ca.vertcat(*lifted)])
-        return NLP(w, totals, ca.vertcat(*[ca.vertcat(*g)]), np.array(lbg_l), np.array(ubg_l), lbw, ubw, u_index,
+        return NLP(w, totals, ca.vertcat(*g), np.array(lbg_l), np.array(ubg_l), lbw, ubw, u_index,
                    g_blocks, ca.horzcat(*[z[0:nx] for z in Z]).T, first_aux, {"equality": eq})
 
     def bounds(self, nlp: NLP, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -317,9 +319,6 @@ class MultipleShooting:
         self._guess = _shift(w, self.nx + 2 * self.nu, self.shift)
 
     def reset(self) -> None:
-        self._guess = None
-
-    def fresh_start(self) -> None:
         self._guess = None
 
 
@@ -437,7 +436,7 @@ class ShootingMPC:
             best = int(np.argmin(np.where(np.isfinite(score), score, np.inf)))
             if best > 0 and score[best] < score[0] - 1e-9:      # another basin is better: start there, fresh
                 self._moves = cand[best]
-                self.transcription.fresh_start()
+                self.transcription.reset()
                 self._lam_x, self._lam_g = np.zeros_like(self._lam_x), np.zeros_like(self._lam_g)
                 self.seeded += 1
         return self.transcription.start(self._moves, p)

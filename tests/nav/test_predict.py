@@ -198,3 +198,10 @@ def test_a_run_is_priced_as_the_robot_it_drove_and_another_robots_model_is_refus
         assert bad.returncode == 1 and "fitted for the turtlebot3_burger, not the husky_a200" in bad.stderr, bad.stderr
         assert len(bad.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "b").exists()
+    summary = tmp_path / "run" / "summary.json"                 # the run's model gone: refused, never swapped
+    summary.write_text(json.dumps({**s, "model": str(tmp_path / "gone.json")}))
+    gone = cli("predict", "run", cwd=tmp_path)
+    assert gone.returncode == 1 and "gone.json is gone or changed since the run; pass --model" in gone.stderr
+    insist = cli("nav", "--platform", "husky_a200", "--model", burger, "--world", "open_field", "--goal", "2,0",
+                 "--profile", "fast", "--allow-other-model", "-o", "c", cwd=tmp_path)
+    assert insist.returncode == 0 and "note: " in insist.stdout and "fitted for the turtlebot3_burger" in insist.stdout
