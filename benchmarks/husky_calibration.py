@@ -19,6 +19,15 @@ on four points only (straight and in place), overall and per terrain. The values
 ``powerfit/data/robots/husky_a200.yaml``, whose test (``tests/sim/test_husky.py``) checks them
 against the data again.
 
+Then, per terrain (``--terrains``: ASPHALT, FLOORING, ICE, SANDY_LOAM, SNOW; MIXED is left out, its
+ground changes within a drive), the parameters the ground changes — a turning motor's no-load
+current, the rolling resistance, the scrub moment and its onset — are solved the same way on that
+terrain's points alone, the motors' own values held: each terrain's weighted RMS error is printed
+beside the joint calibration's on it, and beside the *drive-to-drive floor*: the same error of
+each drive's own bin means against the terrain's pooled ones, which no function of speed and yaw
+rate alone can beat (snow's depth differs between drives: turning in place there draws 112 W on one
+and 674 W on another). Those values are the ``terrain:`` section of ``husky_a200.yaml``.
+
 Run: ``python benchmarks/husky_calibration.py``.
 """
 
@@ -36,6 +45,8 @@ from powerfit.sim.power import true_power_w
 
 REALPOWER = Path(__file__).resolve().parents[2] / "shared" / "realpower" / "borealtc_husky"
 TERRAINS = ("ASPHALT", "FLOORING")
+#: the terrains solved one by one (the description's terrain: section), by their names there
+TERRAIN_NAMES = {"ASPHALT": "asphalt", "FLOORING": "flooring", "ICE": "ice", "SANDY_LOAM": "sandy_loam", "SNOW": "snow"}
 VOLT = 24.0
 TRACK_M = 0.555                     # the Husky's effective track (its kinematics)
 MIN_ROWS = 20
@@ -46,10 +57,11 @@ RATE_BINS = (0.0, 0.005, 0.02, 0.04, 0.07, 0.1, 0.15, 0.2, 0.3, 0.5, 1.0, 2.5)
 def _rows(terrain: str, root: Path) -> Any:
     import pandas as pd
 
-    d = pd.concat([pd.read_csv(f) for f in sorted((root / terrain).glob("pro_*.csv"))], ignore_index=True)
+    d = pd.concat([pd.read_csv(f).assign(drive=f.stem) for f in sorted((root / terrain).glob("pro_*.csv"))],
+                  ignore_index=True)
     return pd.DataFrame({"p": VOLT * (d["curL"] + d["curR"]), "v": ((d["velL"] + d["velR"]) / 2).abs(),
                          "w": ((d["velR"] - d["velL"]) / TRACK_M).abs(),
-                         "rest": (d["velL"] == 0) & (d["velR"] == 0)})
+                         "rest": (d["velL"] == 0) & (d["velR"] == 0), "drive": d["drive"]})
 
 
 def operating_points(terrain: str, root: Path = REALPOWER) -> dict[str, tuple[float, float]]:
@@ -62,14 +74,38 @@ def operating_points(terrain: str, root: Path = REALPOWER) -> dict[str, tuple[fl
             "turn": (float(d["p"][turn].mean()), float(d["w"][turn].mean()))}
 
 
-def binned_points(terrain: str, root: Path = REALPOWER) -> Any:
-    """Every (|v|, |omega|) bin with at least 20 rows: columns p (W), v, w, n (rows)."""
+def binned_points(terrain: str, root: Path = REALPOWER, *, per_drive: bool = False) -> Any:
+    """Every (|v|, |omega|) bin with at least 20 rows: columns p (W), v, w, n (rows); with
+    ``per_drive`` each drive's own bins (and a ``bin`` column naming the pooled bin)."""
     import pandas as pd
 
     d = _rows(terrain, root)
-    by = [pd.cut(d["v"], SPEED_BINS, include_lowest=True), pd.cut(d["w"], RATE_BINS, include_lowest=True)]
+    d["bin"] = (pd.cut(d["v"], SPEED_BINS, include_lowest=True, labels=False).astype(str) + ","
+                + pd.cut(d["w"], RATE_BINS, include_lowest=True, labels=False).astype(str))
+    by = ["bin", "drive"] if per_drive else ["bin"]
     g = d.groupby(by, observed=True).agg(p=("p", "mean"), v=("v", "mean"), w=("w", "mean"), n=("p", "size"))
-    return g[g["n"] >= MIN_ROWS].reset_index(drop=True)
+    return g[g["n"] >= MIN_ROWS].reset_index(drop=not per_drive).reset_index(drop=True)
+
+
+def drive_floor(terrain: str, root: Path = REALPOWER) -> float:
+    """The weighted RMS relative error of each drive's bin means against the terrain's pooled
+    bin means: what the drives' differences leave to any function of speed and yaw rate alone."""
+    each = binned_points(terrain, root, per_drive=True)
+    ref = each["bin"].map(_rows_bins(terrain, root))
+    keep = ref.notna()
+    rel = (each["p"][keep] - ref[keep]) / ref[keep]
+    return float(np.sqrt(np.average(rel**2, weights=each["n"][keep])))
+
+
+def _rows_bins(terrain: str, root: Path) -> Any:
+    """The pooled mean power of each bin with at least 20 rows, by bin name."""
+    import pandas as pd
+
+    d = _rows(terrain, root)
+    d["bin"] = (pd.cut(d["v"], SPEED_BINS, include_lowest=True, labels=False).astype(str) + ","
+                + pd.cut(d["w"], RATE_BINS, include_lowest=True, labels=False).astype(str))
+    g = d.groupby("bin").agg(p=("p", "mean"), n=("p", "size"))
+    return g["p"][g["n"] >= MIN_ROWS]
 
 
 def drive_power(robot: Any, v: Any, w: Any) -> Any:
@@ -124,6 +160,42 @@ def solve(points: Any, rest_w: float, *, onset: bool = True) -> tuple[Any, Any]:
     return robot_for(fit.x), fit
 
 
+def solve_terrain(points: Any, joint: Any) -> tuple[dict[str, float], Any]:
+    """The parameters one terrain's points set (no-load current, rolling resistance, scrub moment
+    and onset), the jointly calibrated robot's motors otherwise held; and the robot with them."""
+    from scipy.optimize import least_squares
+
+    v, w, p, n = (points[c].to_numpy() for c in ("v", "w", "p", "n"))
+    names = ("no_load_current_a", "rolling_resistance", "scrub_torque_nm", "scrub_onset_rad_per_m")
+
+    def robot_for(x: np.ndarray) -> Any:
+        nl, crr, scrub, k = x
+        return replace(joint, motor=replace(joint.motor, no_load_current_a=nl),
+                       drivetrain=replace(joint.drivetrain, rolling_resistance=crr, scrub_torque_nm=scrub,
+                                          scrub_onset_rad_per_m=k))
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        return (drive_power(robot_for(x), v, w) - p) / p * np.sqrt(n)
+
+    fit = least_squares(residual, x0=[1.4, 0.02, 130.0, 0.7], bounds=([0, 0, 0, 0], [20, 1, 2000, 20]), xtol=1e-12)
+    return dict(zip(names, (float(x) for x in fit.x), strict=True)), robot_for(fit.x)
+
+
+def per_terrain(joint: Any, root: Path = REALPOWER) -> Any:
+    """Per terrain: the solved parameters, its weighted RMS error, the joint calibration's on the
+    same points and the drive-to-drive floor (one row each)."""
+    import pandas as pd
+
+    rows = []
+    for folder, name in TERRAIN_NAMES.items():
+        points = binned_points(folder, root)
+        values, robot = solve_terrain(points, joint)
+        rows.append({"terrain": name, "points": len(points), "rows": int(points["n"].sum()), **values,
+                     "error": weighted_error(robot, points), "joint_error": weighted_error(joint, points),
+                     "drive_floor": drive_floor(folder, root)})
+    return pd.DataFrame(rows)
+
+
 def main() -> int:
     import pandas as pd
 
@@ -151,6 +223,8 @@ def main() -> int:
     points["simulated"] = drive_power(robot, points["v"].to_numpy(), points["w"].to_numpy())
     points["onset_0"] = drive_power(coulomb_only, points["v"].to_numpy(), points["w"].to_numpy())
     print(points.round(3).to_string(index=False))
+    print("\nper terrain (the description's terrain: section), the motors' values held:")
+    print(per_terrain(load_platform("husky_a200")).round(4).to_string(index=False))
     return 0
 
 

@@ -44,7 +44,7 @@ _ENTRY_POINTS = {
     "save_model": "powerfit.model.modelfile",
     "export_model": "powerfit.export",
     "load_power_function": "powerfit.export",
-    "plan": "powerfit.mission",
+    "plan": "powerfit.routes",
     "PlanResult": "powerfit.nav.planning",
     "NavParams": "powerfit.nav.params",
     "load_params": "powerfit.nav.params",

@@ -20,12 +20,12 @@ import pandas as pd
 from powerfit.core.choices import RobotKind
 from powerfit.core.errors import ConfigError, NavRefused, PlanningError
 from powerfit.core.interfaces import Robot
-from powerfit.core.maps import OccupancyMap, is_map_file, load_map
+from powerfit.core.maps import is_map_file, load_map
 from powerfit.core.outputs import atomic_path, check_output
 from powerfit.core.robot import RobotDescription, default_platform
 from powerfit.core.signals import StopFlag
 from powerfit.model.modelfile import BUNDLED_MODELS, bundled_model
-from powerfit.model.power import PowerCallable, PowerFunction
+from powerfit.model.power import PowerFunction
 from powerfit.nav.localize import Localization, ScanLocalizer
 from powerfit.nav.nmpc import NMPC, Mode, NMPCSettings, Profile, Shooting, Solver
 from powerfit.nav.params import NavOverrides, NavParams, dump_params, resolve_params
@@ -33,19 +33,17 @@ from powerfit.nav.planning import Planner, PlanResult, inflate, reference_inflat
 from powerfit.nav.powerterm import power_leverage
 from powerfit.nav.predict import EnergyPrediction, predict_drive, predict_path
 from powerfit.nav.run import Avoid, NavSettings, Replanner, RunResult, run_navigation
+from powerfit.routes import Objective, check_model, check_terrain, lattice_reference, objective_of, path_speeds
 
 __all__ = [
     "NavOutcome",
     "NavRefused",
     "NavRequest",
-    "PlanRequest",
     "RobotKind",
     "load_run",
     "model_of",
     "navigate",
-    "plan",
     "predict",
-    "write_plan",
     "write_refusal",
     "write_run",
 ]
@@ -85,7 +83,7 @@ class NavRequest:
     wait_s: float = 10.0
     seed: int = 0
     reserve: float | None = None            # refuse a goal the battery cannot reach keeping this SoC share
-    objective: str = "shortest"             # the reference path: shortest (the planner's) or energy (the model's)
+    objective: Objective = Objective.shortest   # the reference path: the planner's, or the lattice's of least energy or time
     allow_other_model: bool = False         # drive with a model fitted for another robot (the summary says so)
 
     def __post_init__(self) -> None:
@@ -99,10 +97,9 @@ class NavRequest:
                 raise ConfigError(f"{name} {value!r}: choose {', '.join(enum)}") from err
         if self.seed < 0:
             raise ConfigError(f"seed {self.seed}: must be >= 0")
-        if self.objective not in ("shortest", "energy"):
-            raise ConfigError(f"--objective {self.objective!r}: choose shortest or energy")
-        if self.objective == "energy" and not self.power_term and self.model is None:
-            raise ConfigError("--objective energy plans with a power model: pass --model MODEL.json")
+        object.__setattr__(self, "objective", objective_of(self.objective))
+        if self.objective is not Objective.shortest and not self.power_term and self.model is None:
+            raise ConfigError(f"--objective {self.objective} plans with a power model: pass --model MODEL.json")
         if self.reserve is not None and not 0 <= self.reserve < 1:
             raise ConfigError(f"--reserve {self.reserve}: a share of the pack's charge to keep, in [0, 1)")
         if self.localization is Localization.tf and self.robot is RobotKind.sim:
@@ -146,26 +143,13 @@ class NavOutcome:
     platform: RobotDescription | None = None   # the robot as it was driven (platform.yaml in the run folder)
 
 
-def check_model(pf: PowerFunction, platform: RobotDescription, *, allow_other: bool = False,
-                insist: str | None = "--allow-other-model", fix: str = "--model") -> str | None:
-    """Refuse a model fitted for another robot, naming both (``allow_other``: use it, and say
-    so; ``insist``: the option that allows it, None where nothing does); the note to record, if
-    any (another robot's model allowed, or the robot's description changed since the fit)."""
-    other = pf.fitted_for_other(platform)
-    if other is not None and not allow_other:
-        anyway = f", or {insist} to use it anyway" if insist else ""
-        raise ConfigError(f"{other}; pass {fix} with a model of the {platform.name} (from `powerfit fit` on its "
-                          f"logs){anyway}")
-    return other or pf.description_changed(platform)
-
-
 def _refused(req: NavRequest, m: Any, start: tuple[float, ...], goal: tuple[float, ...], status: str,
              message: str, **extra: Any) -> NavRefused:
     summary = {"success": False, "status": status, "error": message, "judged_by": "nothing driven",
                "collisions": 0, "time_s": 0.0, "energy_j": 0.0, "world": req.world, "platform": req.platform.name,
                "start": list(start), "goal": list(goal), "robot": req.robot.value,
                "profile": req.resolved.profile.value, "localization": req.localization.value,
-               "objective": req.objective, "plan_inflation_m": reference_inflation_m(req.platform), **extra}
+               "objective": req.objective.value, "plan_inflation_m": reference_inflation_m(req.platform), **extra}
     plot_args = {"known": m, "inflated": inflate(m, reference_inflation_m(req.platform)), "start": start,
                  "goal": goal}
     return NavRefused(message, summary, plot_args, req.resolved)
@@ -189,56 +173,11 @@ def _robot(req: NavRequest, world: Any, start: tuple[float, float, float]) -> Ro
     return Ros2Robot(req.platform, topics, wait_s=req.wait_s, origin=start, map_from_tf=tf)
 
 
-def energy_reference(m: OccupancyMap, start: tuple[float, float, float], goal: tuple[float, float], power: PowerCallable,
-                     robot: RobotDescription, *, v_max_mps: float, omega_max_radps: float,
-                     accel_mps2: float) -> PlanResult:
-    """The energy-aware reference path as the controller takes it: the lattice's route (which way
-    round each obstacle, where to turn) pulled taut into straight legs and resampled, with its figures."""
-    from powerfit.nav.energy_plan import energy_aware_path
-    from powerfit.nav.planning import path_length, pull_taut, resample_path
-
-    inflated = inflate(m, reference_inflation_m(robot))
-    e = energy_aware_path(m, inflated, start, goal, power, robot,
-                          v_max_mps=v_max_mps, omega_max_radps=omega_max_radps, accel_mps2=accel_mps2)
-    taut = pull_taut(m, inflated, e.path)        # the lattice's route, in straight legs
-    return PlanResult(resample_path(taut), e.path, path_length(taut),
-                      f"energy lattice ({e.energy_j:.0f} J, {e.time_s:.1f} s; quickest route {e.quickest_energy_j:.0f} J, "
-                      f"{e.quickest_time_s:.1f} s)", e.solve_s)
-
-
 def model_of(req: NavRequest) -> Path | None:
     """The power model file of a drive: the one given, else the platform's bundled model, else None."""
     if req.model is not None:
         return Path(req.model)
     return bundled_model(req.platform.name) if req.platform.name in BUNDLED_MODELS else None
-
-
-def plan(world: str | Path = "thesis_config1", start: tuple[float, ...] | None = None,
-         goal: tuple[float, float] | None = None, *, platform: RobotDescription | str | None = None,
-         planner: Planner | str = Planner.grid, known_only: bool = True, seed: int = 0) -> PlanResult:
-    """The reference path ``nav`` would drive: on a world (bundled name or YAML; ``known_only``:
-    what is visible at the start, hidden obstacles left out) or a map_server map (its unknown
-    cells planned as occupied), inflated for the robot description, from ``start`` (default: the
-    world's) to ``goal`` (default: its first)."""
-    from powerfit.core.robot import load_platform
-    from powerfit.sim import known_map, render_map, resolve_world
-
-    robot = platform if isinstance(platform, RobotDescription) else \
-        load_platform(platform) if platform is not None else default_platform()
-    if is_map_file(world):
-        m = load_map(world)
-        if start is None or goal is None:
-            raise ConfigError(f"{world}: a map names no start or goal; pass start=(x, y) and goal=(x, y)")
-    else:
-        w = resolve_world(str(world))
-        m = known_map(w) if known_only else render_map(w)
-        start = start if start is not None else (float(w.start[0]), float(w.start[1]))
-        if goal is None:
-            if not w.goals:
-                raise ConfigError(f"{world}: the world names no goal; pass goal=(x, y)")
-            goal = (float(w.goals[0][0]), float(w.goals[0][1]))
-    return reference_path(m, (float(start[0]), float(start[1])), (float(goal[0]), float(goal[1])), robot,
-                          planner=planner, seed=seed)
 
 
 #: how far ``--start`` may lie from where a localizer's map -> odom puts a real robot (m)
@@ -295,23 +234,28 @@ def _drive(req: NavRequest, w: Any, start: tuple[float, float, float], goal: tup
     note = check_model(pf, req.platform, allow_other=req.allow_other_model) if pf is not None else None
     power = pf if req.power_term else None
     m = load_map(req.world) if is_map_file(req.world) else known_map(w)   # a map keeps its unknown cells
+    ground_note = check_terrain(m, req.platform, pf)
+    if ground_note:
+        note = f"{note}; {ground_note}" if note else ground_note
     settings = req.controller
-    ctrl = NMPC(settings, power=power, platform=req.platform)
+    ctrl = NMPC(settings, power=power, platform=req.platform, terrain=m.terrain)
     try:
-        if req.objective == "energy":
+        if req.objective is not Objective.shortest:
             if pf is None:
-                raise ConfigError(f"--objective energy plans with a power model, and the {req.platform.name} has no "
-                                  "bundled one: pass --model MODEL.json")
-            ref = energy_reference(m, start, (float(goal[0]), float(goal[1])), pf.controller, req.platform,
-                                   v_max_mps=ctrl.s.v_max_mps, omega_max_radps=ctrl.s.omega_max_radps,
-                                   accel_mps2=ctrl.s.accel_max_mps2)
+                raise ConfigError(f"--objective {req.objective} plans with a power model, and the {req.platform.name} "
+                                  "has no bundled one: pass --model MODEL.json")
+            ref = lattice_reference(m, start, (float(goal[0]), float(goal[1])), pf.controller, req.platform,
+                                    v_max_mps=ctrl.s.v_max_mps, omega_max_radps=ctrl.s.omega_max_radps,
+                                    accel_mps2=ctrl.s.accel_max_mps2, objective=req.objective)
         else:
             ref = reference_path(m, (start[0], start[1]), (float(goal[0]), float(goal[1])), req.platform,
                                  seed=req.seed, planner=req.reference_planner)
     except PlanningError as err:        # nothing has moved: keep the refusal as a run folder that says why
         raise _refused(req, m, start, goal, "no_path", str(err)) from err
     leverage = power_leverage(power.controller, req.platform, v_max_mps=ctrl.s.v_max_mps,
-                              omega_max_radps=ctrl.s.omega_max_radps) if power is not None else None
+                              omega_max_radps=ctrl.s.omega_max_radps,
+                              terrain=m.terrain.names_at(np.asarray(start[:2]))[0] if m.terrain else None) \
+        if power is not None else None
     robot = robot if robot is not None else _robot(req, w, start)
     try:                            # until the drive's own loop (which stops it in the end), stop on any failure
         # the drive's energy is predicted by the exact model (the NMPC's copy smooths each |x|), as
@@ -322,7 +266,7 @@ def _drive(req: NavRequest, w: Any, start: tuple[float, float, float], goal: tup
         if judge is not None:
             planned = predict_path(judge[0], req.platform, ref.path, v_max_mps=ctrl.s.v_max_mps,
                                    omega_max_radps=ctrl.s.omega_max_radps, accel_mps2=ctrl.s.accel_max_mps2,
-                                   soc0=soc0 if np.isfinite(soc0) else 1.0, band=judge[1])
+                                   soc0=soc0 if np.isfinite(soc0) else 1.0, band=judge[1], terrain=m.terrain)
             keep = req.reserve if req.reserve is not None else 0.0
             b = req.platform.battery
             available = (soc0 - keep) * b.capacity_ah * b.nominal_v * 3600.0
@@ -353,10 +297,11 @@ def _drive(req: NavRequest, w: Any, start: tuple[float, float, float], goal: tup
                "model_platform": pf.platform if pf is not None else None, "platform_sha256": req.platform.digest(),
                **({"model_note": note} if note else {}),
                "reference_path_m": ref.length_m, "plan_s": ref.solve_s, "planner": ref.planner,
-               "objective": req.objective,
+               "objective": req.objective.value,
                "plan_inflation_m": reference_inflation_m(req.platform), "power_leverage": leverage}
     if judge is not None:
-        drove = predict_drive(judge[0], req.platform, res.log, period_s=req.settings.control_period_s, band=judge[1])
+        drove = predict_drive(judge[0], req.platform, res.log, period_s=req.settings.control_period_s, band=judge[1],
+                              terrain=m.terrain)
         summary.update(drove.as_dict())
         summary["planned_energy"] = planned.as_dict() if planned is not None else None
         measured = float(summary.get("energy_j") or 0.0)        # type: ignore[arg-type]
@@ -472,17 +417,6 @@ def load_run(folder: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
     return log, summary
 
 
-def path_speeds(platform: RobotDescription, v_max_mps: float | None, omega_max_radps: float | None) -> tuple[float, float]:
-    """The top speed and turn rate a path is priced (or planned) at: those given, else the thesis
-    profile's as the one resolution makes them the robot's (:func:`~powerfit.nav.params.resolve_params`),
-    within the robot's limits either way."""
-    ctrl = resolve_params(None, platform=platform).controller
-    lim = platform.limits
-    v = v_max_mps if v_max_mps is not None else ctrl.v_max_mps
-    w = omega_max_radps if omega_max_radps is not None else ctrl.omega_max_radps
-    return min(v, lim.v_max_mps), min(w, lim.omega_max_radps)
-
-
 def predict(source: Path, *, model: Path | None = None, platform: RobotDescription | None = None, soc: float = 1.0,
             v_max_mps: float | None = None, omega_max_radps: float | None = None,
             allow_other_model: bool = False) -> tuple[EnergyPrediction, float | None]:
@@ -555,79 +489,3 @@ def _run_model(model: Path | None, summary: dict[str, Any], robot: RobotDescript
         raise ConfigError(f"the run drove without a model and the {robot.name} has no bundled one; "
                           "pass --model MODEL.json")
     return load_power(bundled_model(robot.name))
-
-
-#: the path's point spacing: below a millimetre a path is millions of points; above a metre it
-#: skips corners
-MIN_SPACING_M, MAX_SPACING_M = 0.001, 1.0
-
-
-@dataclass(frozen=True)
-class PlanRequest:
-    """One ``powerfit plan``: a reference path on a map_server map or a world (bundled name or
-    YAML; ``known_only``: what is visible at the start), inflated for the platform
-    (``inflation_m`` None: its radius plus the planning margin, as nav plans)."""
-
-    source: str
-    start: tuple[float, float]
-    goal: tuple[float, float]
-    platform: RobotDescription = field(default_factory=default_platform)
-    planner: Planner = Planner.grid
-    time_s: float = 0.5
-    iterations: int | None = None
-    seed: int = 0
-    inflation_m: float | None = None
-    spacing_m: float = 0.02
-    known_only: bool = True
-    objective: str = "shortest"             # or energy: the route and manoeuvres of least energy
-    model: Path | None = None               # energy: default the platform's bundled model
-    v_max_mps: float | None = None          # energy: default path_speeds (within the platform's)
-    omega_max_radps: float | None = None
-
-    def __post_init__(self) -> None:
-        if not MIN_SPACING_M <= self.spacing_m <= MAX_SPACING_M:
-            raise ConfigError(f"--spacing {self.spacing_m}: give {MIN_SPACING_M} to {MAX_SPACING_M} m between path "
-                              "points (the NMPC's local goal is counted in points; 0.02 is the thesis's)")
-        if self.iterations is not None and self.iterations < 1:
-            raise ConfigError(f"--iterations {self.iterations}: must be >= 1")
-        if self.inflation_m is not None and not (np.isfinite(self.inflation_m) and self.inflation_m >= 0):
-            raise ConfigError(f"--inflate {self.inflation_m}: must be a finite number of metres >= 0")
-        if self.objective not in ("shortest", "energy"):
-            raise ConfigError(f"--objective {self.objective!r}: choose shortest or energy")
-
-    @property
-    def inflation(self) -> float:
-        return self.inflation_m if self.inflation_m is not None else reference_inflation_m(self.platform)
-
-
-def write_plan(req: PlanRequest, output: Path, png: Path, *, force: bool = False) -> PlanResult:
-    """Plan ``req`` and write the path CSV (x, y in metres) and its figure, both or neither."""
-    from powerfit.core.outputs import all_or_nothing
-    from powerfit.nav.planning import plan_path
-    from powerfit.nav.plot import plot_plan
-    from powerfit.sim import known_map, render_map, resolve_world
-
-    if is_map_file(req.source):               # map_server maps keep their unknown cells (planned as occupied)
-        m = load_map(req.source)
-    else:
-        w = resolve_world(req.source)
-        m = known_map(w) if req.known_only else render_map(w)
-    s, g, robot = req.start, req.goal, req.platform
-    if req.objective == "energy":
-        from powerfit.export import load_power
-
-        pf = load_power(req.model or bundled_model(robot.name))     # the platform's own unless one is given
-        check_model(pf, robot, insist=None)
-        fn = pf.function
-        v_top, w_top = path_speeds(robot, req.v_max_mps, req.omega_max_radps)
-        r = energy_reference(m, (s[0], s[1], float(np.arctan2(g[1] - s[1], g[0] - s[0]))), g, fn, robot,
-                             v_max_mps=v_top, omega_max_radps=w_top, accel_mps2=0.3)
-    else:
-        r = plan_path(m, s, g, planner=req.planner, time_s=req.time_s, seed=req.seed, inflation_m=req.inflation,
-                      spacing_m=req.spacing_m, iterations=req.iterations)
-    with all_or_nothing([output, png]):
-        with atomic_path(output, force=force) as tmp:
-            np.savetxt(tmp, r.path, delimiter=",", header="x,y", comments="", fmt="%.6f")
-        plot_plan(m, inflate(m, req.inflation), r.path, s, g, png, force=force,
-                  title=f"{r.planner}: {r.length_m:.3f} m in {r.solve_s:.2f} s (inflation {req.inflation} m)")
-    return r

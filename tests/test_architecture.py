@@ -20,12 +20,15 @@ ALLOWED: dict[str, set[str]] = {
     "sim": {"core"},
     "ros": {"core", "sim"},
     # composition layers: anything but the CLI
-    "experiment": {"core", "model", "fit", "export", "ingest", "nav", "sim", "ros", "mission"},
-    "mission": {"core", "model", "export", "nav", "sim", "ros"},
+    "experiment": {"core", "model", "fit", "export", "ingest", "nav", "sim", "ros", "mission", "routes"},
+    "routes": {"core", "model", "export", "nav", "sim"},
+    "mission": {"core", "model", "export", "nav", "sim", "ros", "routes"},
     "estimator": {"core", "model", "fit", "export"},
-    "__init__": {"core", "model", "fit", "export", "ingest", "nav", "sim", "ros", "mission", "experiment", "estimator"},
+    "__init__": {"core", "model", "fit", "export", "ingest", "nav", "sim", "ros", "mission", "routes", "experiment",
+                 "estimator"},
     "__main__": {"cli"},
-    "cli": {"core", "model", "fit", "export", "ingest", "nav", "sim", "ros", "mission", "experiment", "estimator"},
+    "cli": {"core", "model", "fit", "export", "ingest", "nav", "sim", "ros", "mission", "routes", "experiment",
+            "estimator"},
 }
 
 

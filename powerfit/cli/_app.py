@@ -38,7 +38,7 @@ PLACEHOLDERS = {
     "start": "X,Y[,TH]", "goal": "X,Y", "target": "COLUMN", "features": "COLUMNS", "operators": "OPS",
     "current_topic": "TOPIC", "odom_topic": "TOPIC", "scan_topic": "TOPIC", "battery_topic": "TOPIC",
     "cmd_topic": "TOPIC", "scheduler": "ADDRESS", "configs": "LIST", "params": "FILE", "topic": "ROLE=TOPIC",
-    "recipe": "NAME|FILE", "objective": "shortest|energy",
+    "recipe": "NAME|FILE", "objective": "shortest|energy|time",
 }
 
 

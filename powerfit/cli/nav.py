@@ -8,7 +8,7 @@ import typer
 
 from powerfit.cli._app import app, cli_errors
 from powerfit.cli._options import files, platform_option, point, pose, positive
-from powerfit.core.choices import Avoid, RobotKind
+from powerfit.core.choices import Avoid, Objective, RobotKind
 from powerfit.core.robot import load_platform
 from powerfit.nav.localize import Localization
 from powerfit.nav.nmpc import Mode, Profile, Shooting, Solver
@@ -30,15 +30,15 @@ def plan_cmd(
     spacing: float = typer.Option(0.02, "--spacing", help="Spacing of the resampled path in metres."),
     hide_hidden: bool = typer.Option(True, "--known-only/--all-obstacles", help="For worlds: plan on what is visible at the start (hidden obstacles left out), as the thesis."),
     platform: str = platform_option(),
-    objective: str = typer.Option("shortest", "--objective", help="shortest (the --planner's path) or energy: the route and manoeuvres of least energy under --model (a state lattice over position and heading), printed beside the quickest route's."),
-    model: Path = typer.Option(None, "--model", help="Power model JSON or CasADi Function for --objective energy (default: the bundled model of --platform)."),
-    v_max: float = typer.Option(None, "--v-max", help="--objective energy: top speed, m/s (default: the thesis profile's, made the platform's)."),
-    omega_max: float = typer.Option(None, "--omega-max", help="--objective energy: top turn rate, rad/s (default: the thesis profile's, made the platform's)."),
+    objective: Objective = typer.Option(Objective.shortest, "--objective", help="shortest (the --planner's path), energy (the route and manoeuvres of least energy under --model, on the terrain each move crosses: a state lattice over position and heading) or time (the lattice's quickest); energy and time print the model's energy and time of the route beside the shortest path's."),
+    model: Path = typer.Option(None, "--model", help="Power model JSON or CasADi Function for --objective energy or time (default: the bundled model of --platform)."),
+    v_max: float = typer.Option(None, "--v-max", help="--objective energy or time: top speed, m/s (default: the thesis profile's, made the platform's)."),
+    omega_max: float = typer.Option(None, "--omega-max", help="--objective energy or time: top turn rate, rad/s (default: the thesis profile's, made the platform's)."),
     force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
 ) -> None:
     """Plan a reference path on an occupancy grid: an exact grid search pulled taut (or OMPL's RRT*), resampled."""
     from powerfit.core.outputs import check_outputs
-    from powerfit.mission import PlanRequest, write_plan
+    from powerfit.routes import PlanRequest, write_plan
 
     png = output.with_suffix(".png")
     check_outputs([output, png], force=force, inputs=files(source, platform, model))
@@ -48,9 +48,21 @@ def plan_cmd(
                       objective=objective, model=model,
                       v_max_mps=positive(v_max, "--v-max", "m/s") if v_max is not None else None,
                       omega_max_radps=positive(omega_max, "--omega-max", "rad/s") if omega_max is not None else None)
-    r = write_plan(req, output, png, force=force)
+    out = write_plan(req, output, png, force=force)
+    r = out.result
+    if out.note:
+        typer.echo(f"note: {out.note}", err=True)
     typer.echo(f"wrote {output} ({len(r.path)} points every {spacing} m) and {png}: {r.planner} path of "
                f"{r.length_m:.3f} m, planned in {r.solve_s:.2f} s")
+    if out.predicted is not None and out.shortest is not None:
+        for name, p, length in (("this route", out.predicted, r.length_m), ("shortest path", out.shortest, out.shortest_m)):
+            ground = ", ".join(f"{t} {v['distance_share'] * 100:.0f} % of the way, {v['energy_share'] * 100:.0f} % of "
+                               f"the energy" for t, v in p.terrain.items())
+            typer.echo(f"  {name}: {length:.2f} m, predicted {p.energy_j:.0f} J (±{p.band_frac * 100:.0f} %) in "
+                       f"{p.time_s:.1f} s" + (f"; {ground}" if ground else ""))
+        saved = 1 - out.predicted.energy_j / out.shortest.energy_j if out.shortest.energy_j > 0 else 0.0
+        typer.echo(f"  predicted saving against the shortest path: {saved * 100:.1f} % of the energy, "
+                   f"{out.predicted.time_s - out.shortest.time_s:+.1f} s")
 
 
 @app.command("nav")
@@ -83,7 +95,7 @@ def nav_cmd(
     time_limit: float = typer.Option(None, "--time-limit", help="Give up after this many seconds of driving (robot time); default 300."),
     recover_after: float = typer.Option(None, "--recover-after", help="Potential field: no progress along the path for this many seconds -> stop and replan from here (0: never); default 10."),
     monitor_margin: float = typer.Option(None, "--monitor-margin", help="Collision monitor: slow any command whose arc and stop would come this close (m, beyond the robot's radius) to a lidar return seen in the last 2 s, or still in the lidar's blind zone; negative: monitor off; default 0.01."),
-    objective: str = typer.Option("shortest", "--objective", help="Reference path: shortest (the planner's) or energy (the route and manoeuvres of least energy under the power model)."),
+    objective: Objective = typer.Option(Objective.shortest, "--objective", help="Reference path: shortest (the planner's), energy (the route and manoeuvres of least energy under the power model, on the terrain each move crosses) or time (the lattice's quickest)."),
     allow_other_model: bool = typer.Option(False, "--allow-other-model", help="Drive with a model fitted for another robot (refused otherwise); the summary says so."),
     reserve: float = typer.Option(None, "--reserve", help="Refuse (exit 1, nothing driven) a goal whose predicted energy, with its band, would take the pack below this share of its charge, e.g. 0.2; without it, such a goal is only warned about."),
     force: bool = typer.Option(False, "--force", help="Replace an existing run folder."),

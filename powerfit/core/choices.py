@@ -75,3 +75,11 @@ class RobotKind(StrEnum):
     sim = "sim"      # the simulator, in-process
     ros1 = "ros1"    # rospy: a TurtleBot3, or `powerfit simulate robot --ros1`
     ros2 = "ros2"    # rclpy, where ROS 2 is sourced
+
+
+class Objective(StrEnum):
+    """What a reference route minimises."""
+
+    shortest = "shortest"       # length: the planner's path (no power model needed)
+    energy = "energy"           # the model's energy, route and manoeuvres, on the terrain crossed
+    time = "time"               # time, at the model's least-energy cruise on each terrain

@@ -10,7 +10,7 @@ still for stale sensors (``sensor_holds``). A simulated robot also tells the tru
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
@@ -58,6 +58,8 @@ class RunTruth:
     path_length_m: float
     min_clearance_m: float
     xy: np.ndarray               # (n, 2) the true path, every physics step
+    #: per terrain crossed: its shares of the true distance and energy (empty: one kind of floor)
+    terrain: dict[str, dict[str, float]] = field(default_factory=dict)
 
 
 class Robot(Protocol):

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import yaml
@@ -15,6 +16,9 @@ import yaml
 from powerfit.core.errors import ConfigError
 from powerfit.core.numbers import brief
 from powerfit.core.outputs import atomic_path, check_output
+
+if TYPE_CHECKING:
+    from powerfit.core.terrain import TerrainLayer
 
 __all__ = ["MAP_RESOLUTION_M", "MAX_CELLS", "MAX_COORDINATE_M", "OccupancyMap", "is_map_file", "load_map", "map_image", "save_map"]
 
@@ -30,6 +34,8 @@ class OccupancyMap:
         prob: (rows, cols) p(occupied), NaN where unknown; row 0 at ``origin`` y.
         resolution_m: cell size (m); 0.05 m = 20 cells/m, the thesis's map.
         origin: (x, y) of the lower-left corner of cell (0, 0), metres.
+        terrain: what the ground is (classes on their own grid), where the map says; None: one
+            kind of floor.
     """
 
     prob: np.ndarray
@@ -37,6 +43,7 @@ class OccupancyMap:
     origin: tuple[float, float]
     occupied_thresh: float = 0.65
     free_thresh: float = 0.196
+    terrain: TerrainLayer | None = None
 
     @property
     def occupied(self) -> np.ndarray:
@@ -146,6 +153,7 @@ def load_map(path: Path | str) -> OccupancyMap:
         occ_th = float(meta.get("occupied_thresh", 0.65))
         free_th = float(meta.get("free_thresh", 0.196))
         mode = str(meta.get("mode", "trinary"))
+        terrain_raw = meta.get("terrain")
     except (KeyError, TypeError, ValueError, IndexError, OverflowError) as err:
         raise ConfigError(f"{path}: not a map_server map (needs image, resolution, origin; {type(err).__name__}: "
                           f"{str(err)[:60]})") from err
@@ -175,7 +183,13 @@ def load_map(path: Path | str) -> OccupancyMap:
         prob = np.where((p >= free_th) & (p <= occ_th), np.nan, p)
     else:
         prob = p
-    return OccupancyMap(prob[::-1].copy(), res, (origin[0], origin[1]), occ_th, free_th)
+    terrain = None
+    if terrain_raw is not None:
+        from powerfit.core.terrain import terrain_from_image
+
+        terrain = terrain_from_image(terrain_raw, path, map_resolution_m=res, map_origin=(origin[0], origin[1]),
+                                     map_shape=prob.shape)
+    return OccupancyMap(prob[::-1].copy(), res, (origin[0], origin[1]), occ_th, free_th, terrain)
 
 
 def save_map(m: OccupancyMap, path: Path | str, *, force: bool = False) -> None:

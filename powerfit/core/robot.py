@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import itertools
+import re
 from dataclasses import dataclass, field
 from enum import Enum, StrEnum
 from importlib import resources
@@ -28,12 +29,16 @@ import yaml
 from powerfit.core.columns import ONSET_RATE_RADPS, ONSET_SPEED_MPS
 from powerfit.core.errors import ConfigError
 from powerfit.core.numbers import brief, finite_number
+from powerfit.core.terrain import TerrainPhysics
 
 __all__ = [
     "DEFAULT_PLATFORM", "Battery", "Drive", "Drivetrain", "Electronics", "Firmware", "Geometry",
     "Limits", "Motor", "RobotDescription", "Sensors", "WheelSpeedUnit", "bundled_platforms",
     "default_platform", "load_platform", "robot_from_dict",
 ]
+
+#: A terrain's name: it becomes a column (``terrain_<name>``) and a model input.
+TERRAIN_NAME = re.compile(r"[a-z][a-z0-9_]*")
 
 #: The platform every command uses unless ``--platform`` names another.
 DEFAULT_PLATFORM = "turtlebot3_burger"
@@ -417,6 +422,26 @@ class RobotDescription:
     battery: Battery = field(default_factory=Battery)
     sensors: Sensors = field(default_factory=Sensors)
     firmware: Firmware = field(default_factory=Firmware)
+    #: per terrain name, the drive parameters that ground changes (empty: one kind of floor)
+    terrain: dict[str, TerrainPhysics] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name in self.terrain:
+            if not (isinstance(name, str) and TERRAIN_NAME.fullmatch(name)):
+                raise ConfigError(f"terrain name {brief(name)}: lower-case letters, digits and _ (asphalt, "
+                                  "sandy_loam): it names the model's terrain_<name> input")
+
+    def on_terrain(self, name: str | None) -> RobotDescription:
+        """The description with the drive parameters of terrain ``name`` (itself for None)."""
+        if name is None:
+            return self
+        try:
+            t = self.terrain[name]
+        except KeyError as err:
+            raise ConfigError(f"terrain {brief(name)}: the {self.name}'s description knows "
+                              f"{', '.join(self.terrain) or 'no terrain'}") from err
+        return dataclasses.replace(self, motor=dataclasses.replace(self.motor, **t.overrides("motor")),
+                                   drivetrain=dataclasses.replace(self.drivetrain, **t.overrides("drivetrain")))
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -432,6 +457,8 @@ class RobotDescription:
             return o.value if isinstance(o, Enum) else o
 
         out: dict[str, Any] = plain(self.to_dict())
+        if not out["terrain"]:              # one kind of floor: the file (and its digest) as before terrains
+            del out["terrain"]
         return out
 
     def digest(self) -> str:
@@ -480,10 +507,15 @@ def robot_from_dict(raw: Any, source: str = "<robot>") -> RobotDescription:
     for key, value in raw.items():
         if key == "name":
             kwargs["name"] = str(value)
+        elif key == "terrain":
+            if not isinstance(value, dict):
+                raise ConfigError(f"{source}: section 'terrain' must map terrain names to their drive parameters, "
+                                  f"got {type(value).__name__}")
+            kwargs["terrain"] = {k: _build(source, f"terrain.{k}", TerrainPhysics, v or {}) for k, v in value.items()}
         elif key in _SECTION_TYPES:
             kwargs[key] = _build(source, key, _SECTION_TYPES[key], value or {})
         else:
-            hint = difflib.get_close_matches(str(key), [*_SECTION_TYPES, "name"], n=1)
+            hint = difflib.get_close_matches(str(key), [*_SECTION_TYPES, "name", "terrain"], n=1)
             more = f"; did you mean '{hint[0]}'?" if hint else ""
             raise ConfigError(f"{source}: unknown section {brief(key)}{more}")
     return RobotDescription(**kwargs)

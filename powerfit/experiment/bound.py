@@ -130,6 +130,10 @@ class TruePower:
     def __init__(self, params: RobotDescription) -> None:
         self.params = params
 
+    def on_terrain(self, name: str) -> TruePower:
+        """The truth on terrain ``name`` (the description's parameters there)."""
+        return TruePower(self.params.on_terrain(name))
+
     def n_in(self) -> int:
         return len(self._names)
 

@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from powerfit.core.choices import Objective
 from powerfit.core.errors import ConfigError, PowerfitError
 from powerfit.core.maps import OccupancyMap
 from powerfit.core.robot import RobotDescription
@@ -181,7 +182,7 @@ def run_energy_one(spec: EnergySpec, model_path: str, time_limit_s: float) -> di
         req = NavRequest(world=str(world), start=start, goal=goal, platform=platform, model=model_path,
                          power_term=spec.mode == "energy", params=nav_params(platform), mode="energy",
                          power_weight=weight,
-                         objective=spec.planner if spec.planner == "energy" else "shortest",
+                         objective=Objective.energy if spec.planner == "energy" else Objective.shortest,
                          time_limit_s=time_limit_s, seed=spec.seed)
         try:
             out = navigate(req)

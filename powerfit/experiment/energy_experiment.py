@@ -45,9 +45,9 @@ def prepare_energy(platforms: str, models: list[str], *, pairs: int, runs: int, 
     """The runs of the experiment; ``models`` as the CLI takes them (``PLATFORM=MODEL.json``)."""
     from powerfit.core.robot import load_platform
     from powerfit.export import load_power
-    from powerfit.mission import check_model
     from powerfit.model.modelfile import bundled_model
     from powerfit.nav.powerterm import power_leverage
+    from powerfit.routes import check_model
 
     plats = tuple(dict.fromkeys(p.strip() for p in platforms.split(",") if p.strip()))
     robots = {p: load_platform(p) for p in plats}

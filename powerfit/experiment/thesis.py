@@ -40,10 +40,10 @@ class ThesisResult:
 def prepare_thesis(settings: ExperimentSettings, model: Path | None) -> ThesisPlan:
     """What :func:`run_thesis` will run, with the model checked (``model`` None: the bundled one)."""
     from powerfit.export import load_power
-    from powerfit.mission import check_model
     from powerfit.model.modelfile import DEFAULT_MODEL
     from powerfit.nav.nmpc import THESIS
     from powerfit.nav.powerterm import power_leverage
+    from powerfit.routes import check_model
     from powerfit.sim import default_platform
 
     mpath = (model or DEFAULT_MODEL).resolve()

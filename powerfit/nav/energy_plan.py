@@ -30,7 +30,7 @@ from powerfit.core.errors import ControlError, PlanningError
 from powerfit.core.maps import OccupancyMap
 from powerfit.core.robot import RobotDescription
 from powerfit.model.power import PowerCallable
-from powerfit.nav.powerterm import evaluate_power, power_leverage
+from powerfit.nav.powerterm import evaluate_power
 
 __all__ = ["EnergyPlan", "energy_aware_path"]
 
@@ -51,42 +51,46 @@ class EnergyPlan:
     cruise_mps: float
 
 
-def _p(power: PowerCallable, robot: RobotDescription, v: Any, w: Any, a: Any = 0.0) -> np.ndarray:
-    return evaluate_power(power, robot.geometry, v, w, a, 0.0, 0.9, robot.battery.nominal_v)
+def _p(power: PowerCallable, robot: RobotDescription, v: Any, w: Any, a: Any = 0.0,
+       terrain: str | None = None) -> np.ndarray:
+    return evaluate_power(power, robot.geometry, v, w, a, 0.0, 0.9, robot.battery.nominal_v, terrain)
 
 
 def _costs(power: PowerCallable, robot: RobotDescription, v_max: float, omega_max: float, accel: float,
-           cell: float) -> dict[str, Any]:
+           cell: float, terrain: str | None = None) -> dict[str, Any]:
+    """Each move's (energy J, time s) on ``terrain`` (None: the one floor), and the cruise speed ``v``."""
     vv, ww = np.meshgrid(np.linspace(-v_max, v_max, 21), np.linspace(-omega_max, omega_max, 21))
-    grid = _p(power, robot, vv.ravel(), ww.ravel())
+    grid = _p(power, robot, vv.ravel(), ww.ravel(), terrain=terrain)
     if not np.isfinite(grid).all() or grid.min() < 0:
         bad = int(np.argmin(np.where(np.isfinite(grid), grid, -np.inf)))
+        on = f" on {terrain}" if terrain else ""
         raise ControlError(f"the power model predicts {grid[bad]:.3g} W at v {vv.ravel()[bad]:.2f} m/s, omega "
-                           f"{ww.ravel()[bad]:.2f} rad/s, inside the robot's envelope: energy-aware planning needs "
+                           f"{ww.ravel()[bad]:.2f} rad/s{on}, inside the robot's envelope: energy-aware planning needs "
                            "power >= 0 everywhere; refit, or export with --clamp")
-    lever = power_leverage(power, robot, v_max_mps=v_max, omega_max_radps=omega_max)
-    v = float(lever["least_energy_speed_mps"])
-    w_best = float(lever["least_energy_turn_radps"])
+    n = 64
+    speeds, rates = np.linspace(v_max / n, v_max, n), np.linspace(omega_max / n, omega_max, n)
+    v = float(speeds[np.argmin(_p(power, robot, speeds, 0.0 * speeds, terrain=terrain) / speeds)])
+    w_best = float(rates[np.argmin(_p(power, robot, 0.0 * rates, rates, terrain=terrain) / rates)])
     out: dict[str, Any] = {"v": v}
     for name, length in (("straight", cell), ("diagonal", cell * np.sqrt(2))):
         t = length / v
-        out[name] = (float(_p(power, robot, v, 0.0)[0] * t), t)
+        out[name] = (float(_p(power, robot, v, 0.0, terrain=terrain)[0] * t), t)
     for name, length in (("arc", cell), ("arc_diagonal", cell * np.sqrt(2))):
         t = max(length / v, (np.pi / 4) / omega_max)
-        out[name] = (float(_p(power, robot, length / t, (np.pi / 4) / t)[0] * t), t)
+        out[name] = (float(_p(power, robot, length / t, (np.pi / 4) / t, terrain=terrain)[0] * t), t)
     t_a = v / accel                              # stop and go: decelerate and accelerate at `accel`
     ts = np.linspace(0, t_a, 50)
     dt = ts[1] - ts[0]
-    e_acc = float(np.sum(_p(power, robot, accel * ts, 0.0 * ts, accel)) * dt)
-    e_dec = float(np.sum(_p(power, robot, v - accel * ts, 0.0 * ts, -accel)) * dt)
+    e_acc = float(np.sum(_p(power, robot, accel * ts, 0.0 * ts, accel, terrain)) * dt)
+    e_dec = float(np.sum(_p(power, robot, v - accel * ts, 0.0 * ts, -accel, terrain)) * dt)
     d = v * t_a                                    # both phases together cover v·t_a
-    per_m = float(_p(power, robot, v, 0.0)[0]) / v
+    per_m = float(_p(power, robot, v, 0.0, terrain=terrain)[0]) / v
     stopgo = max(0.0, e_acc + e_dec - per_m * d)
     stopgo_t = 2 * t_a - d / v
     for k in range(1, 5):                        # turning in place by k × 45°
         ang = k * np.pi / 4
         t = ang / w_best
-        out[f"turn{k}"] = (float(_p(power, robot, 0.0, w_best)[0] * t) + stopgo, t + stopgo_t)
+        out[f"turn{k}"] = (float(_p(power, robot, 0.0, w_best, terrain=terrain)[0] * t) + stopgo, t + stopgo_t)
     return out
 
 
@@ -110,11 +114,16 @@ def energy_aware_path(m: OccupancyMap, inflated: np.ndarray, start: tuple[float,
         return _search(m, inflated, start, goal, power, robot, v_max_mps, omega_max_radps, accel_mps2, m.resolution_m)
 
 
-def _edges(free: np.ndarray, cost: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _edges(free: np.ndarray, costs: list[dict[str, Any]],
+           ground: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The lattice's edges over the free cells (source node, target node, energy, time): from each
     cell and heading straight on, or arcing to the next heading either way, to the neighbour it
-    faces, and in place to any other heading. A node is (row · nx + column) · 8 + heading."""
+    faces, and in place to any other heading. A node is (row · nx + column) · 8 + heading. A move
+    between cells pays half its cost on each cell's terrain (``ground``: the index into ``costs``
+    per cell), a turn in place its own cell's."""
     ny, nx = free.shape
+    energy = {kind: np.array([c[kind][0] for c in costs]) for kind in costs[0] if kind != "v"}
+    dur = {kind: np.array([c[kind][1] for c in costs]) for kind in costs[0] if kind != "v"}
     H = len(_DIRS)
     R, Cc = np.nonzero(free)
     def node(r: np.ndarray, c: np.ndarray, h: int) -> np.ndarray:
@@ -133,20 +142,21 @@ def _edges(free: np.ndarray, cost: dict[str, Any]) -> tuple[np.ndarray, np.ndarr
                          (-1, "arc_diagonal" if diag else "arc")):
             src.append(node(R[ok], Cc[ok], h))
             dst.append(node(r2[ok], c2[ok], (h + dh) % H))
-            e.append(np.full(ok.sum(), cost[kind][0]))
-            t.append(np.full(ok.sum(), cost[kind][1]))
+            here, there = ground[R[ok], Cc[ok]], ground[r2[ok], c2[ok]]
+            e.append(0.5 * (energy[kind][here] + energy[kind][there]))
+            t.append(0.5 * (dur[kind][here] + dur[kind][there]))
         for dh in range(1, H):                           # in place to any other heading
             turn = f"turn{min(dh, H - dh)}"
             src.append(node(R, Cc, h))
             dst.append(node(R, Cc, (h + dh) % H))
-            e.append(np.full(R.size, cost[turn][0]))
-            t.append(np.full(R.size, cost[turn][1]))
+            e.append(energy[turn][ground[R, Cc]])
+            t.append(dur[turn][ground[R, Cc]])
     src_a, dst_a = np.concatenate(src), np.concatenate(dst)
     e_a, t_a = np.concatenate(e), np.concatenate(t)
     return src_a, dst_a, e_a, t_a
 
 
-def _tally(chain: list[int], cost: dict[str, Any], grid: tuple[float, float, float, int],
+def _tally(chain: list[int], costs: list[dict[str, Any]], ground: np.ndarray, grid: tuple[float, float, float, int],
            start: tuple[float, float, float], goal: tuple[float, float]) -> tuple[np.ndarray, float, float, int]:
     """A route's points (cell centres, from the start to the goal), energy, time and turns in place."""
     ox, oy, cell, nx = grid
@@ -156,14 +166,15 @@ def _tally(chain: list[int], cost: dict[str, Any], grid: tuple[float, float, flo
     energy = dur = 0.0
     turns = 0
     for a, b, ha, hb in zip(cells[:-1], cells[1:], heads[:-1], heads[1:], strict=True):
+        here, there = costs[ground[a[0], a[1]]], costs[ground[b[0], b[1]]]
         if (a == b).all():
             dh = (hb - ha) % H
-            ce, ct = cost[f"turn{min(dh, H - dh)}"]
+            ce, ct = here[f"turn{min(dh, H - dh)}"]
             turns += 1
         else:
             diag = bool((a != b).all())
             kind = ("arc_diagonal" if diag else "arc") if ha != hb else ("diagonal" if diag else "straight")
-            ce, ct = cost[kind]
+            ce, ct = 0.5 * (here[kind][0] + there[kind][0]), 0.5 * (here[kind][1] + there[kind][1])
         energy += ce
         dur += ct
     xy = np.column_stack([ox + (cells[:, 1] + 0.5) * cell, oy + (cells[:, 0] + 0.5) * cell])
@@ -196,8 +207,14 @@ def _search(m: OccupancyMap, inflated: np.ndarray, start: tuple[float, float, fl
 
     rs, cs = index(start[0], start[1], "start")
     rg, cg = index(goal[0], goal[1], "goal")
-    cost = _costs(power, robot, v_max_mps, omega_max_radps, accel_mps2, cell)
-    src_a, dst_a, e_a, t_a = _edges(~blocked, cost)
+    layer = m.terrain
+    if layer is None:
+        costs = [_costs(power, robot, v_max_mps, omega_max_radps, accel_mps2, cell)]
+        ground = np.zeros(blocked.shape, int)
+    else:
+        costs = [_costs(power, robot, v_max_mps, omega_max_radps, accel_mps2, cell, name) for name in layer.classes]
+        ground = layer.on_grid(m.origin, cell, blocked.shape)
+    src_a, dst_a, e_a, t_a = _edges(~blocked, costs, ground)
     H = len(_DIRS)
 
     def node(r: int, c: int, h: int) -> int:
@@ -221,6 +238,7 @@ def _search(m: OccupancyMap, inflated: np.ndarray, start: tuple[float, float, fl
         routes[name] = chain[::-1]
 
     grid = (ox, oy, cell, nx)
-    pe, ee, te, turns = _tally(routes["energy"], cost, grid, start, goal)
-    pq, eq, tq, _ = _tally(routes["time"], cost, grid, start, goal)
-    return EnergyPlan(pe, ee, te, turns, pq, eq, tq, time.perf_counter() - t0, float(cost["v"]))
+    pe, ee, te, turns = _tally(routes["energy"], costs, ground, grid, start, goal)
+    pq, eq, tq, _ = _tally(routes["time"], costs, ground, grid, start, goal)
+    cruise = costs[ground[rs, cs]]["v"]               # the least-energy cruise on the start's ground
+    return EnergyPlan(pe, ee, te, turns, pq, eq, tq, time.perf_counter() - t0, float(cruise))

@@ -37,16 +37,18 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from powerfit.core.errors import ConfigError
+from powerfit.core.errors import ConfigError, ControlError
 from powerfit.core.numbers import brief
 from powerfit.core.robot import RobotDescription, default_platform
 from powerfit.model.power import CONTROLLER_SMOOTH_ABS, PowerFunction
 from powerfit.nav.layout import ParamLayout
-from powerfit.nav.powerterm import cruise_energy_per_m, power_inputs
+from powerfit.nav.powerterm import cruise_energy_per_m, model_terrains, power_inputs
 from powerfit.nav.shooting import Problem, ShootingMPC, Solution, Solver, check_solver
 
 if TYPE_CHECKING:
     import casadi
+
+    from powerfit.core.terrain import TerrainLayer
 
 __all__ = [
     "CONTROLLER_SMOOTH_ABS",
@@ -194,13 +196,17 @@ def guard_points(scan_xy: np.ndarray, xy: np.ndarray, n: int, *, reach_m: float 
 
 
 
-def layout(guard: int) -> ParamLayout:
+def layout(guard: int, terrain: int = 0) -> ParamLayout:
     """The NMPC's parameter vector: the state and the move before, the local goal, the nearest
     obstacle and the activation flag of the potential field, the wheel-speed limit at the present
-    voltage and the voltage, ``guard`` guard points, and the energy term's scale (0 sets it aside
-    while the navigator sees no progress)."""
-    return ParamLayout.of(x0=4, u_prev=2, goal=2, obstacle=2, active=1, wheel_limit=1, voltage=1, guard=2 * guard,
-                          energy_scale=1)
+    voltage and the voltage, ``guard`` guard points, the energy term's scale (0 sets it aside
+    while the navigator sees no progress), and, for a model that prices the ground, each stage's
+    terrain indicators (``terrain`` values a stage, horizon × terrain)."""
+    fields = {"x0": 4, "u_prev": 2, "goal": 2, "obstacle": 2, "active": 1, "wheel_limit": 1, "voltage": 1,
+              "guard": 2 * guard, "energy_scale": 1}
+    if terrain:
+        fields["terrain"] = terrain
+    return ParamLayout.of(**fields)
 
 
 #: where an absent obstacle or guard point is put (m): far enough that its terms vanish
@@ -212,9 +218,11 @@ class NMPC:
     cost, built once for a robot (its geometry, limits and pack) and a power model."""
 
     def __init__(self, settings: NMPCSettings = THESIS, *, power: PowerFunction | casadi.Function | None = None,
-                 platform: RobotDescription | None = None) -> None:
+                 platform: RobotDescription | None = None, terrain: TerrainLayer | None = None) -> None:
         """``power``: a :class:`~powerfit.model.power.PowerFunction` (its controller's copy is
-        used) or a CasADi function of canonical inputs; None: no power term."""
+        used) or a CasADi function of canonical inputs; None: no power term. ``terrain``: the
+        map's terrain, which a model with terrain inputs is fed along the horizon (at the
+        positions the last solution predicted)."""
         if isinstance(power, PowerFunction):
             power = power.controller
         platform = platform if platform is not None else default_platform()
@@ -223,16 +231,24 @@ class NMPC:
                              v_min_mps=max(settings.v_min_mps, -lim.v_max_mps),
                              omega_max_radps=min(settings.omega_max_radps, lim.omega_max_radps))
         self.platform = platform
+        self.terrains = model_terrains(power) if power is not None else ()
+        self.terrain = terrain
+        if self.terrains and terrain is None:
+            raise ControlError(f"the power model takes the terrain ({', '.join(self.terrains)}), and the map has no "
+                               "terrain layer: add one to the world (terrain: {default: NAME})")
         if power is not None:   # fail early, with the input's name
             import casadi as ca
 
             z = ca.SX.sym("z")
-            power_inputs(power, z, z, z, z, z, z, platform.geometry)
+            power_inputs(power, z, z, z, z, z, z, platform.geometry, dict.fromkeys(self.terrains, z))
+        self._last: Solution | None = None
+        self._ground_here: str | None = None     # the terrain under the robot at the last solve
         self.energy_price_jpm = 0.0
         if power is not None and s.mode is Mode.energy:
             self.energy_price_jpm = s.energy_price_jpm if s.energy_price_jpm is not None else \
-                cruise_energy_per_m(power, platform.geometry, v_max_mps=s.v_max_mps)
-        self.layout = layout(s.guard_points)
+                cruise_energy_per_m(power, platform.geometry, v_max_mps=s.v_max_mps,
+                                    terrain=terrain.classes[terrain.default] if self.terrains and terrain else None)
+        self.layout = layout(s.guard_points, s.horizon * len(self.terrains))
         self.uses_power = power is not None
         self._power = power
         self._h0 = s.control_period_s if s.control_period_s is not None else s.dt_s
@@ -256,12 +272,15 @@ class NMPC:
         clearance_m = geo.robot_radius_m + s.clearance_margin_m
         dt, n_rk, n_guard, interval = s.dt_s, s.rk4_steps, s.guard_points, self._interval
 
+        n_terrain = len(self.terrains)
+
         def power_of(k: int, u: Any, before: Any, soc: Any, p: Any) -> Any:
             if power is None:
                 return 0.0
             h = interval(k)
+            ground = {name: p.terrain[k * n_terrain + i] for i, name in enumerate(self.terrains)} if n_terrain else None
             return power(*power_inputs(power, u[0], u[1], (u[0] - before[0]) / h, (u[1] - before[1]) / h, soc,
-                                        p.voltage, geo))
+                                        p.voltage, geo, ground))
 
         def f(x: Any, u: Any, p_w: Any, p: Any) -> Any:
             return ca.vertcat(u[0] * ca.cos(x[2]), u[0] * ca.sin(x[2]), u[1], -p_w / (p.voltage * capacity_ah * 3600.0))
@@ -315,8 +334,23 @@ class NMPC:
             return float("nan")
         h0 = self._h0
         args = power_inputs(self._power, u[0], u[1], (u[0] - before[0]) / h0, (u[1] - before[1]) / h0, soc, voltage_v,
-                             self.platform.geometry)
+                             self.platform.geometry, self._ground_here)
         return float(self._power(*args))
+
+    def _horizon_terrain(self, state: np.ndarray) -> np.ndarray:
+        """Each stage's terrain indicators (horizon × terrains, flattened): the ground under the
+        positions the last solution predicted after each move, else under the robot."""
+        n = self.s.horizon
+        xy = np.repeat(np.asarray(state[:2], float)[None, :], n, axis=0)
+        last = self._last
+        if last is not None and last.predicted is not None and len(last.predicted) > 1:
+            ahead = last.predicted[1:, :2]
+            if np.hypot(*(ahead[0] - xy[0])) < 1.0:          # the last plan still starts near here
+                xy = ahead[np.minimum(np.arange(n), len(ahead) - 1)]
+        assert self.terrain is not None
+        names = np.asarray(self.terrain.classes, dtype=object)[self.terrain.at(xy)]
+        self._ground_here = str(self.terrain.names_at(np.asarray(state[:2], float))[0])
+        return np.array([[float(name == t) for t in self.terrains] for name in names]).ravel()
 
     def solve(self, state: np.ndarray, goal: np.ndarray, *, voltage_v: float, wheel_limit_radps: float | None = None,
               obstacle: np.ndarray | None = None, active: bool = False, u_prev: tuple[float, float] = (0.0, 0.0),
@@ -330,6 +364,10 @@ class NMPC:
         if guard is not None and len(guard):
             g[:min(len(guard), len(g))] = np.asarray(guard, float)[:len(g)]
         limit = wheel_limit_radps if wheel_limit_radps is not None else float(self.platform.limits.wheel_limit(voltage_v))
-        return self.mpc.solve(self.layout.pack({
-            "x0": state, "u_prev": u_prev, "goal": goal, "obstacle": obstacle if obstacle is not None else (FAR_M, FAR_M),
-            "active": float(active), "wheel_limit": limit, "voltage": voltage_v, "guard": g, "energy_scale": energy_scale}))
+        values = {"x0": state, "u_prev": u_prev, "goal": goal, "obstacle": obstacle if obstacle is not None else (FAR_M, FAR_M),
+                  "active": float(active), "wheel_limit": limit, "voltage": voltage_v, "guard": g,
+                  "energy_scale": energy_scale}
+        if self.terrains:
+            values["terrain"] = self._horizon_terrain(np.asarray(state, float))
+        sol = self._last = self.mpc.solve(self.layout.pack(values))
+        return sol

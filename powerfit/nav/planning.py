@@ -398,8 +398,19 @@ def reference_inflation_m(platform: RobotDescription) -> float:
 def pull_taut(m: OccupancyMap, inflated: np.ndarray, path: np.ndarray) -> np.ndarray:
     """``path`` pulled taut on the inflated map: each kept vertex joined to the farthest later one
     in exact line of sight. The route keeps its way round every obstacle; a staircase of lattice
-    moves becomes the few straight legs a robot can follow without steering all the way."""
-    return _pull_taut(Grid(inflated, m), np.asarray(path, float))
+    moves becomes the few straight legs a robot can follow without steering all the way. On a
+    terrain map each stretch on one terrain is pulled taut over that terrain's cells alone, so a
+    leg never cuts across the dearer ground the route went round."""
+    path = np.asarray(path, float)
+    layer = m.terrain
+    if layer is None or len(path) < 3:
+        return _pull_taut(Grid(inflated, m), path)
+    ground = layer.at(path)
+    on_map = layer.on_grid(m.origin, m.resolution_m, m.shape)
+    cuts = np.flatnonzero(np.diff(ground)) + 1
+    legs = [_pull_taut(Grid(inflated | (on_map != ground[run[0]]), m), path[run])
+            for run in np.split(np.arange(len(path)), cuts)]
+    return np.vstack(legs)
 
 
 def reference_path(known: OccupancyMap, start: tuple[float, float], goal: tuple[float, float],

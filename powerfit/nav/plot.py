@@ -1,9 +1,11 @@
-"""A plan, a run's path and its time series as PNGs a person can open."""
+"""A plan, a run's path and its time series as PNGs a person can open; on a terrain map the
+ground's classes are drawn under the paths, with a legend."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -11,23 +13,55 @@ import pandas as pd
 from powerfit.core.maps import OccupancyMap
 from powerfit.core.plotting import figure, save_png
 
-__all__ = ["plot_plan"]
+__all__ = ["TERRAIN_COLOURS", "draw_map", "plot_plan"]
+
+#: How each terrain is drawn (others take matplotlib's colour cycle).
+TERRAIN_COLOURS = {"asphalt": "#9a9a9a", "flooring": "#dcc9a2", "ice": "#a8dff5", "sandy_loam": "#d9b26a",
+                   "snow": "#f3f7ff", "grass": "#9cc86c", "gravel": "#b4ab9c", "mud": "#8b6b47"}
+
+
+def draw_map(ax: Any, m: OccupancyMap, inflated: np.ndarray, *, inflated_grey: float = 0.55) -> list[Any]:
+    """The map on ``ax``: obstacles black, the robot's inflation grey, unknown cells light grey,
+    and, where the map has a terrain layer, each free cell in its terrain's colour; returns the
+    legend handles of the terrains drawn."""
+    from matplotlib.colors import to_rgb
+    from matplotlib.patches import Patch
+
+    x0, x1, y0, y1 = m.extent
+    layer = m.terrain
+    if layer is None:
+        img = np.where(m.occupied, 0.0, np.where(inflated, inflated_grey, 1.0))
+        img = np.where(np.isnan(m.prob), 0.8, img)
+        ax.imshow(img, origin="lower", extent=(x0, x1, y0, y1), cmap="gray", vmin=0, vmax=1, interpolation="nearest")
+        return []
+    idx = layer.on_grid(m.origin, m.resolution_m, m.shape)
+    colours = np.array([to_rgb(TERRAIN_COLOURS.get(name, f"C{i}")) for i, name in enumerate(layer.classes)])
+    ax.imshow(colours[idx], origin="lower", extent=(x0, x1, y0, y1), interpolation="nearest")
+    over = np.zeros((*m.shape, 4))
+    over[np.isnan(m.prob)] = (0.8, 0.8, 0.8, 1.0)
+    over[m.occupied] = (0.0, 0.0, 0.0, 1.0)
+    ax.imshow(over, origin="lower", extent=(x0, x1, y0, y1), interpolation="nearest")
+    rows, cols = m.shape                    # the inflation hatched, so that the ground shows through it
+    xs = x0 + (np.arange(cols) + 0.5) * m.resolution_m
+    ys = y0 + (np.arange(rows) + 0.5) * m.resolution_m
+    ax.contourf(xs, ys, (inflated & ~m.occupied).astype(float), levels=[0.5, 1.5], colors="none", hatches=["////"])
+    shown = set(np.unique(idx).tolist())
+    return [Patch(facecolor="none", hatch="////", edgecolor="0.3", lw=0.5, label="inflated obstacles"),
+            *(Patch(facecolor=colours[i], edgecolor="0.3", lw=0.5, label=f"terrain: {name}")
+              for i, name in enumerate(layer.classes) if i in shown)]
 
 
 def plot_plan(m: OccupancyMap, inflated: np.ndarray, path: np.ndarray, start: tuple[float, float],
               goal: tuple[float, float], out: Path | str, *, title: str = "", force: bool = False) -> None:
     fig, ax = figure(figsize=(7, 7))
-    img = np.where(m.occupied, 0.0, np.where(inflated, 0.55, 1.0))
-    img = np.where(np.isnan(m.prob), 0.8, img)
-    x0, x1, y0, y1 = m.extent
-    ax.imshow(img, origin="lower", extent=(x0, x1, y0, y1), cmap="gray", vmin=0, vmax=1, interpolation="nearest")
+    ground = draw_map(ax, m, inflated)
     ax.plot(path[:, 0], path[:, 1], "-", color="tab:blue", lw=2, label="reference path")
     ax.plot(*start, "o", color="tab:green", ms=9, label="start")
     ax.plot(*goal, "*", color="tab:red", ms=14, label="goal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_aspect("equal")
-    ax.legend(loc="upper left", fontsize=8)
+    ax.legend(handles=ax.get_legend_handles_labels()[0] + ground, loc="upper left", fontsize=8)
     ax.set_title(title or "reference path (grey: inflated obstacles)", fontsize=9)
     save_png(fig, out, force=force)
 
@@ -41,10 +75,9 @@ def plot_run(world_map: OccupancyMap, inflated: np.ndarray, path: np.ndarray, lo
     power, energy, SoC and the pose's error)."""
     out_dir = Path(out_dir)
     fig, ax = figure(figsize=(7, 7))
-    img = np.where(world_map.occupied, 0.0, np.where(inflated, 0.6, 1.0))
+    ground = draw_map(ax, world_map, inflated, inflated_grey=0.6)
     x0, x1, y0, y1 = world_map.extent
-    ax.imshow(img, origin="lower", extent=(x0, x1, y0, y1), cmap="gray", vmin=0, vmax=1, interpolation="nearest")
-    if hidden is not None and hidden.shape == img.shape and hidden.any():
+    if hidden is not None and hidden.shape == world_map.shape and hidden.any():
         ax.imshow(np.ma.masked_where(~hidden, np.zeros(hidden.shape)), origin="lower", extent=(x0, x1, y0, y1),
                   cmap="autumn", vmin=0, vmax=1, alpha=0.8, interpolation="nearest")    # autumn(0) is red
         ax.plot([], [], "s", color="red", label="obstacle hidden at the start")
@@ -61,7 +94,7 @@ def plot_run(world_map: OccupancyMap, inflated: np.ndarray, path: np.ndarray, lo
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.legend(fontsize=8, loc="upper left")
+    ax.legend(handles=ax.get_legend_handles_labels()[0] + ground, fontsize=8, loc="upper left")
     ax.set_title(title + (f"\n{subtitle}" if subtitle else ""), fontsize=9)
     p1 = out_dir / "path.png"
     save_png(fig, p1, force=force)

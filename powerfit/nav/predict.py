@@ -8,13 +8,15 @@ model's least-energy cruise speed (at most the top speed), turning at the rate t
 curvature asks, with an acceleration from rest and a stop at the end within the robot's limits.
 Both return the energy, the time and the SoC at the end for a pack (the robot description's),
 with a band from the model's own validation: the largest whole-run energy error it made on
-held-out runs, else its validation NMAE.
+held-out runs, else its validation NMAE. On a terrain map each row is priced on the terrain
+under it (the pose the robot believed, or the path's point), and the prediction gives each
+terrain's share of the distance and the energy.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -22,7 +24,10 @@ import pandas as pd
 from powerfit.core import columns as C
 from powerfit.core.robot import RobotDescription
 from powerfit.model.power import PowerCallable, energy_band
-from powerfit.nav.powerterm import evaluate_power, power_leverage
+from powerfit.nav.powerterm import evaluate_along, evaluate_power
+
+if TYPE_CHECKING:
+    from powerfit.core.terrain import TerrainLayer
 
 __all__ = ["EnergyPrediction", "energy_band", "measured_motion", "predict_drive", "predict_path"]
 
@@ -34,6 +39,8 @@ class EnergyPrediction:
     end_soc: float
     band_frac: float               # ± this share of energy_j
     how: str
+    #: per terrain: its shares of the distance and the predicted energy (empty: one kind of floor)
+    terrain: dict[str, dict[str, float]] = field(default_factory=dict)
 
     @property
     def low_j(self) -> float:
@@ -44,9 +51,34 @@ class EnergyPrediction:
         return self.energy_j * (1 + self.band_frac)
 
     def as_dict(self) -> dict[str, Any]:
-        return {"predicted_energy_j": self.energy_j, "predicted_energy_low_j": self.low_j,
-                "predicted_energy_high_j": self.high_j, "predicted_time_s": self.time_s,
-                "predicted_end_soc": self.end_soc, "prediction_band": self.band_frac, "prediction": self.how}
+        out = {"predicted_energy_j": self.energy_j, "predicted_energy_low_j": self.low_j,
+               "predicted_energy_high_j": self.high_j, "predicted_time_s": self.time_s,
+               "predicted_end_soc": self.end_soc, "prediction_band": self.band_frac, "prediction": self.how}
+        if self.terrain:
+            out["predicted_terrain"] = self.terrain
+        return out
+
+
+def _ground(terrain: TerrainLayer | None, xy: np.ndarray) -> np.ndarray | None:
+    """The terrain name under each point (n × 2), or None without a layer."""
+    if terrain is None:
+        return None
+    names: np.ndarray = np.asarray(terrain.classes, dtype=object)[terrain.at(xy)]
+    return names
+
+
+def terrain_split(ground: np.ndarray | None, distance_m: np.ndarray, energy_j: np.ndarray) -> dict[str, dict[str, float]]:
+    """Each terrain's share of the distance and the energy of rows on ``ground`` (names)."""
+    if ground is None:
+        return {}
+    d_all, e_all = float(np.sum(distance_m)), float(np.sum(energy_j))
+    out = {}
+    for name in dict.fromkeys(ground.tolist()):
+        on = ground == name
+        d, e = float(np.sum(distance_m[on])), float(np.sum(energy_j[on]))
+        out[str(name)] = {"distance_share": d / d_all if d_all > 0 else 0.0,
+                          "energy_share": e / e_all if e_all > 0 else 0.0, "distance_m": d, "energy_j": e}
+    return out
 
 
 def _end_soc(platform: RobotDescription, energy_j: float, soc0: float) -> float:
@@ -82,7 +114,7 @@ def measured_motion(log: pd.DataFrame, period_s: float) -> tuple[np.ndarray, np.
 
 
 def predict_drive(power: PowerCallable, platform: RobotDescription, log: pd.DataFrame, *, period_s: float,
-                  band: tuple[float, str] = (0.1, "")) -> EnergyPrediction:
+                  band: tuple[float, str] = (0.1, ""), terrain: TerrainLayer | None = None) -> EnergyPrediction:
     """The model's energy over a driven log: one row per command, each held until the next row's
     time (the last for ``period_s``), so a stall recovery's reversing and the waits while a path is
     replanned count for as long as they lasted. The motion is the odometry's where the log has
@@ -97,8 +129,9 @@ def predict_drive(power: PowerCallable, platform: RobotDescription, log: pd.Data
         alpha = np.diff(w, prepend=0.0) / period_s
     soc = log[C.SOC].to_numpy(float) if C.SOC in log else np.full(v.shape, 0.9)
     volt = log[C.VOLTAGE].to_numpy(float) if C.VOLTAGE in log else np.full(v.shape, platform.battery.nominal_v)
-    p = evaluate_power(power, platform.geometry, v, w, acc, alpha, np.nan_to_num(soc, nan=0.9),
-                       np.nan_to_num(volt, nan=platform.battery.nominal_v))
+    ground = _ground(terrain, log[["x", "y"]].to_numpy(float)) if terrain is not None else None
+    p = evaluate_along(power, platform.geometry, v, w, acc, alpha, np.nan_to_num(soc, nan=0.9),
+                       np.nan_to_num(volt, nan=platform.battery.nominal_v), ground)
     energy = float(np.sum(p * held))
     soc0 = float(soc[0]) if len(soc) and np.isfinite(soc[0]) else 1.0
     if measured:
@@ -106,15 +139,18 @@ def predict_drive(power: PowerCallable, platform: RobotDescription, log: pd.Data
     else:
         what = f"{len(v)} commands driven"
     return EnergyPrediction(energy, float(np.sum(held)), _end_soc(platform, energy, soc0), band[0],
-                            f"the model over the {what}; band {band[1]}")
+                            f"the model over the {what}; band {band[1]}",
+                            terrain_split(ground, np.abs(v) * held, p * held))
 
 
 def predict_path(power: PowerCallable, platform: RobotDescription, path: np.ndarray, *, v_max_mps: float,
                  omega_max_radps: float, accel_mps2: float = 0.3, soc0: float = 1.0,
-                 band: tuple[float, str] = (0.1, ""), dt_s: float = 0.1) -> EnergyPrediction:
-    """The model's energy to drive ``path`` (n × 2, metres) from rest to rest."""
-    lever = power_leverage(power, platform, v_max_mps=v_max_mps, omega_max_radps=omega_max_radps, soc=soc0)
-    v_c = float(lever["least_energy_speed_mps"])
+                 band: tuple[float, str] = (0.1, ""), dt_s: float = 0.1,
+                 terrain: TerrainLayer | None = None) -> EnergyPrediction:
+    """The model's energy to drive ``path`` (n × 2, metres) from rest to rest, on ``terrain``'s
+    ground where a layer is given (the cruise speed is the least-energy one of the start's)."""
+    start_on = None if terrain is None else terrain.names_at(np.asarray(path[0], float))[0]
+    v_c = _least_energy_speed(power, platform, v_max_mps, soc0, start_on)
     seg = np.diff(path, axis=0)
     ds = np.hypot(seg[:, 0], seg[:, 1])
     keep = ds > 1e-9
@@ -150,9 +186,22 @@ def predict_path(power: PowerCallable, platform: RobotDescription, path: np.ndar
     acc, alpha = np.gradient(vel, dt_s), np.gradient(w, dt_s)
     soc = np.full(n, soc0)
     volt = np.full(n, float(platform.battery.ocv(soc0)))
-    p = evaluate_power(power, platform.geometry, vel, w, acc, alpha, soc, volt)
+    xy = np.column_stack([np.interp(pos, s, path[np.r_[True, keep], 0]), np.interp(pos, s, path[np.r_[True, keep], 1])])
+    ground = _ground(terrain, xy)
+    p = evaluate_along(power, platform.geometry, vel, w, acc, alpha, soc, volt, ground)
     keep_t = t <= total + dt_s
     energy = float(np.sum(p[keep_t]) * dt_s)
     return EnergyPrediction(energy, float(total), _end_soc(platform, energy, soc0), band[0],
                             f"the model along the path at {v_c:.3g} m/s (its least-energy speed up to "
-                            f"{v_max_mps:g}), from rest to rest at {accel_mps2:g} m/s²; band {band[1]}")
+                            f"{v_max_mps:g}), from rest to rest at {accel_mps2:g} m/s²; band {band[1]}",
+                            terrain_split(None if ground is None else ground[keep_t], (vel * dt_s)[keep_t],
+                                          (p * dt_s)[keep_t]))
+
+
+def _least_energy_speed(power: PowerCallable, platform: RobotDescription, v_max_mps: float, soc: float,
+                        terrain: str | None) -> float:
+    """The speed of least energy per metre, driving straight, up to ``v_max_mps``."""
+    v = np.linspace(v_max_mps / 64, v_max_mps, 64)
+    p = evaluate_power(power, platform.geometry, v, 0.0 * v, soc=soc, voltage_v=float(platform.battery.ocv(soc)),
+                       terrain=terrain)
+    return float(v[np.argmin(p / v)])

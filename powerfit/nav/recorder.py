@@ -73,6 +73,7 @@ class RunSummary(TypedDict, total=False):
     replan_s: float
     recoveries: int                   # stalls: backed off and replanned
     recovery_kinds: dict[str, int]    # how: replan, wider replan (a stall's second time at a place), field set aside
+    terrain: dict[str, dict[str, float]]   # simulation on a terrain world: each terrain's share of distance and energy
     rotations: int                    # standstills facing away from the local goal: turned in place toward it
     energy_eased_s: float             # energy mode: seconds its term was set aside for want of progress
     monitor_limited: int
@@ -164,6 +165,8 @@ class Recorder:
             summary["energy_j"] = run_truth.energy_j
             summary["path_length_m"] = run_truth.path_length_m
             summary["min_clearance_m"] = run_truth.min_clearance_m
+            if run_truth.terrain:
+                summary["terrain"] = run_truth.terrain
         elif len(log):                 # a real robot: what its odometry and battery topic tell
             summary["energy_j"] = float(robot.energy_j)
             xy = log[["x", "y"]].to_numpy()

@@ -9,6 +9,7 @@ time planning really took is kept (``plan_s``): the robot waits, idle, for as lo
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -80,8 +81,7 @@ class Replanner:
 
     def map(self) -> OccupancyMap:
         prob = np.where(self.seen, 1.0, self.known.prob)
-        return OccupancyMap(prob, self.known.resolution_m, self.known.origin, self.known.occupied_thresh,
-                            self.known.free_thresh)
+        return dataclasses.replace(self.known, prob=prob)
 
     def replan(self, xy: np.ndarray, goal: tuple[float, float], *, wider_m: tuple[float, ...] = ()) -> np.ndarray:
         """Plan from ``xy`` on the map with what was seen; from inside the new margin, plan with the

@@ -12,7 +12,7 @@ import numpy as np
 
 from powerfit.core.interfaces import Observation, RunTruth, TruthSample
 from powerfit.core.robot import RobotDescription
-from powerfit.sim.robot import Simulator
+from powerfit.sim.robot import Simulator, terrain_shares
 from powerfit.sim.sensors import IMU_RATE_HZ, adc_counts, lidar_scans
 
 __all__ = ["SimRobot"]
@@ -103,4 +103,5 @@ class SimRobot:
         xy = np.column_stack([tr["x"], tr["y"]])
         return RunTruth(energy_j=sim.energy_j, collisions=len(sim.collisions), xy=xy,
                         path_length_m=float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1))),
-                        min_clearance_m=float(np.min(sim.world.clearance(xy[::10])) - sim.p.geometry.robot_radius_m))
+                        min_clearance_m=float(np.min(sim.world.clearance(xy[::10])) - sim.p.geometry.robot_radius_m),
+                        terrain=terrain_shares(sim))

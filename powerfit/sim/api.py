@@ -89,7 +89,7 @@ def render_map(world: World, resolution_m: float = MAP_RESOLUTION_M, margin_m: f
     if not (np.isfinite(resolution_m) and resolution_m > 0):
         raise ConfigError(f"resolution {resolution_m}: must be a finite number of metres > 0")
     if isinstance(world, GridWorld):
-        return OccupancyMap(world.occupied.astype(float), world.resolution_m, world.origin)
+        return OccupancyMap(world.occupied.astype(float), world.resolution_m, world.origin, terrain=world.terrain)
     assert isinstance(world, VectorWorld)
     x0, y0, x1, y1 = world.bounds
     x0, y0 = np.floor((x0 - margin_m) / resolution_m) * resolution_m, np.floor((y0 - margin_m) / resolution_m) * resolution_m
@@ -105,7 +105,7 @@ def render_map(world: World, resolution_m: float = MAP_RESOLUTION_M, margin_m: f
     for r0 in range(0, rows, band):
         centres = np.stack(np.meshgrid(xs, ys[r0:r0 + band]), axis=-1)
         occ[r0:r0 + band] = world.clearance(centres) < resolution_m / 2
-    return OccupancyMap(occ.astype(float), resolution_m, (float(x0), float(y0)))
+    return OccupancyMap(occ.astype(float), resolution_m, (float(x0), float(y0)), terrain=world.terrain)
 
 
 def known_map(world: World) -> OccupancyMap:

@@ -19,11 +19,13 @@ from powerfit.core.robot import RobotDescription
 from powerfit.sim.power import true_power_w
 from powerfit.sim.world import World
 
-__all__ = ["TRACE_FIELDS", "Collision", "Simulator", "Trace", "wheel_targets"]
+__all__ = ["TRACE_FIELDS", "Collision", "Simulator", "Trace", "terrain_shares", "wheel_targets"]
 
 TRACE_FIELDS = ("t_s", "x", "y", "theta", "wl", "wr", "acc_l", "acc_r", "v", "omega", "a",
                 "alpha", "phi_l", "phi_r", "power_w", "voltage_v", "current_a", "soc",
-                "cmd_v", "cmd_omega")
+                "cmd_v", "cmd_omega", "terrain")
+#: what the trace's ``terrain`` holds where the world has no terrain layer
+NO_TERRAIN = -1.0
 
 
 def wheel_targets(p: RobotDescription, v_mps: float, omega_radps: float,
@@ -40,6 +42,24 @@ def wheel_targets(p: RobotDescription, v_mps: float, omega_radps: float,
     wl, wr = g.wheel_speeds(v, w)
     cap = float(lim.wheel_limit(voltage_v))
     return float(np.clip(wl, -cap, cap)), float(np.clip(wr, -cap, cap))
+
+
+def terrain_shares(sim: Simulator) -> dict[str, dict[str, float]]:
+    """Per terrain the simulator's robot crossed, its share of the true distance and energy."""
+    layer, tr = sim.world.terrain, sim.trace
+    if layer is None or not len(tr):
+        return {}
+    ground = tr["terrain"].astype(int)
+    step = np.abs(tr["v"]) * sim.dt_s
+    energy = tr["power_w"] * sim.dt_s
+    dist_total, energy_total = float(step.sum()), float(energy.sum())
+    out = {}
+    for k in np.unique(ground):
+        on = ground == k
+        out[layer.classes[k]] = {"distance_share": float(step[on].sum() / dist_total) if dist_total > 0 else 0.0,
+                                 "energy_share": float(energy[on].sum() / energy_total) if energy_total > 0 else 0.0,
+                                 "distance_m": float(step[on].sum()), "energy_j": float(energy[on].sum())}
+    return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -103,6 +123,11 @@ class Simulator:
         if not 0 < dt_s <= 0.01:
             raise SimulationError(f"dt_s = {dt_s}: the physics must run at 100 Hz or faster")
         self.p, self.world, self.dt_s = params, world, dt_s
+        layer = world.terrain
+        if layer is not None:
+            layer.check(params)
+        #: the description on each of the world's terrain classes (its drive parameters there)
+        self._on_terrain = [params.on_terrain(name) for name in layer.classes] if layer is not None else []
         self.rng = np.random.default_rng(seed)
         x, y, th = start if start is not None else world.start
         if float(world.clearance(np.array([x, y]))) < params.geometry.robot_radius_m:
@@ -163,7 +188,7 @@ class Simulator:
             self.collisions.append(Collision(self.t_s + (i + 1) * dt, float(keep_x), float(keep_y)))
         # battery: power at the terminals, current from the pack's Thevenin model
         ocv = float(bat.ocv(self.soc))
-        power = true_power_w(p, wl, wr, acc_l, acc_r, self.voltage_v)
+        power, ground = self._true_power(x, y, wl, wr, acc_l, acc_r)
         rint = bat.internal_resistance_ohm
         disc = ocv * ocv - 4 * rint * power
         if np.any(disc < 0):
@@ -179,7 +204,7 @@ class Simulator:
         self.trace.append(t_s=t, x=x, y=y, theta=theta, wl=wl, wr=wr, acc_l=acc_l, acc_r=acc_r,
                           v=v, omega=omega, a=a, alpha=alpha, phi_l=phi_l, phi_r=phi_r,
                           power_w=power, voltage_v=voltage, current_a=current, soc=soc,
-                          cmd_v=np.full(n, v_mps), cmd_omega=np.full(n, omega_radps))
+                          cmd_v=np.full(n, v_mps), cmd_omega=np.full(n, omega_radps), terrain=ground)
         self.t_s = float(t[-1])
         self.x, self.y, self.theta = float(x[-1]), float(y[-1]), float(theta[-1])
         if not bad.size:                     # the next step starts here: its clearance is known
@@ -190,6 +215,20 @@ class Simulator:
         self.current_a, self.step_power_w = float(current[-1]), float(np.mean(power))
         if self.voltage_v <= bat.cutoff_v:
             self.depleted = True
+
+    def _true_power(self, x: np.ndarray, y: np.ndarray, wl: np.ndarray, wr: np.ndarray, acc_l: np.ndarray,
+                    acc_r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The true power at each substep, on the terrain under the robot's true position there,
+        and that terrain's class index (``NO_TERRAIN`` without a layer)."""
+        layer = self.world.terrain
+        if layer is None:
+            return true_power_w(self.p, wl, wr, acc_l, acc_r, self.voltage_v), np.full(len(x), NO_TERRAIN)
+        ground = layer.at(np.stack([x, y], axis=-1))
+        power = np.empty(len(x))
+        for k in np.unique(ground):
+            on = ground == k
+            power[on] = true_power_w(self._on_terrain[k], wl[on], wr[on], acc_l[on], acc_r[on], self.voltage_v)
+        return power, ground.astype(float)
 
     def _clearance_here(self) -> float:
         """Clearance at the present position (kept from the step that ended here)."""

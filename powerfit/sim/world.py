@@ -38,6 +38,7 @@ from matplotlib.path import Path as MplPath
 from powerfit.core.errors import ConfigError
 from powerfit.core.maps import MAX_COORDINATE_M
 from powerfit.core.numbers import brief, finite_number
+from powerfit.core.terrain import TerrainLayer, terrain_from_spec
 
 __all__ = [
     "BUNDLED_WORLDS",
@@ -55,6 +56,7 @@ class World(Protocol):
     name: str
     start: tuple[float, float, float]
     goals: tuple[tuple[float, float], ...]
+    terrain: TerrainLayer | None           # the ground's classes; None: one kind of floor
 
     @property
     def bounds(self) -> tuple[float, float, float, float]: ...
@@ -104,6 +106,7 @@ class VectorWorld:
     start: tuple[float, float, float] = (0.0, 0.0, 0.0)
     goals: tuple[tuple[float, float], ...] = ()
     source: str = ""
+    terrain: TerrainLayer | None = None
     _seg: np.ndarray = field(init=False, repr=False)
     _seg_owner: np.ndarray = field(init=False, repr=False)
     _circles: np.ndarray = field(init=False, repr=False)
@@ -221,7 +224,7 @@ class VectorWorld:
     def without(self, hidden: bool = False) -> VectorWorld:
         """A copy without the obstacles flagged hidden (for what is known before driving)."""
         keep = [o for o in self.obstacles if not (hidden and o.hidden)]
-        return VectorWorld(self.name, keep, self.start, self.goals, self.source)
+        return VectorWorld(self.name, keep, self.start, self.goals, self.source, self.terrain)
 
 
 @dataclass
@@ -235,6 +238,7 @@ class GridWorld:
     start: tuple[float, float, float] = (0.0, 0.0, 0.0)
     goals: tuple[tuple[float, float], ...] = ()
     source: str = ""
+    terrain: TerrainLayer | None = None
     _nearest: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -359,10 +363,10 @@ def _obstacle(source: str, i: int, raw: Any) -> list[Obstacle]:
 def world_from_dict(raw: Any, source: str = "<world>") -> VectorWorld:
     if not isinstance(raw, dict):
         raise ConfigError(f"{source}: a world file is a mapping with 'obstacles', 'start', 'goals'")
-    unknown = set(raw) - {"name", "start", "goals", "obstacles", "description"}
+    unknown = set(raw) - {"name", "start", "goals", "obstacles", "description", "terrain"}
     if unknown:
         raise ConfigError(f"{source}: unknown keys {sorted(unknown)}; allowed: name, start, goals, "
-                          "obstacles, description")
+                          "obstacles, description, terrain")
     obstacles: list[Obstacle] = []
     for i, ob in enumerate(_items(source, "obstacles", raw.get("obstacles"))):
         obstacles.extend(_obstacle(source, i, ob))
@@ -371,6 +375,8 @@ def world_from_dict(raw: Any, source: str = "<world>") -> VectorWorld:
     world = VectorWorld(str(raw.get("name", Path(source).stem)), obstacles, start, goals, source)  # type: ignore[arg-type]
     if obstacles and world.clearance(np.array(start[:2])) < 0:
         raise ConfigError(f"{source}: start {list(start[:2])} lies inside an obstacle")
+    if raw.get("terrain") is not None:
+        world.terrain = terrain_from_spec(raw["terrain"], source, world.bounds)
     return world
 
 
@@ -379,7 +385,7 @@ def load_map_world(path: Path) -> GridWorld:
     from powerfit.core.maps import load_map
 
     m = load_map(path)
-    return GridWorld(path.stem, m.occupied, m.resolution_m, m.origin, source=str(path))
+    return GridWorld(path.stem, m.occupied, m.resolution_m, m.origin, source=str(path), terrain=m.terrain)
 
 
 def load_world(path: Path | str) -> VectorWorld | GridWorld:
@@ -396,12 +402,12 @@ def load_world(path: Path | str) -> VectorWorld | GridWorld:
     return world_from_dict(raw, str(path))
 
 
-BUNDLED_WORLDS = ("open_room", "open_field", "thesis_config1", "thesis_config2", "thesis_config3",
+BUNDLED_WORLDS = ("open_room", "open_field", "terrain_yard", "thesis_config1", "thesis_config2", "thesis_config3",
                   "thesis_config4", "thesis_config5")
 
 
 def bundled_world(name: str) -> VectorWorld:
-    """A world shipped with powerfit (``open_room``, ``open_field`` or ``thesis_config1`` … ``5``)."""
+    """A world shipped with powerfit (``open_room``, ``open_field``, ``terrain_yard`` or ``thesis_config1`` … ``5``)."""
     if name not in BUNDLED_WORLDS:
         hint = difflib.get_close_matches(name, BUNDLED_WORLDS, n=1)
         more = f"; did you mean '{hint[0]}'?" if hint else f"; known: {', '.join(BUNDLED_WORLDS)}"

@@ -69,8 +69,8 @@ def test_a_model_knows_the_robot_it_was_fitted_for_and_another_robots_is_refused
     from powerfit.core.robot import load_platform
     from powerfit.core.table import Table
     from powerfit.fit import FitSettings, fit_model
-    from powerfit.mission import check_model
     from powerfit.model.modelfile import save_model
+    from powerfit.routes import check_model
 
     jackal, burger = load_platform("jackal"), load_platform("turtlebot3_burger")
     rng = np.random.default_rng(0)

@@ -84,15 +84,15 @@ def test_bad_models_and_places_are_refused() -> None:
 def test_the_reference_pulls_the_lattice_route_taut_and_keeps_clear() -> None:
     """A goal 35° off the lattice's headings: the lattice walks a staircase of straight and
     diagonal moves; the reference the controller drives is one straight leg on an open map."""
-    from powerfit.mission import energy_reference
+    from powerfit.routes import lattice_reference
 
     robot = default_platform()
     m = _open(4.0)
     fn = _model(lambda v, w: 2 + 50 * v * v + 3 * w * w)
     e = energy_aware_path(m, inflate(m, reference_inflation_m(robot)), (0.5, 0.5, 0.6), (3.3, 2.5), fn, robot,
                           v_max_mps=0.3, omega_max_radps=1.0)
-    ref = energy_reference(m, (0.5, 0.5, 0.6), (3.3, 2.5), fn, robot, v_max_mps=0.3, omega_max_radps=1.0,
-                           accel_mps2=0.3)
+    ref = lattice_reference(m, (0.5, 0.5, 0.6), (3.3, 2.5), fn, robot, v_max_mps=0.3, omega_max_radps=1.0,
+                            accel_mps2=0.3)
     heading = np.arctan2(*np.diff(ref.path, axis=0).T[::-1])
     assert len(np.unique(np.round(np.arctan2(*np.diff(e.path, axis=0).T[::-1]), 3))) >= 2   # the staircase
     assert np.ptp(heading) < 1e-6 and ref.length_m == pytest.approx(np.hypot(2.8, 2.0), rel=1e-3)

@@ -190,7 +190,7 @@ def test_a_paths_speeds_come_from_the_same_resolution() -> None:
     """predict PATH and plan --objective energy price a path at the thesis profile's speeds made
     the robot's (the Burger's 0.2 m/s, a Husky's own 1 m/s), unless given, within its limits."""
     from powerfit.core.robot import load_platform
-    from powerfit.mission import path_speeds
+    from powerfit.routes import path_speeds
 
     assert path_speeds(load_platform("turtlebot3_burger"), None, None) == (THESIS.v_max_mps, THESIS.omega_max_radps)
     assert path_speeds(load_platform("husky_a200"), None, None) == (1.0, 2.0)

@@ -110,3 +110,27 @@ def test_a_husky_log_starts_at_the_charge_its_pack_had(tmp_path: Path) -> None:
     soc, volt = table.frame["soc"].to_numpy(), table.frame["voltage_v"].to_numpy()
     assert soc[0] == pytest.approx(0.90, abs=0.01)
     assert HUSKY.battery.soc_at_ocv(float(np.percentile(volt[:50], 95))) < 0.8      # the voltage alone reads less
+
+
+@pytest.mark.skipif(not REALPOWER.is_dir(), reason=f"{REALPOWER} (BorealTC) is not on this machine")
+def test_each_terrains_physics_are_solved_on_its_own_drives() -> None:
+    """The description's terrain: section is what the per-terrain calibration solves (to 1 %), each
+    terrain within its stated weighted RMS error of BorealTC's bins, asphalt better than the joint
+    calibration's 23 %, snow near its drive-to-drive floor; and the ground orders as the real
+    Husky's does: snow dearer than sandy loam, dearer than asphalt, per metre at 0.4 m/s."""
+    from husky_calibration import TERRAIN_NAMES, per_terrain
+
+    table = per_terrain(HUSKY).set_index("terrain")
+    assert set(table.index) == set(HUSKY.terrain) == set(TERRAIN_NAMES.values())
+    for name, row in table.iterrows():
+        given = HUSKY.terrain[str(name)]
+        for key in ("no_load_current_a", "scrub_torque_nm"):
+            assert getattr(given, key) == pytest.approx(row[key], rel=0.01), (name, key)
+    limits = {"asphalt": 0.21, "flooring": 0.08, "ice": 0.13, "sandy_loam": 0.07, "snow": 0.26}
+    for name, limit in limits.items():
+        assert table.loc[name, "error"] < limit
+        assert table.loc[name, "error"] <= table.loc[name, "joint_error"]
+    assert table.loc["snow", "error"] < table.loc["snow", "drive_floor"] + 0.03
+    per_m = {t: drive_power(HUSKY.on_terrain(t), 0.4, 0.0) / 0.4 for t in HUSKY.terrain}
+    assert per_m["snow"] > per_m["sandy_loam"] > per_m["asphalt"]
+    assert drive_power(HUSKY.on_terrain("ice"), 0.0, 0.6) < 0.5 * drive_power(HUSKY.on_terrain("asphalt"), 0.0, 0.6)

@@ -74,3 +74,25 @@ sensors:                        # a Hokuyo UST-10LX class lidar, as Husky integr
 firmware:                       # what a simulated Husky's battery topic carries (as the TurtleBot3's)
   percentage_ros1_nominal_v: 24.0
   percentage_ros2_v: [22.0, 25.6]
+# Per terrain, the drive parameters the ground changes, CALIBRATED on BorealTC's drives of each
+# terrain alone (benchmarks/husky_calibration.py; tests/sim/test_husky.py checks them): a turning
+# motor's no-load current, the rolling resistance, the scrub moment and its onset with speed; the
+# motors' own values are held. Weighted RMS error over each terrain's (speed, yaw rate) bins, against
+# the joint calibration above on the same bins and the drive-to-drive floor (each drive's bins
+# against the terrain's pooled ones: no function of speed and yaw rate alone does better):
+#   asphalt     19.6 % (joint 23.2 %, floor 7.7 %; 23 bins, 3.6 k rows)
+#   flooring     7.4 % (joint  8.3 %, floor 8.2 %; 11 bins, 13.9 k rows)
+#   ice         11.7 % (joint 205 %,  floor 4.0 %; 41 bins, 14.8 k rows): the tracks slide, a weak scrub
+#   sandy_loam   5.8 % (joint 34.9 %, floor 3.3 %;  8 bins, 4.4 k rows)
+#   snow        24.7 % (joint 49.1 %, floor 22.2 %; 29 bins, 9.6 k rows): snow's depth differs between
+#                drives (turning in place draws 112 W on one drive, 674 W on another)
+# The solver puts the speed-independent part of the rolling drag into the no-load current (the rows
+# span 0.2-0.6 m/s, where the two are hard to tell apart): its rolling resistance is 0 but on flooring.
+# BorealTC's MIXED drives change ground within a drive and are not a terrain; no other terrain is
+# covered by data, so none is given.
+terrain:
+  asphalt:    {no_load_current_a: 1.6840, rolling_resistance: 0.0,    scrub_torque_nm: 131.610, scrub_onset_rad_per_m: 0.4401}
+  flooring:   {no_load_current_a: 1.1558, rolling_resistance: 0.1084, scrub_torque_nm: 128.881, scrub_onset_rad_per_m: 0.8259}
+  ice:        {no_load_current_a: 1.9147, rolling_resistance: 0.0,    scrub_torque_nm: 40.695,  scrub_onset_rad_per_m: 13.2114}
+  sandy_loam: {no_load_current_a: 3.4164, rolling_resistance: 0.0,    scrub_torque_nm: 140.631, scrub_onset_rad_per_m: 5.8251}
+  snow:       {no_load_current_a: 4.7836, rolling_resistance: 0.0,    scrub_torque_nm: 58.429,  scrub_onset_rad_per_m: 7.7969}
