@@ -7,6 +7,7 @@ This module composes stages, like :mod:`powerfit.experiment`; no stage imports i
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import textwrap
 from dataclasses import dataclass, field
@@ -24,6 +25,7 @@ from powerfit.core.maps import is_map_file, load_map
 from powerfit.core.outputs import atomic_path, check_output
 from powerfit.core.robot import RobotDescription, default_platform
 from powerfit.core.signals import StopFlag
+from powerfit.core.terrain import TerrainLayer
 from powerfit.model.modelfile import BUNDLED_MODELS, bundled_model
 from powerfit.model.power import PowerFunction
 from powerfit.nav.localize import Localization, ScanLocalizer
@@ -234,7 +236,7 @@ def _drive(req: NavRequest, w: Any, start: tuple[float, float, float], goal: tup
     note = check_model(pf, req.platform, allow_other=req.allow_other_model) if pf is not None else None
     power = pf if req.power_term else None
     m = load_map(req.world) if is_map_file(req.world) else known_map(w)   # a map keeps its unknown cells
-    ground_note = check_terrain(m, req.platform, pf)
+    ground_note = check_terrain(m.terrain, req.platform, pf)
     if ground_note:
         note = f"{note}; {ground_note}" if note else ground_note
     settings = req.controller
@@ -284,6 +286,8 @@ def _drive(req: NavRequest, w: Any, start: tuple[float, float, float], goal: tup
         raise
     res = run_navigation(robot, ref.path, (float(goal[0]), float(goal[1])), ctrl, settings=req.settings,
                          avoid=req.avoid, replanner=replanner, stop=stop, localizer=localizer)
+    if m.terrain is not None and len(res.log):    # the ground the robot believed it was on, a row each
+        res.log["terrain"] = m.terrain.names_at(res.log[["x", "y"]].to_numpy(float))
     summary = {**res.summary, "world": req.world, "platform": req.platform.name, "start": list(start),
                "goal": list(goal), "robot": req.robot.value, "profile": req.resolved.profile.value,
                "mode": settings.mode if power is not None else "no_power", "avoid": req.avoid.value,
@@ -419,7 +423,7 @@ def load_run(folder: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
 
 def predict(source: Path, *, model: Path | None = None, platform: RobotDescription | None = None, soc: float = 1.0,
             v_max_mps: float | None = None, omega_max_radps: float | None = None,
-            allow_other_model: bool = False) -> tuple[EnergyPrediction, float | None]:
+            allow_other_model: bool = False, world: str | None = None) -> tuple[EnergyPrediction, float | None]:
     """What ``powerfit predict`` tells: the energy a power model predicts for a finished run (a
     run folder) or a reference path (a path CSV: driven from ``soc`` at up to the given speeds,
     within the platform's: default :func:`path_speeds`), and the energy the run measured (None for a path).
@@ -428,7 +432,8 @@ def predict(source: Path, *, model: Path | None = None, platform: RobotDescripti
     names) with the model it drove with (its summary's, when that file is still the one it used),
     unless ``platform`` or ``model`` say otherwise; a path, as ``platform`` (default: the
     TurtleBot3) with its bundled model. A model fitted for another robot is refused
-    (:func:`check_model`)."""
+    (:func:`check_model`). On a terrain world (a run's own, else ``world``) each row is priced on
+    the ground under it."""
     from powerfit.nav.predict import predict_drive, predict_path
 
     if source.is_dir():
@@ -436,8 +441,11 @@ def predict(source: Path, *, model: Path | None = None, platform: RobotDescripti
         robot = platform if platform is not None else _run_platform(source, summary)
         pf = _run_model(model, summary, robot)
         check_model(pf, robot, allow_other=allow_other_model)
-        p = predict_drive(pf.function, robot, log, period_s=summary.get("control_period_s", 0.2), band=pf.band)
-        return p, summary.get("energy_j")
+        layer = _world_terrain(world if world is not None else summary.get("world"))
+        note = check_terrain(layer, robot, pf)
+        p = predict_drive(pf.function, robot, log, period_s=summary.get("control_period_s", 0.2), band=pf.band,
+                          terrain=layer)
+        return (dataclasses.replace(p, how=f"{p.how}; note: {note}") if note else p), summary.get("energy_j")
     from powerfit.export import load_power
 
     robot = platform if platform is not None else default_platform()
@@ -452,7 +460,23 @@ def predict(source: Path, *, model: Path | None = None, platform: RobotDescripti
     if path.ndim != 2 or path.shape[1] < 2 or len(path) < 2:
         raise ConfigError(f"{source}: a path needs at least two x,y rows")
     v, w = path_speeds(robot, v_max_mps, omega_max_radps)
-    return predict_path(pf.function, robot, path[:, :2], v_max_mps=v, omega_max_radps=w, soc0=soc, band=pf.band), None
+    layer = _world_terrain(world)
+    note = check_terrain(layer, robot, pf)
+    p = predict_path(pf.function, robot, path[:, :2], v_max_mps=v, omega_max_radps=w, soc0=soc, band=pf.band,
+                     terrain=layer)
+    return (dataclasses.replace(p, how=f"{p.how}; note: {note}") if note else p), None
+
+
+def _world_terrain(world: str | None) -> TerrainLayer | None:
+    """The terrain layer of a world (bundled name, world YAML or map_server map), None without one
+    (or without a world); a world that is gone is refused, naming it."""
+    if not world:
+        return None
+    if is_map_file(world):
+        return load_map(world).terrain
+    from powerfit.sim import resolve_world
+
+    return resolve_world(str(world)).terrain
 
 
 def _run_platform(folder: Path, summary: dict[str, Any]) -> RobotDescription:

@@ -18,6 +18,7 @@ from powerfit.core.errors import ConfigError
 from powerfit.core.maps import OccupancyMap, is_map_file, load_map
 from powerfit.core.outputs import atomic_path
 from powerfit.core.robot import RobotDescription, default_platform
+from powerfit.core.terrain import TerrainLayer
 from powerfit.model.modelfile import bundled_model
 from powerfit.model.power import PowerCallable, PowerFunction
 from powerfit.nav.params import resolve_params
@@ -49,10 +50,9 @@ def check_model(pf: PowerFunction, platform: RobotDescription, *, allow_other: b
     return other or pf.description_changed(platform)
 
 
-def check_terrain(m: OccupancyMap, platform: RobotDescription, pf: PowerFunction | None) -> str | None:
-    """Refuse a terrain map the robot or the model cannot price (one line naming the file and the
-    class); the note to print once where the model prices every ground alike, else None."""
-    layer = m.terrain
+def check_terrain(layer: TerrainLayer | None, platform: RobotDescription, pf: PowerFunction | None) -> str | None:
+    """Refuse a map's terrain ``layer`` that the robot or the model cannot price (one line naming
+    the file and the class); the note to print once where the model prices every ground alike."""
     if layer is None:
         if pf is not None and model_terrains(pf.function):
             raise ConfigError(f"{pf.source} takes the terrain ({', '.join(model_terrains(pf.function))}), and the "
@@ -86,13 +86,14 @@ def lattice_reference(m: OccupancyMap, start: tuple[float, float, float], goal: 
     if m.terrain is not None and not model_terrains(power) and not isinstance(power, TerrainAware):
         m = dataclasses.replace(m, terrain=None)     # the model prices every ground alike: one floor to it
     inflated = inflate(m, reference_inflation_m(robot))
-    e = energy_aware_path(m, inflated, start, goal, power, robot,
-                          v_max_mps=v_max_mps, omega_max_radps=omega_max_radps, accel_mps2=accel_mps2)
-    route = e.path if objective is Objective.energy else e.quickest_path
+    quick = objective is Objective.time
+    e = energy_aware_path(m, inflated, start, goal, power, robot, v_max_mps=v_max_mps, omega_max_radps=omega_max_radps,
+                          accel_mps2=accel_mps2, quickest=quick)
+    route, energy, time_s = (e.quickest_path, e.quickest_energy_j, e.quickest_time_s) if quick else \
+        (e.path, e.energy_j, e.time_s)
     legs = pull_taut(m, inflated, route)
     return PlanResult(resample_path(legs), route, path_length(legs),
-                      f"{objective.value} lattice ({e.energy_j:.0f} J, {e.time_s:.1f} s; quickest route "
-                      f"{e.quickest_energy_j:.0f} J, {e.quickest_time_s:.1f} s)", e.solve_s)
+                      f"{objective.value} lattice ({energy:.0f} J, {time_s:.1f} s by the lattice's moves)", e.solve_s)
 
 
 def plan(world: str | Path = "thesis_config1", start: tuple[float, ...] | None = None,
@@ -210,7 +211,7 @@ def write_plan(req: PlanRequest, output: Path, png: Path, *, force: bool = False
 
         pf = load_power(req.model or bundled_model(robot.name))     # the platform's own unless one is given
         check_model(pf, robot, insist=None)
-        note = check_terrain(m, robot, pf)
+        note = check_terrain(m.terrain, robot, pf)
         v_top, w_top = path_speeds(robot, req.v_max_mps, req.omega_max_radps)
         r = lattice_reference(m, (s[0], s[1], float(np.arctan2(g[1] - s[1], g[0] - s[0]))), g, pf.function, robot,
                               v_max_mps=v_top, omega_max_radps=w_top, accel_mps2=0.3, objective=req.objective)

@@ -171,6 +171,7 @@ def predict_cmd(
     soc: float = typer.Option(1.0, "--soc", help="State of charge at the start of a path (a run folder has its own)."),
     v_max: float = typer.Option(None, "--v-max", help="A path's top speed, m/s (default: the thesis profile's, made the platform's)."),
     omega_max: float = typer.Option(None, "--omega-max", help="A path's top turn rate, rad/s (default: the thesis profile's, made the platform's)."),
+    world: str = typer.Option(None, "--world", help="The world or map whose terrain the path crosses (a run folder names its own): each stretch priced on its ground."),
 ) -> None:
     """The energy, time and end SoC the power model predicts for a plan or a finished run, with a band from its validation."""
     from powerfit.mission import predict
@@ -178,8 +179,11 @@ def predict_cmd(
     p, measured = predict(source, model=model, platform=load_platform(platform) if platform else None, soc=soc,
                           v_max_mps=positive(v_max, "--v-max", "m/s") if v_max is not None else None,
                           omega_max_radps=positive(omega_max, "--omega-max", "rad/s") if omega_max is not None else None,
-                          allow_other_model=allow_other_model)
+                          allow_other_model=allow_other_model, world=world)
     extra = f"; measured {measured:.0f} J ({(p.energy_j - measured) / measured * 100:+.1f} %)" if measured else ""
     typer.echo(f"{source}: {p.energy_j:.1f} J ({p.low_j:.1f} .. {p.high_j:.1f}), {p.time_s:.1f} s, end SoC "
                f"{p.end_soc:.3f}{extra}")
     typer.echo(f"  {p.how}")
+    for name, share in p.terrain.items():
+        typer.echo(f"  {name}: {share['distance_m']:.1f} m ({share['distance_share'] * 100:.0f} % of the way), "
+                   f"{share['energy_j']:.0f} J ({share['energy_share'] * 100:.0f} % of the energy)")

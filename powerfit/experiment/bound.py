@@ -24,6 +24,7 @@ import numpy as np
 
 from powerfit.core.errors import ConfigError
 from powerfit.core.robot import RobotDescription
+from powerfit.core.terrain import TerrainLayer
 from powerfit.sim.power import true_power_w
 
 __all__ = ["LowerBound", "TruePower", "driven_path_bound", "energy_lower_bound", "full_knowledge_bound"]
@@ -41,14 +42,22 @@ class LowerBound:
 
 
 def energy_lower_bound(path: np.ndarray, params: RobotDescription, *, voltage_v: float = 12.0, v_max_mps: float | None = None,
-                       n_speeds: int = 41) -> LowerBound:
+                       n_speeds: int = 41, terrain: TerrainLayer | None = None) -> LowerBound:
+    """The least energy along ``path`` (see the module docstring); on ``terrain`` each segment is
+    priced with the physics of the ground under its middle."""
     path = np.asarray(path, float)
     if path.ndim != 2 or path.shape[1] != 2 or len(path) < 2:
         raise ConfigError("energy_lower_bound: the path must be an (n >= 2, 2) array of x, y")
     seg = np.diff(path, axis=0)
     ds = np.hypot(seg[:, 0], seg[:, 1])
     keep = ds > 1e-9
+    mid = (path[:-1] + seg / 2)[keep]
     seg, ds = seg[keep], ds[keep]
+    if terrain is not None:
+        ground = terrain.at(mid)
+        on = [params.on_terrain(name) for name in terrain.classes]
+    else:
+        ground, on = np.zeros(len(ds), int), [params]
     heading = np.arctan2(seg[:, 1], seg[:, 0])
     turn = np.r_[0.0, np.angle(np.exp(1j * np.diff(heading)))]          # heading change entering each segment
     kappa = turn / ds
@@ -70,7 +79,7 @@ def energy_lower_bound(path: np.ndarray, params: RobotDescription, *, voltage_v:
     cost[0] = 0.0                                                        # at rest at the start
     choice = np.zeros((len(ds), n_speeds), int)
     times = np.zeros((len(ds), n_speeds))
-    for j, (d, k) in enumerate(zip(ds, kappa, strict=False)):
+    for j, (d, k, gk) in enumerate(zip(ds, kappa, ground, strict=False)):
         a = (vo**2 - vi**2) / (2 * d)
         w = vbar * k
         alpha = np.where(vbar > 0, a * k, 0.0)
@@ -80,7 +89,7 @@ def energy_lower_bound(path: np.ndarray, params: RobotDescription, *, voltage_v:
             (np.maximum(np.abs(wl), np.abs(wr)) <= wlim + 1e-12)
         with np.errstate(divide="ignore", invalid="ignore"):
             t = np.where(ok, d / np.where(vbar > 0, vbar, 1.0), np.inf)
-        p = true_power_w(params, wl, wr, al, ar, np.full_like(wl, voltage_v))
+        p = true_power_w(on[gk], wl, wr, al, ar, np.full_like(wl, voltage_v))
         e = np.where(ok, p * t, np.inf)
         total = cost[:, None] + e
         best = np.argmin(total, axis=0)
@@ -98,7 +107,7 @@ def energy_lower_bound(path: np.ndarray, params: RobotDescription, *, voltage_v:
 
 
 def driven_path_bound(xy: np.ndarray, params: RobotDescription, *, voltage_v: float,
-                      v_max_mps: float | None = None) -> float:
+                      v_max_mps: float | None = None, terrain: TerrainLayer | None = None) -> float:
     """The least energy (J) of the path a run drove (its true x, y, resampled every 2 cm): what
     any speed profile would have spent on the same route. NaN for a path under 4 cm, one with a
     reversal (a recovery's back-off, which the bound's forward drive would price as a crawl round
@@ -116,7 +125,7 @@ def driven_path_bound(xy: np.ndarray, params: RobotDescription, *, voltage_v: fl
     if np.any(np.abs(np.angle(np.exp(1j * np.diff(heading)))) > REVERSAL_RAD):
         return float("nan")
     try:
-        return energy_lower_bound(driven, params, voltage_v=voltage_v, v_max_mps=v_max_mps).energy_j
+        return energy_lower_bound(driven, params, voltage_v=voltage_v, v_max_mps=v_max_mps, terrain=terrain).energy_j
     except ConfigError:
         return float("nan")
 
@@ -154,16 +163,20 @@ def full_knowledge_bound(full_map: Any, start: tuple[float, float, float], goal:
     """The least energy from ``start`` to ``goal`` with every obstacle known: the route and its
     speed together. Candidate routes on the full map — the exact shortest grid path, and the
     energy-aware lattice's route under the simulator's true power — each get the exact speed
-    profile of :func:`energy_lower_bound`; the bound is the least of them."""
+    profile of :func:`energy_lower_bound`; the bound is the least of them. On a terrain map the
+    lattice prices each move on its ground, its route is also taken pulled taut (each stretch over
+    its own ground), and every route is priced on the ground it crosses."""
     from powerfit.nav.energy_plan import energy_aware_path
-    from powerfit.nav.planning import Planner, inflate, plan_path, reference_inflation_m
+    from powerfit.nav.planning import Planner, inflate, plan_path, pull_taut, reference_inflation_m, resample_path
 
     infl = reference_inflation_m(params)
     vmax = min(params.limits.v_max_mps, v_max_mps if v_max_mps is not None else np.inf)
     wmax = min(params.limits.omega_max_radps, omega_max_radps if omega_max_radps is not None else np.inf)
     routes = [plan_path(full_map, start[:2], goal, planner=Planner.grid, inflation_m=infl).path]
-    lattice = energy_aware_path(full_map, inflate(full_map, infl), start, goal, TruePower(params), params,
-                                v_max_mps=vmax, omega_max_radps=wmax)
-    routes.append(lattice.path)
-    bounds = [energy_lower_bound(r, params, voltage_v=voltage_v, v_max_mps=vmax) for r in routes]
+    inflated = inflate(full_map, infl)
+    lattice = energy_aware_path(full_map, inflated, start, goal, TruePower(params), params,
+                                v_max_mps=vmax, omega_max_radps=wmax, quickest=False)
+    routes += [lattice.path, resample_path(pull_taut(full_map, inflated, lattice.path))]
+    bounds = [energy_lower_bound(r, params, voltage_v=voltage_v, v_max_mps=vmax, terrain=full_map.terrain)
+              for r in routes]
     return min(bounds, key=lambda b: b.energy_j)

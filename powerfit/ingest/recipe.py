@@ -20,7 +20,9 @@ which combination of columns — carries each role, in which unit:
 ``features``
     extra inputs passed through to the table under their own names (climb rate, wind,
     terrain as a number from the file's folder (``one_hot: true`` adds a 0/1 column per folder,
-    ``terrain_snow`` ...: levels a formula can weigh one by one), or a per-run value from a side table:
+    ``terrain_snow`` ...: levels a formula can weigh one by one), or from a column of names,
+    row by row (``labels: terrain, classes: [asphalt, snow], one_hot: true``: a run log's terrain
+    under the robot), or a per-run value from a side table:
     ``lookup: {file: ../parameters.csv, key: flight, value: payload}`` takes the ``payload``
     of the row whose ``flight`` is the log's file name, the file found beside the log).
 ``keep``
@@ -30,7 +32,7 @@ which combination of columns — carries each role, in which unit:
     left out too (the motors spooling up before lift-off and down after touchdown); a single
     row outside the range mid-run ends a stretch, so it costs twice that around it.
 
-Each signal takes ``column``/``sum``/``mean``/``hypot``/``products``/``nominal``/``folder``/``lookup``,
+Each signal takes ``column``/``sum``/``mean``/``hypot``/``products``/``nominal``/``folder``/``labels``/``lookup``,
 ``unit`` and optional ``scale`` and ``offset`` (applied after the unit). Units are parsed by
 pint, the well-kept units library, so ``km/h``, ``mA``, ``deg/s`` or ``rpm`` all work; a unit
 that is not of the role's dimension is refused. Bundled recipes live in
@@ -63,7 +65,7 @@ ROLE_UNITS: dict[str, str] = {
 }
 #: Wheel speeds may also be given as the tyre's ground speed.
 _WHEEL_LINEAR = "m/s"
-_KINDS = ("column", "sum", "mean", "hypot", "products", "nominal", "folder", "lookup")
+_KINDS = ("column", "sum", "mean", "hypot", "products", "nominal", "folder", "labels", "lookup")
 _MAX_BYTES = 1 << 20
 
 
@@ -102,7 +104,7 @@ class Signal:
     scale: float = 1.0                 # the unit's factor times the recipe's scale
     offset: float = 0.0
     nominal: float | None = None
-    categories: tuple[str, ...] = ()   # folder: the folder names, numbered from 0
+    categories: tuple[str, ...] = ()   # folder, labels: the folder or class names, numbered from 0
     lookup: tuple[str, str, str] = ("", "", "")   # lookup: (side table relative to the log, key column, value column)
     unit: str = ""
     linear: bool = False               # wheel speeds given in m/s of the tyre
@@ -112,6 +114,7 @@ class Signal:
         what = {"column": "{0}", "sum": "sum of {all}", "mean": "mean of {all}", "hypot": "hypot({all})",
                 "products": "sum of products {pairs}", "nominal": "nominal {nominal}",
                 "folder": "folder index in {cats}" + (" and a 0/1 column per folder" if self.one_hot else ""),
+                "labels": "index of {0}'s name in {cats}" + (" and a 0/1 column per name" if self.one_hot else ""),
                 "lookup": "{look[2]} of the row of {look[0]} whose {look[1]} is the file's name"}[self.kind]
         pairs = ", ".join(f"{a}*{b}" for a, b in zip(self.columns[::2], self.columns[1::2], strict=False))
         text = what.format(*self.columns[:1] or [""], all=", ".join(self.columns), pairs=pairs,
@@ -177,10 +180,15 @@ def _signal(raw: Any, where: str, role: str | None) -> Signal:
     kinds = [k for k in _KINDS if k in raw]
     if len(kinds) != 1:
         raise ConfigError(f"{where}: give exactly one of {', '.join(_KINDS)} (got {', '.join(kinds) or 'none'})")
-    if "one_hot" in raw and not ("folder" in raw and role is None):
-        raise ConfigError(f"{where}.one_hot: only a folder feature takes it (features.NAME: {{folder: [A, B], "
+    if ("one_hot" in raw or "classes" in raw or "labels" in raw) and role is not None:
+        raise ConfigError(f"{where}: only a feature takes folder or labels (features.NAME: {{labels: COLUMN, "
+                          "classes: [A, B], one_hot: true}})")
+    if "one_hot" in raw and not ("folder" in raw or "labels" in raw):
+        raise ConfigError(f"{where}.one_hot: only a folder or labels feature takes it (features.NAME: {{folder: [A, B], "
                           "one_hot: true}})")
-    known = {*_KINDS, "unit", "scale", "offset", "one_hot"}
+    if ("classes" in raw) != ("labels" in raw):
+        raise ConfigError(f"{where}: labels (a column of names) and classes (the names, numbered from 0) go together")
+    known = {*_KINDS, "unit", "scale", "offset", "one_hot", "classes"}
     extra = sorted(str(k) for k in raw if k not in known)
     if extra:
         raise ConfigError(f"{where}: unknown key {brief(extra[0])}; a signal takes {', '.join(sorted(known))}")
@@ -212,6 +220,15 @@ def _signal(raw: Any, where: str, role: str | None) -> Signal:
         if not isinstance(one_hot, bool):
             raise ConfigError(f"{where}.one_hot {brief(one_hot)}: true or false (true: also a 0/1 column per folder)")
         return Signal(kind, (), 1.0, 0.0, categories=tuple(value), one_hot=one_hot)
+    if kind == "labels":
+        classes = raw["classes"]
+        if not (isinstance(value, str) and value and isinstance(classes, list) and classes
+                and all(isinstance(c, str) and c for c in classes) and len(set(classes)) == len(classes)):
+            raise ConfigError(f"{where}: labels: COLUMN (of names) and classes: [NAME, ...] (distinct, numbered from 0)")
+        one_hot = raw.get("one_hot", False)
+        if not isinstance(one_hot, bool):
+            raise ConfigError(f"{where}.one_hot {brief(one_hot)}: true or false (true: also a 0/1 column per name)")
+        return Signal(kind, (value,), 1.0, 0.0, categories=tuple(classes), one_hot=one_hot)
     if kind == "lookup":
         if not (isinstance(value, dict) and set(value) == {"file", "key", "value"}
                 and all(isinstance(v, str) and v for v in value.values())):

@@ -109,6 +109,14 @@ def _values(sig: Signal, df: pd.DataFrame, path: Path) -> np.ndarray:
                           "(the recipe numbers runs by their folder); move the file or edit the recipe")
     if sig.kind == "lookup":
         return np.full(n, _lookup(path, *sig.lookup) * sig.scale + sig.offset)
+    if sig.kind == "labels":
+        names = df[sig.columns[0]].astype(str).str.strip()
+        index = {c: float(k) for k, c in enumerate(sig.categories)}
+        unknown = sorted(set(names.unique()) - set(index))
+        if unknown:
+            raise ConfigError(f"{path}: column {sig.columns[0]!r} holds {unknown[0]!r}, which the recipe's classes "
+                              f"({', '.join(sig.categories)}) do not name; add it to classes")
+        return names.map(index).to_numpy(float)
     cols = [col(c) for c in sig.columns]
     if sig.kind == "column":
         raw = cols[0]

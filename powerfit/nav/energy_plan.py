@@ -44,7 +44,7 @@ class EnergyPlan:
     energy_j: float                  # the model's energy of the route (moves, turns, stops)
     time_s: float
     turns_in_place: int
-    quickest_path: np.ndarray
+    quickest_path: np.ndarray        # (0, 2) and NaN figures where the quickest route was not searched
     quickest_energy_j: float
     quickest_time_s: float
     solve_s: float
@@ -103,15 +103,18 @@ def _blocked(m: OccupancyMap, inflated: np.ndarray, cell: float) -> tuple[np.nda
 
 def energy_aware_path(m: OccupancyMap, inflated: np.ndarray, start: tuple[float, float, float],
                       goal: tuple[float, float], power: PowerCallable, robot: RobotDescription, *, v_max_mps: float,
-                      omega_max_radps: float, accel_mps2: float = 0.3, cell_m: float = _CELL_M) -> EnergyPlan:
-    """The least-energy route from ``start`` (x, y, heading) to ``goal`` (see the module docstring);
-    where the coarse cells close a narrow passage, the search runs again on the map's own cells."""
+                      omega_max_radps: float, accel_mps2: float = 0.3, cell_m: float = _CELL_M,
+                      quickest: bool = True) -> EnergyPlan:
+    """The least-energy route from ``start`` (x, y, heading) to ``goal`` (see the module docstring),
+    and with ``quickest`` the quickest route too (a second search); where the coarse cells close a
+    narrow passage, the search runs again on the map's own cells."""
     try:
-        return _search(m, inflated, start, goal, power, robot, v_max_mps, omega_max_radps, accel_mps2, cell_m)
+        return _search(m, inflated, start, goal, power, robot, v_max_mps, omega_max_radps, accel_mps2, cell_m, quickest)
     except PlanningError:
         if cell_m <= m.resolution_m:
             raise
-        return _search(m, inflated, start, goal, power, robot, v_max_mps, omega_max_radps, accel_mps2, m.resolution_m)
+        return _search(m, inflated, start, goal, power, robot, v_max_mps, omega_max_radps, accel_mps2, m.resolution_m,
+                       quickest)
 
 
 def _edges(free: np.ndarray, costs: list[dict[str, Any]],
@@ -187,8 +190,8 @@ def _tally(chain: list[int], costs: list[dict[str, Any]], ground: np.ndarray, gr
 
 def _search(m: OccupancyMap, inflated: np.ndarray, start: tuple[float, float, float], goal: tuple[float, float],
             power: PowerCallable, robot: RobotDescription, v_max_mps: float, omega_max_radps: float, accel_mps2: float,
-            cell_m: float) -> EnergyPlan:
-    from scipy.sparse import coo_matrix
+            cell_m: float, quickest: bool) -> EnergyPlan:
+    from scipy.sparse import coo_matrix, csr_matrix
     from scipy.sparse.csgraph import dijkstra
 
     t0 = time.perf_counter()
@@ -225,9 +228,16 @@ def _search(m: OccupancyMap, inflated: np.ndarray, start: tuple[float, float, fl
     s_node = node(rs, cs, h0)
     goals = np.array([node(rg, cg, h) for h in range(H)])
     routes = {}
-    for name, weight in (("energy", e_a + 1e-9 * t_a), ("time", t_a + 1e-9 * e_a)):
-        graph = coo_matrix((weight, (src_a, dst_a)), shape=(n, n)).tocsr()
-        dist, pred = dijkstra(graph, indices=s_node, return_predecessors=True)
+    # one sparse structure for both searches: its data are the edges' ids, so each search's weights
+    # are the edges' costs in the matrix's own order (scipy's COO -> CSR conversion runs once)
+    ids = coo_matrix((np.arange(1, len(src_a) + 1, dtype=float), (src_a, dst_a)), shape=(n, n)).tocsr()
+    order = ids.data.astype(np.int64) - 1
+    grid = (ox, oy, cell, nx)
+    limit = np.inf
+    searches = (("energy", e_a + 1e-9 * t_a), ("time", t_a + 1e-9 * e_a))[:2 if quickest else 1]
+    for name, weight in searches:
+        graph = csr_matrix((weight[order], ids.indices, ids.indptr), shape=(n, n))
+        dist, pred = dijkstra(graph, indices=s_node, return_predecessors=True, limit=limit)
         g = goals[np.argmin(dist[goals])]
         if not np.isfinite(dist[g]):
             raise PlanningError(f"no path from ({start[0]:.2f}, {start[1]:.2f}) to ({goal[0]:.2f}, {goal[1]:.2f}) "
@@ -236,9 +246,13 @@ def _search(m: OccupancyMap, inflated: np.ndarray, start: tuple[float, float, fl
         while chain[-1] != s_node:
             chain.append(int(pred[chain[-1]]))
         routes[name] = chain[::-1]
+        if name == "energy":          # the quickest route takes no longer than this one: search no further
+            _, e_e, t_e, _ = _tally(routes[name], costs, ground, grid, start, goal)
+            limit = (t_e + 1e-9 * e_e) * (1 + 1e-9) + 1e-6
 
     grid = (ox, oy, cell, nx)
     pe, ee, te, turns = _tally(routes["energy"], costs, ground, grid, start, goal)
-    pq, eq, tq, _ = _tally(routes["time"], costs, ground, grid, start, goal)
+    pq, eq, tq = _tally(routes["time"], costs, ground, grid, start, goal)[:3] if quickest else \
+        (np.zeros((0, 2)), float("nan"), float("nan"))
     cruise = costs[ground[rs, cs]]["v"]               # the least-energy cruise on the start's ground
     return EnergyPlan(pe, ee, te, turns, pq, eq, tq, time.perf_counter() - t0, float(cruise))

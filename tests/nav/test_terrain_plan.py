@@ -86,16 +86,16 @@ def test_models_and_robots_that_cannot_price_the_ground_are_refused_or_noted(tmp
         function: ca.Function
         source: Path = tmp_path / "m.json"
 
-    assert check_terrain(m, HUSKY, Stub(fn)) is None     # type: ignore[arg-type]
+    assert check_terrain(m.terrain, HUSKY, Stub(fn)) is None     # type: ignore[arg-type]
     with pytest.raises(ConfigError, match=r"field.yaml: terrain 'snow' is not among .*m.json's terrain inputs "
                                           r"\(ice\): the model never saw it"):
-        check_terrain(m, HUSKY, Stub(_model(lambda v, w, ice: 2 + v, ("v_mps", "omega_radps", "terrain_ice"))))  # type: ignore[arg-type]
-    note = check_terrain(m, HUSKY, Stub(_model(lambda v, w: 2 + v, ("v_mps", "omega_radps"))))  # type: ignore[arg-type]
+        check_terrain(m.terrain, HUSKY, Stub(_model(lambda v, w, ice: 2 + v, ("v_mps", "omega_radps", "terrain_ice"))))  # type: ignore[arg-type]
+    note = check_terrain(m.terrain, HUSKY, Stub(_model(lambda v, w: 2 + v, ("v_mps", "omega_radps"))))  # type: ignore[arg-type]
     assert note is not None and "has no terrain inputs: it prices every ground" in note
     with pytest.raises(ConfigError, match=r"takes the terrain \(snow, asphalt\), and the map has no terrain layer"):
-        check_terrain(dataclasses.replace(m, terrain=None), HUSKY, Stub(fn))  # type: ignore[arg-type]
+        check_terrain(None, HUSKY, Stub(fn))  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match="turtlebot3_burger's description has no terrain: section"):
-        check_terrain(m, load_platform("turtlebot3_burger"), None)
+        check_terrain(m.terrain, load_platform("turtlebot3_burger"), None)
 
 
 def test_the_nmpc_feeds_the_terrain_along_its_horizon() -> None:
