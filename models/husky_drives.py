@@ -10,7 +10,14 @@ controller uses the model, so the rows do not depend on it. Each drive is a run 
 ``powerfit nav``; ``powerfit ingest OUT/* --recipe powerfit_run`` makes them a training table of
 what the robot measured (its odometry's twist and its battery's voltage x current).
 
-Run: ``python models/husky_drives.py OUT [--first 40] [--pairs 40]`` (about 4 minutes on 2 cores).
+With ``--yards`` the drives are the terrain experiment's mixed-terrain yards instead
+(:mod:`powerfit.sim.yards`, seeds 40-79; its report drives 0-19): each run's log then carries the
+terrain under the robot's pose estimate, and ``--recipe powerfit_run_terrain`` makes them a table
+with a 0/1 column per terrain, the training rows of the Husky's terrain model. The yard drives
+cycle their top speed through 1.0, 0.8, 0.6 and 0.4 m/s, so that the rows tell the speed's cost on
+each ground apart from the ground's own.
+
+Run: ``python models/husky_drives.py OUT [--first 40] [--pairs 40] [--yards]`` (about 4 minutes on 2 cores).
 """
 
 from __future__ import annotations
@@ -41,6 +48,36 @@ def drive(route: str, folder: str) -> str:
     return f"{folder}: {out.summary['status']} in {out.summary['time_s']:.1f} s"
 
 
+#: the top speeds the yard drives cycle through (m/s): a navigator's cruise alone would leave a fit
+#: no way to tell what the speed costs on each ground
+YARD_SPEEDS = (1.0, 0.8, 0.6, 0.4)
+
+
+def drive_yard(seed: int, folder: str) -> str:
+    """Drive yard ``seed`` (shortest path, no power term, at one of :data:`YARD_SPEEDS`) and write
+    its run folder."""
+    from dataclasses import replace
+
+    import yaml
+
+    from powerfit.core.robot import load_platform
+    from powerfit.experiment import energy as E
+    from powerfit.mission import NavRequest, navigate, write_run
+    from powerfit.model.modelfile import bundled_model
+    from powerfit.sim.yards import yard
+
+    robot = load_platform("husky_a200")
+    with tempfile.TemporaryDirectory() as tmp:
+        world = Path(tmp) / f"yard_{seed}.yaml"
+        world.write_text(yaml.safe_dump(yard(seed)))
+        params = E.nav_params(robot)
+        params = replace(params, controller=replace(params.controller, v_max_mps=YARD_SPEEDS[seed % len(YARD_SPEEDS)]))
+        out = navigate(NavRequest(world=str(world), platform=robot, model=str(bundled_model(robot.name)),
+                                  power_term=False, params=params, time_limit_s=300, seed=0))
+        write_run(out, Path(folder))
+    return f"{folder}: {out.summary['status']} in {out.summary['time_s']:.1f} s"
+
+
 def main() -> int:
     import argparse
 
@@ -53,6 +90,7 @@ def main() -> int:
     ap.add_argument("out", type=Path, help="a new folder for the run folders")
     ap.add_argument("--first", type=int, default=FIRST_PAIR, help="the first pair (default %(default)s)")
     ap.add_argument("--pairs", type=int, default=PAIRS, help="how many pairs (default %(default)s)")
+    ap.add_argument("--yards", action="store_true", help="drive the mixed-terrain yards (seeds) instead")
     a = ap.parse_args()
     if a.first < 0 or a.pairs < 1:
         ap.error(f"--first {a.first} --pairs {a.pairs}: give a first pair >= 0 and at least one pair")
@@ -61,8 +99,12 @@ def main() -> int:
     a.out.mkdir(parents=True)
     routes = [p.route for p in E.pairs(a.first + a.pairs)[a.first:]]
     with LocalCluster(n_workers=2, threads_per_worker=1) as cluster, Client(cluster) as client:
-        futures = [client.submit(drive, r, str(a.out / f"{a.first + k:02d}_{r}"), pure=False)
-                   for k, r in enumerate(routes)]
+        if a.yards:
+            futures = [client.submit(drive_yard, a.first + k, str(a.out / f"yard_{a.first + k:02d}"), pure=False)
+                       for k in range(a.pairs)]
+        else:
+            futures = [client.submit(drive, r, str(a.out / f"{a.first + k:02d}_{r}"), pure=False)
+                       for k, r in enumerate(routes)]
         for f in futures:
             print(f.result(), flush=True)
     return 0

@@ -26,7 +26,7 @@ from powerfit.core.outputs import atomic_path, check_output
 from powerfit.core.robot import RobotDescription, default_platform
 from powerfit.core.signals import StopFlag
 from powerfit.core.terrain import TerrainLayer
-from powerfit.model.modelfile import BUNDLED_MODELS, bundled_model
+from powerfit.model.modelfile import BUNDLED_MODELS, BUNDLED_TERRAIN_MODELS, bundled_model
 from powerfit.model.power import PowerFunction
 from powerfit.nav.localize import Localization, ScanLocalizer
 from powerfit.nav.nmpc import NMPC, Mode, NMPCSettings, Profile, Shooting, Solver
@@ -175,10 +175,13 @@ def _robot(req: NavRequest, world: Any, start: tuple[float, float, float]) -> Ro
     return Ros2Robot(req.platform, topics, wait_s=req.wait_s, origin=start, map_from_tf=tf)
 
 
-def model_of(req: NavRequest) -> Path | None:
-    """The power model file of a drive: the one given, else the platform's bundled model, else None."""
+def model_of(req: NavRequest, *, terrain: bool = False) -> Path | None:
+    """The power model file of a drive: the one given, else the platform's bundled model (on a
+    ``terrain`` world the one that prices the ground, where one is bundled), else None."""
     if req.model is not None:
         return Path(req.model)
+    if terrain and req.platform.name in BUNDLED_TERRAIN_MODELS:
+        return bundled_model(req.platform.name, terrain=True)
     return bundled_model(req.platform.name) if req.platform.name in BUNDLED_MODELS else None
 
 
@@ -197,7 +200,7 @@ def navigate(req: NavRequest, *, stop: StopFlag | None = None) -> NavOutcome:
     goal = req.goal if req.goal is not None else (tuple(w.goals[0]) if w.goals else None)
     if goal is None:
         raise ConfigError(f"{req.world}: the world names no goal; pass --goal X,Y")
-    model = model_of(req)
+    model = model_of(req, terrain=w.terrain is not None)
     if req.power_term:
         if model is None:
             raise ConfigError(f"no bundled power model of {req.platform.name!r} (bundled: {', '.join(BUNDLED_MODELS)}); "
@@ -449,7 +452,9 @@ def predict(source: Path, *, model: Path | None = None, platform: RobotDescripti
     from powerfit.export import load_power
 
     robot = platform if platform is not None else default_platform()
-    pf = load_power(model or bundled_model(robot.name))      # the platform's own model unless one is given
+    layer = _world_terrain(world)
+    own = bundled_model(robot.name, terrain=layer is not None and robot.name in BUNDLED_TERRAIN_MODELS)
+    pf = load_power(model or own)      # the platform's own model unless one is given (on terrain: the ground's)
     check_model(pf, robot, allow_other=allow_other_model)
     if not 0 < soc <= 1:
         raise ConfigError(f"--soc {soc}: a state of charge in (0, 1]")
@@ -460,7 +465,6 @@ def predict(source: Path, *, model: Path | None = None, platform: RobotDescripti
     if path.ndim != 2 or path.shape[1] < 2 or len(path) < 2:
         raise ConfigError(f"{source}: a path needs at least two x,y rows")
     v, w = path_speeds(robot, v_max_mps, omega_max_radps)
-    layer = _world_terrain(world)
     note = check_terrain(layer, robot, pf)
     p = predict_path(pf.function, robot, path[:, :2], v_max_mps=v, omega_max_radps=w, soc0=soc, band=pf.band,
                      terrain=layer)

@@ -19,7 +19,7 @@ from powerfit.core.maps import OccupancyMap, is_map_file, load_map
 from powerfit.core.outputs import atomic_path
 from powerfit.core.robot import RobotDescription, default_platform
 from powerfit.core.terrain import TerrainLayer
-from powerfit.model.modelfile import bundled_model
+from powerfit.model.modelfile import BUNDLED_TERRAIN_MODELS, bundled_model
 from powerfit.model.power import PowerCallable, PowerFunction
 from powerfit.nav.params import resolve_params
 from powerfit.nav.planning import Planner, PlanResult, inflate, reference_inflation_m, reference_path
@@ -62,15 +62,15 @@ def check_terrain(layer: TerrainLayer | None, platform: RobotDescription, pf: Po
     layer.check(platform)
     if pf is None:
         return None
-    known = model_terrains(pf.function)
+    known = tuple(getattr(pf, "terrains", ())) or model_terrains(pf.function)
     if not known:
         return (f"{pf.source} has no terrain inputs: it prices every ground of {layer.source} "
                 f"({', '.join(layer.present)}) alike; fit one on logs with terrain columns to price them")
     for name in layer.present:
         if name not in known:
-            raise ConfigError(f"{layer.source}: terrain {name!r} is not among {pf.source}'s terrain inputs "
-                              f"({', '.join(known)}): the model never saw it; refit with logs on {name}, or drive "
-                              "where the model knows the ground")
+            raise ConfigError(f"{layer.source}: terrain {name!r} is not among the terrains {pf.source} was fitted "
+                              f"across ({', '.join(known)}): the model never saw it; refit with logs on {name}, or "
+                              "drive where the model knows the ground")
     return None
 
 
@@ -209,7 +209,8 @@ def write_plan(req: PlanRequest, output: Path, png: Path, *, force: bool = False
     if req.objective is not Objective.shortest:
         from powerfit.export import load_power
 
-        pf = load_power(req.model or bundled_model(robot.name))     # the platform's own unless one is given
+        own = bundled_model(robot.name, terrain=m.terrain is not None and robot.name in BUNDLED_TERRAIN_MODELS)
+        pf = load_power(req.model or own)     # the platform's own unless one is given (on terrain: the ground's)
         check_model(pf, robot, insist=None)
         note = check_terrain(m.terrain, robot, pf)
         v_top, w_top = path_speeds(robot, req.v_max_mps, req.omega_max_radps)

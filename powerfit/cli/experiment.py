@@ -1,4 +1,4 @@
-"""CLI: ``powerfit experiment thesis``."""
+"""CLI: ``powerfit experiment thesis``, ``energy`` and ``terrain``."""
 
 from __future__ import annotations
 
@@ -81,3 +81,32 @@ def energy_cmd(
     for what, ok, got in res.targets:
         typer.echo(f"{'met' if ok else 'MISSED'}: {what} -- {got}")
     typer.echo(f"wrote {output}/report.md ({res.runs} runs in {res.wall_s:.0f} s)")
+
+
+@experiment_app.command("terrain")
+@cli_errors
+def terrain_cmd(
+    output: Path = typer.Option(..., "-o", "--output", help="Report folder: results.csv, summary, attribution and terrain tables, figures, report.md."),
+    pairs: int = typer.Option(20, "--pairs", help="Mixed-terrain yards (seeds 0, 1, ...; powerfit.sim.yards), one start-goal pair each."),
+    model: Path = typer.Option(None, "--model", help="The Husky's power model (default: its bundled terrain model, which prices each ground)."),
+    runs: int = typer.Option(1, "--runs", help="Seeds per combination (sensor noise)."),
+    workers: int = typer.Option(2, "--workers", help="Worker processes of the dask LocalCluster."),
+    scheduler: str = typer.Option(None, "--scheduler", help="Address of an existing dask scheduler (tcp://host:port) instead of a LocalCluster."),
+    time_limit: float = typer.Option(300.0, "--time-limit", help="Simulated seconds before a run counts as failed."),
+    force: bool = typer.Option(False, "--force", help="Replace an existing report folder."),
+) -> None:
+    """The Husky on mixed-terrain yards: shortest, quickest and energy-aware paths (with and without energy mode) against the full-knowledge bound; the saving split into path choice and velocity profile, the energy by terrain."""
+    from powerfit.experiment.terrain_experiment import prepare_terrain, run_terrain
+
+    _check_common(output, force, runs, workers, time_limit, scheduler)
+    plan = prepare_terrain(model, pairs=pairs, runs=runs, time_limit_s=time_limit)
+    if plan.note:
+        typer.echo(f"note: {plan.note}", err=True)
+    n = len(plan.specs)
+    typer.echo(f"{n} runs on {'scheduler ' + scheduler if scheduler else f'a LocalCluster of {workers} workers'}")
+    with progress_bar(f"experiment terrain: {n} runs", n) as update:
+        res = run_terrain(plan, output, workers=workers, scheduler=scheduler, force=force, progress=update)
+    for what, ok, got in res.targets:
+        typer.echo(f"{'met' if ok else 'MISSED'}: {what} -- {got}")
+    typer.echo(f"wrote {output}/report.md ({res.runs} runs in {res.wall_s:.0f} s)")
+

@@ -127,6 +127,13 @@ def fit_cmd(
         typer.echo(fit_width(f"held-out runs ({len(runs)}): " + ", ".join(
             f"{'/'.join(Path(r['source']).parts[-2:]) if r['source'] else 'run ' + str(r['run'])} R² {r['r2']:.3f} "
             f"NMAE {r['nmae'] * 100:.1f} %" for r in runs[:8]) + (" …" if len(runs) > 8 else ""), terminal_width()))
+    by = doc.get("validation_terrains") or {}
+    if by:
+        best = max(doc.get("baselines", []), key=lambda b: b["val"]["r2"], default=None)
+        typer.echo(fit_width("held-out by terrain: " + ", ".join(
+            f"{t} ({v['rows']} rows) R² {v['r2']:.3f} NMAE {v['nmae'] * 100:.1f} %"
+            + (f" [{best['name']}: R² {best['val_by'][t]['r2']:.3f}]" if best and t in best.get("val_by", {}) else "")
+            for t, v in by.items()), terminal_width()))
     for w in _coverage(doc)[1]:
         typer.echo(w, err=True)
     if doc["selected"] is None:

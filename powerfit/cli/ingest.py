@@ -26,16 +26,31 @@ def inspect_cmd(
     logs: list[Path] = typer.Argument(..., help="Log files or folders (bag, ROS 2 bag folder, db3, mcap, CSV)."),
     typestore: str = typer.Option(None, "--typestore", help="Message definitions for logs that lack them: noetic, humble or jazzy."),
     recover: bool = typer.Option(False, "--recover", help="Read the readable prefix of a truncated MCAP."),
+    recipe_out: Path = typer.Option(None, "--recipe-out", help="Write the recipe guessed from a table's columns (CSV, text) to this YAML, alone; the report goes to stderr."),
+    force: bool = typer.Option(False, "--force", help="Overwrite --recipe-out."),
 ) -> None:
     """What each log holds, as `rosbag info` tells it.
 
     Format, size, duration, start and end, message totals, and per topic its count, rate, type and
-    header-clock offset."""
-    from powerfit.core.errors import FormatError
+    header-clock offset; for a table of columns, a recipe guessed from them."""
+    from powerfit.core.errors import ConfigError, FormatError
+    from powerfit.core.outputs import atomic_path, check_outputs
     from powerfit.ingest.guess import guess_recipe
     from powerfit.ingest.inspect import inspect_log
 
     width = terminal_width()
+    if recipe_out is not None:
+        tables = [p for p in logs if Path(p).is_file() and Path(p).suffix.lower() in _TABULAR]
+        if len(tables) != 1 or len(logs) != 1:
+            raise ConfigError(f"--recipe-out {recipe_out}: give one table (CSV or text) to guess a recipe from; "
+                              f"got {len(logs)} log(s)")
+        check_outputs([recipe_out], force=force, inputs=list(logs))
+        guessed = guess_recipe(Path(tables[0]))
+        with atomic_path(recipe_out, force=force) as tmp:
+            tmp.write_text(guessed)
+        typer.echo(f"wrote {recipe_out}: the recipe guessed from {tables[0]}; check every line, then `powerfit "
+                   f"ingest {tables[0]} --recipe {recipe_out}`", err=True)
+        return
     for path in logs:
         tabular = Path(path).is_file() and Path(path).suffix.lower() in _TABULAR
         try:

@@ -141,6 +141,11 @@ def nav_cmd(
                    f"{s['predicted_energy_j']:.0f} J for the drive ({s.get('prediction_error_pct', float('nan')):+.1f} %), "
                    f"{s['planned_energy']['predicted_energy_j']:.0f} J for the reference path before it; "
                    f"end SoC {s['predicted_end_soc']:.3f}")
+    truth, guess = s.get("terrain") or {}, s.get("predicted_terrain") or {}
+    if truth:                           # the ground it crossed: the simulator's truth beside the model's
+        typer.echo("  terrain: " + ", ".join(
+            f"{t} {v['distance_share'] * 100:.0f} % of the way, {v['energy_share'] * 100:.0f} % of the energy"
+            + (f" (predicted {guess[t]['energy_share'] * 100:.0f} %)" if t in guess else "") for t, v in truth.items()))
     if s.get("model_note"):             # another robot's model insisted on, or the description changed since
         typer.echo(f"  note: {s['model_note']}")
     lever = s.get("power_leverage")

@@ -21,6 +21,7 @@ __all__ = [
     "SEGMENT",
     "SOC",
     "SPLIT",
+    "TERRAIN_PREFIX",
     "THESIS_FEATURES",
     "TURNING",
     "VOLTAGE",
@@ -87,6 +88,8 @@ REGIMES: Final = ("standing", "driving straight", "turning while driving", "turn
 
 #: Inputs of the thesis's Eureqa model (table 3.5), in its order.
 THESIS_FEATURES: Final = (V, OMEGA, WHEEL_L, WHEEL_R, ACC, ALPHA, SOC)
+#: A column (and model input) named ``terrain_<name>`` is 1 on terrain ``<name>`` and 0 elsewhere.
+TERRAIN_PREFIX: Final = "terrain_"
 
 _UNITS: Final = {c.name: c.unit for c in COLUMNS}
 

@@ -146,12 +146,13 @@ def energy_weight(platform_name: str, model_path: str) -> float:
     the fast profile's weight does on the TurtleBot3 with its bundled model: the fast profile's
     weight times the TurtleBot3's least cruise energy per metre over this robot's (a Husky pays
     about five times as many joules a metre, and at the TurtleBot3's weight its energy term
-    would drown the obstacle and goal terms). Cached: a worker's runs of one robot share it."""
+    would drown the obstacle and goal terms; for a model that prices the ground, its cheapest
+    ground's). Cached: a worker's runs of one robot share it."""
     from powerfit.core.robot import default_platform, load_platform
     from powerfit.export import load_power_function
     from powerfit.model.modelfile import DEFAULT_MODEL
     from powerfit.nav.nmpc import CONTROLLER_SMOOTH_ABS
-    from powerfit.nav.powerterm import cruise_energy_per_m
+    from powerfit.nav.powerterm import cruise_energy_per_m, model_terrains
 
     platform = load_platform(platform_name)
     p = nav_params(platform).controller
@@ -159,9 +160,11 @@ def energy_weight(platform_name: str, model_path: str) -> float:
     lam_ref = cruise_energy_per_m(load_power_function(DEFAULT_MODEL, clamp=True, smooth_abs=CONTROLLER_SMOOTH_ABS),
                                   ref.geometry, v_max_mps=nav_params(ref).controller.v_max_mps,
                                   voltage_v=ref.battery.nominal_v)
-    lam = cruise_energy_per_m(load_power_function(Path(model_path), clamp=True, smooth_abs=CONTROLLER_SMOOTH_ABS),
-                              platform.geometry, v_max_mps=min(p.v_max_mps, platform.limits.v_max_mps),
-                              voltage_v=platform.battery.nominal_v)
+    fn = load_power_function(Path(model_path), clamp=True, smooth_abs=CONTROLLER_SMOOTH_ABS)
+    # a model that prices the ground: its cheapest ground's, as the robot's one-floor model's
+    lam = min(cruise_energy_per_m(fn, platform.geometry, v_max_mps=min(p.v_max_mps, platform.limits.v_max_mps),
+                                  voltage_v=platform.battery.nominal_v, terrain=t)
+              for t in (model_terrains(fn) or (None,)))
     return float(p.w_energy * lam_ref / lam) if lam > 0 else float(p.w_energy)
 
 

@@ -179,7 +179,7 @@ def load_power(path: Path | str) -> PowerFunction:
     if path.suffix == ".casadi":
         f = load_function_file(path)
         return PowerFunction(f, f, tuple(f.name_in()), {}, energy_band(None), path, sha256_of(path),
-                             bundled_platform(path))
+                             bundled_platform(path), terrains=_terrains(f.name_in()))
     _refuse_code(path)
     model = load_model(path)
     exact = to_casadi(model, clamp=True)
@@ -188,10 +188,19 @@ def load_power(path: Path | str) -> PowerFunction:
     named = doc.get("platform")
     recorded: dict[str, Any] = named if isinstance(named, dict) else {}
     platform = recorded.get("name") or bundled_platform(path)
+    raw_inputs: Any = doc.get("inputs") or []
+    inputs: list[dict[str, Any]] = [i for i in raw_inputs if isinstance(i, dict)]
     return PowerFunction(exact, to_casadi(model, clamp=True, smooth_abs=CONTROLLER_SMOOTH_ABS), names,
                          {n: (float(model.envelope[n][0]), float(model.envelope[n][1])) for n in names
                           if n in model.envelope}, energy_band(doc), path, sha256_of(path), platform,
-                         recorded.get("sha256"))
+                         recorded.get("sha256"), _terrains(str(i.get("name", "")) for i in inputs))
+
+
+def _terrains(names: Any) -> tuple[str, ...]:
+    """The terrains that ``terrain_<name>`` input names tell apart."""
+    from powerfit.core.columns import TERRAIN_PREFIX
+
+    return tuple(str(n)[len(TERRAIN_PREFIX):] for n in names if str(n).startswith(TERRAIN_PREFIX))
 
 
 def export_model(model_path: Path | str, target: Target | str, output: Path | str, *, force: bool = False,

@@ -25,11 +25,13 @@ MAX_TRAIN_ROWS = 20_000
 
 
 def fit_baselines(Xtr: np.ndarray, ytr: np.ndarray, Xva: np.ndarray, yva: np.ndarray, seed: int,
-                  budget_s: float = float("inf"), stop: StopFlag | None = None) -> tuple[list[dict[str, Any]], list[str]]:
+                  budget_s: float = float("inf"), stop: StopFlag | None = None,
+                  groups: dict[str, np.ndarray] | None = None) -> tuple[list[dict[str, Any]], list[str]]:
     """Fit each baseline on normalised inputs; metrics in the target's units. Cheapest first (the
     linear ones, then boosting, then the MLP, which costs 10-50 times boosting's time); once
     ``budget_s`` (wall clock) is spent, or ``stop`` has recorded a signal (scikit-learn's MLP
-    catches Ctrl-C and returns early), the rest are skipped: (fitted, names skipped)."""
+    catches Ctrl-C and returns early), the rest are skipped: (fitted, names skipped). ``groups``:
+    masks of the validation rows (a terrain's) each baseline is also scored on (``val_by``)."""
     import warnings
 
     with stop.deferred() if stop is not None else contextlib.nullcontext():   # an import cut half-way breaks the next
@@ -68,6 +70,10 @@ def fit_baselines(Xtr: np.ndarray, ytr: np.ndarray, Xva: np.ndarray, yva: np.nda
             warnings.simplefilter("ignore", ConvergenceWarning)
             warnings.filterwarnings("ignore", message="Training interrupted by user")   # the MLP, on Ctrl-C
             model.fit(Xtr, ytr)
-        out.append({"name": name, "seconds": round(time.perf_counter() - t, 3), "train_rows": int(Xtr.shape[0]), "train": metrics(ytr, model.predict(Xtr)), "val": metrics(yva, model.predict(Xva)),
+        pred = model.predict(Xva)
+        out.append({"name": name, "seconds": round(time.perf_counter() - t, 3), "train_rows": int(Xtr.shape[0]),
+                    "train": metrics(ytr, model.predict(Xtr)), "val": metrics(yva, pred),
                     "eval_ns_per_point": ns_per_point(functools.partial(model.predict, bench), len(bench), repeat=2)})
+        if groups:
+            out[-1]["val_by"] = {k: metrics(yva[m], pred[m]) for k, m in groups.items() if m.sum() >= 3}
     return out, skipped

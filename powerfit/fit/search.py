@@ -122,6 +122,8 @@ class FitData:
     split_note: str
     run: np.ndarray               # run index per row (the table's, else its segment)
     coverage: list[dict[str, Any]]    # the regimes' rows and shares, training against held out (measured rows)
+    #: per terrain indicator of the table (``terrain_<name>``, features or not): the rows on it
+    terrain: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 def _prepare(table: Table, s: FitSettings, source: str) -> FitData:
@@ -191,7 +193,10 @@ def _prepare(table: Table, s: FitSettings, source: str) -> FitData:
         else np.zeros(len(sub), int)
     labels = regimes(sub)
     cov = coverage(labels, train) if labels is not None else []
+    ground = {c[len(C.TERRAIN_PREFIX):]: sub[c].to_numpy(float) >= 0.5 for c in sub.columns
+              if c.startswith(C.TERRAIN_PREFIX) and pd.api.types.is_numeric_dtype(sub[c])}
     if s.mirror:
+        ground = {k: np.concatenate([v, v[train]]) for k, v in ground.items()}
         X, y, train, run = _mirrored(X, y, train, run, feats, source)
     Xn = np.column_stack([(X[:, i] - norm[c]["min"]) / (norm[c]["max"] - norm[c]["min"]) for i, c in enumerate(feats)])
     yn = (y - norm[s.target]["min"]) / (norm[s.target]["max"] - norm[s.target]["min"])
@@ -200,7 +205,7 @@ def _prepare(table: Table, s: FitSettings, source: str) -> FitData:
     envelope = {c: (float(lo[i] - pad[i]), float(hi[i] + pad[i])) for i, c in enumerate(feats)}
     return FitData(features=feats, X=X, Xn=Xn, y=y, yn=yn, train=train, norm=norm, envelope=envelope,
                    dropped=dropped, rows=len(sub), split_note=split_note, run=run,
-                   coverage=cov)
+                   coverage=cov, terrain=ground)
 
 
 #: What a left-right mirror does to the columns: the turn's sign flips, the wheels trade places;
@@ -358,8 +363,9 @@ def _run_search(engine: Any, d: FitData, s: FitSettings, t0: float, interrupted:
     # search: leave time for scoring and safety checks of the front (measured: ~0.1 s a member)
     deadline = t0 + s.time_limit_s - min(0.25 * s.time_limit_s, 1.0 + 0.04 * s.time_limit_s)
     chunk_s = max(1.0, (deadline - time.perf_counter()) / s.chunks)
-    # pyoperon crashes on a warm-started chunk smaller than a few populations: keep chunks >= 5000
-    per_chunk_evals = None if s.max_evaluations is None else max(5000, s.max_evaluations // s.chunks)
+    # pyoperon crashes (a segmentation fault) on a warm-started chunk smaller than a few populations:
+    # 5000 evaluations did, on 1500 rows of 2 inputs; keep chunks >= 10000
+    per_chunk_evals = None if s.max_evaluations is None else max(10_000, s.max_evaluations // s.chunks)
     front: list[Candidate] = []
     chunk = 0
     pick = stratified_rows(d.yn[tr], d.run[tr], s.search_rows, s.seed)
@@ -417,7 +423,8 @@ def fit_model(table: Table, settings: FitSettings | None = None, *, source: str 
     if s.baselines:
         try:
             baselines, skipped = fit_baselines(d.Xn[tr], d.y[tr], d.Xn[va], d.y[va], s.seed,
-                                               budget_s=BASELINE_SHARE * s.time_limit_s, stop=stop)
+                                               budget_s=BASELINE_SHARE * s.time_limit_s, stop=stop,
+                                               groups={k: m[va] for k, m in d.terrain.items()})
         except KeyboardInterrupt:            # stopped during the baselines: skip them, keep a short search
             interrupted = True
     # the engine imports pyoperon (and scikit-learn): a signal that cut an import half-way would
@@ -462,6 +469,7 @@ def fit_model(table: Table, settings: FitSettings | None = None, *, source: str 
                  "train_rows": int(tr.sum()), "val_rows": int(va.sum()), "split": d.split_note,
                  "mirrored_rows": len(d.y) - d.rows},             # --mirror: training rows turned the other way
         "validation_runs": _per_run(members[sel] if sel is not None else None, d, table),
+        "validation_terrains": _per_terrain(members[sel] if sel is not None else None, d),
         "coverage": {"regimes": d.coverage, "warnings": coverage_warnings(d.coverage)},
         "settings": {k: (v.value if isinstance(v, Enum) else v) for k, v in asdict(s).items()},
         "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
@@ -497,6 +505,18 @@ def _per_run(member: dict[str, Any] | None, d: FitData, table: Table) -> list[di
                     "r2": sc["r2"], "nmae": sc["nmae"], "mae": sc["mae"],
                     "energy_error": float(np.sum(pred[m]) - measured) / measured if measured > 0 else None})
     return out
+
+
+def _per_terrain(member: dict[str, Any] | None, d: FitData) -> dict[str, dict[str, Any]]:
+    """The selected member's scores on the held-out rows of each terrain (the baselines' are in
+    their ``val_by``)."""
+    if member is None or not d.terrain:
+        return {}
+    va = ~d.train
+    node = parse(member["expression"], d.features)
+    pred = np.broadcast_to(evaluate(node, {c: d.X[va, i] for i, c in enumerate(d.features)}), (int(va.sum()),))
+    return {name: {"rows": int(m[va].sum()), **metrics(d.y[va][m[va]], pred[m[va]])}
+            for name, m in d.terrain.items() if m[va].sum() >= 3}
 
 
 def _score_front(front: list[Candidate], d: FitData,

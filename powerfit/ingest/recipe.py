@@ -180,11 +180,11 @@ def _signal(raw: Any, where: str, role: str | None) -> Signal:
     kinds = [k for k in _KINDS if k in raw]
     if len(kinds) != 1:
         raise ConfigError(f"{where}: give exactly one of {', '.join(_KINDS)} (got {', '.join(kinds) or 'none'})")
-    if ("one_hot" in raw or "classes" in raw or "labels" in raw) and role is not None:
-        raise ConfigError(f"{where}: only a feature takes folder or labels (features.NAME: {{labels: COLUMN, "
-                          "classes: [A, B], one_hot: true}})")
-    if "one_hot" in raw and not ("folder" in raw or "labels" in raw):
+    if "one_hot" in raw and not (("folder" in raw or "labels" in raw) and role is None):
         raise ConfigError(f"{where}.one_hot: only a folder or labels feature takes it (features.NAME: {{folder: [A, B], "
+                          "one_hot: true}})")
+    if ("classes" in raw or "labels" in raw) and role is not None:
+        raise ConfigError(f"{where}: only a feature takes labels (features.NAME: {{labels: COLUMN, classes: [A, B], "
                           "one_hot: true}})")
     if ("classes" in raw) != ("labels" in raw):
         raise ConfigError(f"{where}: labels (a column of names) and classes (the names, numbered from 0) go together")

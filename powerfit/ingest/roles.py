@@ -102,6 +102,11 @@ def assign_roles(topics: Mapping[str, TopicInfo], overrides: Mapping[Role, str] 
         pref = [c for c in cands if c.strip("/").split("/")[-1] in _PREFERRED.get(role, ())]
         roles[role] = sorted(pref or cands, key=lambda n: (-topics[n].count if role is Role.odom else 0, n))[0]
     missing = [r for r in REQUIRED if r not in roles]
+    if missing and topics and all(t.msgtype.endswith("/unknown") for t in topics.values()):
+        # a plain table (columns, not ROS messages): a recipe says what its columns are
+        raise RoleError(f"{source}: a table of columns, not ROS messages; run `powerfit inspect {source} "
+                        "--recipe-out RECIPE.yaml` for a guessed recipe, check it, then `powerfit ingest "
+                        f"{source} --recipe RECIPE.yaml`")
     if missing:
         need = " and ".join(f"{r.value} ({' or '.join(ROLE_TYPES[r])})" for r in missing)
         raise RoleError(f"{source}: no topic for {need}; topics present: {_describe(topics)}; "

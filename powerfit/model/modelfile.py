@@ -24,7 +24,7 @@ from powerfit.core.outputs import atomic_write_text
 from powerfit.model.expr import ExpressionError, Node, depth, evaluate, parse
 from powerfit.model.schema import FrontMember, ModelDocument, validate_document
 
-__all__ = ["BUNDLED_MODELS", "DEFAULT_MODEL", "MODEL_SCHEMA_VERSION", "PowerModel", "bundled_model", "bundled_platform", "load_model", "model_from_dict", "save_model"]
+__all__ = ["BUNDLED_MODELS", "BUNDLED_TERRAIN_MODELS", "DEFAULT_MODEL", "MODEL_SCHEMA_VERSION", "PowerModel", "bundled_model", "bundled_platform", "load_model", "model_from_dict", "save_model"]
 
 MODEL_SCHEMA_VERSION = 1
 #: The power model of the simulated TurtleBot3 Burger that ``nav``, ``experiment`` and the demo use
@@ -32,22 +32,31 @@ MODEL_SCHEMA_VERSION = 1
 DEFAULT_MODEL = Path(str(resources.files("powerfit").joinpath("data", "models", "burger_power.json")))
 #: The bundled model of each simulated robot (``models/README.md`` tells how each was fitted).
 BUNDLED_MODELS = {"turtlebot3_burger": "burger_power.json", "husky_a200": "husky_power.json"}
+#: The bundled model of a robot that prices the ground (terrain inputs), used on a terrain world.
+BUNDLED_TERRAIN_MODELS = {"husky_a200": "husky_terrain_power.json"}
 
 
 def bundled_platform(path: Path | str) -> str | None:
     """The robot a bundled model file belongs to; None for any other file."""
     target = Path(path).resolve()
-    return next((name for name in BUNDLED_MODELS if bundled_model(name).resolve() == target), None)
+    for table in (BUNDLED_MODELS, BUNDLED_TERRAIN_MODELS):
+        for name in table:
+            if bundled_model(name, terrain=table is BUNDLED_TERRAIN_MODELS).resolve() == target:
+                return name
+    return None
 
 
-def bundled_model(platform: str) -> Path:
-    """The bundled power model of a simulated robot, or a one-line error saying how to make one."""
+def bundled_model(platform: str, *, terrain: bool = False) -> Path:
+    """The bundled power model of a simulated robot (``terrain``: the one that prices the ground),
+    or a one-line error saying how to make one."""
     from powerfit.core.errors import ConfigError
 
-    if platform not in BUNDLED_MODELS:
-        raise ConfigError(f"no bundled power model of {platform!r} (bundled: {', '.join(BUNDLED_MODELS)}); pass "
+    table = BUNDLED_TERRAIN_MODELS if terrain else BUNDLED_MODELS
+    if platform not in table:
+        what = "terrain power model (one with terrain inputs)" if terrain else "power model"
+        raise ConfigError(f"no bundled {what} of {platform!r} (bundled: {', '.join(table)}); pass "
                           f"--model {platform}=MODEL.json from `powerfit fit` on its logs")
-    return Path(str(resources.files("powerfit").joinpath("data", "models", BUNDLED_MODELS[platform])))
+    return Path(str(resources.files("powerfit").joinpath("data", "models", table[platform])))
 
 
 @dataclass(frozen=True)

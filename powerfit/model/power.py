@@ -55,6 +55,9 @@ class PowerFunction:
     sha256: str
     platform: str | None = None          # the robot it was fitted for, where known
     platform_sha256: str | None = None   # the digest of that robot's description, where the file records it
+    #: the terrains it was fitted across (its table's ``terrain_<name>`` inputs, used by the
+    #: expression or not: a class it left out is priced as the others it does not tell apart)
+    terrains: tuple[str, ...] = ()
 
     @property
     def band_frac(self) -> float:

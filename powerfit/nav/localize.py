@@ -91,6 +91,7 @@ class ScanLocalizer:
         self._last_scan_odom: np.ndarray | None = None
         self.confidence = 1.0
         self._low = self._unexplained = 0
+        self._since_m = 0.0            # odometry distance since the last scan the map confirmed
         self.scans = 0
         self.ms: list[float] = []
 
@@ -153,9 +154,15 @@ class ScanLocalizer:
         else:
             step = compose(invert(self._last_scan_odom), so)
         self._last_scan_odom = so
-        sig_xy = s.odom_sigma_m + s.odom_sigma_frac * float(np.hypot(step[0], step[1]))
+        # the prior's uncertainty grows with the distance driven since the map last confirmed the
+        # pose (open ground, where the walls are out of the lidar's range, leaves odometry alone),
+        # and so does the gate a return must fall in to be matched to a wall: returns off by the
+        # drift are the same walls, not a mismatch
+        self._since_m += float(np.hypot(step[0], step[1]))
+        sig_xy = s.odom_sigma_m + s.odom_sigma_frac * self._since_m
         sig_th = s.odom_sigma_rad + s.odom_sigma_frac * abs(float(step[2]))
         info_prior = np.diag([1 / sig_xy**2, 1 / sig_xy**2, 1 / sig_th**2])
+        gate = max(s.outlier_m, 3.0 * sig_xy)
         x = prior.copy()
         w_r = 1.0 / s.range_sigma_m**2
         used = np.zeros(len(body), bool)
@@ -163,7 +170,7 @@ class ScanLocalizer:
             cth, sth = math.cos(x[2]), math.sin(x[2])
             pts = body @ np.array([[cth, sth], [-sth, cth]]) + x[:2]
             d, gx, gy, inside = self._lookup(pts)
-            used = inside & (np.abs(d) < s.outlier_m)
+            used = inside & (np.abs(d) < gate)
             if used.sum() < s.min_returns:
                 break
             # Huber weights: a return half the outlier distance away counts less than one on the wall
@@ -185,13 +192,14 @@ class ScanLocalizer:
         pts = body @ np.array([[cth, sth], [-sth, cth]]) + x[:2]
         d = np.abs(self.distance(pts))
         n = len(body)
-        near = int((d < s.outlier_m).sum())
+        near = int((d < gate).sum())
         # confidence: of the returns near a mapped wall, the share that lies on it; returns far from
         # every wall are an unmapped obstacle (or a lost robot), told apart below by how long it lasts
         self.confidence = float((d < s.inlier_m).sum() / near) if near else 0.0
         evidence = near >= max(s.min_returns, s.min_explained * n)
         if evidence and self.confidence >= s.min_confidence:
             self._low = self._unexplained = 0
+            self._since_m = 0.0
             self.map_from_odom = compose(x, invert(so))
         else:
             x = prior

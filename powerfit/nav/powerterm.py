@@ -24,8 +24,7 @@ from powerfit.model.power import PowerCallable
 __all__ = ["TERRAIN_PREFIX", "TerrainAware", "cruise_energy_per_m", "evaluate_along", "evaluate_power",
            "model_terrains", "power_inputs", "power_leverage"]
 
-#: A model input named ``terrain_<name>`` is 1 on terrain ``<name>`` and 0 elsewhere.
-TERRAIN_PREFIX = "terrain_"
+TERRAIN_PREFIX = C.TERRAIN_PREFIX
 
 
 def model_terrains(power: PowerCallable) -> tuple[str, ...]:

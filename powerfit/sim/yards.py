@@ -3,13 +3,12 @@ or sandy loam, with iced and sandy patches and crates, inside a fence.
 
 Each yard is a vector world (the dict a world YAML holds, :func:`yard`), so the simulator draws
 the exact power of the ground under the robot and the planners see the same layer rasterised.
-A yard is 34–42 m by 26–32 m, with 6–11 crates in the field (a 10 m lidar sees the fence or a crate
-from most of it; open ground beyond its range is the localizer's harder case). A ring road of asphalt (2.4–2.8 m wide) runs
-inside the fence and one or two lanes cross the field; the start and the goal lie on the lanes at
-least 10 m apart, drawn so that the straight way between them runs mostly over the field: the
-question each pair asks is whether to cross the field or go round by the road. The field is snow
-(three yards in four) or sandy loam, with patches of the other and of ice. The same seed gives the
-same yard.
+A yard is 34–42 m by 26–32 m with 6–11 crates in the field (a 10 m lidar sees the fence or a crate
+from most of it). A ring road of asphalt, 2.4–2.8 m wide, runs inside the fence and one or two
+lanes cross the field; the start and the goal lie on the lanes at least 18 m apart, drawn so that
+the straight way between them runs mostly over the field: the question each pair asks is whether
+to cross the field or go round by the road. The field is snow (three yards in four) or sandy loam,
+with patches of the other and of ice. The same seed gives the same yard.
 """
 
 from __future__ import annotations

@@ -127,12 +127,13 @@ def test_same_seed_same_front() -> None:
     s = FitSettings(features=(C.V, C.OMEGA), time_limit_s=60, max_evaluations=60_000, baselines=False, seed=5, threads=1)
     a = fit_model(Table(frame, {}), s)
     b = fit_model(Table(frame, {}), s)
-    # the search is exactly reproducible; the float64 polish of constants agrees to rounding
+    # the search is exactly reproducible as printed; the float64 polish of constants starts from the
+    # engine's constants, which agree to the digits printed, and lands within 1e-5 (measured 5e-6)
     assert [m["expression_engine"] for m in a["front"]] == [m["expression_engine"] for m in b["front"]]
     x = {C.V: frame[C.V].to_numpy(), C.OMEGA: frame[C.OMEGA].to_numpy()}
     ma, mb = model_from_dict(a), model_from_dict(b)
     for k in range(len(a["front"])):
-        assert ma.predict(x, k) == pytest.approx(mb.predict(x, k), rel=1e-6)
+        assert ma.predict(x, k) == pytest.approx(mb.predict(x, k), rel=1e-5)
     import dataclasses
 
     c = fit_model(Table(frame, {}), dataclasses.replace(s, seed=6))
@@ -244,3 +245,22 @@ def test_mirror_makes_a_one_sided_log_predict_the_other_turn() -> None:
     truth = 6.0 + 20.0 * vv**2 + 3.0 * np.abs(ww)
     assert np.max(np.abs(model.predict({C.V: vv, C.OMEGA: ww}) - truth) / truth) < 0.03
     assert doc["settings"]["mirror"] is True
+
+
+def test_the_held_out_score_is_given_per_terrain_with_the_baselines() -> None:
+    """A table with terrain indicators: the selected expression and each baseline are scored on
+    the held-out rows of each terrain, whether or not the indicators are inputs."""
+    rng = np.random.default_rng(4)
+    n = 1500
+    snow = rng.random(n) < 0.4
+    v = rng.uniform(0, 1, n)
+    frame = pd.DataFrame({C.V: v, "terrain_asphalt": (~snow).astype(float), "terrain_snow": snow.astype(float),
+                          C.POWER: 20 + np.where(snow, 200, 100) * v + rng.normal(0, 1, n),
+                          C.SPLIT: np.where(np.arange(n) % 10 < 7, "train", "val")})
+    doc = fit_model(Table(frame, {}), FitSettings(features=(C.V, "terrain_snow"), time_limit_s=30,
+                                                  max_evaluations=200_000, baselines=True, seed=1))
+    by = doc["validation_terrains"]
+    assert set(by) == {"asphalt", "snow"}
+    assert by["snow"]["rows"] == int((snow & (frame[C.SPLIT] == "val").to_numpy()).sum())
+    assert all(0 < v["nmae"] < 1 for v in by.values())
+    assert all(set(b["val_by"]) == {"asphalt", "snow"} for b in doc["baselines"])

@@ -259,3 +259,19 @@ def test_a_log_beyond_the_robots_limits_is_named(tmp_path: Path) -> None:
     assert "--platform" in said[0] and robot_warnings(frame, husky, "h.bag") == []
     frame[C.POWER] = -5.0
     assert any("current's sign reversed" in w for w in robot_warnings(frame, husky, "h.bag"))
+
+
+def test_a_plain_table_without_a_recipe_is_sent_to_inspect_which_writes_the_guess(tmp_path: Path) -> None:
+    from tests.clirun import here
+
+    (tmp_path / "x.csv").write_text("t,v,w,i,u\n" + "".join(f"{k * 0.1:.1f},0.1,0,1,12\n" for k in range(50)))
+    r = here("ingest", "x.csv", "-o", "x.parquet", cwd=tmp_path)
+    assert r.returncode == 1 and "a table of columns, not ROS messages; run `powerfit inspect x.csv --recipe-out" in r.stderr
+    assert not (tmp_path / "x.parquet").exists()
+    r = here("inspect", "x.csv", "--recipe-out", "r.yaml", cwd=tmp_path)
+    assert r.returncode == 0 and r.stdout == "" and "wrote r.yaml" in r.stderr
+    assert "time: {column: t, unit: s}" in (tmp_path / "r.yaml").read_text()
+    r = here("inspect", "x.csv", "--recipe-out", "r.yaml", cwd=tmp_path)
+    assert r.returncode == 1 and "r.yaml: output exists; pass --force" in r.stderr
+    r = here("inspect", "x.csv", "x.csv", "--recipe-out", "s.yaml", cwd=tmp_path)
+    assert r.returncode == 1 and "give one table" in r.stderr and not (tmp_path / "s.yaml").exists()

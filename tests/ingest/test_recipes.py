@@ -151,7 +151,10 @@ def test_keep_trims_each_stretch_of_rows_inside_at_both_ends(tmp_path: Path) -> 
     (("signals:", "keep: {column: i1, trim_s: 2}\nsignals:"), "at least one of min and max"),
     (("signals:", "keep: {column: i1, min: 5, max: 1}\nsignals:"), "keep.min 5 is above keep.max 1; swap them"),
     (("signals:", "keep: {column: i1, max: 10}\nsignals:"), "keep (rows with i1 in [-inf, 10]) leaves no row"),
-    (("voltage: {nominal: 24}", "voltage: {nominal: 24, one_hot: true}"), "only a folder feature takes it"),
+    (("voltage: {nominal: 24}", "voltage: {nominal: 24, one_hot: true}"), "only a folder or labels feature takes it"),
+    (("voltage: {nominal: 24}", "voltage: {labels: u, classes: [a]}"), "only a feature takes labels"),
+    (("signals:", "features:\n  ground: {labels: g}\nsignals:"), "labels (a column of names) and classes"),
+    (("signals:", "features:\n  ground: {labels: g, classes: [a, a]}\nsignals:"), "classes: [NAME, ...] (distinct"),
     (("signals:", "features:\n  power: {folder: [W, X], one_hot: true}\nsignals:"),
      "the column power_w would clash with the table's own column; rename the feature or the folder"),
     (("signals:", "features:\n  soc: {nominal: 1}\nsignals:"), "the column soc would clash"),
@@ -204,6 +207,26 @@ def test_a_folder_feature_one_hot_adds_a_0_1_column_per_folder(tmp_path: Path) -
     (tmp_path / "skid.yaml").write_text(SKID + "features:\n  ground: {folder: [A, B], one_hot: true}\n  ground_a: {nominal: 1}\n")
     with pytest.raises(ConfigError, match=r"the column ground_a would clash with features\.ground; rename the feature"):
         load_recipe(str(tmp_path / "skid.yaml"))
+
+
+def test_a_labels_feature_numbers_each_rows_name_and_adds_a_0_1_column_per_class(tmp_path: Path) -> None:
+    """A column of terrain names, row by row (a run log's terrain under the robot): the class's
+    index and its indicator; a name the recipe's classes do not list is refused, naming it."""
+    (tmp_path / "skid.yaml").write_text(SKID + "features:\n  terrain: {labels: g, classes: [asphalt, snow], one_hot: true}\n")
+    t = np.arange(200) * 50.0
+    names = np.where(t < 5000, "asphalt", " snow")              # (names are stripped)
+    (tmp_path / "a.csv").write_text("t,l,r,i1,i2,g\n" + "".join(f"{x:.1f},1.8,3.6,2000,2000,{g}\n"
+                                                                 for x, g in zip(t, names, strict=True)))
+    table = ingest_logs([tmp_path / "a.csv"], recipe=str(tmp_path / "skid.yaml"))
+    f = table.frame
+    early, late = f[C.T] < 4.5, f[C.T] > 5.5       # (a grid row across the change holds its share of each)
+    np.testing.assert_allclose(f.loc[early, ["terrain_asphalt", "terrain_snow", "terrain"]], [[1.0, 0.0, 0.0]] * early.sum())
+    np.testing.assert_allclose(f.loc[late, ["terrain_asphalt", "terrain_snow", "terrain"]], [[0.0, 1.0, 1.0]] * late.sum())
+    assert "index of g's name in asphalt/snow and a 0/1 column per name" in table.meta["recipe"]["features"]["terrain"]
+    (tmp_path / "a.csv").write_text((tmp_path / "a.csv").read_text().replace("snow", "mud"))
+    with pytest.raises(ConfigError, match=r"a\.csv: column 'g' holds 'mud', which the recipe's classes \(asphalt, snow\) "
+                                          "do not name"):
+        ingest_logs([tmp_path / "a.csv"], recipe=str(tmp_path / "skid.yaml"))
 
 
 @pytest.mark.parametrize(("side", "needle"), [

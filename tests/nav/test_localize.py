@@ -213,3 +213,19 @@ def test_a_skid_steers_odometry_keeps_its_heading_with_the_gyro() -> None:
             worst[heading].append(max(errors))
     assert np.median(worst["encoders"]) > 0.03, worst
     assert max(worst["imu"]) < 0.02, worst
+
+
+@pytest.mark.slow
+def test_open_ground_beyond_the_lidars_range_is_no_mismatch(tmp_path) -> None:
+    """A Husky across the 40 x 40 m yard: for most of the way its 10 m lidar sees no wall, then
+    the walls come back into range off by what odometry drifted meanwhile. Those returns are the
+    same walls (the gate grows with the drift since the map last confirmed the pose): the run is
+    not declared lost, and ends within 0.5 m of the goal on the true pose."""
+    from powerfit.core.robot import load_platform
+    from powerfit.mission import NavRequest, navigate
+
+    out = navigate(NavRequest(world="open_field", start=(-15.0, -15.0, 0.785), goal=(15.0, 15.0),
+                              platform=load_platform("husky_a200"), profile="fast", power_term=False))
+    s = out.summary
+    assert s["status"] != "lost" and "localization lost" not in str(s.get("error"))
+    assert s["true_goal_error_m"] < 0.5

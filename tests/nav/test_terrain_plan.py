@@ -87,7 +87,7 @@ def test_models_and_robots_that_cannot_price_the_ground_are_refused_or_noted(tmp
         source: Path = tmp_path / "m.json"
 
     assert check_terrain(m.terrain, HUSKY, Stub(fn)) is None     # type: ignore[arg-type]
-    with pytest.raises(ConfigError, match=r"field.yaml: terrain 'snow' is not among .*m.json's terrain inputs "
+    with pytest.raises(ConfigError, match=r"field.yaml: terrain 'snow' is not among the terrains .*m.json was fitted across "
                                           r"\(ice\): the model never saw it"):
         check_terrain(m.terrain, HUSKY, Stub(_model(lambda v, w, ice: 2 + v, ("v_mps", "omega_radps", "terrain_ice"))))  # type: ignore[arg-type]
     note = check_terrain(m.terrain, HUSKY, Stub(_model(lambda v, w: 2 + v, ("v_mps", "omega_radps"))))  # type: ignore[arg-type]
@@ -119,12 +119,19 @@ def test_plan_on_a_terrain_world_from_the_command_line(tmp_path: Path) -> None:
     """`plan --objective energy` on the yard prints the route's and the shortest path's predicted
     energy and time with each terrain's share, and says once that a model without terrain inputs
     prices every ground alike; a robot without terrain physics is refused, nothing written."""
+    from powerfit.model.modelfile import bundled_model
     from tests.clirun import here
 
     r = here("plan", "terrain_yard", "--platform", "husky_a200", "--start", "1.5,1.2", "--goal", "22.5,14.5",
-             "-o", "e.csv", "--objective", "energy", cwd=tmp_path)
+             "-o", "e.csv", "--objective", "energy", "--model", str(bundled_model("husky_a200")), cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert r.stderr.count("has no terrain inputs: it prices every ground of terrain_yard.yaml") == 1
+    r = here("plan", "terrain_yard", "--platform", "husky_a200", "--start", "1.5,1.2", "--goal", "22.5,14.5",
+             "-o", "t.csv", "--objective", "energy", cwd=tmp_path)      # its bundled terrain model prices the ground
+    assert r.returncode == 0 and "note:" not in r.stderr, r.stderr
+    lines = {ln.split(":")[0].strip(): ln for ln in r.stdout.splitlines()}
+    route, shortest = (float(lines[k].split("predicted ")[1].split(" J")[0]) for k in ("this route", "shortest path"))
+    assert route < 0.85 * shortest            # round the snow by the asphalt drive
     assert "shortest path: 24.86 m, predicted" in r.stdout and "predicted saving against the shortest path" in r.stdout
     assert "snow" in r.stdout and (tmp_path / "e.png").is_file()
     r = here("plan", "terrain_yard", "--start", "1.5,1.2", "--goal", "22.5,14.5", "-o", "b.csv", cwd=tmp_path)
