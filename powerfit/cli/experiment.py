@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import typer
 
@@ -26,6 +28,18 @@ def _check_common(output: Path, force: bool, runs: int, workers: int, time_limit
         check_scheduler(scheduler)
 
 
+def _drive(name: str, n: int, output: Path, workers: int, scheduler: str | None,
+           run: Callable[[Callable[[int], None]], Any]) -> None:
+    """Drive an experiment's ``n`` runs behind a progress bar (``run`` takes its update) and print
+    each target as met or missed, and where the report is."""
+    typer.echo(f"{n} runs on {'scheduler ' + scheduler if scheduler else f'a LocalCluster of {workers} workers'}")
+    with progress_bar(f"experiment {name}: {n} runs", n) as update:
+        res = run(update)
+    for what, ok, got in res.targets:
+        typer.echo(f"{'met' if ok else 'MISSED'}: {what} -- {got}")
+    typer.echo(f"wrote {output}/report.md ({res.runs} runs in {res.wall_s:.0f} s)")
+
+
 @experiment_app.command("thesis")
 @cli_errors
 def thesis_cmd(
@@ -47,13 +61,8 @@ def thesis_cmd(
     s = ExperimentSettings(runs=runs, configs=int_list(configs, "--configs", range(1, 6)),
                            profiles=tuple(dict.fromkeys(p.value for p in profiles)), time_limit_s=time_limit)
     plan = prepare_thesis(s, model)
-    n = len(plan.specs)
-    typer.echo(f"{n} runs on {'scheduler ' + scheduler if scheduler else f'a LocalCluster of {workers} workers'}")
-    with progress_bar(f"experiment: {n} runs", n) as update:
-        res = run_thesis(plan, output, workers=workers, scheduler=scheduler, force=force, progress=update)
-    for what, ok, got in res.targets:
-        typer.echo(f"{'met' if ok else 'MISSED'}: {what} -- {got}")
-    typer.echo(f"wrote {output}/report.md ({res.runs} runs in {res.wall_s:.0f} s)")
+    _drive("thesis", len(plan.specs), output, workers, scheduler,
+           lambda update: run_thesis(plan, output, workers=workers, scheduler=scheduler, force=force, progress=update))
 
 
 @experiment_app.command("energy")
@@ -74,13 +83,8 @@ def energy_cmd(
 
     _check_common(output, force, runs, workers, time_limit, scheduler)
     plan = prepare_energy(platforms, model, pairs=pairs, runs=runs, time_limit_s=time_limit)
-    n = len(plan.specs)
-    typer.echo(f"{n} runs on {'scheduler ' + scheduler if scheduler else f'a LocalCluster of {workers} workers'}")
-    with progress_bar(f"experiment energy: {n} runs", n) as update:
-        res = run_energy(plan, output, workers=workers, scheduler=scheduler, force=force, progress=update)
-    for what, ok, got in res.targets:
-        typer.echo(f"{'met' if ok else 'MISSED'}: {what} -- {got}")
-    typer.echo(f"wrote {output}/report.md ({res.runs} runs in {res.wall_s:.0f} s)")
+    _drive("energy", len(plan.specs), output, workers, scheduler,
+           lambda update: run_energy(plan, output, workers=workers, scheduler=scheduler, force=force, progress=update))
 
 
 @experiment_app.command("terrain")
@@ -102,11 +106,6 @@ def terrain_cmd(
     plan = prepare_terrain(model, pairs=pairs, runs=runs, time_limit_s=time_limit)
     if plan.note:
         typer.echo(f"note: {plan.note}", err=True)
-    n = len(plan.specs)
-    typer.echo(f"{n} runs on {'scheduler ' + scheduler if scheduler else f'a LocalCluster of {workers} workers'}")
-    with progress_bar(f"experiment terrain: {n} runs", n) as update:
-        res = run_terrain(plan, output, workers=workers, scheduler=scheduler, force=force, progress=update)
-    for what, ok, got in res.targets:
-        typer.echo(f"{'met' if ok else 'MISSED'}: {what} -- {got}")
-    typer.echo(f"wrote {output}/report.md ({res.runs} runs in {res.wall_s:.0f} s)")
+    _drive("terrain", len(plan.specs), output, workers, scheduler,
+           lambda update: run_terrain(plan, output, workers=workers, scheduler=scheduler, force=force, progress=update))
 

@@ -42,7 +42,8 @@ def terrain_targets(df: pd.DataFrame, attr: pd.DataFrame) -> list[tuple[str, boo
     out.append(("whole-run energy predicted within 3 % of the true energy on every run", bool((err <= 3).all()),
                 f"median {err.median():.1f} %, worst {err.max():.1f} % over {err.notna().sum()} runs"))
     lattice = df[df["planner"] != "shortest"]["plan_s"]
-    out.append(("terrain-aware planning <= 2 s (these yards: up to 42 x 32 m at 0.1 m cells)",
+    out.append(("terrain-aware planning <= 2 s (these yards: up to 42 x 32 m at 0.1 m cells; timed in the runs, "
+                "beside the other worker's simulation — benchmarks/terrain_plan.py times it alone)",
                 bool(lattice.max() <= 2.0), f"median {lattice.median():.2f} s, worst {lattice.max():.2f} s"))
     gerr = df.loc[ok, "true_goal_error_m"]
     out.append(("true goal error <= 0.5 m without a GNSS fix (scan matching and odometry)", bool(gerr.max() <= 0.5),

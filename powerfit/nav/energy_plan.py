@@ -12,7 +12,10 @@ the lattice is built with numpy in one pass). From each of 8 headings a state ca
 
 Each move's cost is the model's energy for it, so a robot whose turning is dear (a skid-steer
 base) goes round with fewer turns, and one whose idle load dominates (a TurtleBot3) takes the
-quickest way. The same lattice with time as the cost gives the quickest route, whose energy
+quickest way. On a map with a terrain layer every move is priced on its ground — the model fed
+that terrain's indicators (or, for the simulator's physics, that terrain's description), at
+that ground's least-energy cruise — a move between cells half on each cell's, a turn in place
+on its own: the route goes round the snow where the road is cheaper. The same lattice with time as the cost gives the quickest route, whose energy
 under the model is printed beside. Cells are at least 0.1 m (coarser than the map's if need
 be; a cell is blocked when any map cell under it is), which keeps a 10 × 10 m map to about
 80,000 states.

@@ -257,8 +257,8 @@ def test_the_held_out_score_is_given_per_terrain_with_the_baselines() -> None:
     frame = pd.DataFrame({C.V: v, "terrain_asphalt": (~snow).astype(float), "terrain_snow": snow.astype(float),
                           C.POWER: 20 + np.where(snow, 200, 100) * v + rng.normal(0, 1, n),
                           C.SPLIT: np.where(np.arange(n) % 10 < 7, "train", "val")})
-    doc = fit_model(Table(frame, {}), FitSettings(features=(C.V, "terrain_snow"), time_limit_s=30,
-                                                  max_evaluations=200_000, baselines=True, seed=1))
+    doc = fit_model(Table(frame, {}), FitSettings(features=(C.V, "terrain_snow"), time_limit_s=30, chunks=5,
+                                                  max_evaluations=50_000, baselines=True, seed=1))
     by = doc["validation_terrains"]
     assert set(by) == {"asphalt", "snow"}
     assert by["snow"]["rows"] == int((snow & (frame[C.SPLIT] == "val").to_numpy()).sum())
