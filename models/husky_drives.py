@@ -15,13 +15,16 @@ With ``--yards`` the drives are the terrain experiment's mixed-terrain yards ins
 terrain under the robot's pose estimate, and ``--recipe powerfit_run_terrain`` makes them a table
 with a 0/1 column per terrain, the training rows of the Husky's terrain model. The yard drives
 cycle their top speed through 1.0, 0.8, 0.6 and 0.4 m/s, so that the rows tell the speed's cost on
-each ground apart from the ground's own.
+each ground apart from the ground's own, and every other drive starts facing away from its goal,
+so that it turns in place on the lane before it sets off (a navigator's drives seldom turn in
+place otherwise, and a model that never saw it underprices it).
 
 Run: ``python models/husky_drives.py OUT [--first 40] [--pairs 40] [--yards]`` (about 4 minutes on 2 cores).
 """
 
 from __future__ import annotations
 
+import math
 import tempfile
 from pathlib import Path
 
@@ -72,8 +75,12 @@ def drive_yard(seed: int, folder: str) -> str:
         world.write_text(yaml.safe_dump(yard(seed)))
         params = E.nav_params(robot)
         params = replace(params, controller=replace(params.controller, v_max_mps=YARD_SPEEDS[seed % len(YARD_SPEEDS)]))
-        out = navigate(NavRequest(world=str(world), platform=robot, model=str(bundled_model(robot.name)),
-                                  power_term=False, params=params, time_limit_s=300, seed=0))
+        x, y, heading = yard(seed)["start"]
+        if seed % 2:                       # half the drives start facing away: a turn in place on the lane
+            heading += math.pi
+        out = navigate(NavRequest(world=str(world), start=(x, y, heading), platform=robot,
+                                  model=str(bundled_model(robot.name)), power_term=False, params=params,
+                                  time_limit_s=300, seed=0))
         write_run(out, Path(folder))
     return f"{folder}: {out.summary['status']} in {out.summary['time_s']:.1f} s"
 
