@@ -16,6 +16,7 @@ import yaml
 from powerfit.core.errors import ConfigError
 from powerfit.core.numbers import brief
 from powerfit.core.outputs import atomic_path, check_output
+from powerfit.core.yamlio import load_yaml
 
 if TYPE_CHECKING:
     from powerfit.core.terrain import TerrainLayer
@@ -121,7 +122,7 @@ def is_map_file(source: Path | str) -> bool:
     try:
         if path.suffix.lower() not in (".yaml", ".yml") or not path.is_file():
             return False
-        meta = yaml.safe_load(path.read_text())
+        meta = load_yaml(path.read_text(), str(path))
     except (OSError, ValueError, yaml.YAMLError, RecursionError):
         return False
     return isinstance(meta, dict) and "image" in meta
@@ -131,7 +132,7 @@ def map_image(source: Path | str) -> Path | None:
     """The image file a map_server map YAML names (None for anything else)."""
     if not is_map_file(source):
         return None
-    image = yaml.safe_load(Path(source).read_text()).get("image")
+    image = load_yaml(Path(source).read_text(), str(source)).get("image")
     return Path(source).parent / image if isinstance(image, str) and image else None
 
 
@@ -139,7 +140,7 @@ def load_map(path: Path | str) -> OccupancyMap:
     """Load a map_server map; ``mode`` trinary, scale or raw (default trinary, as map_server)."""
     path = Path(path)
     try:
-        meta = yaml.safe_load(path.read_text())
+        meta = load_yaml(path.read_text(), str(path))
     except FileNotFoundError as err:
         raise ConfigError(f"{path}: map file not found") from err
     except (yaml.YAMLError, UnicodeDecodeError, RecursionError) as err:

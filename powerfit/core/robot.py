@@ -30,6 +30,7 @@ from powerfit.core.columns import ONSET_RATE_RADPS, ONSET_SPEED_MPS
 from powerfit.core.errors import ConfigError
 from powerfit.core.numbers import brief, finite_number
 from powerfit.core.terrain import TerrainPhysics
+from powerfit.core.yamlio import load_yaml
 
 __all__ = [
     "DEFAULT_PLATFORM", "Battery", "Drive", "Drivetrain", "Electronics", "Firmware", "Geometry",
@@ -557,7 +558,7 @@ def load_platform(platform: str | Path | None = None) -> RobotDescription:
         except (OSError, UnicodeDecodeError) as err:
             raise ConfigError(f"{path}: cannot read the robot description ({err})") from err
     try:
-        raw = yaml.safe_load(raw_text)
+        raw = load_yaml(raw_text, source)
     except yaml.YAMLError as err:
         raise ConfigError(f"{source}: not valid YAML ({str(err).splitlines()[0]})") from err
     return robot_from_dict(raw, source)

@@ -55,6 +55,7 @@ import yaml
 from powerfit.core import columns as C
 from powerfit.core.errors import ConfigError
 from powerfit.core.numbers import brief, finite_number
+from powerfit.core.yamlio import load_yaml
 
 __all__ = ["ROLE_UNITS", "Recipe", "Signal", "bundled_recipes", "load_recipe", "unit_scale"]
 
@@ -76,10 +77,24 @@ def _registry() -> Any:
     return pint.UnitRegistry()
 
 
+#: A unit as a recipe writes one: names, numbers, * / ( ) and powers of at most two digits — pint
+#: evaluates what it parses, and ``9**9**9`` would run for hours
+_UNIT_TEXT = re.compile(r"\s*[A-Za-z_°µΩ%0-9.\s*/()+-]*\s*")
+_BIG_POWER = re.compile(r"(\*\*|\^)\s*\(?\s*[+-]?\s*(\d{3,}|\d+\s*(\*\*|\^))")
+
+
+def _checked_unit(unit: str, where: str) -> None:
+    if len(unit) > 64 or not _UNIT_TEXT.fullmatch(unit.replace("**", "*").replace("^", "*")) \
+            or _BIG_POWER.search(unit):
+        raise ConfigError(f"{where}: unit {brief(unit)} is not a unit a log is written in; write it as e.g. m/s, "
+                          "rad/s, A, mA, V, W, s (powers of at most two digits)")
+
+
 def unit_scale(unit: str, target: str, where: str) -> float:
     """Factor from ``unit`` to ``target`` (pint), or a one-line error naming ``where``."""
     import pint
 
+    _checked_unit(unit, where)
     ureg = _registry()
     try:
         return float((1.0 * ureg(unit)).to(target).magnitude)
@@ -250,6 +265,7 @@ def _signal(raw: Any, where: str, role: str | None) -> Signal:
 
 
 def _dimension(unit: str, where: str = "") -> Any:
+    _checked_unit(unit, where or "recipe")
     ureg = _registry()
     try:
         return ureg(unit).dimensionality
@@ -381,7 +397,7 @@ def load_recipe(recipe: str | Path) -> Recipe:
             raise ConfigError(f"{path}: {path.stat().st_size} bytes is not a recipe")
         source, body = str(path), path.read_text(encoding="utf-8")
     try:
-        raw = yaml.safe_load(body)
+        raw = load_yaml(body, source)
     except yaml.YAMLError as err:
         raise ConfigError(f"{source}: not valid YAML ({str(err).splitlines()[0]})") from err
     return recipe_from_dict(raw, source)

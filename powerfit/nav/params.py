@@ -25,6 +25,7 @@ from typing import Any
 from powerfit.core.errors import ConfigError
 from powerfit.core.numbers import brief, finite_number
 from powerfit.core.robot import RobotDescription
+from powerfit.core.yamlio import load_yaml
 from powerfit.nav.localize import LocalizerSettings
 from powerfit.nav.nmpc import PROFILES, Mode, NMPCSettings, Profile, Shooting, Solver
 from powerfit.nav.run import NavSettings
@@ -158,7 +159,7 @@ def load_params(source: str | Path | None, *, profile: Profile | str | None = No
     if path.stat().st_size > _MAX_BYTES:
         raise ConfigError(f"{path}: {path.stat().st_size} bytes is not a parameter file (at most {_MAX_BYTES})")
     try:
-        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+        doc = load_yaml(path.read_text(encoding="utf-8"), str(path))
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         at = f" at line {mark.line + 1}" if mark is not None else ""

@@ -6,9 +6,16 @@ The ``navigation`` section of a parameter file (:mod:`powerfit.nav.params`); the
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
+from powerfit.core.errors import ConfigError
+from powerfit.core.numbers import brief
+
 __all__ = ["NavSettings"]
+
+#: a control period a robot's loop can hold (s): from a 100 Hz loop to one move every 10 s
+CONTROL_PERIOD_RANGE_S = (0.01, 10.0)
 
 
 @dataclass(frozen=True, slots=True)
@@ -29,3 +36,32 @@ class NavSettings:
     energy_ease_s: float = 4.0     # energy mode: no progress this long (or the monitor holding the robot) -> the energy term set aside until there is (0: never)
     energy_yield: bool = True      # energy mode: a return within the stopping distance + the guard's margin -> the energy term set aside there
     monitor_margin_m: float | None = 0.01   # collision monitor's margin beyond the robot's radius (None: off)
+
+    def __post_init__(self) -> None:
+        lo, hi = CONTROL_PERIOD_RANGE_S
+        if not _number(self.control_period_s) or not lo <= self.control_period_s <= hi:
+            raise ConfigError(f"control_period_s = {brief(self.control_period_s)}: a robot's control period, "
+                              f"{lo:g} to {hi:g} s")
+        if not _number(self.time_limit_s) or not 0 < self.time_limit_s <= 1e6:
+            raise ConfigError(f"time_limit_s = {brief(self.time_limit_s)}: seconds, more than 0 and at most 1e6")
+        for name in ("goal_tolerance_m", "success_tolerance_m"):
+            if not _number(getattr(self, name)) or not getattr(self, name) > 0:
+                raise ConfigError(f"{name} = {brief(getattr(self, name))}: must be a positive number of metres")
+        for name in ("activation_range_m", "corridor_margin_m", "back_off_m", "held_s", "shim_rad", "stall_s",
+                     "energy_ease_s"):
+            if not _number(getattr(self, name)) or getattr(self, name) < 0:
+                raise ConfigError(f"{name} = {brief(getattr(self, name))}: must be zero or a positive number")
+        if self.monitor_margin_m is not None and (not _number(self.monitor_margin_m) or self.monitor_margin_m < 0):
+            raise ConfigError(f"monitor_margin_m = {brief(self.monitor_margin_m)}: zero or positive metres, or null (off)")
+        for name, top in (("lookahead_points", 100_000), ("progress_points", 100_000)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or not (name == "progress_points" or value >= 1) \
+                    or not 0 <= value <= top:
+                raise ConfigError(f"{name} = {brief(value)}: a whole number of path points, up to {top}")
+        for name in ("line_of_sight", "energy_yield"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"{name} = {brief(getattr(self, name))}: true or false")
+
+
+def _number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)

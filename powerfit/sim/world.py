@@ -39,6 +39,7 @@ from powerfit.core.errors import ConfigError
 from powerfit.core.maps import MAX_COORDINATE_M
 from powerfit.core.numbers import brief, finite_number
 from powerfit.core.terrain import TerrainLayer, terrain_from_spec
+from powerfit.core.yamlio import load_yaml
 
 __all__ = [
     "BUNDLED_WORLDS",
@@ -392,7 +393,7 @@ def load_world(path: Path | str) -> VectorWorld | GridWorld:
     """Load a world YAML, or a map_server map YAML (it has an ``image`` key)."""
     path = Path(path)
     try:
-        raw = yaml.safe_load(path.read_text())
+        raw = load_yaml(path.read_text(), str(path))
     except FileNotFoundError as err:
         raise ConfigError(f"{path}: world file not found") from err
     except yaml.YAMLError as err:
@@ -413,7 +414,7 @@ def bundled_world(name: str) -> VectorWorld:
         more = f"; did you mean '{hint[0]}'?" if hint else f"; known: {', '.join(BUNDLED_WORLDS)}"
         raise ConfigError(f"world '{name}' is not bundled{more}")
     text = resources.files("powerfit").joinpath("data", "worlds", f"{name}.yaml").read_text()
-    return world_from_dict(yaml.safe_load(text), f"{name}.yaml")
+    return world_from_dict(load_yaml(text, f"{name}.yaml"), f"{name}.yaml")
 
 
 def thesis_world(config: int) -> VectorWorld:
