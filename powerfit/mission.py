@@ -21,7 +21,7 @@ import pandas as pd
 from powerfit.core.choices import RobotKind
 from powerfit.core.errors import ConfigError, NavRefused, PlanningError
 from powerfit.core.interfaces import Robot
-from powerfit.core.maps import is_map_file, load_map
+from powerfit.core.maps import MAX_COORDINATE_M, is_map_file, load_map
 from powerfit.core.outputs import atomic_path, check_output
 from powerfit.core.robot import RobotDescription, default_platform
 from powerfit.core.signals import StopFlag
@@ -464,6 +464,11 @@ def predict(source: Path, *, model: Path | None = None, platform: RobotDescripti
         raise ConfigError(f"{source}: not a path CSV with a header and x,y columns ({err})") from err
     if path.ndim != 2 or path.shape[1] < 2 or len(path) < 2:
         raise ConfigError(f"{source}: a path needs at least two x,y rows")
+    bad = ~(np.isfinite(path[:, :2]).all(axis=1) & (np.abs(path[:, :2]) <= MAX_COORDINATE_M).all(axis=1))
+    if bad.any():
+        row = int(np.flatnonzero(bad)[0])
+        raise ConfigError(f"{source}: row {row + 1} of the path is ({path[row, 0]:.6g}, {path[row, 1]:.6g}); every "
+                          f"point must be finite and within ±{MAX_COORDINATE_M:g} m — fix or drop that row")
     v, w = path_speeds(robot, v_max_mps, omega_max_radps)
     note = check_terrain(layer, robot, pf)
     p = predict_path(pf.function, robot, path[:, :2], v_max_mps=v, omega_max_radps=w, soc0=soc, band=pf.band,

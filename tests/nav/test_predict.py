@@ -205,3 +205,13 @@ def test_a_run_is_priced_as_the_robot_it_drove_and_another_robots_model_is_refus
     insist = cli("nav", "--platform", "husky_a200", "--model", burger, "--world", "open_field", "--goal", "2,0",
                  "--profile", "fast", "--allow-other-model", "-o", "c", cwd=tmp_path)
     assert insist.returncode == 0 and "note: " in insist.stdout and "fitted for the turtlebot3_burger" in insist.stdout
+
+
+@pytest.mark.parametrize(("rows", "says"), [("0,0\nnan,1\n2,2\n", "row 2 of the path is (nan, 1)"),
+                                            ("0,0\n1e300,0\n", "row 2 of the path is (1e+300, 0)")])
+def test_a_path_with_a_point_no_robot_reaches_is_refused(tmp_path: Path, rows: str, says: str) -> None:
+    """(It predicted 0.0 J, exit 0.)"""
+    (tmp_path / "p.csv").write_text("x,y\n" + rows)
+    r = here("predict", "p.csv", cwd=tmp_path)
+    assert r.returncode == 1 and says in r.stderr and "finite and within" in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
