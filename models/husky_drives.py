@@ -61,18 +61,15 @@ def drive_yard(seed: int, folder: str) -> str:
     its run folder."""
     from dataclasses import replace
 
-    import yaml
-
     from powerfit.core.robot import load_platform
     from powerfit.experiment import energy as E
     from powerfit.mission import NavRequest, navigate, write_run
     from powerfit.model.modelfile import bundled_model
-    from powerfit.sim.yards import yard
+    from powerfit.sim.yards import write_yard, yard
 
     robot = load_platform("husky_a200")
     with tempfile.TemporaryDirectory() as tmp:
-        world = Path(tmp) / f"yard_{seed}.yaml"
-        world.write_text(yaml.safe_dump(yard(seed)))
+        world = write_yard(seed, Path(tmp))
         params = E.nav_params(robot)
         params = replace(params, controller=replace(params.controller, v_max_mps=YARD_SPEEDS[seed % len(YARD_SPEEDS)]))
         x, y, heading = yard(seed)["start"]

@@ -389,7 +389,6 @@ def write_run(out: NavOutcome, output: Path, *, force: bool = False) -> None:
 def load_run(folder: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
     """A run folder's log and summary, as far as ``predict`` reads them: a folder is data, and a
     damaged one is refused in one line."""
-    import pandas as pd
     import pyarrow as pa
 
     from powerfit.core import columns as C
@@ -444,7 +443,7 @@ def predict(source: Path, *, model: Path | None = None, platform: RobotDescripti
         robot = platform if platform is not None else _run_platform(source, summary)
         pf = _run_model(model, summary, robot)
         check_model(pf, robot, allow_other=allow_other_model)
-        layer = _world_terrain(world if world is not None else summary.get("world"))
+        layer = _run_terrain(source, summary) if world is None else _world_terrain(world)
         note = check_terrain(layer, robot, pf)
         p = predict_drive(pf.function, robot, log, period_s=summary.get("control_period_s", 0.2), band=pf.band,
                           terrain=layer)
@@ -474,6 +473,19 @@ def predict(source: Path, *, model: Path | None = None, platform: RobotDescripti
     p = predict_path(pf.function, robot, path[:, :2], v_max_mps=v, omega_max_radps=w, soc0=soc, band=pf.band,
                      terrain=layer)
     return (dataclasses.replace(p, how=f"{p.how}; note: {note}") if note else p), None
+
+
+def _run_terrain(folder: Path, summary: dict[str, Any]) -> TerrainLayer | None:
+    """The terrain a run drove on: its world's layer, None on one kind of floor. A run that crossed
+    terrain (its summary says which) but whose world is gone is refused, saying how to name it; a
+    run without terrain needs no world to be priced."""
+    try:
+        return _world_terrain(summary.get("world"))
+    except ConfigError as err:
+        if not summary.get("terrain"):
+            return None
+        raise ConfigError(f"{folder}: the run drove on terrain ({', '.join(summary['terrain'])}), and its world "
+                          f"{summary.get('world')!r} cannot be read ({err}); pass --world with it") from err
 
 
 def _world_terrain(world: str | None) -> TerrainLayer | None:

@@ -101,8 +101,13 @@ class TerrainLayer:
         out[inside] = self.cells[r[inside], c[inside]]
         return out
 
+    def name_array(self, xy: np.ndarray) -> np.ndarray:
+        """The class name at each point of ``xy`` (..., 2), as an object array of its shape."""
+        names: np.ndarray = np.asarray(self.classes, dtype=object)[self.at(xy)]
+        return names
+
     def names_at(self, xy: np.ndarray) -> list[str]:
-        return [self.classes[i] for i in np.atleast_1d(self.at(xy)).ravel()]
+        return [str(n) for n in np.atleast_1d(self.name_array(xy)).ravel()]
 
     def on_grid(self, origin: tuple[float, float], resolution_m: float, shape: tuple[int, int]) -> np.ndarray:
         """Class indices at the cell centres of another grid (an occupancy map's), (rows, cols)."""

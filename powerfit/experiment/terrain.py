@@ -48,7 +48,9 @@ class TerrainSpec:
 
     @property
     def yard_seed(self) -> int:
-        return int(self.route.rpartition("_")[2])
+        from powerfit.sim.yards import yard_seed
+
+        return yard_seed(self.route)
 
 
 def terrain_specs(pairs: int, runs: int, *, first: int = 0) -> list[TerrainSpec]:
@@ -59,30 +61,20 @@ def terrain_specs(pairs: int, runs: int, *, first: int = 0) -> list[TerrainSpec]
             for k in range(pairs) for planner, mode in METHODS for s in range(runs)]
 
 
-def _world_file(tmp: str, route: str) -> Path:
-    import yaml
-
-    from powerfit.sim.yards import yard
-
-    path = Path(tmp) / f"{route}.yaml"
-    path.write_text(yaml.safe_dump(yard(int(route.rpartition("_")[2]))))
-    return path
-
-
 def run_terrain_one(spec: TerrainSpec, model_path: str, time_limit_s: float) -> dict[str, Any]:
     """One drive on the simulator: its row of results.csv."""
     from powerfit.core.robot import load_platform
     from powerfit.experiment.bound import driven_path_bound
     from powerfit.experiment.energy import energy_weight, nav_params, start_voltage
     from powerfit.mission import NavRequest, navigate
-    from powerfit.sim.yards import yard_world
+    from powerfit.sim.yards import write_yard, yard_world
 
     platform = load_platform(spec.platform)
     energy_mode = spec.mode == "energy"
     row: dict[str, Any] = {**asdict(spec)}
     t = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
-        req = NavRequest(world=str(_world_file(tmp, spec.route)), platform=platform, model=model_path,
+        req = NavRequest(world=str(write_yard(spec.yard_seed, Path(tmp))), platform=platform, model=model_path,
                          power_term=energy_mode, params=nav_params(platform), mode="energy",
                          power_weight=energy_weight(spec.platform, model_path) if energy_mode else None,
                          objective=Objective(spec.planner), time_limit_s=time_limit_s, seed=spec.seed)
@@ -121,13 +113,13 @@ def terrain_bounds(routes: list[str]) -> dict[str, float]:
     from powerfit.experiment.bound import full_knowledge_bound
     from powerfit.experiment.energy import nav_params, start_voltage
     from powerfit.sim import render_map
-    from powerfit.sim.yards import yard_world
+    from powerfit.sim.yards import yard_seed, yard_world
 
     robot = load_platform(PLATFORM)
     lim = nav_params(robot).controller
     out = {}
     for route in routes:
-        w = yard_world(int(route.rpartition("_")[2]))
+        w = yard_world(yard_seed(route))
         try:
             out[route] = full_knowledge_bound(render_map(w), w.start, w.goals[0], robot,
                                               voltage_v=start_voltage(robot),

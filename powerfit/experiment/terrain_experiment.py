@@ -65,7 +65,7 @@ def run_terrain(plan: TerrainPlan, output: Path, *, workers: int = 2, scheduler:
     from powerfit.experiment.runner import on_cluster
     from powerfit.experiment.terrain_report import write_terrain_report
     from powerfit.sim import render_map
-    from powerfit.sim.yards import yard_world
+    from powerfit.sim.yards import yard_seed, yard_world
 
     routes = list(dict.fromkeys(s.route for s in plan.specs))
     bounds = T.terrain_bounds(routes)
@@ -75,7 +75,7 @@ def run_terrain(plan: TerrainPlan, output: Path, *, workers: int = 2, scheduler:
                       progress=(lambda d, _t: progress(d)) if progress is not None else None)
     wall = time.perf_counter() - t0
     first = routes[0]
-    w = yard_world(int(first.rpartition("_")[2]))
+    w = yard_world(yard_seed(first))
     example: dict[str, Any] = {"route": first, "map": render_map(w), "start": w.start, "goal": w.goals[0],
                                "robot": load_platform(T.PLATFORM), "runs": {}}
     for spec, row in zip(plan.specs, rows, strict=True):

@@ -13,6 +13,7 @@ from powerfit.core.plotting import figure, save_png
 from powerfit.experiment.energy import attribution
 from powerfit.experiment.energy_report import summary_table
 from powerfit.experiment.report import md_table
+from powerfit.sim.yards import yard_seed
 
 __all__ = ["terrain_targets", "write_terrain_report"]
 
@@ -56,7 +57,7 @@ def plot_energy(df: pd.DataFrame, path: Path) -> None:
     fig, ax = figure(figsize=(10, 4.5))
     g = df.assign(energy_j=df["energy_j"].where(_ok(df)))
     piv = g.pivot_table(index="route", columns=["planner", "mode"], values="energy_j", aggfunc="median", dropna=False)
-    routes = sorted(piv.index, key=lambda r: int(r.rpartition("_")[2]))
+    routes = sorted(piv.index, key=yard_seed)
     piv = piv.reindex(routes)
     base = piv[("shortest", "no_power")]
     combos = [c for c in (("shortest", "no_power"), ("time", "no_power"), ("energy", "no_power"), ("energy", "energy"))

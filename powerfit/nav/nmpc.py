@@ -348,7 +348,7 @@ class NMPC:
             if np.hypot(*(ahead[0] - xy[0])) < 1.0:          # the last plan still starts near here
                 xy = ahead[np.minimum(np.arange(n), len(ahead) - 1)]
         assert self.terrain is not None
-        names = np.asarray(self.terrain.classes, dtype=object)[self.terrain.at(xy)]
+        names = self.terrain.name_array(xy)
         self._ground_here = str(self.terrain.names_at(np.asarray(state[:2], float))[0])
         return np.array([[float(name == t) for t in self.terrains] for name in names]).ravel()
 

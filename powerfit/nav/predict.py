@@ -61,10 +61,7 @@ class EnergyPrediction:
 
 def _ground(terrain: TerrainLayer | None, xy: np.ndarray) -> np.ndarray | None:
     """The terrain name under each point (n × 2), or None without a layer."""
-    if terrain is None:
-        return None
-    names: np.ndarray = np.asarray(terrain.classes, dtype=object)[terrain.at(xy)]
-    return names
+    return None if terrain is None else terrain.name_array(xy)
 
 
 def terrain_split(ground: np.ndarray | None, distance_m: np.ndarray, energy_j: np.ndarray) -> dict[str, dict[str, float]]:

@@ -13,13 +13,14 @@ with patches of the other and of ice. The same seed gives the same yard.
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from powerfit.core.errors import ConfigError
 
-__all__ = ["YARD_CLEARANCE_M", "yard", "yard_world"]
+__all__ = ["YARD_CLEARANCE_M", "write_yard", "yard", "yard_seed", "yard_world"]
 
 #: how far the start and goal keep from a crate or the fence (m): a Husky's radius and margin
 YARD_CLEARANCE_M = 1.0
@@ -110,6 +111,20 @@ def _draw(rng: np.random.Generator) -> dict[str, Any] | None:
                           *({"type": "rect", "center": [round(x, 3), round(y, 3)], "size": [round(s, 3)] * 2,
                              "label": "crate"} for x, y, s in crates)],
             "terrain": {"default": field, "regions": regions}}
+
+
+def yard_seed(name: str) -> int:
+    """The seed of the yard named ``yard_<seed>``."""
+    return int(name.rpartition("_")[2])
+
+
+def write_yard(seed: int, folder: Path) -> Path:
+    """Yard ``seed`` as a world YAML in ``folder`` (``yard_<seed>.yaml``), for ``nav --world``."""
+    import yaml
+
+    path = Path(folder) / f"yard_{seed}.yaml"
+    path.write_text(yaml.safe_dump(yard(seed)))
+    return path
 
 
 def yard_world(seed: int) -> Any:

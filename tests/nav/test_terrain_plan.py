@@ -140,3 +140,28 @@ def test_plan_on_a_terrain_world_from_the_command_line(tmp_path: Path) -> None:
     r = here("plan", "terrain_yard", "--platform", "husky_a200", "--start", "1.5,1.2", "--goal", "22.5,14.5",
              "-o", "q.csv", "--objective", "quick", cwd=tmp_path)
     assert r.returncode != 0 and "quick" in r.stderr
+
+
+def test_predict_prices_a_run_on_its_worlds_terrain_and_needs_the_world_only_there(tmp_path: Path) -> None:
+    """A run on terrain is priced on the ground its log crossed; once its world file is gone,
+    `predict RUN` says to pass --world. A run on one kind of floor needs no world to be priced."""
+    import shutil
+    from importlib import resources
+
+    from tests.clirun import here
+
+    for name in ("terrain_yard", "open_room"):
+        shutil.copy(Path(str(resources.files("powerfit").joinpath("data", "worlds", f"{name}.yaml"))), tmp_path)
+    plat = ["--platform", "husky_a200"]
+    r = here("nav", "-o", "t", "--world", "terrain_yard.yaml", "--goal", "5,1.2", "--profile", "fast", *plat,
+             cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "asphalt:" in here("predict", "t", cwd=tmp_path).stdout
+    r = here("nav", "-o", "f", "--world", "open_room.yaml", "--goal", "1.5,0.5", "--profile", "fast", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    (tmp_path / "terrain_yard.yaml").unlink()
+    (tmp_path / "open_room.yaml").unlink()
+    r = here("predict", "t", cwd=tmp_path)
+    assert r.returncode == 1 and "the run drove on terrain (asphalt" in r.stderr and "pass --world" in r.stderr
+    assert here("predict", "t", "--world", "terrain_yard", cwd=tmp_path).returncode == 0
+    assert here("predict", "f", cwd=tmp_path).returncode == 0
