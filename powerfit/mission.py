@@ -87,6 +87,7 @@ class NavRequest:
     reserve: float | None = None            # refuse a goal the battery cannot reach keeping this SoC share
     objective: Objective = Objective.shortest   # the reference path: the planner's, or the lattice's of least energy or time
     allow_other_model: bool = False         # drive with a model fitted for another robot (the summary says so)
+    terrain: Path | str | None = None       # the terrain map the robot believes (default: the world's own)
 
     def __post_init__(self) -> None:
         for name, enum in (("avoid", Avoid), ("robot", RobotKind), ("localization", Localization), ("planner", Planner)):
@@ -143,6 +144,7 @@ class NavOutcome:
     plot_args: dict[str, Any]
     params: NavParams | None = None
     platform: RobotDescription | None = None   # the robot as it was driven (platform.yaml in the run folder)
+    learner: Any = None                         # the terrain it learnt (terrain_learnt.* in the run folder)
 
 
 def _refused(req: NavRequest, m: Any, start: tuple[float, ...], goal: tuple[float, ...], status: str,
@@ -239,6 +241,13 @@ def _drive(req: NavRequest, w: Any, start: tuple[float, float, float], goal: tup
     note = check_model(pf, req.platform, allow_other=req.allow_other_model) if pf is not None else None
     power = pf if req.power_term else None
     m = load_map(req.world) if is_map_file(req.world) else known_map(w)   # a map keeps its unknown cells
+    believed = None
+    if req.terrain is not None:         # the robot's own terrain map over the world's obstacles (in the simulator: not its truth)
+        from powerfit.learn.drive import for_planning, load_terrain_map, stand_in_for
+
+        believed = load_terrain_map(Path(req.terrain))
+        unknown_as = stand_in_for(believed.learnt.get("unknown_energy_per_m"), pf, req.platform) if pf else None
+        m = dataclasses.replace(m, terrain=for_planning(believed.layer, unknown_as))
     ground_note = check_terrain(m.terrain, req.platform, pf)
     if ground_note:
         note = f"{note}; {ground_note}" if note else ground_note
@@ -282,15 +291,20 @@ def _drive(req: NavRequest, w: Any, start: tuple[float, float, float], goal: tup
                                f"above the --reserve {req.reserve:g}; charge, or choose a nearer goal",
                                reference_path_m=ref.length_m, planner=ref.planner, planned_energy=planned.as_dict())
         replanner = Replanner(m, req.platform, seed=req.seed, planner=req.reference_planner)   # replan, or recover a stall
+        learner = _learner(req, m, believed, pf, goal, ctrl.s)
         localizer = ScanLocalizer(m, start, settings=req.resolved.localization) \
             if req.localization is Localization.scan else None
     except BaseException:
         robot.stop()
         raise
     res = run_navigation(robot, ref.path, (float(goal[0]), float(goal[1])), ctrl, settings=req.settings,
-                         avoid=req.avoid, replanner=replanner, stop=stop, localizer=localizer)
+                         avoid=req.avoid, replanner=replanner, stop=stop, localizer=localizer,
+                         more_behaviours=[learner] if learner is not None else [])
     if m.terrain is not None and len(res.log):    # the ground the robot believed it was on, a row each
         res.log["terrain"] = m.terrain.names_at(res.log[["x", "y"]].to_numpy(float))
+        if learner is not None:
+            res.log["terrain_learnt"] = learner.belief.layer().names_at(res.log[["x", "y"]].to_numpy(float))
+            res.log["terrain_replan"] = learner.mark(res.log["t_s"].to_numpy(float))
     summary = {**res.summary, "world": req.world, "platform": req.platform.name, "start": list(start),
                "goal": list(goal), "robot": req.robot.value, "profile": req.resolved.profile.value,
                "mode": settings.mode if power is not None else "no_power", "avoid": req.avoid.value,
@@ -305,7 +319,10 @@ def _drive(req: NavRequest, w: Any, start: tuple[float, float, float], goal: tup
                **({"model_note": note} if note else {}),
                "reference_path_m": ref.length_m, "plan_s": ref.solve_s, "planner": ref.planner,
                "objective": req.objective.value,
-               "plan_inflation_m": reference_inflation_m(req.platform), "power_leverage": leverage}
+               "plan_inflation_m": reference_inflation_m(req.platform), "power_leverage": leverage,
+               "terrain_map": str(req.terrain) if req.terrain is not None else None}
+    if learner is not None:
+        summary["terrain_learning"] = learner.summary()
     if judge is not None:
         drove = predict_drive(judge[0], req.platform, res.log, period_s=req.settings.control_period_s, band=judge[1],
                               terrain=m.terrain)
@@ -318,7 +335,21 @@ def _drive(req: NavRequest, w: Any, start: tuple[float, float, float], goal: tup
     plot_args = {"known": m, "inflated": inflate(m, reference_inflation_m(req.platform)), "goal": goal,
                  "true_xy": truth.xy if truth is not None else None,
                  "hidden": render_map(w).occupied & ~m.occupied if isinstance(w, VectorWorld) else None}
-    return NavOutcome(res, summary, ref, plot_args, req.resolved, req.platform)
+    return NavOutcome(res, summary, ref, plot_args, req.resolved, req.platform, learner)
+
+
+def _learner(req: NavRequest, m: Any, believed: Any, pf: PowerFunction | None, goal: tuple[float, float],
+             ctrl: NMPCSettings) -> Any:
+    """The drive's terrain learner (:mod:`powerfit.learn`), None where there is nothing to learn
+    or ``learn_terrain`` is off."""
+    s = req.settings
+    if not s.learn_terrain or m.terrain is None:
+        return None
+    from powerfit.learn.drive import learner_for
+
+    return learner_for(m, believed, pf, req.platform, (float(goal[0]), float(goal[1])), trust=s.terrain_trust,
+                       replan_share=s.terrain_replan_share, v_max_mps=ctrl.v_max_mps,
+                       omega_max_radps=ctrl.omega_max_radps, accel_mps2=ctrl.accel_max_mps2)
 
 
 #: the statuses of a run folder that holds only a refusal (nothing was driven)
@@ -377,6 +408,11 @@ def write_run(out: NavOutcome, output: Path, *, force: bool = False) -> None:
             (tmp / "params.yaml").write_text(dump_params(out.params), encoding="utf-8")
         if out.platform is not None:        # the robot as driven: `predict RUN` prices it as this one
             (tmp / "platform.yaml").write_text(out.platform.dump(), encoding="utf-8")
+        if out.learner is not None:         # the terrain it learnt, for the next drive and `map terrain`
+            from powerfit.learn.drive import write_learnt
+
+            write_learnt(out.learner, tmp, {k: s.get(k) for k in ("platform", "platform_sha256", "world", "model_sha256",
+                                                                  "terrain_map")})
         plot_run(a["known"], a["inflated"], out.reference.path, out.result.log, a["goal"], tmp,
                  true_xy=a["true_xy"], hidden=a["hidden"], replanned=out.result.replanned,
                  title=f"{Path(str(s['world'])).stem}: {s['status']} in {s['time_s']:.1f} s, {s.get('energy_j', 0):.0f} J",

@@ -20,15 +20,17 @@ ALLOWED: dict[str, set[str]] = {
     "sim": {"core"},
     "ros": {"core", "sim"},
     # composition layers: anything but the CLI
-    "experiment": {"core", "model", "fit", "export", "ingest", "nav", "sim", "ros", "mission", "routes"},
+    "experiment": {"core", "model", "fit", "export", "ingest", "nav", "sim", "ros", "mission", "routes", "learn"},
     "routes": {"core", "model", "export", "nav", "sim"},
-    "mission": {"core", "model", "export", "nav", "sim", "ros", "routes"},
+    # the terrain a robot learns from its power: a model's fit record, routes on the learnt map
+    "learn": {"core", "model", "fit", "nav", "sim", "routes"},
+    "mission": {"core", "model", "export", "nav", "sim", "ros", "routes", "learn"},
     "estimator": {"core", "model", "fit", "export"},
     "__init__": {"core", "model", "fit", "export", "ingest", "nav", "sim", "ros", "mission", "routes", "experiment",
                  "estimator"},
     "__main__": {"cli"},
     "cli": {"core", "model", "fit", "export", "ingest", "nav", "sim", "ros", "mission", "routes", "experiment",
-            "estimator"},
+            "estimator", "learn"},
 }
 
 

@@ -1,4 +1,4 @@
-"""CLI: ``powerfit experiment thesis``, ``energy`` and ``terrain``."""
+"""CLI: ``powerfit experiment thesis``, ``energy``, ``terrain`` and ``site``."""
 
 from __future__ import annotations
 
@@ -109,3 +109,25 @@ def terrain_cmd(
     _drive("terrain", len(plan.specs), output, workers, scheduler,
            lambda update: run_terrain(plan, output, workers=workers, scheduler=scheduler, force=force, progress=update))
 
+
+
+@experiment_app.command("site")
+@cli_errors
+def site_cmd(
+    output: Path = typer.Option(..., "-o", "--output", help="Report folder: results.csv, missions.csv, figures, the learnt site map, report.md."),
+    yard: int = typer.Option(8, "--yard", help="The mixed-terrain yard (powerfit.sim.yards seed) the missions patrol."),
+    missions: int = typer.Option(8, "--missions", help="Missions round the yard's four patrol points (two rounds by default), each learning from the ones before."),
+    wrong: float = typer.Option(0.3, "--wrong", help="Share of the prior terrain map's regions that are wrong (half drawn as another class, half left out)."),
+    seed: int = typer.Option(0, "--seed", help="Which regions of the prior are wrong, and how."),
+    workers: int = typer.Option(2, "--workers", help="Worker processes of the dask LocalCluster."),
+    scheduler: str = typer.Option(None, "--scheduler", help="Address of an existing dask scheduler (tcp://host:port) instead of a LocalCluster."),
+    time_limit: float = typer.Option(300.0, "--time-limit", help="Simulated seconds before a mission counts as failed."),
+    force: bool = typer.Option(False, "--force", help="Replace an existing report folder."),
+) -> None:
+    """A robot that learns its site's terrain from its own power: missions on a yard whose prior terrain map is partly wrong, each learnt map feeding the next, against full knowledge and the prior alone."""
+    from powerfit.experiment.site_experiment import prepare_site, run_site, task_count
+
+    _check_common(output, force, 1, workers, time_limit, scheduler)
+    spec = prepare_site(yard=yard, missions=missions, wrong=wrong, seed=seed, time_limit_s=time_limit)
+    _drive("site", task_count(spec), output, workers, scheduler,
+           lambda update: run_site(spec, output, workers=workers, scheduler=scheduler, force=force, progress=update))

@@ -98,6 +98,8 @@ def nav_cmd(
     objective: Objective = typer.Option(Objective.shortest, "--objective", help="Reference path: shortest (the planner's), energy (the route and manoeuvres of least energy under the power model, on the terrain each move crosses) or time (the lattice's quickest)."),
     allow_other_model: bool = typer.Option(False, "--allow-other-model", help="Drive with a model fitted for another robot (refused otherwise); the summary says so."),
     reserve: float = typer.Option(None, "--reserve", help="Refuse (exit 1, nothing driven) a goal whose predicted energy, with its band, would take the pack below this share of its charge, e.g. 0.2; without it, such a goal is only warned about."),
+    terrain: Path = typer.Option(None, "--terrain", help="The terrain map the robot believes, over --world's obstacles: a learnt map (a run's terrain_learnt.yaml, `powerfit map terrain -o`) or any world or map with a terrain: section; default: --world's own (in the simulator the world's terrain stays the truth)."),
+    learn_terrain: bool = typer.Option(None, "--learn-terrain/--no-learn-terrain", help="On a terrain map with a model that prices the ground: tell the terrain from the measured power as it drives, replan where that changes the route's energy by over navigation.terrain_replan_share, and write terrain_learnt.yaml in the run folder; default: the --params file's (on)."),
     force: bool = typer.Option(False, "--force", help="Replace an existing run folder."),
 ) -> None:
     """Drive the robot to a goal on a map: reference path, localization on the map, then the energy-aware NMPC with potential-field avoidance."""
@@ -109,16 +111,17 @@ def nav_cmd(
     robot_description = load_platform(platform)
     resolved = resolve_params(params, NavOverrides(
         profile=profile, mode=mode, solver=solver, shooting=shooting, jit=True if jit else None,
-        power_weight=power_weight, time_limit_s=time_limit, stall_s=recover_after, monitor_margin_m=monitor_margin),
+        power_weight=power_weight, time_limit_s=time_limit, stall_s=recover_after, monitor_margin_m=monitor_margin,
+        learn_terrain=learn_terrain),
         platform=robot_description)
     req = NavRequest(
         world=world, start=pose(start, "--start") if start else None, goal=point(goal, "--goal") if goal else None,
         platform=robot_description, model=model, power_term=not no_power, params=resolved,
         avoid=avoid, robot=robot, localization=localization, planner=planner,
         topics=(odom_topic, scan_topic, battery_topic, cmd_topic), wait_s=positive(wait, "--wait", "seconds"),
-        seed=seed, reserve=reserve, objective=objective, allow_other_model=allow_other_model)
+        seed=seed, reserve=reserve, objective=objective, allow_other_model=allow_other_model, terrain=terrain)
     force = force or is_refusal(output)      # a refusal's folder never blocks the corrected command
-    check_outputs([output], force=force, inputs=files(model, world, params, platform))
+    check_outputs([output], force=force, inputs=files(model, world, params, platform, terrain))
     with stop_on_signals() as stop:
         try:
             out = navigate(req, stop=stop)
@@ -146,6 +149,12 @@ def nav_cmd(
         typer.echo("  terrain: " + ", ".join(
             f"{t} {v['distance_share'] * 100:.0f} % of the way, {v['energy_share'] * 100:.0f} % of the energy"
             + (f" (predicted {guess[t]['energy_share'] * 100:.0f} %)" if t in guess else "") for t, v in truth.items()))
+    learnt = s.get("terrain_learning")
+    if learnt:                          # what its own power told it of the ground
+        typer.echo(f"  learnt terrain: {learnt['cells_driven']} cells of {learnt['cell_m']:g} m driven ("
+                   + ", ".join(f"{c} {n}" for c, n in learnt["classes"].items())
+                   + f"), {learnt['changed_cells']} unlike the map, {len(learnt['replans'])} replans; "
+                   f"{output}/terrain_learnt.yaml")
     if s.get("model_note"):             # another robot's model insisted on, or the description changed since
         typer.echo(f"  note: {s['model_note']}")
     lever = s.get("power_leverage")

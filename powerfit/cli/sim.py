@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import typer
 
 from powerfit.cli._app import cli_errors, map_app, progress_bar, simulate_app
@@ -132,3 +133,30 @@ def map_build_cmd(
     rows, cols = m.shape
     typer.echo(f"wrote {output} and {output.with_suffix('.pgm').name}: {cols}x{rows} cells at {resolution} m, "
                f"{int(m.occupied.sum())} occupied")
+
+
+@map_app.command("terrain")
+@cli_errors
+def map_terrain_cmd(
+    runs: list[Path] = typer.Argument(..., help="Run folders of `powerfit nav` on this site (each with its terrain_learnt.yaml)."),
+    prior: str = typer.Option(..., "--prior", help="The prior terrain: the world or map the runs planned on (a bundled world, a world YAML or map_server YAML with a terrain: section), or an earlier fused map."),
+    output: Path = typer.Option(..., "-o", "--output", help="Site map YAML to write: the prior world with the fused terrain (its class image, confidence image and evidence beside it); `nav --world` drives on it, `nav --terrain` believes it."),
+    trust: float = typer.Option(0.7, "--trust", help="Prior probability that the prior's class of a cell is right (a fused map's own confidence is used where it has one)."),
+    force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
+) -> None:
+    """Fuse a site's runs into one terrain map: each run's measured evidence added to the prior, each measurement counted once."""
+    from powerfit.core.outputs import distinct_inputs
+    from powerfit.learn.drive import load_terrain_map
+    from powerfit.learn.fuse import fuse_runs, read_run_evidence, write_site
+
+    if not 0.0 < trust < 1.0:
+        raise ConfigError(f"--trust {trust:g}: a probability strictly between 0 and 1")
+    distinct_inputs(runs, "run folder")
+    evidence = [read_run_evidence(r) for r in runs]
+    belief = fuse_runs(load_terrain_map(prior), evidence, trust=trust)
+    write_site(belief, prior, evidence, output, trust=trust, force=force)
+    _, conf = belief.best()
+    driven = belief.driven
+    sure = f", median confidence {float(np.median(conf[driven])):.2f} where driven" if driven.any() else ""
+    typer.echo(f"wrote {output}: {len(runs)} runs fused over {prior}, {int(driven.sum())} of {driven.size} cells "
+               f"({belief.resolution_m:g} m) driven{sure}")

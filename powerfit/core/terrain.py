@@ -31,12 +31,15 @@ from powerfit.core.numbers import brief, finite_number
 if TYPE_CHECKING:
     from powerfit.core.robot import RobotDescription
 
-__all__ = ["TERRAIN_CELL_M", "TerrainLayer", "TerrainPhysics", "terrain_from_image", "terrain_from_spec"]
+__all__ = ["TERRAIN_CELL_M", "TerrainLayer", "TerrainPhysics", "terrain_confidence", "terrain_from_image",
+           "terrain_from_spec"]
 
 #: The cell of a vector world's terrain grid (m): the thesis map's resolution.
 TERRAIN_CELL_M = 0.05
 #: The most terrain classes a layer holds (its cells are uint8).
 MAX_CLASSES = 64
+#: the keys of a terrain given as an image of classes
+IMAGE_KEYS = ("image", "classes", "resolution", "origin", "default", "confidence", "learnt")
 
 
 @dataclass(frozen=True, slots=True)
@@ -176,9 +179,11 @@ def terrain_from_spec(raw: Any, source: str, bounds: tuple[float, float, float, 
     ``polygon``), rasterised over ``bounds`` (x0, y0, x1, y1) and the regions' own extent."""
     from matplotlib.path import Path as MplPath
 
+    if isinstance(raw, dict) and "image" in raw:     # a grid of classes (a learnt map), on its own cells
+        return terrain_from_image(raw, Path(source), map_resolution_m=None, map_origin=None, map_shape=None)
     if not isinstance(raw, dict) or "default" not in raw:
         raise ConfigError(f"{source}: terrain = {brief(raw)}: a mapping with default (a terrain class) and regions "
-                          "(a list of {class, polygon})")
+                          "(a list of {class, polygon}), or an image of classes with its resolution and origin")
     unknown = set(raw) - {"default", "regions"}
     if unknown:
         raise ConfigError(f"{source}: unknown keys {sorted(unknown)} in terrain; allowed: default, regions")
@@ -220,19 +225,20 @@ def terrain_from_spec(raw: Any, source: str, bounds: tuple[float, float, float, 
     return TerrainLayer(tuple(classes), cells, resolution_m, (float(x0), float(y0)), 0, source)
 
 
-def terrain_from_image(raw: Any, map_yaml: Path, *, map_resolution_m: float, map_origin: tuple[float, float],
-                       map_shape: tuple[int, int]) -> TerrainLayer:
+def terrain_from_image(raw: Any, map_yaml: Path, *, map_resolution_m: float | None,
+                       map_origin: tuple[float, float] | None, map_shape: tuple[int, int] | None) -> TerrainLayer:
     """A map_server map's ``terrain: {image, classes, [resolution, origin]}``: each pixel value a
     class (``classes: {0: asphalt, 1: snow}``); without its own resolution and origin the image
-    lies on the map's grid and must be its size."""
+    lies on the map's grid and must be its size (without a map — a vector world's or a learnt
+    terrain's — it needs both). ``confidence`` (an 8-bit image of the same size, 255 = certain)
+    and ``learnt`` (where a learnt map came from) are read by :mod:`powerfit.learn`."""
     source = str(map_yaml)
     if not isinstance(raw, dict) or not {"image", "classes"} <= set(raw):
         raise ConfigError(f"{source}: terrain = {brief(raw)}: a mapping with image (a PNG or PGM of class "
                           "values) and classes ({0: asphalt, 1: snow, ...})")
-    unknown = set(raw) - {"image", "classes", "resolution", "origin", "default"}
+    unknown = set(raw) - set(IMAGE_KEYS)
     if unknown:
-        raise ConfigError(f"{source}: unknown keys {sorted(unknown)} in terrain; allowed: image, classes, resolution, "
-                          "origin, default")
+        raise ConfigError(f"{source}: unknown keys {sorted(unknown)} in terrain; allowed: {', '.join(IMAGE_KEYS)}")
     table = raw["classes"]
     if not isinstance(table, dict) or not table or not all(isinstance(k, int) and 0 <= k < 256 and
                                                            isinstance(v, str) and v for k, v in table.items()):
@@ -243,6 +249,11 @@ def terrain_from_image(raw: Any, map_yaml: Path, *, map_resolution_m: float, map
     image = map_yaml.parent / str(raw["image"])
     pixels = _read_class_image(source, image)
     own = "resolution" in raw or "origin" in raw
+    if map_resolution_m is None or map_origin is None or map_shape is None:
+        if not {"resolution", "origin"} <= set(raw):
+            raise ConfigError(f"{source}: a terrain image outside a map_server map needs its own resolution (m) and "
+                              "origin ([x, y] of its lower-left corner)")
+        map_resolution_m, map_origin = 1.0, (0.0, 0.0)
     if own:
         try:
             res = float(raw.get("resolution", map_resolution_m))
@@ -254,6 +265,7 @@ def terrain_from_image(raw: Any, map_yaml: Path, *, map_resolution_m: float, map
         if not (np.isfinite(res) and 0 < res <= 10 and all(np.isfinite(origin))):
             raise ConfigError(f"{source}: terrain resolution {res}: a finite cell size in (0, 10] m")
     else:
+        assert map_shape is not None
         res, origin = map_resolution_m, map_origin
         if pixels.shape != tuple(map_shape):
             raise ConfigError(f"{source}: terrain image {image.name} is {pixels.shape[1]}x{pixels.shape[0]} pixels, "
@@ -289,3 +301,18 @@ def _read_class_image(source: str, image: Path) -> np.ndarray:
     except (UnidentifiedImageError, OSError, ValueError) as err:
         raise ConfigError(f"{source}: terrain image {image.name} is not an image Pillow reads "
                           f"({type(err).__name__}); give a PNG or PGM of class values") from err
+
+
+def terrain_confidence(raw: Any, source_yaml: Path, layer: TerrainLayer) -> np.ndarray | None:
+    """A terrain section's confidence layer (rows, cols) in [0, 1], row 0 at the layer's origin as
+    its cells; None without one. One of another size than the class image is refused."""
+    if not isinstance(raw, dict) or raw.get("confidence") is None:
+        return None
+    image = source_yaml.parent / str(raw["confidence"])
+    pixels = _read_class_image(str(source_yaml), image)
+    if pixels.shape != layer.cells.shape:
+        raise ConfigError(f"{source_yaml}: confidence image {image.name} is {pixels.shape[1]}x{pixels.shape[0]} "
+                          f"pixels, the terrain image {layer.cells.shape[1]}x{layer.cells.shape[0]}: they are not "
+                          "of one map; give the confidence written with that terrain")
+    out: np.ndarray = pixels[::-1].astype(float) / 255.0
+    return out

@@ -24,7 +24,7 @@ from __future__ import annotations
 import json
 import tempfile
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -74,8 +74,10 @@ def run_terrain_one(spec: TerrainSpec, model_path: str, time_limit_s: float) -> 
     row: dict[str, Any] = {**asdict(spec)}
     t = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
+        # the terrain is known here: the drive learns none of it (`experiment site` measures learning)
+        params = replace(nav_params(platform), navigation=replace(nav_params(platform).navigation, learn_terrain=False))
         req = NavRequest(world=str(write_yard(spec.yard_seed, Path(tmp))), platform=platform, model=model_path,
-                         power_term=energy_mode, params=nav_params(platform), mode="energy",
+                         power_term=energy_mode, params=params, mode="energy",
                          power_weight=energy_weight(spec.platform, model_path) if energy_mode else None,
                          objective=Objective(spec.planner), time_limit_s=time_limit_s, seed=spec.seed)
         try:

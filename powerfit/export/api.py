@@ -173,7 +173,13 @@ def load_power(path: Path | str) -> PowerFunction:
     read and checked once, its exact and controller copies built from one parse. A ``.casadi``
     file carries no envelope nor validation (its band is the assumed ±10 %)."""
     from powerfit.model.modelfile import bundled_platform
-    from powerfit.model.power import CONTROLLER_SMOOTH_ABS, PowerFunction, energy_band
+    from powerfit.model.power import (
+        CONTROLLER_SMOOTH_ABS,
+        PowerFunction,
+        energy_band,
+        training_regimes,
+        validation_residuals,
+    )
 
     path = Path(path)
     if path.suffix == ".casadi":
@@ -193,7 +199,8 @@ def load_power(path: Path | str) -> PowerFunction:
     return PowerFunction(exact, to_casadi(model, clamp=True, smooth_abs=CONTROLLER_SMOOTH_ABS), names,
                          {n: (float(model.envelope[n][0]), float(model.envelope[n][1])) for n in names
                           if n in model.envelope}, energy_band(doc), path, sha256_of(path), platform,
-                         recorded.get("sha256"), _terrains(str(i.get("name", "")) for i in inputs))
+                         recorded.get("sha256"), _terrains(str(i.get("name", "")) for i in inputs),
+                         validation_residuals(doc), training_regimes(doc))
 
 
 def _terrains(names: Any) -> tuple[str, ...]:

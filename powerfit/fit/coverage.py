@@ -24,7 +24,7 @@ import pandas as pd
 
 from powerfit.core import columns as C
 
-__all__ = ["REGIMES", "coverage", "coverage_warnings", "regimes"]
+__all__ = ["REGIMES", "coverage", "coverage_warnings", "regime_of", "regimes"]
 
 REGIMES = C.REGIMES
 
@@ -46,8 +46,16 @@ def regimes(frame: pd.DataFrame) -> np.ndarray | None:
     if not all(c in frame and pd.api.types.is_numeric_dtype(frame[c]) for c in cols):
         return None
     moving, turning, v = (frame[c].to_numpy(float) for c in cols)
+    return regime_of(moving, turning, v)
+
+
+def regime_of(moving: Any, turning: Any, v: Any) -> np.ndarray:
+    """The regime index (into :data:`REGIMES`) of motions given by their onset values and speed
+    (numbers or arrays), -1 where one is not finite (see :func:`regimes`)."""
+    moving, turning, v = (np.asarray(x, float) for x in (moving, turning, v))
     labels = np.select([moving < 0.5, turning < 0.5, np.abs(v) >= C.ONSET_SPEED_MPS], [0, 1, 2], default=3)
-    return np.where(np.isfinite(moving) & np.isfinite(turning) & np.isfinite(v), labels, -1)
+    out: np.ndarray = np.where(np.isfinite(moving) & np.isfinite(turning) & np.isfinite(v), labels, -1)
+    return out
 
 
 def coverage(labels: np.ndarray, train: np.ndarray) -> list[dict[str, Any]]:

@@ -11,7 +11,7 @@ and handed to the NMPC, prediction, energy planning and the reports; nothing rea
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -22,7 +22,7 @@ if TYPE_CHECKING:
 
     from powerfit.core.robot import RobotDescription
 
-__all__ = ["CONTROLLER_SMOOTH_ABS", "PowerCallable", "PowerFunction", "energy_band"]
+__all__ = ["CONTROLLER_SMOOTH_ABS", "PowerCallable", "PowerFunction", "energy_band", "training_regimes", "validation_residuals"]
 
 #: The controller's copy of a power model replaces |x| by sqrt(x^2 + eps^2) with this eps: Ipopt
 #: needs derivatives everywhere, and the difference is at most eps per |.| term (~0.02 W for
@@ -58,6 +58,12 @@ class PowerFunction:
     #: the terrains it was fitted across (its table's ``terrain_<name>`` inputs, used by the
     #: expression or not: a class it left out is priced as the others it does not tell apart)
     terrains: tuple[str, ...] = ()
+    #: the RMS residual (W) of its validation rows on each terrain, and overall under "" (what
+    #: the model file records; empty for a .casadi file): how far a measurement strays from it
+    residual_w: dict[str, float] = field(default_factory=dict)
+    #: the share of its training rows in each motion regime (``fit.coverage.REGIMES``; empty when
+    #: the file does not say): where the model has seen enough to be believed
+    regime_share: dict[str, float] = field(default_factory=dict)
 
     @property
     def band_frac(self) -> float:
@@ -95,3 +101,41 @@ def energy_band(doc: dict[str, Any] | None) -> tuple[float, str]:
     if nmae is not None and np.isfinite(nmae):
         return float(nmae), f"±{nmae * 100:.1f} %: the validation NMAE (no held-out runs to score whole runs on)"
     return 0.1, "no validation score: ±10 % assumed"
+
+
+def validation_residuals(doc: dict[str, Any] | None) -> dict[str, float]:
+    """A model document's RMS validation residual (W) per terrain and overall (key ""), from its
+    validation scores; values that are not finite and non-negative are left out."""
+    from powerfit.core.numbers import finite_number
+
+    out: dict[str, float] = {}
+    if not doc:
+        return out
+    sel = doc.get("selected")
+    try:
+        mse = doc["front"][sel]["val"].get("mse") if sel is not None else None
+    except (KeyError, IndexError, TypeError, AttributeError):
+        mse = None
+    if finite_number(mse) and float(mse) >= 0:        # type: ignore[arg-type]
+        out[""] = float(np.sqrt(float(mse)))         # type: ignore[arg-type]
+    per = doc.get("validation_terrains")
+    if isinstance(per, dict):
+        for name, score in per.items():
+            m = score.get("mse") if isinstance(score, dict) else None
+            if isinstance(name, str) and finite_number(m) and float(m) >= 0:     # type: ignore[arg-type]
+                out[name] = float(np.sqrt(float(m)))                           # type: ignore[arg-type]
+    return out
+
+
+def training_regimes(doc: dict[str, Any] | None) -> dict[str, float]:
+    """A model document's share of training rows per motion regime (its ``coverage``)."""
+    from powerfit.core.numbers import finite_number
+
+    cov = doc.get("coverage") if doc else None
+    rows = cov.get("regimes") if isinstance(cov, dict) else None
+    out: dict[str, float] = {}
+    for r in rows if isinstance(rows, list) else []:
+        share = r.get("train_share") if isinstance(r, dict) else None
+        if isinstance(r, dict) and isinstance(r.get("regime"), str) and finite_number(share):
+            out[r["regime"]] = float(share)              # type: ignore[arg-type]
+    return out

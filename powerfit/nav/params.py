@@ -194,6 +194,7 @@ class NavOverrides:
     time_limit_s: float | None = None
     stall_s: float | None = None            # 0: never recover
     monitor_margin_m: float | None = None   # negative: the collision monitor off
+    learn_terrain: bool | None = None       # learn the terrain from the measured power (on a terrain map)
 
     def __post_init__(self) -> None:
         for name, enum in (("profile", Profile), ("mode", Mode), ("solver", Solver), ("shooting", Shooting)):
@@ -288,6 +289,8 @@ def resolve_params(source: NavParams | Path | str | None = None, overrides: NavO
         loop["stall_s"] = o.stall_s
     if o.monitor_margin_m is not None:
         loop["monitor_margin_m"] = o.monitor_margin_m if o.monitor_margin_m >= 0 else None
+    if o.learn_terrain is not None:
+        loop["learn_terrain"] = o.learn_terrain
     nav = replace(nav, **loop)
     if not (finite_number(nav.time_limit_s) and nav.time_limit_s > 0):
         raise ConfigError(f"navigation.time_limit_s {brief(nav.time_limit_s)}: must be a finite number > 0 seconds")

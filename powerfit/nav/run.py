@@ -42,6 +42,7 @@ replanner's map :mod:`powerfit.nav.replan`; this module is the entry point that 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -51,9 +52,10 @@ from powerfit.core.choices import Avoid
 from powerfit.core.errors import ConfigError
 from powerfit.core.interfaces import Robot
 from powerfit.core.signals import StopFlag
-from powerfit.nav.behaviours import within_stopping
+from powerfit.nav.behaviours import Behaviour, default_behaviours, within_stopping
 from powerfit.nav.localize import ScanLocalizer
 from powerfit.nav.navigator import Controller, Navigator, collision_monitor, local_goal_index, obstacle_activation
+from powerfit.nav.nmpc import Mode
 from powerfit.nav.recorder import RunSummary, StepKind, empty_log
 from powerfit.nav.replan import Replanner
 from powerfit.nav.settings import NavSettings
@@ -72,7 +74,8 @@ class RunResult:
 def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ctrl: Controller, *,
                    settings: NavSettings | None = None, avoid: Avoid | str = Avoid.potential,
                    replanner: Replanner | None = None, stop: StopFlag | None = None,
-                   localizer: ScanLocalizer | None = None, unmapped_only: bool | None = None) -> RunResult:
+                   localizer: ScanLocalizer | None = None, unmapped_only: bool | None = None,
+                   more_behaviours: Sequence[Behaviour] = ()) -> RunResult:
     """Drive ``robot`` along ``path`` to ``goal``; the run's log and summary.
 
     ``localizer``: the robot's pose on the map, each scan matched against it (None: the robot's
@@ -82,13 +85,16 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
     return otherwise (the thesis profile keeps the thesis's rule). A simulated run succeeds only when the
     simulator's true pose ends within ``success_tolerance_m`` of the goal, without collision.
 
+    ``more_behaviours``: behaviours run before the defaults each period (the terrain learner).
     ``stop``: the flag of :func:`powerfit.core.signals.stop_on_signals`; when a signal arrives
     (even one a solver swallowed) the run ends within the control period with status
     ``interrupted``, the robot stopped, and the log and summary of what was driven.
     """
     if avoid not in tuple(Avoid):
         raise ConfigError(f"--avoid {avoid!r}: choose {', '.join(Avoid)}")
+    energy_mode = bool(ctrl.uses_power and ctrl.s.mode is Mode.energy)
+    behaviours = [*more_behaviours, *default_behaviours(Avoid(avoid), replanner=replanner, energy_mode=energy_mode)]
     nav = Navigator(robot, ctrl, settings=settings, avoid=Avoid(avoid), replanner=replanner, stop=stop,
-                    localizer=localizer, unmapped_only=unmapped_only)
+                    localizer=localizer, unmapped_only=unmapped_only, behaviours=behaviours)
     log, summary = nav.run(path, goal)
     return RunResult(log, summary, nav.replanned)

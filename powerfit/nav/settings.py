@@ -36,6 +36,9 @@ class NavSettings:
     energy_ease_s: float = 4.0     # energy mode: no progress this long (or the monitor holding the robot) -> the energy term set aside until there is (0: never)
     energy_yield: bool = True      # energy mode: a return within the stopping distance + the guard's margin -> the energy term set aside there
     monitor_margin_m: float | None = 0.01   # collision monitor's margin beyond the robot's radius (None: off)
+    learn_terrain: bool = True     # on a terrain map with a model that prices the ground: learn the terrain from the measured power
+    terrain_trust: float = 0.7     # the prior probability that the terrain map's class of a cell is right
+    terrain_replan_share: float | None = 0.1   # replan when the learnt terrain changes the rest of the route's energy by more than this share (None: never)
 
     def __post_init__(self) -> None:
         lo, hi = CONTROL_PERIOD_RANGE_S
@@ -58,7 +61,13 @@ class NavSettings:
             if isinstance(value, bool) or not isinstance(value, int) or not (name == "progress_points" or value >= 1) \
                     or not 0 <= value <= top:
                 raise ConfigError(f"{name} = {brief(value)}: a whole number of path points, up to {top}")
-        for name in ("line_of_sight", "energy_yield"):
+        if not _number(self.terrain_trust) or not 0 < self.terrain_trust < 1:
+            raise ConfigError(f"terrain_trust = {brief(self.terrain_trust)}: a probability strictly between 0 and 1")
+        share = self.terrain_replan_share
+        if share is not None and (not _number(share) or not 0 < share <= 10):
+            raise ConfigError(f"terrain_replan_share = {brief(share)}: a share of the route's energy in (0, 10], "
+                              "or null (never replan on the learnt terrain)")
+        for name in ("line_of_sight", "energy_yield", "learn_terrain"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"{name} = {brief(getattr(self, name))}: true or false")
 
