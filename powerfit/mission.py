@@ -347,8 +347,10 @@ def _learner(req: NavRequest, m: Any, believed: Any, pf: PowerFunction | None, g
         return None
     from powerfit.learn.drive import learner_for
 
+    # only a route chosen by its energy changes with the ground: other objectives learn, and keep their route
+    share = s.terrain_replan_share if req.objective is Objective.energy else None
     return learner_for(m, believed, pf, req.platform, (float(goal[0]), float(goal[1])), trust=s.terrain_trust,
-                       replan_share=s.terrain_replan_share, v_max_mps=ctrl.v_max_mps,
+                       replan_share=share, v_max_mps=ctrl.v_max_mps,
                        omega_max_radps=ctrl.omega_max_radps, accel_mps2=ctrl.accel_max_mps2)
 
 

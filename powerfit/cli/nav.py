@@ -99,7 +99,7 @@ def nav_cmd(
     allow_other_model: bool = typer.Option(False, "--allow-other-model", help="Drive with a model fitted for another robot (refused otherwise); the summary says so."),
     reserve: float = typer.Option(None, "--reserve", help="Refuse (exit 1, nothing driven) a goal whose predicted energy, with its band, would take the pack below this share of its charge, e.g. 0.2; without it, such a goal is only warned about."),
     terrain: Path = typer.Option(None, "--terrain", help="The terrain map the robot believes, over --world's obstacles: a learnt map (a run's terrain_learnt.yaml, `powerfit map terrain -o`) or any world or map with a terrain: section; default: --world's own (in the simulator the world's terrain stays the truth)."),
-    learn_terrain: bool = typer.Option(None, "--learn-terrain/--no-learn-terrain", help="On a terrain map with a model that prices the ground: tell the terrain from the measured power as it drives, replan where that changes the route's energy by over navigation.terrain_replan_share, and write terrain_learnt.yaml in the run folder; default: the --params file's (on)."),
+    learn_terrain: bool = typer.Option(None, "--learn-terrain/--no-learn-terrain", help="On a terrain map with a model that prices the ground: tell the terrain from the measured power as it drives (with --objective energy, replan where that changes the route's energy by over navigation.terrain_replan_share), and write terrain_learnt.yaml in the run folder; default: the --params file's (on)."),
     force: bool = typer.Option(False, "--force", help="Replace an existing run folder."),
 ) -> None:
     """Drive the robot to a goal on a map: reference path, localization on the map, then the energy-aware NMPC with potential-field avoidance."""

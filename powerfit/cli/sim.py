@@ -31,6 +31,7 @@ def simulate_teleop_cmd(
     start_time: float = typer.Option(None, "--start-time", help="The session's start, epoch seconds (default: now, as a robot stamps its logs); fixed, the same command writes the same bytes."),
     force: bool = typer.Option(False, "--force", help="Overwrite an existing output."),
     ros1: bool = typer.Option(False, "--ros1", help="Drive a running robot over ROS 1 (/cmd_vel; walls seen in /scan), e.g. `powerfit simulate robot --ros1`, recorded with `rosbag record`."),
+    wait: float = typer.Option(10.0, "--wait", help="--ros1: seconds to wait for the ROS master and the robot's /scan at start."),
 ) -> None:
     """Drive the simulated robot with the thesis's teleop programs and write real log files (or drive a robot over ROS 1)."""
     from powerfit.core.outputs import check_outputs
@@ -51,7 +52,8 @@ def simulate_teleop_cmd(
             raise ConfigError("--ros1 drives a robot over ROS; record it with `rosbag record` instead of -o, and give "
                               "--minutes instead of --full-discharge")
         with stop_on_signals() as stop, progress_bar("teleop over ROS 1", minutes * 60) as update:
-            driver = drive_teleop_ros1(load_platform(platform), minutes, seed=seed, progress=update, stop=stop)
+            driver = drive_teleop_ros1(load_platform(platform), minutes, seed=seed, progress=update, stop=stop,
+                                       wait_s=positive(wait, "--wait", "seconds"))
         if stop.raised:
             typer.echo(f"powerfit: interrupted by {stop.name}; the robot was "
                        f"sent a stop after {len(driver.log)} manoeuvres", err=True)

@@ -161,46 +161,50 @@ def _row(spec: SiteSpec, arm: str, k: int, out: Any) -> dict[str, Any]:
     return row
 
 
-def run_mission(spec: SiteSpec, arm: str, k: int, folder: str) -> dict[str, Any]:
-    """Mission ``k`` of an arm that learns nothing (shortest, full, prior): its row."""
+def run_mission(spec: SiteSpec, arm: str, k: int) -> dict[str, Any]:
+    """Mission ``k`` of an arm that learns nothing (shortest, full, prior): its row. The yard and
+    its prior are written afresh from the spec where the worker runs (a remote worker has no view
+    of the report folder)."""
     from powerfit.sim.yards import yard
 
-    world = yard(spec.yard)
-    start, goal = missions(world, spec.missions)[k]
-    root = Path(folder)
-    try:
-        out = _navigate(root / "world.yaml", start, goal, arm=arm,
-                        terrain=root / "prior.yaml" if arm == "prior" else None, learn=False,
-                        time_limit_s=spec.time_limit_s, seed=k)
-    except PowerfitError as err:
-        return {"arm": arm, "mission": k + 1, "success": False, "status": f"error: {str(err)[:160]}",
-                "energy_j": float("nan")}
+    start, goal = missions(yard(spec.yard), spec.missions)[k]
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        prepare_folder(spec, root)
+        try:
+            out = _navigate(root / "world.yaml", start, goal, arm=arm,
+                            terrain=root / "prior.yaml" if arm == "prior" else None, learn=False,
+                            time_limit_s=spec.time_limit_s, seed=k)
+        except PowerfitError as err:
+            return {"arm": arm, "mission": k + 1, "success": False, "status": f"error: {str(err)[:160]}",
+                    "energy_j": float("nan")}
     return _row(spec, arm, k, out)
 
 
-def run_learning(spec: SiteSpec, folder: str) -> dict[str, Any]:
+def run_learning(spec: SiteSpec) -> dict[str, Any]:
     """Every mission of the learning arm in turn, each on the prior fused with the runs before it:
-    their rows, and each mission's accuracy on the cells it drove."""
+    their rows, each mission's accuracy on the cells it drove, and the belief after the last."""
     from powerfit.learn.drive import load_terrain_map
     from powerfit.learn.fuse import fuse_runs, read_run_evidence, write_site
     from powerfit.mission import write_run
     from powerfit.sim.yards import yard, yard_world
 
-    world = yard(spec.yard)
-    root = Path(folder)
     truth = yard_world(spec.yard).terrain
     assert truth is not None
     rows: list[dict[str, Any]] = []
     runs: list[Path] = []
     last_belief = None
     with tempfile.TemporaryDirectory() as tmp:
-        site = root / "prior.yaml"
-        for k, (start, goal) in enumerate(missions(world, spec.missions)):
+        root = Path(tmp)
+        prepare_folder(spec, root)
+        prior_path = root / "prior.yaml"
+        site = prior_path
+        for k, (start, goal) in enumerate(missions(yard(spec.yard), spec.missions)):
             if runs:
-                prior = load_terrain_map(root / "prior.yaml")
-                belief = fuse_runs(prior, [read_run_evidence(r) for r in runs], trust=_trust())
-                site = write_site(belief, str(root / "prior.yaml"), [read_run_evidence(r) for r in runs],
-                                  Path(tmp) / f"site_{k}.yaml", trust=_trust(), force=True)
+                evidence = [read_run_evidence(r) for r in runs]
+                belief = fuse_runs(load_terrain_map(prior_path), evidence, trust=_trust())
+                site = write_site(belief, str(prior_path), evidence, root / f"site_{k}.yaml", trust=_trust(),
+                                  force=True)
             try:
                 out = _navigate(root / "world.yaml", start, goal, arm="learn", terrain=site, learn=True,
                                 time_limit_s=spec.time_limit_s, seed=k)
@@ -208,16 +212,15 @@ def run_learning(spec: SiteSpec, folder: str) -> dict[str, Any]:
                 rows.append({"arm": "learn", "mission": k + 1, "success": False, "status": f"error: {str(err)[:160]}",
                              "energy_j": float("nan")})
                 continue
-            run = Path(tmp) / f"run_{k}"
+            run = root / f"run_{k}"
             write_run(out, run)
             runs.append(run)
             row = _row(spec, "learn", k, out)
-            prior = load_terrain_map(root / "prior.yaml")
-            last_belief = fuse_runs(prior, [read_run_evidence(r) for r in runs], trust=_trust())
+            last_belief = fuse_runs(load_terrain_map(prior_path), [read_run_evidence(r) for r in runs],
+                                    trust=_trust())
             row.update(driven_accuracy(last_belief, out.result.log, truth))
             rows.append(row)
-    best = last_belief.best()[0] if last_belief is not None else None
-    return {"rows": rows, "_belief": last_belief, "_best": best}
+    return {"rows": rows, "_belief": last_belief}
 
 
 def _trust() -> float:

@@ -2,10 +2,11 @@
 cluster, as a report folder.
 
 The learning arm is one task (each mission needs the ones before it); the other arms' missions
-are a task each, so two workers drive the learning sequence beside the rest. The report folder
-keeps the yard (``world.yaml``) and the wrong prior (``prior.yaml``) it drove on, and the final
-learnt map (``site.yaml`` and its images), so that ``nav --world world.yaml --terrain site.yaml``
-drives the next mission on it.
+are a task each, so two workers drive the learning sequence beside the rest. Each worker writes
+its own yard and prior from the settings (a remote worker has no view of the report folder). The
+report folder keeps both (``world.yaml``, ``prior.yaml``) and the final learnt map (``site.yaml``
+and its images), so that ``nav --world world.yaml --terrain site.yaml`` drives the next mission
+on it.
 """
 
 from __future__ import annotations
@@ -51,11 +52,11 @@ def prepare_site(*, yard: int, missions: int, wrong: float, seed: int, time_limi
     return spec
 
 
-def site_task(spec: S.SiteSpec, arm: str, k: int, folder: str) -> dict[str, Any]:
+def site_task(spec: S.SiteSpec, arm: str, k: int) -> dict[str, Any]:
     """One task: a mission of a non-learning arm, or (``arm == "learn"``) the whole learning sequence."""
     if arm == "learn":
-        return S.run_learning(spec, folder)
-    return S.run_mission(spec, arm, k, folder)
+        return S.run_learning(spec)
+    return S.run_mission(spec, arm, k)
 
 
 def run_site(spec: S.SiteSpec, output: Path, *, workers: int = 2, scheduler: str | None = None, force: bool = False,
@@ -70,8 +71,8 @@ def run_site(spec: S.SiteSpec, output: Path, *, workers: int = 2, scheduler: str
     with atomic_path(output, force=force) as tmp:
         tmp.mkdir()
         changes = S.prepare_folder(spec, tmp)
-        calls: list[tuple[Any, ...]] = [(spec, "learn", 0, str(tmp))]
-        calls += [(spec, arm, k, str(tmp)) for arm in ("shortest", "full", "prior") for k in range(spec.missions)]
+        calls: list[tuple[Any, ...]] = [(spec, "learn", 0)]
+        calls += [(spec, arm, k) for arm in ("shortest", "full", "prior") for k in range(spec.missions)]
         t0 = time.perf_counter()
         results = on_cluster(site_task, calls, workers=workers, scheduler=scheduler,
                              progress=(lambda d, _t: progress(d)) if progress is not None else None)

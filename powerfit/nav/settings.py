@@ -38,7 +38,7 @@ class NavSettings:
     monitor_margin_m: float | None = 0.01   # collision monitor's margin beyond the robot's radius (None: off)
     learn_terrain: bool = True     # on a terrain map with a model that prices the ground: learn the terrain from the measured power
     terrain_trust: float = 0.7     # the prior probability that the terrain map's class of a cell is right
-    terrain_replan_share: float | None = 0.1   # replan when the learnt terrain changes the rest of the route's energy by more than this share (None: never)
+    terrain_replan_share: float | None = 0.1   # --objective energy: replan when the learnt terrain changes the rest of the route's energy by more than this share (None: never)
 
     def __post_init__(self) -> None:
         lo, hi = CONTROL_PERIOD_RANGE_S

@@ -1,4 +1,4 @@
-"""ROS 1 for real: a roscore on a free port, the sim node, `powerfit nav --robot ros1`, `rosbag record`.
+"""ROS 1 for real, navigation: `powerfit nav --robot ros1` against the sim node on a real roscore.
 
 Skipped where Debian's ROS 1 is not installed (`.ci/run` installs it with apt-get).
 """
@@ -7,102 +7,18 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import signal
-import socket
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 import pytest
 
-from powerfit.ros import ros1_available
+from tests.ros.ros1 import SKIP, _free_port, cmd_log, powerfit, sim_node, spawn, stop
 
-pytestmark = pytest.mark.skipif(shutil.which("roscore") is None or not ros1_available(),
-                                reason="ROS 1 is not installed (apt-get install ros-core python3-rospy ...; see .ci/run)")
-TOPICS = ["/odom", "/joint_states", "/battery_state", "/imu", "/scan", "/cmd_vel", "/tf"]
-_SPAWNED: list[subprocess.Popen] = []       # killed when the test ends, passed or failed
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-@pytest.fixture()
-def ros(tmp_path: Path) -> Iterator[dict[str, str]]:
-    """A real roscore on a free port; the environment that points at it."""
-    port = _free_port()
-    env = {**os.environ, "ROS_MASTER_URI": f"http://127.0.0.1:{port}", "ROS_IP": "127.0.0.1",
-           "ROS_HOME": str(tmp_path / "ros_home"), "PYTHONUNBUFFERED": "1"}
-    core = subprocess.Popen(["roscore", "-p", str(port)], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
-    deadline = time.monotonic() + 30
-    while subprocess.run(["rostopic", "list"], env=env, capture_output=True).returncode != 0:
-        assert time.monotonic() < deadline, "roscore did not come up"
-        time.sleep(0.3)
-    try:
-        yield env
-    finally:
-        while _SPAWNED:                              # a failed test leaves no node running into the next
-            p = _SPAWNED.pop()
-            if p.poll() is None:
-                if os.getpgid(p.pid) == p.pid:           # its own session (rosbag record): the whole group
-                    os.killpg(p.pid, signal.SIGKILL)
-                else:
-                    p.kill()
-            p.communicate()
-        os.killpg(core.pid, signal.SIGINT)
-        try:
-            core.wait(10)
-        except subprocess.TimeoutExpired:
-            os.killpg(core.pid, signal.SIGKILL)
-
-
-def spawn(cmd: list[str], **kw) -> subprocess.Popen:
-    p = subprocess.Popen(cmd, **kw)
-    _SPAWNED.append(p)
-    return p
-
-
-def powerfit(*args: str, env: dict[str, str], cwd: Path, **kw) -> subprocess.Popen:
-    kw = {"stdout": subprocess.PIPE, "stderr": subprocess.PIPE, **kw}
-    return spawn([sys.executable, "-m", "powerfit", *args], env=env, cwd=cwd, text=True, **kw)
-
-
-def sim_node(env: dict[str, str], cwd: Path, *args: str) -> subprocess.Popen:
-    """The sim node, its output in files (a pipe nobody reads would block it once full)."""
-    with open(cwd / "node.out", "w") as out, open(cwd / "node.err", "w") as err:
-        p = powerfit("simulate", "robot", "--ros1", "--truth", "truth.parquet", *args, env=env, cwd=cwd,
-                     stdout=out, stderr=err)
-    p.log_dir = cwd  # type: ignore[attr-defined]
-    deadline = time.monotonic() + 30
-    while "/scan" not in subprocess.run(["rostopic", "list"], env=env, capture_output=True, text=True).stdout:
-        assert p.poll() is None, (cwd / "node.err").read_text()
-        assert time.monotonic() < deadline, "sim node did not come up"
-        time.sleep(0.3)
-    return p
-
-
-def stop(p: subprocess.Popen, sig: int = signal.SIGINT, timeout: float = 30) -> tuple[int, str, str]:
-    """Signal, wait: (exit code, stdout, stderr); a sim node's from its files."""
-    p.send_signal(sig)
-    out, err = p.communicate(timeout=timeout)
-    if hasattr(p, "log_dir"):
-        out, err = (p.log_dir / "node.out").read_text(), (p.log_dir / "node.err").read_text()
-    return p.returncode, out, err
-
-
-def cmd_log(path: Path) -> pd.DataFrame:
-    text = path.read_text().strip().splitlines()
-    if len(text) < 2:
-        return pd.DataFrame(columns=["field.linear.x", "field.angular.z"])
-    return pd.read_csv(path)
+pytestmark = SKIP
 
 
 @pytest.mark.slow
@@ -158,70 +74,6 @@ def test_stale_sensors_hold_and_a_killed_nav_leaves_zero(ros, tmp_path: Path) ->
     stop(node)
 
 
-def test_a_killed_teleop_leaves_zero_and_a_stopped_node_writes_its_truth(ros, tmp_path: Path) -> None:
-    """A signal is recorded, not raised, while either publishes (an interrupt inside rospy's
-    ``publish`` breaks its lock): the teleop stops the robot and says so; the node ends its tick
-    and writes the truth."""
-    node = sim_node(ros, tmp_path, "--speed", "2")
-    with open(tmp_path / "cmd.csv", "w") as f:
-        echo = spawn(["rostopic", "echo", "-p", "/cmd_vel"], env=ros, stdout=f, stderr=subprocess.DEVNULL)
-        tele = powerfit("simulate", "teleop", "--ros1", "--minutes", "5", env=ros, cwd=tmp_path)
-        deadline = time.monotonic() + 60
-        while not (cmd_log(tmp_path / "cmd.csv")["field.linear.x"].abs() > 0.05).any():
-            assert tele.poll() is None, tele.communicate()
-            assert time.monotonic() < deadline, "teleop never drove"
-            time.sleep(0.2)
-        code, _, err = stop(tele, signal.SIGTERM)
-        time.sleep(1.0)
-        echo.send_signal(signal.SIGINT)
-        echo.wait(10)
-    assert code == 143 and "interrupted by SIGTERM" in err and "Traceback" not in err, err
-    last = cmd_log(tmp_path / "cmd.csv").iloc[-1]
-    assert last["field.linear.x"] == 0 and last["field.angular.z"] == 0
-    code, out, err = stop(node)
-    assert code == 0 and "Traceback" not in err and "sim node stopped" in out, err
-    assert len(pd.read_parquet(tmp_path / "truth.parquet")) > 100
-
-
-@pytest.mark.slow
-def test_rosbag_record_of_teleop_ingests_within_1_percent_of_truth(ros, tmp_path: Path) -> None:
-    node = sim_node(ros, tmp_path, "--speed", "4")
-    rec = spawn(["rosbag", "record", "-O", "teleop.bag", *TOPICS], env=ros, cwd=tmp_path,
-                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    deadline = time.monotonic() + 20
-    while "/record" not in subprocess.run(["rosnode", "list"], env=ros, capture_output=True, text=True).stdout:
-        assert time.monotonic() < deadline, "rosbag record did not start"
-        time.sleep(0.2)
-    tele = powerfit("simulate", "teleop", "--ros1", "--minutes", "1", env=ros, cwd=tmp_path)
-    _, err = tele.communicate(timeout=120)
-    assert tele.returncode == 0, err
-    os.killpg(rec.pid, signal.SIGINT)
-    rec.wait(20)
-    stop(node)
-    csv = tmp_path / "csv"
-    csv.mkdir()
-    for topic in ("/odom", "/joint_states", "/battery_state", "/imu", "/cmd_vel"):   # ROS's own exporter
-        with open(csv / f"{topic.strip('/')}.csv", "w") as f:
-            subprocess.run(["rostopic", "echo", "-b", "teleop.bag", "-p", topic], env=ros, cwd=tmp_path, stdout=f,
-                           check=True)
-    truth = pd.read_parquet(tmp_path / "truth.parquet")
-    from powerfit.core.table import read_table
-    from powerfit.ingest.resample import Series, resample_mean
-
-    for src, table in (("teleop.bag", "bag.parquet"), ("csv", "csv.parquet")):
-        r = subprocess.run([sys.executable, "-m", "powerfit", "ingest", src, "-o", table], env=ros, cwd=tmp_path,
-                           capture_output=True, text=True)
-        assert r.returncode == 0, r.stderr
-        t = read_table(tmp_path / table)
-        seg = t.meta["segments"][0]
-        grid = t.frame["t_s"].to_numpy() + seg["epoch_start_s"] - seg["start_s"]
-        true = resample_mean(Series(truth["stamp_s"].to_numpy(), truth["power_w"].to_numpy()), grid, t.meta["rate_hz"])
-        ok = np.isfinite(true)
-        assert ok.mean() > 0.95 and t.frame["t_s"].iloc[-1] > 55          # the whole minute is there
-        measured = t.frame["power_w"].to_numpy()[ok]
-        assert abs(measured.mean() / true[ok].mean() - 1) < 0.01, (src, measured.mean(), true[ok].mean())
-
-
 def test_nav_names_the_missing_topics(ros, tmp_path: Path) -> None:
     nav = powerfit("nav", "--robot", "ros1", "--wait", "1", "-o", "run", env=ros, cwd=tmp_path)
     _, err = nav.communicate(timeout=60)
@@ -230,7 +82,7 @@ def test_nav_names_the_missing_topics(ros, tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("cmd", [["nav", "--robot", "ros1", "--wait", "1", "-o", "run"],
-                                 ["simulate", "teleop", "--ros1", "--minutes", "0.1"]])
+                                 ["simulate", "teleop", "--ros1", "--minutes", "0.1", "--wait", "1"]])
 def test_no_ros_master_is_one_line_within_the_wait(tmp_path: Path, cmd: list[str]) -> None:
     env = {**os.environ, "ROS_MASTER_URI": f"http://127.0.0.1:{_free_port()}"}     # nothing listens there
     r = subprocess.run([sys.executable, "-m", "powerfit", *cmd], cwd=tmp_path, env=env, capture_output=True,

@@ -56,7 +56,7 @@ navigation:
   monitor_margin_m: 0.01                # collision monitor's margin beyond the robot's radius (None: off)
   learn_terrain: true                   # on a terrain map with a model that prices the ground: learn the terrain from the measured power
   terrain_trust: 0.7                    # the prior probability that the terrain map's class of a cell is right
-  terrain_replan_share: 0.1             # replan when the learnt terrain changes the rest of the route's energy by more than this share (None: never)
+  terrain_replan_share: 0.1             # --objective energy: replan when the learnt terrain changes the rest of the route's energy by more than this share (None: never)
 
 localization:
   range_sigma_m: 0.03                   # a return's distance to the mapped wall: lidar noise + map raster
