@@ -64,3 +64,12 @@ def powerfit_here(tmp_path: Path) -> Callable[..., tuple[int, str]]:
         return r.returncode, r.stderr
 
     return run
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Files that hold a slow test run first. pytest-xdist (``--dist loadfile``) hands whole files
+    to the workers as they free up, in this order; a long file left for last (the alphabet put the
+    signal and install tests there) holds the run while the other worker idles, and longest
+    first is close to the best a greedy schedule does. The order within a file is kept."""
+    slow = {item.path for item in items if item.get_closest_marker("slow") is not None}
+    items.sort(key=lambda item: item.path not in slow)

@@ -22,7 +22,7 @@ from powerfit.core.maps import OccupancyMap
 from powerfit.core.robot import RobotDescription
 from powerfit.core.terrain import TerrainLayer, terrain_confidence, terrain_from_spec
 from powerfit.learn.belief import UNKNOWN, TerrainBelief, write_belief
-from powerfit.learn.online import PowerLikelihood, TerrainLearner
+from powerfit.learn.online import PowerLikelihood, TerrainLearner, stand_in_for
 from powerfit.model.power import PowerFunction
 
 __all__ = ["LEARNT_STEM", "TerrainMap", "for_planning", "learner_for", "load_terrain_map", "stand_in_for", "world_digest",
@@ -103,22 +103,6 @@ def for_planning(layer: TerrainLayer, stand_in: str | None) -> TerrainLayer:
                         classes.index(stand_in if default == UNKNOWN else default), layer.source)
 
 
-def stand_in_for(energy_per_m: Any, pf: PowerFunction, platform: RobotDescription) -> str | None:
-    """The known terrain whose cruise energy per metre under ``pf`` is nearest ``energy_per_m``
-    (the dearest known where that is not a number: ground never measured is avoided); None for a
-    model that does not price the ground."""
-    from powerfit.core.numbers import finite_number
-    from powerfit.nav.powerterm import cruise_energy_per_m
-
-    if not pf.terrains:
-        return None
-    per_m = {c: cruise_energy_per_m(pf.function, platform.geometry, v_max_mps=platform.limits.v_max_mps,
-                                    voltage_v=platform.battery.nominal_v, terrain=c) for c in pf.terrains}
-    if not finite_number(energy_per_m):          # unknown ground never measured: avoided as the dearest known
-        return max(per_m, key=lambda c: per_m[c])
-    return min(per_m, key=lambda c: abs(per_m[c] - float(energy_per_m)))
-
-
 def learner_for(m: OccupancyMap, believed: TerrainMap | None, pf: PowerFunction | None, platform: RobotDescription,
                 goal: tuple[float, float], *, trust: float, replan_share: float | None, v_max_mps: float,
                 omega_max_radps: float, accel_mps2: float) -> TerrainLearner | None:
@@ -168,5 +152,4 @@ def write_learnt(learner: TerrainLearner, folder: Path, meta: dict[str, Any]) ->
     ``meta`` names the robot, the model and the world (``world`` is digested as ``world_sha256``)."""
     world = meta.get("world")
     return write_belief(learner.belief, folder, LEARNT_STEM,
-                        {**meta, "world_sha256": world_digest(str(world)) if world is not None else None,
-                         "unknown_planned_as": learner.stand_in.get(UNKNOWN)})
+                        {**meta, "world_sha256": world_digest(str(world)) if world is not None else None})

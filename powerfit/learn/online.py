@@ -47,7 +47,7 @@ from powerfit.nav.powerterm import cruise_energy_per_m, power_inputs
 if TYPE_CHECKING:
     from powerfit.nav.navigator import Navigator
 
-__all__ = ["CORRELATION_S", "MOVING", "PowerLikelihood", "TerrainLearner"]
+__all__ = ["CORRELATION_S", "MOVING", "PowerLikelihood", "TerrainLearner", "stand_in_for"]
 
 #: the residuals' correlation time (s): each period's evidence counts for dt / CORRELATION_S of one
 #: (the battery's reading lags the motors by under a Husky's 0.2 s period)
@@ -120,6 +120,21 @@ class PowerLikelihood:
         # unknown: flat over [0, high], high well above what any class predicts for this motion
         high = max(3.0 * float(np.max(predicted_w)), float(np.max(predicted_w + 10.0 * scale)), 10.0)
         return np.append(known, -np.log(high))
+
+
+def stand_in_for(energy_per_m: Any, pf: PowerFunction, platform: RobotDescription) -> str | None:
+    """The known terrain whose cruise energy per metre under ``pf`` is nearest ``energy_per_m``
+    (the dearest known where that is not a number: ground never measured is avoided); None for a
+    model that does not price the ground."""
+    from powerfit.core.numbers import finite_number
+
+    if not pf.terrains:
+        return None
+    per_m = {c: cruise_energy_per_m(pf.function, platform.geometry, v_max_mps=platform.limits.v_max_mps,
+                                    voltage_v=platform.battery.nominal_v, terrain=c) for c in pf.terrains}
+    if not finite_number(energy_per_m):
+        return max(per_m, key=lambda c: per_m[c])
+    return min(per_m, key=lambda c: abs(per_m[c] - float(energy_per_m)))
 
 
 @dataclass
@@ -201,18 +216,15 @@ class TerrainLearner:
 
     def planning_layer(self) -> TerrainLayer:
         """The learnt map as the planner and the NMPC price it: ``unknown`` ground as the known
-        class whose cruise energy per metre is nearest its measured one."""
+        class whose cruise energy per metre is nearest its measured one (:func:`stand_in_for`)."""
         b = self.belief
         k, _ = b.best()
         unknown = (k == len(b.classes) - 1) & b.driven
-        if unknown.any():
-            measured = float(np.nanmedian(b.energy_per_m()[unknown]))
-            lik = self.likelihood
-            per_m = {c: cruise_energy_per_m(lik.power.function, lik.platform.geometry, v_max_mps=1.0,
-                                            voltage_v=lik.platform.battery.nominal_v, terrain=c)
-                     for c in b.classes[:-1]}
-            self.stand_in = {UNKNOWN: min(per_m, key=lambda c: abs(per_m[c] - measured))}
-        return b.layer("learnt terrain", self.stand_in or {UNKNOWN: b.classes[0]})
+        measured = float(np.nanmedian(b.energy_per_m()[unknown])) if unknown.any() else None
+        lik = self.likelihood
+        stand_in = stand_in_for(measured, lik.power, lik.platform)
+        self.stand_in = {UNKNOWN: stand_in} if stand_in is not None else {}
+        return b.layer("learnt terrain", self.stand_in)
 
     def _check(self, nav: Navigator, period: Period) -> bool:
         best = self.belief.best()[0]

@@ -241,12 +241,16 @@ class GridWorld:
     source: str = ""
     terrain: TerrainLayer | None = None
     _nearest: np.ndarray = field(init=False, repr=False)
+    _free_m: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         from scipy.ndimage import distance_transform_edt
 
-        # per cell: the index of the nearest occupied cell (scipy's exact Euclidean distance transform)
-        self._nearest = distance_transform_edt(~self.occupied, return_distances=False, return_indices=True)
+        # per cell: the index of the nearest occupied cell and the distance to it, centre to centre
+        # (scipy's exact Euclidean distance transform); a point in the cell lies at least that less
+        # two half-diagonals from any occupied cell (the rays' sphere tracing skips that far)
+        dist, self._nearest = distance_transform_edt(~self.occupied, return_distances=True, return_indices=True)
+        self._free_m = ((dist - np.sqrt(2.0)) * self.resolution_m).astype(np.float32)
 
     @property
     def bounds(self) -> tuple[float, float, float, float]:
@@ -279,17 +283,49 @@ class GridWorld:
         return np.where(inside, d, np.inf)
 
     def raycast(self, origin: np.ndarray, angles: np.ndarray, max_range: float) -> np.ndarray:
-        """March each ray in quarter-cell steps; the first occupied cell ends it."""
+        """Each ray's range: the first of its samples a quarter cell apart that falls in an
+        occupied cell (inf: none within ``max_range``).
+
+        The samples are not all tested: from a free sample the ray skips every sample closer than
+        its cell's free distance (the distance transform's, centre to centre, less a cell
+        diagonal), which no occupied cell can reach — sphere tracing, exact to the sample, in
+        tens of steps instead of hundreds (5x faster on the nav suite's maps). A ray that leaves
+        the grid meets nothing more (it cannot come back into a rectangle); one from outside the
+        grid is marched sample by sample until it enters."""
         o = np.asarray(origin, float)
         ang = np.asarray(angles, float)
         step = self.resolution_m / 4
         ts = np.arange(step, max_range + step, step)
-        pts = o[..., None, None, :] + ts[:, None] * np.stack([np.cos(ang), np.sin(ang)], -1)[..., None, :]
-        r, c, inside = self._cells(pts)
-        hit = self.occupied[r, c] & inside
-        first = np.argmax(hit, axis=-1)
-        any_hit = hit.any(axis=-1)
-        return np.where(any_hit, ts[first], np.inf)
+        if not self.occupied.any():
+            return np.full(ang.shape, np.inf)
+        # each ray's origin (an origin per row of angles, or one for all)
+        oxy = np.broadcast_to(o.reshape(o.shape[:-1] + (1,) * (ang.ndim - o.ndim + 1) + (2,)), (*ang.shape, 2))
+        ox, oy = oxy[..., 0].ravel(), oxy[..., 1].ravel()
+        dx, dy = np.cos(ang).ravel(), np.sin(ang).ravel()
+        rows, cols = self.occupied.shape
+        x0, y0, res = self.origin[0], self.origin[1], self.resolution_m
+
+        def cells(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            c = np.floor((x - x0) / res).astype(np.int64)
+            r = np.floor((y - y0) / res).astype(np.int64)
+            return r, c, (r >= 0) & (r < rows) & (c >= 0) & (c < cols)
+
+        from_inside = cells(ox, oy)[2]       # a ray from outside the grid may yet enter it: no drop
+        k = np.zeros(dx.size, np.int64)      # the next sample to test, per ray
+        out = np.full(dx.size, np.inf)
+        active = np.arange(dx.size)
+        while active.size:
+            t = ts[k[active]]
+            r, c, inside = cells(ox[active] + t * dx[active], oy[active] + t * dy[active])
+            rc, cc = np.where(inside, r, 0), np.where(inside, c, 0)
+            hit = inside & self.occupied[rc, cc]
+            out[active[hit]] = ts[k[active[hit]]]
+            # every sample nearer than the cell's free distance is free: skip them
+            jump = np.where(inside, np.floor(np.maximum(self._free_m[rc, cc], 0.0) / step), 0.0).astype(np.int64)
+            k[active] += np.maximum(jump, 1)
+            keep = ~hit & (k[active] < len(ts)) & (inside | ~from_inside[active])
+            active = active[keep]
+        return out.reshape(ang.shape)
 
 
 _OB_KEYS = {"wall": {"points", "thickness"}, "rect": {"center", "size", "yaw"},
