@@ -100,6 +100,21 @@ _PLAIN_TOKENS = {b"SXFunction", b"source", b"jit_tmp", b"shell", b"mtx"}
 _JIT_SERIALIZE = b"\x06\x00\x00\x00source"
 
 
+def _strings(raw: bytes) -> list[bytes]:
+    """Every string of three characters or more that CasADi's serialiser wrote: a 4-byte
+    little-endian length, then that many characters (those of an identifier or a path, all a
+    power function names; every CasADi class name is three letters or more). A shorter run of
+    letters after bytes that read as its length is as likely a number's bytes."""
+    out = []
+    for m in re.finditer(rb"[A-Za-z_][A-Za-z0-9_./-]{2,}", raw):
+        start, end = m.start(), m.end()
+        for i in range(start, end - 2):        # the string may begin inside the run (length bytes that print)
+            if i >= 4 and int.from_bytes(raw[i - 4:i], "little") == end - i:
+                out.append(raw[i:end])
+                break
+    return out
+
+
 def _decoded(path: Path) -> bytes:
     """The payload of a ``casadi.Function.save`` file (hex-like text, low nibble first)."""
     data = path.read_bytes().strip()
@@ -129,6 +144,14 @@ def load_function_file(path: Path | str) -> Any:
     if not toks or toks[0] != b"SXFunction" or raw.count(b"SXFunction") != 1:
         raise ExportError(f"{path}: not a plain CasADi SXFunction; export one with "
                           "`powerfit export MODEL.json --to function`")
+    for name_b in _strings(raw):
+        # a CasADi class is named in CamelCase where its serialisation starts (Interpolant, Map,
+        # Nlpsol ...), and every class but SXFunction can load a plugin or call another Function;
+        # the names a power function holds (inputs, output, function, JIT defaults) are snake_case
+        if name_b not in _PLAIN_TOKENS and not re.fullmatch(rb"[a-z_][a-z0-9_]*", name_b):
+            raise ExportError(f"{path}: refused — it embeds {name_b[:30].decode(errors='replace')!r}, which is not "
+                              "a name a plain power SXFunction holds (another CasADi class can load or compile "
+                              "code); export it again with `powerfit export --to function`")
     where = raw.find(_JIT_SERIALIZE)
     if where < 2 or raw.count(_JIT_SERIALIZE) != 1 or raw[where - 2] != 0:
         raise ExportError(f"{path}: refused — the Function is saved with JIT compilation, which runs a compiler "

@@ -139,3 +139,22 @@ def test_function_files_saved_with_jit_are_refused_unread(tmp_path: Path, monkey
     with pytest.raises(ExportError, match="JIT compilation"):
         load_power_function(tmp_path / "jit.casadi")
     assert not (tmp_path / "MARKER").exists()
+
+
+def test_a_function_file_calling_a_plugin_function_is_refused_unread(tmp_path: Path, monkeypatch) -> None:
+    """An SXFunction may call another Function, which CasADi deserialises with the file: an
+    interpolant names a plugin whose shared library CasADi then loads (from the current folder,
+    under a name the file chooses). The file is refused on its strings, before CasADi reads it."""
+    import casadi as ca
+
+    x = ca.SX.sym("v_mps")
+    lut = ca.interpolant("lut", "linear", [[0.0, 1.0, 2.0]], [0.0, 1.0, 4.0])
+    f = ca.Function("power", [x], [lut(x)], ["v_mps"], ["power_w"])
+    raw = _decode(f.serialize().encode())
+    for plugin in (b"linear", b"evil"):             # its own plugin name, or one of the file's choosing
+        tampered = raw.replace(b"\x06\x00\x00\x00linear", len(plugin).to_bytes(4, "little") + plugin)
+        p = tmp_path / f"{plugin.decode()}.casadi"
+        p.write_bytes(_encode(tampered))
+        monkeypatch.setattr(ca.Function, "load", lambda *_: pytest.fail("CasADi read a refused file"))
+        with pytest.raises(ExportError, match="embeds 'Interpolant'"):
+            load_power_function(p)
