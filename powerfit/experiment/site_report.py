@@ -90,7 +90,8 @@ def site_targets(table: pd.DataFrame, df: pd.DataFrame) -> list[tuple[str, bool,
 
 
 def plot_missions(table: pd.DataFrame, path: Path) -> None:
-    """Energy per mission by arm; the share of the full-knowledge saving and the accuracy per mission."""
+    """Energy per mission by arm; each arm's energy over full knowledge's, and the learning arm's
+    accuracy on the cells it drove, per mission."""
     fig, axes = mosaic([["energy", "share"]], figsize=(11, 4.2))
     ax = axes["energy"]
     x = table["mission"].to_numpy()
@@ -102,17 +103,20 @@ def plot_missions(table: pd.DataFrame, path: Path) -> None:
     ax.set_title("Energy per mission")
     ax.legend(fontsize=8)
     ax = axes["share"]
-    for arm, style in (("learn", "C0-"), ("prior", "C1-")):
-        if f"{arm}_share_of_full" in table:
-            ax.plot(x, 100 * table[f"{arm}_share_of_full"], style, marker="o", label=f"{arm}: share of full saving")
-    if "learn_accuracy" in table:
-        ax.plot(x, 100 * table["learn_accuracy"], "C0:", marker="s", label="learn: driven cells right")
-    ax.axhline(90, color="C0", lw=0.6)
-    ax.axhline(95, color="C0", lw=0.6, ls=":")
+    for arm, style in (("prior", "C1-"), ("learn", "C0-"), ("shortest", "k--")):
+        if f"{arm}_j" in table and "full_j" in table:
+            ax.plot(x, 100 * (table[f"{arm}_j"] / table["full_j"] - 1), style, marker="o", label=arm)
+    ax.axhline(0.0, color="C2", lw=1.0, label="full knowledge")
     ax.set_xlabel("mission")
-    ax.set_ylabel("%")
+    ax.set_ylabel("energy over full knowledge [%]")
     ax.set_title("What the learning robot reaches")
-    ax.legend(fontsize=8)
+    if "learn_accuracy" in table:
+        acc = ax.twinx()
+        acc.plot(x, 100 * table["learn_accuracy"], "C0:", marker="s", label="learn: driven cells right")
+        acc.set_ylim(0, 105)
+        acc.set_ylabel("driven cells classified right [%]")
+        acc.legend(fontsize=8, loc="lower right")
+    ax.legend(fontsize=8, loc="upper left")
     save_png(fig, path)
 
 
