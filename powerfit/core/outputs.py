@@ -25,15 +25,13 @@ __all__ = ["MARKER", "all_or_nothing", "atomic_path", "atomic_write_bytes", "ato
 
 #: A file in every folder powerfit writes (run folders, reports, bag folders) listing the files
 #: it wrote there: ``--force`` replaces only folders that carry it, and none that holds a file
-#: of someone else's (an empty marker lists nothing and guards nothing).
+#: the marker does not list (an empty marker, or one put there by hand, lists none of them).
 MARKER = ".powerfit-output"
 
 
 def _foreign_files(folder: Path) -> list[Path]:
     """Files in a folder powerfit wrote that its marker does not list."""
     listed = set((folder / MARKER).read_text(encoding="utf-8", errors="replace").splitlines())
-    if not listed:
-        return []
     return sorted(f for f in folder.rglob("*") if not f.is_dir() and f.name != MARKER
                   and str(f.relative_to(folder)) not in listed
                   and not any((d / MARKER).exists() for d in f.parents if folder in d.parents))   # a nested output

@@ -92,6 +92,12 @@ def test_force_never_deletes_a_file_someone_else_put_in_a_powerfit_folder(tmp_pa
     with pytest.raises(ConfigError, match=r"holds notes.txt, which powerfit did not write"):
         check_outputs([out], force=True)
     assert (out / "notes.txt").read_text() == "mine"
+    # an empty marker (a hand-made one, or a folder whose output held no file) guards every file in it
+    (out / MARKER).write_text("")
+    (out / "notes.txt").unlink()
+    with pytest.raises(ConfigError, match=r"holds log.parquet \(and 1 more\), which powerfit did not write"):
+        check_outputs([out], force=True)
+    assert (out / "log.parquet").exists()
 
 
 def test_a_failed_command_puts_back_what_force_replaced(tmp_path: Path) -> None:
