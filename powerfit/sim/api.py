@@ -48,8 +48,6 @@ def teleop_world(robot: RobotDescription) -> str:
     return "open_field" if robot.limits.v_max_mps > 2 * BURGER_V_MAX_MPS else "open_room"
 
 
-#: cells rasterised at once (a world's clearance makes temporaries per cell and obstacle)
-RASTER_BAND_CELLS = 100_000
 #: the latest session start a ROS 1 bag can stamp (its header times are signed 32-bit seconds),
 #: less a day of the longest session
 MAX_EPOCH_S = 2**31 - 1 - 86_400
@@ -100,11 +98,7 @@ def render_map(world: World, resolution_m: float = MAP_RESOLUTION_M, margin_m: f
                           "— choose a coarser --resolution")
     xs = x0 + (np.arange(cols) + 0.5) * resolution_m
     ys = y0 + (np.arange(rows) + 0.5) * resolution_m
-    occ = np.empty((rows, cols), bool)
-    band = max(1, RASTER_BAND_CELLS // cols)      # in bands of rows: the clearance's temporaries stay small
-    for r0 in range(0, rows, band):
-        centres = np.stack(np.meshgrid(xs, ys[r0:r0 + band]), axis=-1)
-        occ[r0:r0 + band] = world.clearance(centres) < resolution_m / 2
+    occ = world.touched(xs, ys, resolution_m / 2)   # a cell whose centre lies within half a cell of a solid
     return OccupancyMap(occ.astype(float), resolution_m, (float(x0), float(y0)), terrain=world.terrain)
 
 

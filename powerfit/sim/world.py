@@ -222,6 +222,44 @@ class VectorWorld:
             dist = np.minimum(dist, dc.min(axis=1))
         return dist.reshape(pts.shape[:-1])
 
+    def touched(self, xs: np.ndarray, ys: np.ndarray, within_m: float) -> np.ndarray:
+        """(len(ys), len(xs)) whether each grid point lies inside an obstacle or within
+        ``within_m`` of one: ``clearance(points) < within_m`` for the grid of ``xs`` × ``ys``,
+        computed only near each edge and circle (their bounding boxes widened by ``within_m``)
+        instead of every point against every edge — the same distances, a map in a fraction of
+        the time."""
+        gx, gy = np.meshgrid(xs, ys)
+        out = np.zeros(gx.shape, bool)
+        for _, path in self._paths:               # inside a solid: matplotlib's compiled point-in-polygon
+            verts = np.asarray(path.vertices, float)
+            lo, hi = verts.min(axis=0), verts.max(axis=0)
+            c0, c1 = np.searchsorted(xs, lo[0]), np.searchsorted(xs, hi[0], side="right")
+            r0, r1 = np.searchsorted(ys, lo[1]), np.searchsorted(ys, hi[1], side="right")
+            if c1 > c0 and r1 > r0:
+                block = np.stack([gx[r0:r1, c0:c1], gy[r0:r1, c0:c1]], -1).reshape(-1, 2)
+                out[r0:r1, c0:c1] |= path.contains_points(block).reshape(r1 - r0, c1 - c0)
+
+        def window(lo: np.ndarray, hi: np.ndarray) -> tuple[slice, slice]:
+            c0, c1 = np.searchsorted(xs, lo[0] - within_m), np.searchsorted(xs, hi[0] + within_m, side="right")
+            r0, r1 = np.searchsorted(ys, lo[1] - within_m), np.searchsorted(ys, hi[1] + within_m, side="right")
+            return slice(r0, r1), slice(c0, c1)
+
+        for seg in self._seg:                     # near an edge: the clearance's own point-to-segment distance
+            p, q = seg[:2], seg[2:]
+            rs, cs = window(np.minimum(p, q), np.maximum(p, q))
+            pts = np.stack([gx[rs, cs], gy[rs, cs]], -1)
+            if not pts.size:
+                continue
+            e = q - p
+            u = np.clip(np.einsum("...j,j->...", pts - p, e) / np.dot(e, e), 0, 1)
+            d = np.linalg.norm(pts - (p + u[..., None] * e), axis=-1)
+            out[rs, cs] |= d < within_m
+        for cx, cy, rad in self._circles:
+            rs, cs = window(np.array([cx - rad, cy - rad]), np.array([cx + rad, cy + rad]))
+            d = np.hypot(gx[rs, cs] - cx, gy[rs, cs] - cy) - rad
+            out[rs, cs] |= d < within_m
+        return out
+
     def without(self, hidden: bool = False) -> VectorWorld:
         """A copy without the obstacles flagged hidden (for what is known before driving)."""
         keep = [o for o in self.obstacles if not (hidden and o.hidden)]
