@@ -191,11 +191,13 @@ def model_of(req: NavRequest, *, terrain: bool = False) -> Path | None:
 START_AGREEMENT_M = 0.5
 
 
-def navigate(req: NavRequest, *, stop: StopFlag | None = None) -> NavOutcome:
+def navigate(req: NavRequest, *, stop: StopFlag | None = None, robot: Robot | None = None) -> NavOutcome:
     """Plan the reference path on the world's known map and drive the robot along it. With
     ``--localization tf`` on a real robot, the path starts where the localizer's map -> odom puts
     it (AMCL, slam_toolbox), not at ``--start``, whose position must then agree with it (its
-    heading is not compared). Whatever fails once a robot is connected, it is sent a stop."""
+    heading is not compared). Whatever fails once a robot is connected, it is sent a stop.
+    ``robot``: one already connected (serving goals one after another), else connected here
+    once the path is planned."""
     from powerfit.sim import resolve_world
 
     w = resolve_world(req.world)
@@ -209,12 +211,11 @@ def navigate(req: NavRequest, *, stop: StopFlag | None = None) -> NavOutcome:
                               "pass --model MODEL.json (from `powerfit fit` on its logs) or --no-power")
         if not model.exists():
             raise ConfigError(f"{model}: no power model; pass --model MODEL.json (from `powerfit fit`) or --no-power")
-    robot: Robot | None = None
     try:
         if req.robot is RobotKind.sim or req.localization is not Localization.tf:
             start = req.start if req.start is not None else (float(w.start[0]), float(w.start[1]), float(w.start[2]))
         else:
-            robot = _robot(req, w, (0.0, 0.0, 0.0))   # the map pose comes from /tf, not from this origin
+            robot = robot or _robot(req, w, (0.0, 0.0, 0.0))   # the map pose comes from /tf, not from this origin
             ob = robot.observe()
             start = (float(ob.x), float(ob.y), float(ob.theta))
             given = req.start
@@ -297,9 +298,13 @@ def _drive(req: NavRequest, w: Any, start: tuple[float, float, float], goal: tup
     except BaseException:
         robot.stop()
         raise
+    more: list[Any] = [learner] if learner is not None else []
+    if req.robot is not RobotKind.sim:  # a live robot's clock and energy count from the drive, not from planning
+        robot.restart()  # type: ignore[attr-defined]
+    if req.robot is RobotKind.ros2:     # the plan, horizon, energy and SoC on topics, as Nav2 shows its drive
+        more.append(robot.telemetry.begin(planned.end_soc if planned is not None else None))  # type: ignore[attr-defined]
     res = run_navigation(robot, ref.path, (float(goal[0]), float(goal[1])), ctrl, settings=req.settings,
-                         avoid=req.avoid, replanner=replanner, stop=stop, localizer=localizer,
-                         more_behaviours=[learner] if learner is not None else [])
+                         avoid=req.avoid, replanner=replanner, stop=stop, localizer=localizer, more_behaviours=more)
     if m.terrain is not None and len(res.log):    # the ground the robot believed it was on, a row each
         res.log["terrain"] = m.terrain.names_at(res.log[["x", "y"]].to_numpy(float))
         if learner is not None:

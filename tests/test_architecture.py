@@ -18,7 +18,8 @@ ALLOWED: dict[str, set[str]] = {
     "ingest": {"core"},
     "nav": {"core", "model"},
     "sim": {"core"},
-    "ros": {"core", "sim"},
+    # the robot over ROS; a ROS 2 drive's telemetry is a navigator behaviour
+    "ros": {"core", "sim", "nav"},
     # composition layers: anything but the CLI
     "experiment": {"core", "model", "fit", "export", "ingest", "nav", "sim", "ros", "mission", "routes", "learn"},
     "routes": {"core", "model", "export", "nav", "sim"},
@@ -26,11 +27,13 @@ ALLOWED: dict[str, set[str]] = {
     "learn": {"core", "model", "fit", "nav", "sim", "routes"},
     "mission": {"core", "model", "export", "nav", "sim", "ros", "routes", "learn"},
     "estimator": {"core", "model", "fit", "export"},
+    # goals served one after another over ROS 2: missions on one connected robot
+    "serve": {"core", "mission", "ros", "sim"},
     "__init__": {"core", "model", "fit", "export", "ingest", "nav", "sim", "ros", "mission", "routes", "experiment",
                  "estimator"},
     "__main__": {"cli"},
     "cli": {"core", "model", "fit", "export", "ingest", "nav", "sim", "ros", "mission", "routes", "experiment",
-            "estimator", "learn"},
+            "estimator", "learn", "serve"},
 }
 
 

@@ -1,4 +1,4 @@
-"""CLI: ``powerfit inspect`` and ``powerfit ingest``."""
+"""CLI: ``powerfit inspect``, ``powerfit ingest`` and ``powerfit record``."""
 
 from __future__ import annotations
 
@@ -158,3 +158,40 @@ def ingest_cmd(
     typer.echo(f"  soc: {m['soc']}; wheels: {m['joint_states_unit']}; a: {m['acceleration']}")
     for w in m["warnings"]:
         typer.echo(f"  warning: {w}")
+
+
+@app.command("record")
+@cli_errors
+def record_cmd(
+    output: Path = typer.Option(..., "-o", "--output", help="ROS 2 bag folder to write (MCAP storage), for `powerfit ingest`."),
+    ros2: bool = typer.Option(False, "--ros2", help="Record over ROS 2 (DDS, this ROS_DOMAIN_ID); for ROS 1 use `rosbag record`."),
+    topic: list[str] = typer.Option(None, "--topic", help="A topic to record (repeat it); default: /odom /joint_states /battery_state /imu /scan /cmd_vel."),
+    duration: float = typer.Option(None, "--duration", help="Stop after this many seconds on the robot's clock (default: until Ctrl-C)."),
+    wait: float = typer.Option(10.0, "--wait", help="Seconds to wait for a publisher of every topic."),
+    force: bool = typer.Option(False, "--force", help="Replace an existing bag folder powerfit wrote."),
+) -> None:
+    """Record a robot's topics to a ROS 2 bag (MCAP) as `ros2 bag record` would, until Ctrl-C: a teleop session over ROS 2, ready for `powerfit ingest`."""
+    from powerfit.cli._app import progress_bar
+    from powerfit.cli._options import positive
+    from powerfit.core.errors import ConfigError
+    from powerfit.core.outputs import check_outputs
+    from powerfit.core.signals import stop_on_signals
+    from powerfit.ros.record import DEFAULT_TOPICS, record_ros2
+
+    if not ros2:
+        raise ConfigError("record: pass --ros2 (ROS 1 has `rosbag record`, whose bags `powerfit ingest` reads)")
+    topics = list(dict.fromkeys(topic)) if topic else list(DEFAULT_TOPICS)
+    bad = [t for t in topics if not t.startswith("/") or " " in t]
+    if bad:
+        raise ConfigError(f"--topic {bad[0]!r}: a ROS topic name starts with / (e.g. /odom)")
+    if duration is not None:
+        positive(duration, "--duration", "seconds")
+    check_outputs([output], force=force)
+    with stop_on_signals() as stop, progress_bar("recording", duration) as update:
+        rec = record_ros2(output, topics, wait_s=positive(wait, "--wait", "seconds"), duration_s=duration, stop=stop,
+                          force=force, progress=lambda s, _n: update(s))
+    counts = ", ".join(f"{t} {n}" for t, n in rec.counts.items())
+    typer.echo(f"wrote {output} (ROS 2 bag, MCAP): {rec.messages} messages over {rec.duration_s:.1f} s ({counts})")
+    silent = [t for t, n in rec.counts.items() if n == 0]
+    if silent:
+        typer.echo(f"  note: nothing arrived on {', '.join(silent)}", err=True)

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import typer
 
 from powerfit.cli._app import app, cli_errors
 from powerfit.cli._options import files, platform_option, point, pose, positive
 from powerfit.core.choices import Avoid, Objective, RobotKind
+from powerfit.core.errors import ConfigError
 from powerfit.core.robot import load_platform
 from powerfit.nav.localize import Localization
 from powerfit.nav.nmpc import Mode, Profile, Shooting, Solver
@@ -75,7 +77,7 @@ def nav_cmd(
     platform: str = platform_option(),
     model: Path = typer.Option(None, "--model", help="Power model: a model JSON (from `powerfit fit`) or a CasADi Function file (`powerfit export --to function`); default: the bundled model of --platform (TurtleBot3 Burger, Husky A200)."),
     no_power: bool = typer.Option(False, "--no-power", help="Drop the power term (weight 0)."),
-    params: Path = typer.Option(None, "--params", help="Parameter YAML (controller weights, horizons and limits; navigation tolerances, recoveries and monitor; localization), over its profile; copy a bundled one from powerfit/data/params/ (thesis.yaml, fast.yaml). Options given here override it."),
+    params: Path = typer.Option(None, "--params", help="Parameter YAML (controller weights, horizons and limits; navigation tolerances, recoveries and monitor; localization), over its profile, in powerfit's form or a ROS 2 parameter file's (powerfit_nav: ros__parameters: ...); copy a bundled one from powerfit/data/params/ (thesis.yaml, fast.yaml). Options given here override it."),
     profile: Profile = typer.Option(None, "--profile", help="NMPC profile: thesis (N 4, Nc 1, dt 1.8 s) or fast (N 10, dt 0.4 s re-solved every 0.2 s, safety guard); default: the --params file's, else thesis."),
     mode: Mode = typer.Option(None, "--mode", help="With a power model: power (thesis: w·ΣP) or energy (energy per metre of progress); default: the profile's (power)."),
     power_weight: float = typer.Option(None, "--power-weight", help="Weight of the power term: w_power per watt (power mode) or w_energy per joule (energy mode); default: the profile's (0.001, 0.02)."),
@@ -85,7 +87,7 @@ def nav_cmd(
     jit: bool = typer.Option(False, "--jit", help="Compile the NMPC to C with gcc (cached per machine in ~/.cache/powerfit or $POWERFIT_CACHE_DIR; the first build takes seconds; 1.5-3x faster solves)."),
     localization: Localization = typer.Option(Localization.scan, "--localization", help="Pose on the map: scan (each lidar scan matched to the map, fused with odometry), tf (ROS: the map->odom transform of AMCL or slam_toolbox on /tf) or odom (odometry alone; drifts)."),
     planner: Planner = typer.Option(None, "--planner", help="Reference path: grid (exact 8-connected search, pulled taut) or rrtstar/informed/bitstar (OMPL); default rrtstar for the thesis profile, grid otherwise."),
-    robot: RobotKind = typer.Option(RobotKind.sim, "--robot", help="Robot: sim (the simulator, in-process), ros1 (rospy: a TurtleBot3 or `powerfit simulate robot --ros1`), ros2 (rclpy, where ROS 2 is sourced)."),
+    robot: RobotKind = typer.Option(RobotKind.sim, "--robot", help="Robot: sim (the simulator, in-process), ros1 (rospy: a TurtleBot3 or `powerfit simulate robot --ros1`), ros2 (rclpy over DDS: a ROS 2 robot or `powerfit simulate robot --ros2`; pip install 'powerfit[ros2]')."),
     odom_topic: str = typer.Option("/odom", "--odom-topic", help="ROS robots: odometry topic."),
     scan_topic: str = typer.Option("/scan", "--scan-topic", help="ROS robots: lidar scan topic."),
     battery_topic: str = typer.Option("/battery_state", "--battery-topic", help="ROS robots: battery state topic (voltage, current)."),
@@ -100,6 +102,7 @@ def nav_cmd(
     reserve: float = typer.Option(None, "--reserve", help="Refuse (exit 1, nothing driven) a goal whose predicted energy, with its band, would take the pack below this share of its charge, e.g. 0.2; without it, such a goal is only warned about."),
     terrain: Path = typer.Option(None, "--terrain", help="The terrain map the robot believes, over --world's obstacles: a learnt map (a run's terrain_learnt.yaml, `powerfit map terrain -o`) or any world or map with a terrain: section; default: --world's own (in the simulator the world's terrain stays the truth)."),
     learn_terrain: bool = typer.Option(None, "--learn-terrain/--no-learn-terrain", help="On a terrain map with a model that prices the ground: tell the terrain from the measured power as it drives (with --objective energy, replan where that changes the route's energy by over navigation.terrain_replan_share), and write terrain_learnt.yaml in the run folder; default: the --params file's (on)."),
+    serve: bool = typer.Option(False, "--serve", help="--robot ros2: drive to each goal received on /goal_pose (geometry_msgs/PoseStamped in the map frame, RViz2's 2D Goal Pose) until Ctrl-C; each run in OUTPUT/goal_NNN, listed in OUTPUT/goals.csv."),
     force: bool = typer.Option(False, "--force", help="Replace an existing run folder."),
 ) -> None:
     """Drive the robot to a goal on a map: reference path, localization on the map, then the energy-aware NMPC with potential-field avoidance."""
@@ -122,6 +125,19 @@ def nav_cmd(
         seed=seed, reserve=reserve, objective=objective, allow_other_model=allow_other_model, terrain=terrain)
     force = force or is_refusal(output)      # a refusal's folder never blocks the corrected command
     check_outputs([output], force=force, inputs=files(model, world, params, platform, terrain))
+    if serve:
+        if robot is not RobotKind.ros2 or goal:
+            raise ConfigError("--serve drives to the goals sent on /goal_pose over ROS 2: pass --robot ros2, "
+                              "and no --goal")
+        from powerfit.serve import serve_goals
+
+        with stop_on_signals() as stop:
+            n = serve_goals(req, output, stop=stop, force=force, say=typer.echo,
+                            report=lambda run, folder: _report(run, folder, req))
+        typer.echo(f"served {n} goals; the runs are in {output} (goals.csv lists them)")
+        if stop.raised:
+            raise typer.Exit(stop.exit_code)
+        return
     with stop_on_signals() as stop:
         try:
             out = navigate(req, stop=stop)
@@ -133,6 +149,26 @@ def nav_cmd(
             raise typer.Exit(stop.exit_code if stop.raised else 1) from None
         with stop.deferred():          # a signal now is noted, and the run folder still written whole
             write_run(out, output, force=force)
+    _report(out, output, req)
+    if stop.raised:
+        what = "the run so far" if out.summary["status"] == "interrupted" else \
+            f"the run, which had ended ({out.summary['status']}),"
+        typer.echo(f"powerfit: interrupted by {stop.name}; the robot was "
+                   f"sent a stop and {what} is in {output}", err=True)
+        raise typer.Exit(stop.exit_code)
+    if not out.summary["success"]:
+        s = out.summary
+        why = s.get("error") or {
+            "missed": f"the robot believed it arrived, but its true pose is {s.get('true_goal_error_m', 0):.3f} m from "
+                      f"the goal (more than {req.settings.success_tolerance_m} m)",
+            "timeout": f"the goal was not reached in --time-limit {req.settings.time_limit_s:g} s",
+            "collision": "the robot collided"}.get(s["status"], s["status"])
+        typer.echo(f"powerfit: error: {why}; the robot was stopped and the run is in {output}", err=True)
+        raise typer.Exit(1)
+
+
+def _report(out: Any, output: Path, req: Any) -> None:
+    """The lines ``nav`` prints of a finished run."""
     s = out.summary
     where = (f" (true pose {s['true_goal_error_m']:.3f} m from the goal)" if "true_goal_error_m" in s else
              f" (by {s['judged_by']})")
@@ -160,19 +196,6 @@ def nav_cmd(
     lever = s.get("power_leverage")
     if lever and not lever["can_save_energy"]:
         typer.echo(f"  note: {lever['note']}")      # on stdout with the run's report: stderr is for errors
-    if stop.raised:
-        what = "the run so far" if s["status"] == "interrupted" else f"the run, which had ended ({s['status']}),"
-        typer.echo(f"powerfit: interrupted by {stop.name}; the robot was "
-                   f"sent a stop and {what} is in {output}", err=True)
-        raise typer.Exit(stop.exit_code)
-    if not s["success"]:
-        why = s.get("error") or {
-            "missed": f"the robot believed it arrived, but its true pose is {s.get('true_goal_error_m', 0):.3f} m from "
-                      f"the goal (more than {req.settings.success_tolerance_m} m)",
-            "timeout": f"the goal was not reached in --time-limit {req.settings.time_limit_s:g} s",
-            "collision": "the robot collided"}.get(s["status"], s["status"])
-        typer.echo(f"powerfit: error: {why}; the robot was stopped and the run is in {output}", err=True)
-        raise typer.Exit(1)
 
 
 @app.command("predict")

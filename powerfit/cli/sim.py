@@ -21,7 +21,7 @@ MAX_MINUTES = 1440
 @simulate_app.command("teleop")
 @cli_errors
 def simulate_teleop_cmd(
-    output: Path = typer.Option(None, "-o", "--output", help="Log to write: a .bag file, or a folder for mcap/db3/csv (not with --ros1)."),
+    output: Path = typer.Option(None, "-o", "--output", help="Log to write: a .bag file, or a folder for mcap/db3/csv (not with --ros1/--ros2)."),
     fmt: LogFormat = typer.Option(LogFormat.bag, "--format", help="ROS 1 bag, ROS 2 bag (mcap or sqlite3 db3), or rostopic-style CSVs."),
     minutes: float = typer.Option(None, "--minutes", help="Simulated minutes of teleoperation."),
     full_discharge: bool = typer.Option(False, "--full-discharge", help="Drive from 12.3 V down to 11.2 V, as the thesis's runs."),
@@ -31,9 +31,10 @@ def simulate_teleop_cmd(
     start_time: float = typer.Option(None, "--start-time", help="The session's start, epoch seconds (default: now, as a robot stamps its logs); fixed, the same command writes the same bytes."),
     force: bool = typer.Option(False, "--force", help="Overwrite an existing output."),
     ros1: bool = typer.Option(False, "--ros1", help="Drive a running robot over ROS 1 (/cmd_vel; walls seen in /scan), e.g. `powerfit simulate robot --ros1`, recorded with `rosbag record`."),
-    wait: float = typer.Option(10.0, "--wait", help="--ros1: seconds to wait for the ROS master and the robot's /scan at start."),
+    ros2: bool = typer.Option(False, "--ros2", help="Drive a running robot over ROS 2 (DDS, this ROS_DOMAIN_ID), e.g. `powerfit simulate robot --ros2`, recorded with `powerfit record --ros2`."),
+    wait: float = typer.Option(10.0, "--wait", help="--ros1/--ros2: seconds to wait for the ROS master and the robot's /scan at start."),
 ) -> None:
-    """Drive the simulated robot with the thesis's teleop programs and write real log files (or drive a robot over ROS 1)."""
+    """Drive the simulated robot with the thesis's teleop programs and write real log files (or drive a robot over ROS 1 or ROS 2)."""
     from powerfit.core.outputs import check_outputs
     from powerfit.core.signals import stop_on_signals
     from powerfit.sim.api import resolve_world, simulate_teleop, teleop_world
@@ -45,20 +46,23 @@ def simulate_teleop_cmd(
         minutes = 5.0
     if minutes is not None and not (positive(minutes, "--minutes") <= MAX_MINUTES):
         raise ConfigError(f"--minutes {minutes:g}: at most {MAX_MINUTES} (a day); for a whole battery use --full-discharge")
-    if ros1:
-        from powerfit.ros.teleop import drive_teleop_ros1
+    if ros1 and ros2:
+        raise ConfigError("give --ros1 or --ros2, not both")
+    if ros1 or ros2:
+        from powerfit.ros.teleop import drive_teleop
 
+        flag, recorder = ("--ros2", "`powerfit record --ros2`") if ros2 else ("--ros1", "`rosbag record`")
         if output is not None or full_discharge:
-            raise ConfigError("--ros1 drives a robot over ROS; record it with `rosbag record` instead of -o, and give "
+            raise ConfigError(f"{flag} drives a robot over ROS; record it with {recorder} instead of -o, and give "
                               "--minutes instead of --full-discharge")
-        with stop_on_signals() as stop, progress_bar("teleop over ROS 1", minutes * 60) as update:
-            driver = drive_teleop_ros1(load_platform(platform), minutes, seed=seed, progress=update, stop=stop,
-                                       wait_s=positive(wait, "--wait", "seconds"))
+        with stop_on_signals() as stop, progress_bar(f"teleop over ROS {2 if ros2 else 1}", minutes * 60) as update:
+            driver = drive_teleop(load_platform(platform), minutes, ros2=ros2, seed=seed, progress=update, stop=stop,
+                                  wait_s=positive(wait, "--wait", "seconds"))
         if stop.raised:
             typer.echo(f"powerfit: interrupted by {stop.name}; the robot was "
                        f"sent a stop after {len(driver.log)} manoeuvres", err=True)
             raise typer.Exit(stop.exit_code)
-        typer.echo(f"drove {minutes:g} min of teleop over ROS 1: {len(driver.log)} manoeuvres")
+        typer.echo(f"drove {minutes:g} min of teleop over ROS {2 if ros2 else 1}: {len(driver.log)} manoeuvres")
         return
     if output is None:
         raise ConfigError("-o/--output: name the log to write (a .bag file, or a folder for mcap/db3/csv)")
@@ -79,32 +83,43 @@ def simulate_teleop_cmd(
 @simulate_app.command("robot")
 @cli_errors
 def simulate_robot_cmd(
-    ros1: bool = typer.Option(False, "--ros1", help="Run as a ROS 1 node (the only middleware for now)."),
+    ros1: bool = typer.Option(False, "--ros1", help="Run as a ROS 1 node on the ROS master (like turtlebot3_core)."),
+    ros2: bool = typer.Option(False, "--ros2", help="Run as a ROS 2 node over DDS on this ROS_DOMAIN_ID (like turtlebot3_node)."),
     world: str = typer.Option("open_room", "--world", help="World YAML, map YAML or bundled world (e.g. thesis_config1)."),
     start: str = typer.Option(None, "--start", help="Start X,Y[,TH] in metres and radians; TH 0 when left out (default: the world's start)."),
     platform: str = platform_option(),
-    speed: float = typer.Option(1.0, "--speed", help="Times faster than real time; other than 1, the node owns /clock and sets /use_sim_time."),
+    speed: float = typer.Option(1.0, "--speed", help="Times faster than real time; other than 1, the node owns /clock (ROS 1: and sets /use_sim_time)."),
     duration: float = typer.Option(None, "--duration", help="Stop after this many simulated seconds (default: until Ctrl-C)."),
     truth: Path = typer.Option(None, "--truth", help="On exit, write the true power at every physics step (Parquet) and a JSON summary beside it."),
+    twist_stamped: bool = typer.Option(False, "--twist-stamped", help="Take /cmd_vel as geometry_msgs/TwistStamped (Nav2's enable_stamped_cmd_vel) instead of Twist."),
     seed: int = typer.Option(0, "--seed", min=0, help="Seed of slip and sensor noise."),
 ) -> None:
-    """The simulated TurtleBot3 as a live robot: a ROS 1 node like turtlebot3_core (cmd_vel in; odom, joint_states, battery_state, imu, scan, tf out)."""
+    """The simulated robot as a live one: a ROS 1 or ROS 2 node like the TurtleBot3's (cmd_vel in; odom, joint_states, battery_state, imu, scan, tf and the true pose on /powerfit/true_pose out)."""
     from powerfit.core.signals import stop_on_signals
-    from powerfit.ros.node import SimNodeSettings, run_sim_node
+    from powerfit.ros.node import Link, Ros1Link, SimNodeSettings, run_sim_node
     from powerfit.sim import Simulator
     from powerfit.sim.api import resolve_world
 
-    if not ros1:
-        raise ConfigError("simulate robot: pass --ros1 (ROS 1 is the middleware this node speaks)")
+    if ros1 == ros2:
+        raise ConfigError("simulate robot: pass --ros1 or --ros2 (the middleware the node speaks)")
     positive(speed, "--speed")
     w = resolve_world(world)
     st = pose(start, "--start") if start else None
     if duration is not None:
         positive(duration, "--duration", "seconds")
     sim = Simulator(load_platform(platform), w, start=st, seed=seed)
-    typer.echo(f"powerfit sim node on {world} at ({sim.x:.2f}, {sim.y:.2f}, {sim.theta:.2f}), {speed:g}x real time")
+    settings = SimNodeSettings(speed=speed, duration_s=duration, truth=truth, twist_stamped=twist_stamped)
+    link: Link
+    if ros2:
+        from powerfit.ros.ros2 import Ros2Link
+
+        link = Ros2Link()
+    else:
+        link = Ros1Link(settings)
+    typer.echo(f"powerfit sim node ({'ROS 2' if ros2 else 'ROS 1'}) on {world} at ({sim.x:.2f}, {sim.y:.2f}, "
+               f"{sim.theta:.2f}), {speed:g}x real time")
     with stop_on_signals() as stop:        # a signal ends the node between two ticks, the truth still written
-        out = run_sim_node(sim, SimNodeSettings(speed=speed, duration_s=duration, truth=truth), seed=seed, stop=stop)
+        out = run_sim_node(sim, settings, link=link, seed=seed, stop=stop)
     typer.echo(f"sim node stopped after {out['t_s']:.1f} s: {out['energy_j']:.0f} J, {out['collisions']} collisions")
 
 

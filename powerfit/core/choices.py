@@ -74,7 +74,7 @@ class RobotKind(StrEnum):
 
     sim = "sim"      # the simulator, in-process
     ros1 = "ros1"    # rospy: a TurtleBot3, or `powerfit simulate robot --ros1`
-    ros2 = "ros2"    # rclpy, where ROS 2 is sourced
+    ros2 = "ros2"    # rclpy over DDS: a ROS 2 robot, or `powerfit simulate robot --ros2`
 
 
 class Objective(StrEnum):

@@ -8,6 +8,10 @@ a named profile. The bundled profiles are such files (``powerfit/data/params/*.y
 from the code's own defaults by ``python -m powerfit.nav.params`` so that they never drift; a
 user copies one and edits it. Every key is checked: an unknown name, a wrong type or a
 non-finite number is refused in one line naming the file, the key and what it takes.
+
+A ROS 2 parameter file is taken as well, as a Nav2 user keeps one for each node:
+``powerfit_nav: {ros__parameters: {...}}`` (or ``/**``), its settings nested by section or
+written as dotted names (``controller.w_power: 0.002``), as ``ros2 param dump`` writes them.
 """
 
 from __future__ import annotations
@@ -167,6 +171,7 @@ def load_params(source: str | Path | None, *, profile: Profile | str | None = No
     doc = {} if doc is None else doc
     if not isinstance(doc, dict):
         raise ConfigError(f"{path}: a parameter file is a mapping with profile, {', '.join(SECTIONS)}")
+    doc = _from_ros2_form(doc, path)
     unknown = sorted(str(k) for k in doc if k not in ("profile", *SECTIONS))
     if unknown:
         raise ConfigError(f"{path}: {unknown[0]} is not a section; the file takes profile, {', '.join(SECTIONS)}")
@@ -179,6 +184,44 @@ def load_params(source: str | Path | None, *, profile: Profile | str | None = No
         base = for_platform(base, platform)
     parts = {key: _section(getattr(base, key), doc.get(key), str(path), key) for key in SECTIONS}
     return NavParams(base.profile, **parts, source=f"{path} over {base.source}")
+
+
+#: the node names a ROS 2 parameter file may give powerfit's settings under, in order of preference
+ROS2_NODE_NAMES = ("powerfit_nav", "/powerfit_nav", "/**")
+
+
+def _from_ros2_form(doc: dict[Any, Any], path: Path) -> dict[Any, Any]:
+    """A ROS 2 parameter file's settings for powerfit's node, as powerfit's own form; any other
+    document as it is."""
+    nodes = {k: v for k, v in doc.items() if isinstance(v, dict) and "ros__parameters" in v}
+    if not nodes:
+        return doc
+    if len(nodes) != len(doc):
+        other = next(str(k) for k in doc if k not in nodes)
+        raise ConfigError(f"{path}: {other} has no ros__parameters; a ROS 2 parameter file gives each node's "
+                          "settings as NODE: {ros__parameters: {...}}")
+    name = next((n for n in ROS2_NODE_NAMES if n in nodes), None)
+    if name is None:
+        if len(nodes) > 1:
+            raise ConfigError(f"{path}: parameters for the nodes {', '.join(map(str, nodes))}; give powerfit's "
+                              f"under {ROS2_NODE_NAMES[0]} (or /**)")
+        name = next(iter(nodes))
+    flat = nodes[name]["ros__parameters"]
+    if not isinstance(flat, dict):
+        raise ConfigError(f"{path}: {name}.ros__parameters must be a mapping of settings")
+    out: dict[Any, Any] = {}
+    for key, value in flat.items():
+        if key == "use_sim_time":          # every ROS 2 node's parameter; powerfit follows /clock by itself
+            continue
+        section, dot, setting = str(key).partition(".")
+        if not dot:
+            out[key] = value
+            continue
+        part = out.setdefault(section, {})
+        if not isinstance(part, dict):
+            raise ConfigError(f"{path}: {key} and {section} both given; write the section's settings one way")
+        part[setting] = value
+    return out
 
 
 @dataclass(frozen=True, slots=True)

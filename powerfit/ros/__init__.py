@@ -6,23 +6,31 @@ python3-sensor-msgs python3-nav-msgs python3-geometry-msgs python3-tf2-msgs``, w
 installs), built for the system Python 3.11 in ``/usr/lib/python3/dist-packages``; or from a
 sourced ``/opt/ros/<distro>`` (on ``PYTHONPATH``). :func:`import_rospy` makes it reachable from
 the project's virtual environment by *appending* that folder to ``sys.path`` — the
-environment's own packages (numpy, yaml, …) always win.
+environment's own packages (numpy, yaml, …) always win, except the message packages: ROS 2's
+wheels (the ``ros2`` extra) install packages of the same names (``geometry_msgs``,
+``std_msgs``, ``rosgraph_msgs``, …) into the environment, and rospy needs ROS 1's, so once ROS 1
+is chosen every top-level ``*_msgs`` / ``*_srvs`` package is looked up in its folder first
+(:class:`Ros1MessagesFirst`). A process speaks one ROS, never both.
 """
 
 from __future__ import annotations
 
 import glob
 import importlib
+import importlib.abc
+import importlib.machinery
 import os
 import socket
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from types import ModuleType
+from typing import Any
 
 from powerfit.core.errors import ConfigError, RobotError
 
-__all__ = ["ROS1_DEBIAN_PACKAGES", "import_rospy", "init_ros1_node", "ros1_available", "ros1_dist_packages"]
+__all__ = ["ROS1_DEBIAN_PACKAGES", "Ros1MessagesFirst", "import_rospy", "init_ros1_node", "ros1_available", "ros1_dist_packages"]
 
 ROS1_DEBIAN_PACKAGES = ("ros-core", "python3-rospy", "python3-rosbag", "python3-rostopic", "python3-sensor-msgs",
                         "python3-nav-msgs", "python3-geometry-msgs", "python3-tf2-msgs")
@@ -34,6 +42,19 @@ def ros1_dist_packages() -> list[Path]:
     return [d for d in found if (d / "rospy" / "__init__.py").exists()]
 
 
+class Ros1MessagesFirst(importlib.abc.MetaPathFinder):
+    """Finds top-level message packages (``*_msgs``, ``*_srvs``) in ROS 1's folder before the
+    environment, where ROS 2's packages of the same names may be installed."""
+
+    def __init__(self, folder: Path) -> None:
+        self.folder = str(folder)
+
+    def find_spec(self, fullname: str, path: Sequence[str] | None = None, target: Any = None) -> Any:
+        if path is not None or not fullname.endswith(("_msgs", "_srvs")):
+            return None
+        return importlib.machinery.PathFinder.find_spec(fullname, [self.folder])
+
+
 def import_rospy() -> ModuleType:
     """rospy, reaching Debian's (or /opt/ros's) packages if the environment lacks them."""
     try:
@@ -43,6 +64,8 @@ def import_rospy() -> ModuleType:
     for d in ros1_dist_packages():
         if str(d) not in sys.path:
             sys.path.append(str(d))
+        if not any(isinstance(f, Ros1MessagesFirst) for f in sys.meta_path):
+            sys.meta_path.insert(0, Ros1MessagesFirst(d))
         try:
             return importlib.import_module("rospy")
         except ImportError:

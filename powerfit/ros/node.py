@@ -1,16 +1,26 @@
-"""``powerfit simulate robot --ros1``: the simulator as a ROS 1 node that behaves like ``turtlebot3_core``.
+"""``powerfit simulate robot --ros1|--ros2``: the simulator as a live robot node, like ``turtlebot3_core``
+(ROS 1) or ``turtlebot3_node`` (ROS 2).
 
-Subscribes ``/cmd_vel`` (a command older than 0.5 s is dropped, as the firmware's motor
-timeout does); publishes ``/odom`` (odometry from zero at the start pose: distance from the wheel
+Subscribes ``/cmd_vel`` (``geometry_msgs/Twist``, or ``TwistStamped`` where configured, as
+Jazzy's Nav2 can send; a command older than 0.5 s is dropped, as the firmware's motor timeout
+does); publishes ``/odom`` (odometry from zero at the start pose: distance from the wheel
 encoders, heading from the gyro or the encoders as the platform's ``sensors.odometry_heading``
-says, as the robot's firmware does), ``/joint_states``,
-``/battery_state`` (voltage and the ACS712 current, ROS 1 conventions) and
-``/battery_current_raw`` at 30 Hz, ``/imu`` at 200 Hz, ``/scan`` (LDS-01) at 5 Hz and ``/tf``,
-with the physics of :mod:`powerfit.sim`. In real time by default; with ``speed`` ≠ 1 (or
-``/use_sim_time`` already set) it owns the clock: it sets ``/use_sim_time``, publishes
-``/clock`` and runs ``speed`` times faster than the wall. Stamps are epoch time (on its own
-clock: the wall clock at the start + simulated time). On exit it can write
-the truth (true power at every physics step, energy, collisions) for tests and reports.
+says, as the robot's firmware does), ``/joint_states``, ``/battery_state`` (voltage and the
+ACS712 current, in the middleware's conventions: the ROS 2 firmware's 0–100 percentage, wheel
+velocity in m/s) and ``/battery_current_raw`` at 30 Hz, ``/imu`` at 200 Hz, ``/scan`` (LDS-01,
+sensor-data QoS on ROS 2) at 5 Hz, ``/tf`` (where ``tf2_msgs`` exists: not among PyPI's ROS 2
+wheels) and the simulator's true pose on ``/powerfit/true_pose`` (``PoseStamped`` in the map
+frame: a test or a report judges by it, never the navigator), with the physics of
+:mod:`powerfit.sim`. In real time by default; with ``speed`` ≠ 1 (or ROS 1's ``/use_sim_time``
+already set) it owns the clock: it publishes ``/clock`` (and sets ``/use_sim_time`` on ROS 1;
+a ROS 2 node follows it with ``use_sim_time``, which ``nav --robot ros2`` sets when it sees
+``/clock``) and runs ``speed`` times faster than the wall. Stamps are epoch time (on its own
+clock: the wall clock at the start + simulated time). On exit it can write the truth (true
+power at every physics step, energy, collisions) for tests and reports.
+
+The node's messages are built once for both middlewares (:class:`_Core`, keyword fields only,
+which rospy's and rclpy's messages both take); what differs — publishers, stamps, the clock,
+shutdown — is a :class:`Link`: :class:`Ros1Link` here, ``Ros2Link`` in :mod:`powerfit.ros.ros2`.
 """
 
 from __future__ import annotations
@@ -18,10 +28,11 @@ from __future__ import annotations
 import json
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from types import SimpleNamespace
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -30,11 +41,12 @@ from powerfit.ros import import_rospy, init_ros1_node
 from powerfit.ros.robot import to_odom
 from powerfit.sim import SimRobot, Simulator, sensors
 
-__all__ = ["CMD_TIMEOUT_S", "SimNodeSettings", "run_sim_node"]
+__all__ = ["CMD_TIMEOUT_S", "TRUE_POSE_TOPIC", "Link", "Ros1Link", "SimNodeSettings", "run_sim_node"]
 
 CMD_TIMEOUT_S = 0.5          # turtlebot3_core's CONTROL_MOTOR_TIMEOUT
 TICK_S = 1.0 / 30.0
 IMU_PERIOD_S = 1.0 / 200.0
+TRUE_POSE_TOPIC = "/powerfit/true_pose"
 
 
 @dataclass(frozen=True, slots=True)
@@ -43,43 +55,110 @@ class SimNodeSettings:
     duration_s: float | None = None
     truth: Path | None = None
     node_name: str = "turtlebot3_core"
-    wait_s: float = 10.0                     # for the ROS master to answer
+    wait_s: float = 10.0                     # for the ROS master to answer (ROS 1)
+    twist_stamped: bool = False              # /cmd_vel as geometry_msgs/TwistStamped
 
 
-def _quat(yaw: float) -> tuple[float, float]:
-    return float(np.sin(yaw / 2)), float(np.cos(yaw / 2))
+class Link(Protocol):
+    """What the node needs of a ROS client library."""
+
+    ros2: bool
+    msg: SimpleNamespace          # the message classes, by name
+
+    def owns_clock(self, speed: float) -> bool:
+        """Whether the node publishes ``/clock`` (and prepares the middleware for it)."""
+        ...
+
+    def publisher(self, topic: str, kind: Any, depth: int, *, sensor: bool = False) -> Any:
+        """A publisher (``.publish(msg)``); ``sensor``: sensor-data QoS where the middleware has QoS."""
+        ...
+
+    def subscribe(self, topic: str, kind: Any, callback: Callable[[Any], None]) -> None: ...
+
+    def stamp(self, epoch_s: float) -> Any: ...
+
+    def ok(self) -> bool: ...
+
+    def close(self) -> None: ...
+
+
+def message_classes(ros2: bool) -> SimpleNamespace:
+    """The node's message classes, from rospy's or rclpy's packages (same names in both)."""
+    from geometry_msgs.msg import PoseStamped, Quaternion, TransformStamped, Twist, TwistStamped, Vector3
+    from nav_msgs.msg import Odometry
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import BatteryState, Imu, JointState, LaserScan
+    from std_msgs.msg import UInt16
+    try:
+        from tf2_msgs.msg import TFMessage
+    except ImportError:           # PyPI's ROS 2 wheels have no tf2_msgs: no /tf then
+        TFMessage = None
+    return SimpleNamespace(Quaternion=Quaternion, TransformStamped=TransformStamped, Vector3=Vector3,
+                           PoseStamped=PoseStamped, Twist=Twist, TwistStamped=TwistStamped, Odometry=Odometry,
+                           Clock=Clock, BatteryState=BatteryState, Imu=Imu, JointState=JointState,
+                           LaserScan=LaserScan, UInt16=UInt16, TFMessage=TFMessage, ros2=ros2)
+
+
+class Ros1Link:
+    """rospy: a node on the ROS master; ``/use_sim_time`` is the master's parameter."""
+
+    ros2 = False
+
+    def __init__(self, settings: SimNodeSettings) -> None:
+        self.rospy = import_rospy()
+        init_ros1_node(settings.node_name, wait_s=settings.wait_s, anonymous=False)
+        self.msg = message_classes(ros2=False)
+
+    def owns_clock(self, speed: float) -> bool:
+        own = speed != 1.0 or bool(self.rospy.get_param("/use_sim_time", False))
+        if own:
+            self.rospy.set_param("/use_sim_time", True)
+        return own
+
+    def publisher(self, topic: str, kind: Any, depth: int, *, sensor: bool = False) -> Any:
+        return self.rospy.Publisher(topic, kind, queue_size=depth)
+
+    def subscribe(self, topic: str, kind: Any, callback: Callable[[Any], None]) -> None:
+        self.rospy.Subscriber(topic, kind, callback, queue_size=10)
+
+    def stamp(self, epoch_s: float) -> Any:
+        return self.rospy.Time.from_sec(epoch_s)
+
+    def ok(self) -> bool:
+        return not self.rospy.is_shutdown()
+
+    def close(self) -> None:
+        self.rospy.signal_shutdown("powerfit sim node done")
+
+
+def _quat(M: SimpleNamespace, yaw: float) -> Any:
+    return M.Quaternion(x=0.0, y=0.0, z=float(np.sin(yaw / 2)), w=float(np.cos(yaw / 2)))
 
 
 class _Core:
-    """What ``turtlebot3_core`` publishes, each message built from the simulator's state."""
+    """What the robot's firmware node publishes, each message built from the simulator's state."""
 
-    def __init__(self, sim: Simulator, rng: np.random.Generator, t0: float, own_clock: bool) -> None:
-        rospy = import_rospy()
-        from geometry_msgs.msg import Quaternion, TransformStamped, Vector3
-        from nav_msgs.msg import Odometry
-        from rosgraph_msgs.msg import Clock
-        from sensor_msgs.msg import BatteryState, Imu, JointState, LaserScan
-        from std_msgs.msg import UInt16
-        from tf2_msgs.msg import TFMessage
-
-        self.msg = SimpleNamespace(Quaternion=Quaternion, TransformStamped=TransformStamped, Vector3=Vector3,
-                                   Odometry=Odometry, Clock=Clock, BatteryState=BatteryState, Imu=Imu,
-                                   JointState=JointState, LaserScan=LaserScan, UInt16=UInt16, TFMessage=TFMessage)
-        self.rospy, self.sim, self.rng, self.t0 = rospy, sim, rng, t0
+    def __init__(self, link: Link, sim: Simulator, rng: np.random.Generator, t0: float, own_clock: bool) -> None:
+        M = self.msg = link.msg
+        self.link, self.sim, self.rng, self.t0 = link, sim, rng, t0
         self.start = sim.pose
-        self.pubs = {name: rospy.Publisher(name, kind, queue_size=q) for name, kind, q in (
-            ("/odom", Odometry, 10), ("/joint_states", JointState, 10), ("/battery_state", BatteryState, 10),
-            ("/battery_current_raw", UInt16, 10), ("/imu", Imu, 50), ("/scan", LaserScan, 2), ("/tf", TFMessage, 10))}
-        self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10) if own_clock else None
+        pubs = [("/odom", M.Odometry, 10, False), ("/joint_states", M.JointState, 10, False),
+                ("/battery_state", M.BatteryState, 10, False), ("/battery_current_raw", M.UInt16, 10, False),
+                ("/imu", M.Imu, 50, False), ("/scan", M.LaserScan, 2, True),
+                (TRUE_POSE_TOPIC, M.PoseStamped, 10, False)]
+        if M.TFMessage is not None:
+            pubs.append(("/tf", M.TFMessage, 10, False))
+        self.pubs = {name: link.publisher(name, kind, q, sensor=sensor) for name, kind, q, sensor in pubs}
+        self.clock_pub = link.publisher("/clock", M.Clock, 10) if own_clock else None
         self.seq = 0
 
     def stamp(self, t_s: float) -> Any:
-        return self.rospy.Time.from_sec(self.t0 + t_s)
+        return self.link.stamp(self.t0 + t_s)
 
     def clock(self, now: Any) -> None:
         """``/clock`` at the tick, where the node owns the clock."""
         if self.clock_pub is not None:
-            self.clock_pub.publish(self.msg.Clock(now))
+            self.clock_pub.publish(self.msg.Clock(clock=now))
 
     def imu(self, steps: np.ndarray) -> None:
         """The IMU at 200 Hz, from the physics steps ``steps`` of the last tick (the clock with it,
@@ -93,41 +172,48 @@ class _Core:
             m = M.Imu()
             m.header.stamp, m.header.frame_id = self.stamp(float(tr["t_s"][i])), "imu_link"
             self.clock(m.header.stamp)
-            iz, iw = _quat(float(im["yaw"][k]))
-            m.orientation = M.Quaternion(0.0, 0.0, iz, iw)
-            m.angular_velocity = M.Vector3(0.0, 0.0, float(im["gz"][k]))
-            m.linear_acceleration = M.Vector3(float(im["ax"][k]), float(im["ay"][k]), float(im["az"][k]))
+            m.orientation = _quat(M, float(im["yaw"][k]))
+            m.angular_velocity = M.Vector3(x=0.0, y=0.0, z=float(im["gz"][k]))
+            m.linear_acceleration = M.Vector3(x=float(im["ax"][k]), y=float(im["ay"][k]), z=float(im["az"][k]))
             self.pubs["/imu"].publish(m)
 
     def odometry(self, ob: Any, now: Any) -> None:
-        """``/odom`` and its ``/tf`` (odom starts at zero, as on the robot) and ``/joint_states``."""
+        """``/odom`` and its ``/tf`` (odom starts at zero, as on the robot), ``/joint_states`` and the true pose."""
         M, p = self.msg, self.sim.p
         self.seq += 1
         ox, oy, oth = to_odom(self.start, ob.x, ob.y, ob.theta)
-        qz, qw = _quat(oth)
         od = M.Odometry()
-        od.header.seq, od.header.stamp = self.seq, now
-        od.header.frame_id, od.child_frame_id = "odom", "base_footprint"
+        if not M.ros2:                    # (a ROS 2 header has no sequence number)
+            od.header.seq = self.seq
+        od.header.stamp, od.header.frame_id, od.child_frame_id = now, "odom", "base_footprint"
         od.pose.pose.position.x, od.pose.pose.position.y = ox, oy
-        od.pose.pose.orientation = M.Quaternion(0.0, 0.0, qz, qw)
-        od.twist.twist.linear.x, od.twist.twist.angular.z = ob.v_mps, ob.omega_radps
+        od.pose.pose.orientation = _quat(M, oth)
+        od.twist.twist.linear.x, od.twist.twist.angular.z = float(ob.v_mps), float(ob.omega_radps)
         self.pubs["/odom"].publish(od)
-        tf = M.TransformStamped()
-        tf.header.stamp, tf.header.frame_id, tf.child_frame_id = now, "odom", "base_footprint"
-        tf.transform.translation = M.Vector3(ox, oy, 0.0)
-        tf.transform.rotation = M.Quaternion(0.0, 0.0, qz, qw)
-        self.pubs["/tf"].publish(M.TFMessage([tf]))
+        if M.TFMessage is not None:
+            tf = M.TransformStamped()
+            tf.header.stamp, tf.header.frame_id, tf.child_frame_id = now, "odom", "base_footprint"
+            tf.transform.translation = M.Vector3(x=ox, y=oy, z=0.0)
+            tf.transform.rotation = _quat(M, oth)
+            self.pubs["/tf"].publish(M.TFMessage(transforms=[tf]))
         js = M.JointState()
         js.header.stamp, js.header.frame_id = now, "base_link"
         js.name = ["wheel_left_joint", "wheel_right_joint"]
         enc = sensors.odometry(p, self.sim.trace, np.array([len(self.sim.trace) - 1]))
         js.position = [float(enc["pos_l"][0]), float(enc["pos_r"][0])]
-        js.velocity = [float(enc["vel_l"][0]), float(enc["vel_r"][0])]      # rad/s (ROS 1 node)
+        vel = p.firmware.joint_velocity(np.array([enc["vel_l"][0], enc["vel_r"][0]], float),
+                                        p.geometry.wheel_radius_m, ros2=M.ros2)
+        js.velocity = [float(vel[0]), float(vel[1])]
         js.effort = [0.0, 0.0]
         self.pubs["/joint_states"].publish(js)
+        true = M.PoseStamped()
+        true.header.stamp, true.header.frame_id = now, "map"
+        true.pose.position.x, true.pose.position.y = float(self.sim.x), float(self.sim.y)
+        true.pose.orientation = _quat(M, float(self.sim.theta))
+        self.pubs[TRUE_POSE_TOPIC].publish(true)
 
     def battery(self, now: Any) -> None:
-        """``/battery_state`` (ROS 1 conventions, the firmware's percentage) and the ACS712's raw counts."""
+        """``/battery_state`` (the firmware's conventions) and the ACS712's raw counts."""
         M, p = self.msg, self.sim.p
         bat = sensors.battery(p, self.sim.trace, np.array([len(self.sim.trace) - 1]), self.rng)
         bs = M.BatteryState()
@@ -135,60 +221,57 @@ class _Core:
         bs.voltage = float(bat["voltage"][0])
         bs.current = -float(bat["current"][0])          # ROS: negative while discharging
         bs.charge = bs.capacity = float("nan")
-        bs.design_capacity = p.battery.capacity_ah
-        bs.percentage = float(p.firmware.battery_percentage(bs.voltage, ros2=False))   # turtlebot3_core
+        bs.design_capacity = float(p.battery.capacity_ah)
+        bs.percentage = float(p.firmware.battery_percentage(bs.voltage, ros2=M.ros2))
         bs.power_supply_status, bs.power_supply_health, bs.power_supply_technology = 2, 0, 3
         bs.present = True
         self.pubs["/battery_state"].publish(bs)
-        self.pubs["/battery_current_raw"].publish(M.UInt16(int(bat["counts"][0])))
+        self.pubs["/battery_current_raw"].publish(M.UInt16(data=int(bat["counts"][0])))
 
     def scan(self, ranges: np.ndarray, now: Any) -> None:
         sn = self.sim.p.sensors
         inc = 2 * np.pi / sn.lidar_beams
         sc = self.msg.LaserScan()
         sc.header.stamp, sc.header.frame_id = now, "base_scan"
-        sc.angle_min, sc.angle_max, sc.angle_increment = 0.0, 2 * np.pi - inc, inc
+        sc.angle_min, sc.angle_max, sc.angle_increment = 0.0, float(2 * np.pi - inc), float(inc)
         sc.time_increment, sc.scan_time = 1.0 / sn.lidar_rate_hz / sn.lidar_beams, 1.0 / sn.lidar_rate_hz
-        sc.range_min, sc.range_max = sn.lidar_range_min_m, sn.lidar_range_max_m
+        sc.range_min, sc.range_max = float(sn.lidar_range_min_m), float(sn.lidar_range_max_m)
         sc.ranges = ranges.astype(np.float32).tolist()
         sc.intensities = [100.0] * sn.lidar_beams
         self.pubs["/scan"].publish(sc)
 
 
-def run_sim_node(sim: Simulator, settings: SimNodeSettings, *, seed: int = 0,
+def run_sim_node(sim: Simulator, settings: SimNodeSettings, *, link: Link | None = None, seed: int = 0,
                  ready: threading.Event | None = None, stop: StopFlag | None = None) -> dict[str, Any]:
     """Run until shutdown (Ctrl-C, SIGTERM, ``rosnode kill``) or ``duration_s``; returns the truth summary.
 
-    With ``stop`` (from :func:`~powerfit.core.signals.stop_on_signals`) a signal is only recorded
-    while a tick runs, and ends the loop after it: an interrupt raised inside rospy's ``publish``
-    leaves the publisher's lock half-taken, and its failing release then replaces the interrupt
-    (no truth written)."""
-    rospy = import_rospy()
-    from geometry_msgs.msg import Twist
-
-    init_ros1_node(settings.node_name, wait_s=settings.wait_s, anonymous=False)
-    own_clock = settings.speed != 1.0 or bool(rospy.get_param("/use_sim_time", False))
-    if own_clock:
-        rospy.set_param("/use_sim_time", True)
+    ``link``: the middleware (default ROS 1). With ``stop`` (from
+    :func:`~powerfit.core.signals.stop_on_signals`) a signal is only recorded while a tick runs,
+    and ends the loop after it: an interrupt raised inside rospy's ``publish`` leaves the
+    publisher's lock half-taken, and its failing release then replaces the interrupt (no truth
+    written)."""
+    link = link if link is not None else Ros1Link(settings)
+    own_clock = link.owns_clock(settings.speed)
     robot = SimRobot(sim, seed=seed)
     t0 = time.time()
-    core = _Core(sim, np.random.default_rng([seed, 23]), t0, own_clock)
+    core = _Core(link, sim, np.random.default_rng([seed, 23]), t0, own_clock)
     cmd = {"v": 0.0, "w": 0.0, "t": -np.inf}
     lock = threading.Lock()
 
     def on_cmd(msg: Any) -> None:
+        twist = msg.twist if settings.twist_stamped else msg
         with lock:
-            cmd.update(v=float(msg.linear.x), w=float(msg.angular.z), t=sim.t_s)
+            cmd.update(v=float(twist.linear.x), w=float(twist.angular.z), t=sim.t_s)
 
-    rospy.Subscriber("/cmd_vel", Twist, on_cmd, queue_size=10)
+    M = link.msg
+    link.subscribe("/cmd_vel", M.TwistStamped if settings.twist_stamped else M.Twist, on_cmd)
     scans = 0
     wall0 = time.monotonic()
     if ready is not None:
         ready.set()
     stop = stop if stop is not None else StopFlag()
     try:
-        while (not rospy.is_shutdown() and not stop.raised
-               and (settings.duration_s is None or sim.t_s < settings.duration_s)):
+        while link.ok() and not stop.raised and (settings.duration_s is None or sim.t_s < settings.duration_s):
             with stop.deferred():        # (a signal now is recorded, and ends the loop after this tick)
                 with lock:
                     fresh = sim.t_s - cmd["t"] <= CMD_TIMEOUT_S
@@ -210,7 +293,7 @@ def run_sim_node(sim: Simulator, settings: SimNodeSettings, *, seed: int = 0,
     except KeyboardInterrupt:
         pass
     finally:
-        rospy.signal_shutdown("powerfit sim node done")
+        link.close()
     truth = {"t_s": float(sim.t_s), "energy_j": sim.energy_j, "collisions": len(sim.collisions),
              "pose": [sim.x, sim.y, sim.theta], "stamp0_s": t0, "radius_m": sim.p.geometry.robot_radius_m}
     if settings.truth is not None:

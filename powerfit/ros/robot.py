@@ -73,6 +73,7 @@ class RosTopics:
     scan: str = "/scan"
     battery: str = "/battery_state"
     cmd_vel: str = "/cmd_vel"
+    cmd_vel_stamped: bool = False        # geometry_msgs/TwistStamped, as Jazzy's Nav2 sends with enable_stamped_cmd_vel
 
 
 class RosRobotCore:
@@ -99,6 +100,12 @@ class RosRobotCore:
         self._last_bat: tuple[float, float] | None = None
         self._t0 = 0.0
         self._odom_history: deque[tuple[float, float, float, float]] = deque(maxlen=ODOM_HISTORY)
+
+    def restart(self) -> None:
+        """A new drive on the same connection: its clock, energy and holds count from now."""
+        self._t0 = self._now()
+        self.energy_j = 0.0
+        self.sensor_holds = 0
 
     def truth(self) -> TruthSample | None:
         """A real robot knows no ground truth."""

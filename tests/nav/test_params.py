@@ -46,6 +46,33 @@ def test_a_file_changes_what_it_names_over_its_profile(tmp_path: Path) -> None:
     assert load_params(tmp_path / "again.yaml").controller == p.controller                 # what a run writes reads back
 
 
+@pytest.mark.parametrize("text", [
+    # as Nav2 users keep one file for each node, the settings nested by section
+    "powerfit_nav:\n  ros__parameters:\n    use_sim_time: true\n    profile: fast\n    controller:\n      w_power: 0.5\n"
+    "    navigation:\n      goal_tolerance_m: 0.08\n",
+    # as `ros2 param dump` writes them: dotted names, under the wildcard node
+    "/**:\n  ros__parameters:\n    profile: fast\n    controller.w_power: 0.5\n    navigation.goal_tolerance_m: 0.08\n",
+])
+def test_a_ros2_parameter_file_is_read_as_powerfits_own(tmp_path: Path, text: str) -> None:
+    (tmp_path / "own.yaml").write_text("profile: fast\ncontroller:\n  w_power: 0.5\nnavigation:\n"
+                                       "  goal_tolerance_m: 0.08\n")
+    (tmp_path / "ros2.yaml").write_text(text)
+    own, ros2 = load_params(tmp_path / "own.yaml"), load_params(tmp_path / "ros2.yaml")
+    assert ros2.controller == own.controller and ros2.navigation == own.navigation and ros2.profile is Profile.fast
+    assert ros2.controller.w_power == 0.5 and ros2.controller != PROFILES[Profile.fast]
+
+
+@pytest.mark.parametrize(("text", "needle"), [
+    ("powerfit_nav:\n  ros__parameters:\n    controller.w_powr: 0.5\n", "did you mean controller.w_power?"),
+    ("a:\n  ros__parameters: {}\nb:\n  ros__parameters: {}\n", "give powerfit's under powerfit_nav"),
+    ("powerfit_nav:\n  ros__parameters: {}\ncontroller: {}\n", "controller has no ros__parameters"),
+])
+def test_a_bad_ros2_parameter_file_is_refused_naming_the_key(tmp_path: Path, text: str, needle: str) -> None:
+    (tmp_path / "p.yaml").write_text(text)
+    with pytest.raises(ConfigError, match=needle.replace("?", "\\?")):
+        load_params(tmp_path / "p.yaml")
+
+
 def test_request_overrides_apply_in_order(tmp_path: Path) -> None:
     f = tmp_path / "nav.yaml"
     f.write_text("controller:\n  mode: energy\n  w_energy: 0.1\nnavigation:\n  time_limit_s: 50\n")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -36,20 +37,17 @@ def test_powerfit_does_not_import_ros() -> None:
 
 
 def test_ros2_robot_without_rclpy_is_one_line(tmp_path: Path) -> None:
-    try:
-        import rclpy  # noqa: F401
-        pytest.skip("ROS 2 is sourced here; the ROS 2 adapter needs a robot or simulator to test against")
-    except ImportError:
-        pass
-    r = subprocess.run([sys.executable, "-m", "powerfit", "nav", "--robot", "ros2", "-o", "run"], cwd=tmp_path,
-                       capture_output=True, text=True)
-    assert r.returncode == 1 and "rclpy" in r.stderr and "Traceback" not in r.stderr
-
-
-@pytest.mark.skip(reason="needs a sourced ROS 2 (rclpy) and a TurtleBot3 node or simulator; neither exists on this "
-                         "machine, whose Debian has ROS 1 only")
-def test_ros2_robot_drives() -> None:
-    raise AssertionError("unreachable")
+    """rclpy hidden (a module of that name that fails to import, first on the path): nav and the
+    sim node each say in one line how to get ROS 2."""
+    (tmp_path / "shadow").mkdir()
+    (tmp_path / "shadow" / "rclpy.py").write_text("raise ImportError('no rclpy here')\n")
+    env = {**os.environ, "PYTHONPATH": str(tmp_path / "shadow")}
+    for cmd in (["nav", "--robot", "ros2", "-o", "run"], ["simulate", "robot", "--ros2"]):
+        r = subprocess.run([sys.executable, "-m", "powerfit", *cmd], cwd=tmp_path, env=env, capture_output=True,
+                           text=True, timeout=120)
+        assert r.returncode == 1 and "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+        assert "pip install 'powerfit[ros2]'" in r.stderr and "/opt/ros/jazzy" in r.stderr
+    assert not (tmp_path / "run").exists()
 
 
 def test_ci_installs_the_packages_the_bridge_names() -> None:

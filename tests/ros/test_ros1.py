@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from tests.ros.ros1 import SKIP, _free_port, cmd_log, powerfit, sim_node, spawn, stop
@@ -123,6 +124,11 @@ def test_nav_over_ros1_localizes_on_the_map(ros, tmp_path: Path, localization: s
     s = json.loads((tmp_path / "run" / "summary.json").read_text())
     truth = json.loads((tmp_path / "truth.json").read_text())
     assert s["success"] and s["localization"] == localization and s["judged_by"].startswith("robot's estimate")
-    # the static stand-in corrects no drift (odometry over ~5 m); the scan matcher does
-    tolerance = 0.10 if localization == "scan" else 0.3
-    assert truth["collisions"] == 0 and np.hypot(truth["pose"][0] - 2.0, truth["pose"][1] - 0.5) < tolerance
+    assert truth["collisions"] == 0
+    miss = np.hypot(truth["pose"][0] - 2.0, truth["pose"][1] - 0.5)
+    if localization == "scan":          # the scan matcher corrects the odometry's drift
+        assert miss < 0.10
+    else:                               # the static stand-in corrects none: the true robot misses by the drift
+        end = pd.read_parquet(tmp_path / "run" / "log.parquet").iloc[-1]
+        drift = np.hypot(truth["pose"][0] - end["x"], truth["pose"][1] - end["y"])
+        assert drift < 0.1 * s["path_length_m"] and miss < drift + 0.15, (miss, drift, s["path_length_m"])
