@@ -8,8 +8,10 @@ imu 200 Hz, cmd_vel 10 Hz: ≈1.1 M messages) in every format, then for each for
 * powerfit: ``ingest`` to the finished table (read, decode, resample, derive), in a child
   process whose peak RSS is reported.
 
-Targets: the ROS 1 bag ≥ 3× its baseline (the columnar reader, :mod:`powerfit.ingest._rosbag1`),
-every other format ≥ 1.5×; peak memory ≤ 1 GB.  Run: ``python benchmarks/ingest.py [MINUTES]``.
+Targets: the ROS 1 bag and MCAP (ROS 2's default storage) ≥ 3× their baselines (the columnar
+readers, :mod:`powerfit.ingest._rosbag1` and :mod:`powerfit.ingest._mcap`), every other format
+≥ 1.5×; peak memory ≤ 1 GB.  Run: ``python benchmarks/ingest.py [MINUTES] [FORMAT ...]``
+(formats: bag mcap db3 csv; CSV is timed against the bag's baseline, so it needs bag).
 """
 
 from __future__ import annotations
@@ -60,6 +62,7 @@ def ours(path: Path) -> tuple[float, int, float]:
 
 def main() -> None:
     minutes = float(sys.argv[1]) if len(sys.argv) > 1 else 60.0
+    formats = sys.argv[2:] or ["bag", "mcap", "db3", "csv"]
     from powerfit.sim import simulate_teleop, write_log
 
     print(f"simulating {minutes:g} min of teleop ...", flush=True)
@@ -67,7 +70,7 @@ def main() -> None:
     rows = []
     base_bag = None
     with tempfile.TemporaryDirectory() as tmp:
-        for fmt in ("bag", "mcap", "db3", "csv"):
+        for fmt in formats:
             path = Path(tmp) / (f"h.{fmt}" if fmt == "bag" else f"h_{fmt}")
             n = write_log(run, path, fmt, topics=TOPICS)
             if fmt == "csv":
@@ -81,12 +84,13 @@ def main() -> None:
             print(f"{fmt:5s} {n:>9d} msgs  rosbags AnyReader+deserialize {nb / tb:>9.0f} msg/s   "
                   f"powerfit ingest {n / dt:>9.0f} msg/s   ratio {rows[-1][4]:4.2f}x   "
                   f"peak {peak:6.0f} MB   ({table_rows} rows)", flush=True)
-    bag = rows[0][4]
-    worst = min(r[4] for r in rows[1:])
+    ratio = {r[0]: r[4] for r in rows}
+    fast = {f: ratio[f] for f in ("bag", "mcap") if f in ratio}
+    rest = [v for f, v in ratio.items() if f not in fast]
     peak = max(r[5] for r in rows)
-    ok = bag >= 3.0 and worst >= 1.5 and peak <= 1024
-    print(f"target bag >= 3x, others >= 1.5x, peak <= 1024 MB: bag {bag:.2f}x, others worst {worst:.2f}x, "
-          f"peak {peak:.0f} MB -> {'met' if ok else 'MISSED'}")
+    ok = all(v >= 3.0 for v in fast.values()) and all(v >= 1.5 for v in rest) and peak <= 1024
+    print("target bag and mcap >= 3x, others >= 1.5x, peak <= 1024 MB: "
+          + ", ".join(f"{f} {v:.2f}x" for f, v in ratio.items()) + f", peak {peak:.0f} MB -> {'met' if ok else 'MISSED'}")
 
 
 if __name__ == "__main__":

@@ -82,6 +82,7 @@ class NavRequest:
     planner: Planner | None = None          # None: RRT* for the thesis profile, the grid search otherwise
     robot: RobotKind = RobotKind.sim
     topics: tuple[str, str, str, str] = ("/odom", "/scan", "/battery_state", "/cmd_vel")
+    twist_stamped: bool = False         # ROS 2: commands as geometry_msgs/TwistStamped
     wait_s: float = 10.0
     seed: int = 0
     reserve: float | None = None            # refuse a goal the battery cannot reach keeping this SoC share
@@ -167,10 +168,12 @@ def _robot(req: NavRequest, world: Any, start: tuple[float, float, float]) -> Ro
         return SimRobot(Simulator(req.platform, world, start=start, seed=req.seed), seed=req.seed)
     from powerfit.ros.robot import RosTopics
 
-    topics = RosTopics(*req.topics)
+    topics = RosTopics(*req.topics, cmd_vel_stamped=req.twist_stamped)
     if req.robot is RobotKind.ros1:
         from powerfit.ros.robot import Ros1Robot
 
+        if req.twist_stamped:
+            raise ConfigError("--twist-stamped is for ROS 2 (Nav2's enable_stamped_cmd_vel); a ROS 1 robot takes Twist")
         return Ros1Robot(req.platform, topics, wait_s=req.wait_s, origin=start, map_from_tf=tf)
     from powerfit.ros.ros2 import Ros2Robot
 

@@ -92,6 +92,7 @@ def nav_cmd(
     scan_topic: str = typer.Option("/scan", "--scan-topic", help="ROS robots: lidar scan topic."),
     battery_topic: str = typer.Option("/battery_state", "--battery-topic", help="ROS robots: battery state topic (voltage, current)."),
     cmd_topic: str = typer.Option("/cmd_vel", "--cmd-topic", help="ROS robots: velocity command topic."),
+    twist_stamped: bool = typer.Option(False, "--twist-stamped", help="ROS 2 robots: send geometry_msgs/TwistStamped on the command topic (as Jazzy's Nav2 with enable_stamped_cmd_vel) instead of Twist."),
     wait: float = typer.Option(10.0, "--wait", help="ROS robots: seconds to wait for the ROS master and each topic at start."),
     seed: int = typer.Option(0, "--seed", min=0, help="Seed of sensor noise and the planner."),
     time_limit: float = typer.Option(None, "--time-limit", help="Give up after this many seconds of driving (robot time); default 300."),
@@ -121,7 +122,8 @@ def nav_cmd(
         world=world, start=pose(start, "--start") if start else None, goal=point(goal, "--goal") if goal else None,
         platform=robot_description, model=model, power_term=not no_power, params=resolved,
         avoid=avoid, robot=robot, localization=localization, planner=planner,
-        topics=(odom_topic, scan_topic, battery_topic, cmd_topic), wait_s=positive(wait, "--wait", "seconds"),
+        topics=(odom_topic, scan_topic, battery_topic, cmd_topic), twist_stamped=twist_stamped,
+        wait_s=positive(wait, "--wait", "seconds"),
         seed=seed, reserve=reserve, objective=objective, allow_other_model=allow_other_model, terrain=terrain)
     force = force or is_refusal(output)      # a refusal's folder never blocks the corrected command
     check_outputs([output], force=force, inputs=files(model, world, params, platform, terrain))

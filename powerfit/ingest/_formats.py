@@ -159,6 +159,9 @@ def _open_ros2(path: Path, typestore: str | None) -> LogFile:
     storage = "mcap" if any(path.glob("*.mcap")) else "sqlite3"
 
     def read(names: list[str]) -> dict[str, Topic]:
+        fast = _columnar_files(sorted(path.glob("*.mcap")), names) if storage == "mcap" else None
+        if fast is not None:
+            return {n: RawTopic(n, topics[n].msgtype, t, raws, True, ts) for n, (t, raws) in fast.items() if n in topics}
         packers = {n: Packer() for n in names if n in topics}
         conns = [c for c in reader.connections if c.topic in names]
         for conn, t, raw in reader.messages(connections=conns):
@@ -166,6 +169,48 @@ def _open_ros2(path: Path, typestore: str | None) -> LogFile:
         return {n: RawTopic(n, topics[n].msgtype, *p.finish(), True, ts) for n, p in packers.items()}
 
     return LogFile(path, f"ros2 bag ({storage})", topics, read, _close=reader.close)
+
+
+def _columnar(path: Path, summary: Any, names: list[str]) -> dict[str, tuple[np.ndarray, Packed]] | None:
+    """The topics ``names`` of one MCAP file through its indexes (:mod:`powerfit.ingest._mcap`);
+    None where they cannot be used (or two channels share a topic)."""
+    from powerfit.ingest._mcap import read_columnar
+
+    ids = {cid: ch.topic for cid, ch in summary.channels.items() if ch.topic in names}
+    if len(set(ids.values())) != len(ids):
+        return None
+    got = read_columnar(path, summary, ids)
+    return None if got is None else {ids[cid]: v for cid, v in got.items()}
+
+
+def _columnar_files(files: list[Path], names: list[str]) -> dict[str, tuple[np.ndarray, Packed]] | None:
+    """:func:`_columnar` over a ROS 2 bag's MCAP files (a split recording), joined in order."""
+    from mcap.exceptions import McapError
+    from mcap.reader import make_reader
+
+    parts: list[dict[str, tuple[np.ndarray, Packed]]] = []
+    for file in files:
+        try:
+            with file.open("rb") as f:
+                summary = make_reader(f).get_summary()
+        except (McapError, ValueError, EOFError, OSError):
+            return None
+        got = _columnar(file, summary, names) if summary is not None else None
+        if got is None:
+            return None
+        parts.append(got)
+    if len(parts) == 1:
+        return parts[0]
+    out: dict[str, tuple[np.ndarray, Packed]] = {}
+    for n in {k for p in parts for k in p}:
+        have = [p[n] for p in parts if n in p]
+        raws = [b"".join(r) for _, r in have]           # (split bags are rare: joined by copying)
+        joined = Packed.end_to_end(np.frombuffer(b"".join(raws), np.uint8),
+                                   np.concatenate([r.lengths for _, r in have]))
+        t = np.concatenate([t for t, _ in have])
+        order = np.argsort(t, kind="stable")
+        out[n] = (t[order], Packed(joined.buf, joined.starts[order], joined.lengths[order]))
+    return out
 
 
 def _open_db3(path: Path, typestore: str | None) -> LogFile:
@@ -272,6 +317,9 @@ def _open_mcap(path: Path, typestore: str | None, recover: bool) -> LogFile:
 
     def read(names: list[str]) -> dict[str, Topic]:
         if summary is not None:
+            fast = _columnar(path, summary, names)
+            if fast is not None:
+                return {n: RawTopic(n, topics[n].msgtype, t, raws, not ros1, ts) for n, (t, raws) in fast.items()}
             packers: dict[str, Packer] = {}
             with path.open("rb") as f:
                 for _, ch, msg in make_reader(f).iter_messages(topics=names):

@@ -187,6 +187,61 @@ def test_mcap_with_ros1_profile(logs, tables, tmp_path) -> None:
     pd.testing.assert_series_equal(tb.frame[C.POWER], tables["bag"].frame[C.POWER])
 
 
+def _messy_mcap(path, compression: str, index: str) -> None:
+    """A ROS 2 MCAP of two topics in many small chunks: messages out of time order, of varying
+    lengths, a topic absent from some chunks."""
+    from mcap.writer import CompressionType, IndexType, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    Float, Str = ts.types["std_msgs/msg/Float64"], ts.types["std_msgs/msg/String"]
+    with open(path, "wb") as f:
+        w = Writer(f, chunk_size=2048, compression=CompressionType[compression],
+                   index_types=IndexType.ALL if index == "all" else IndexType.CHUNK)
+        w.start(profile="ros2", library="powerfit-tests")
+        chans = {}
+        for topic, kind in (("/x", "std_msgs/msg/Float64"), ("/s", "std_msgs/msg/String")):
+            sid = w.register_schema(name=kind, encoding="ros2msg", data=ts.generate_msgdef(kind)[0].encode())
+            chans[topic] = w.register_channel(topic=topic, message_encoding="cdr", schema_id=sid)
+        for i in range(600):
+            t = 10**9 + (i * 7919 % 600) * 10**7
+            w.add_message(chans["/x"], log_time=t, publish_time=t,
+                          data=ts.serialize_cdr(Float(data=float(i)), Float.__msgtype__))
+            if i % 50 < 20:
+                w.add_message(chans["/s"], log_time=t + 1, publish_time=t + 1,
+                              data=ts.serialize_cdr(Str(data="y" * (i % 7)), Str.__msgtype__))
+        w.finish()
+
+
+@pytest.mark.parametrize(("compression", "index"), [("ZSTD", "all"), ("LZ4", "all"), ("NONE", "all"), ("ZSTD", "chunks")])
+def test_columnar_mcap_reader_equals_mcaps_own(tmp_path, compression: str, index: str) -> None:
+    """Located through the file's indexes, every message and log time is the mcap reader's; a file
+    without message indexes is read by the mcap reader instead, with the same result."""
+    from mcap.reader import make_reader
+
+    from powerfit.ingest._formats import open_log
+    from powerfit.ingest._mcap import read_columnar
+
+    path = tmp_path / "messy.mcap"
+    _messy_mcap(path, compression, index)
+    ref: dict[str, list[tuple[int, bytes]]] = {}
+    with path.open("rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        assert len(summary.chunk_indexes) > 5
+        for _, ch, msg in reader.iter_messages(log_time_order=False):
+            ref.setdefault(ch.topic, []).append((msg.log_time, bytes(msg.data)))
+    columnar = read_columnar(path, summary, summary.channels)
+    assert (columnar is None) == (index == "chunks")
+    with open_log(path) as lf:
+        got = lf.read(["/x", "/s"])
+    for topic, pairs in ref.items():
+        pairs.sort(key=lambda p: p[0])
+        assert got[topic].log_ns.tolist() == [p[0] for p in pairs]
+        assert list(got[topic].raws) == [p[1] for p in pairs]
+    assert sorted(got["/x"].fields(["data"])["data"].tolist()) == list(map(float, range(600)))
+
+
 def test_generic_csv_with_detected_time_units(tmp_path) -> None:
     from tests.ingest.synth import signals
 
