@@ -106,6 +106,7 @@ def cli_errors(fn: F) -> F:
 
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        from powerfit.core.outputs import output_claims
         from powerfit.core.signals import StopFlag, stop_on_signals
 
         # SIGTERM too raises KeyboardInterrupt, so that `finally` clauses (a robot's stop, temporary
@@ -115,7 +116,7 @@ def cli_errors(fn: F) -> F:
         flag = StopFlag()
         returned: list[Any] = []              # the command's result, once it has one
         try:
-            with stop_on_signals(flag):
+            with stop_on_signals(flag), output_claims():   # (the outputs it checks stay claimed until it ends)
                 try:
                     returned.append(fn(*args, **kwargs))
                     return returned[0]

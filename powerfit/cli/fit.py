@@ -108,11 +108,12 @@ def fit_cmd(
         finally:
             if live is not None:
                 live.stop()
-        save_model(doc, output, force=force)
-        if plot is not None:
-            from powerfit.fit.plot import plot_fit
+        with stop.deferred():          # the front is found: a signal now is noted, and the model and plot still written
+            save_model(doc, output, force=force)
+            if plot is not None:
+                from powerfit.fit.plot import plot_fit
 
-            plot_fit(doc, tbl, plot, force=force)
+                plot_fit(doc, tbl, plot, force=force)
     typer.echo(front_table(doc))
     s = doc["search"]
     note = " (interrupted: the front so far was saved)" if s["interrupted"] else ""

@@ -5,6 +5,14 @@ exist, or ``--force`` was given; its folder can take it; it is not one of the in
 output); it appears at its final path only complete (:func:`atomic_path`: a temporary beside it,
 renamed over it); ``--force`` replaces a file, or a folder powerfit wrote (marked with
 :data:`MARKER`), never a folder it did not write; a symlink is never written through.
+
+Two powerfit processes never write one output at once: each claims it first, by creating a
+claim file beside it exclusively (``O_EXCL``: one creator wins, whatever the timing), holding
+its pid. A command claims its outputs when it checks them (:func:`check_outputs` inside
+:func:`output_claims`, which the CLI opens around every command), so the second of two
+``nav -o run`` is refused before it drives, and a writer's cleanup only ever removes what it
+claimed. :func:`atomic_path` claims for its block too (a library caller, a Dask worker). A
+claim whose process has died (``kill -9``) is taken over.
 """
 
 from __future__ import annotations
@@ -15,18 +23,92 @@ import os
 import shutil
 import tempfile
 import warnings
+from collections import Counter
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 from powerfit.core.errors import ConfigError, OutputExistsError
 
-__all__ = ["MARKER", "all_or_nothing", "atomic_path", "atomic_write_bytes", "atomic_write_text", "check_output", "check_outputs",
-           "distinct_inputs", "sha256_of"]
+__all__ = ["CLAIM_SUFFIX", "MARKER", "all_or_nothing", "atomic_path", "atomic_write_bytes", "atomic_write_text",
+           "check_output", "check_outputs", "claim", "distinct_inputs", "output_claims", "release", "sha256_of"]
 
 #: A file in every folder powerfit writes (run folders, reports, bag folders) listing the files
 #: it wrote there: ``--force`` replaces only folders that carry it, and none that holds a file
 #: the marker does not list (an empty marker, or one put there by hand, lists none of them).
 MARKER = ".powerfit-output"
+
+
+#: the claim file beside an output a powerfit process is writing: ``.NAME`` + this, holding its pid
+CLAIM_SUFFIX = ".powerfit-claim"
+_HELD: Counter[Path] = Counter()               # this process's claims, re-entrant
+_SCOPES: list[list[Path]] = []                 # open output_claims() blocks: the claims each holds
+
+
+def _claim_file(path: Path) -> Path:
+    return path.parent / f".{path.name}{CLAIM_SUFFIX}"
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:                    # another user's live process
+        return True
+    return True
+
+
+def claim(path: Path) -> None:
+    """Claim ``path`` for this process (again, if it holds it already); refuse it while another
+    live powerfit process holds it. Its folder must exist. Release with :func:`release`."""
+    key = Path(os.path.abspath(path))
+    if _HELD[key]:
+        _HELD[key] += 1
+        return
+    f = _claim_file(key)
+    for _ in range(2):
+        try:
+            fd = os.open(f, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
+            try:
+                pid = int(f.read_text(encoding="ascii").strip() or 0)
+            except (OSError, ValueError):
+                pid = 0
+            if pid and pid != os.getpid() and _alive(pid):
+                raise OutputExistsError(f"{path}: another powerfit (pid {pid}) is writing it now; wait for it to "
+                                        "finish, or name another output") from None
+            with contextlib.suppress(FileNotFoundError):     # its writer died: the claim is stale
+                f.unlink()
+            continue
+        with os.fdopen(fd, "w", encoding="ascii") as out:
+            out.write(f"{os.getpid()}\n")
+        _HELD[key] += 1
+        return
+    raise OutputExistsError(f"{path}: its claim {f} keeps coming back; is another powerfit starting on it? "
+                            "Name another output")
+
+
+def release(path: Path) -> None:
+    key = Path(os.path.abspath(path))
+    if not _HELD[key]:
+        return
+    _HELD[key] -= 1
+    if not _HELD[key]:
+        del _HELD[key]
+        with contextlib.suppress(FileNotFoundError):
+            _claim_file(key).unlink()
+
+
+@contextlib.contextmanager
+def output_claims() -> Iterator[None]:
+    """A command's scope: the outputs :func:`check_outputs` checks inside it stay claimed until it
+    ends (the CLI opens one around every command)."""
+    _SCOPES.append([])
+    try:
+        yield
+    finally:
+        for p in _SCOPES.pop():
+            release(p)
 
 
 def _foreign_files(folder: Path) -> list[Path]:
@@ -83,6 +165,18 @@ def check_outputs(outputs: Sequence[Path | None], *, force: bool, inputs: Sequen
             raise ConfigError(f"{o}: named for two outputs ({seen[r]} and {o}); give each its own path")
         seen[r] = o
         check_output(o, force=force)
+    if _SCOPES:                                # claimed for the command, once all are checked
+        claimed: list[Path] = []
+        try:
+            for o in outs:
+                if o.parent.is_dir():          # (a folder still to be made is claimed when it is written)
+                    claim(o)
+                    claimed.append(o)
+        except BaseException:
+            for o in claimed:
+                release(o)
+            raise
+        _SCOPES[-1].extend(claimed)
 
 
 def distinct_inputs(paths: Sequence[Path | str], what: str) -> None:
@@ -105,18 +199,23 @@ def atomic_path(path: Path, *, force: bool = False, suffix: str | None = None) -
     path = Path(path)
     check_output(path, force=force)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmpdir = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
-    tmp = tmpdir / (path.name if suffix is None else path.stem + suffix)
+    claim(path)
     try:
-        yield tmp
-        if tmp.is_dir():
-            wrote = sorted(str(f.relative_to(tmp)) for f in tmp.rglob("*") if not f.is_dir())
-            (tmp / MARKER).write_text("".join(f"{w}\n" for w in wrote), encoding="utf-8")
-        if path.is_dir() and not path.is_symlink():
-            shutil.rmtree(path)
-        os.replace(tmp, path)
+        check_output(path, force=force)        # again, claimed: what was there may have changed
+        tmpdir = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
+        tmp = tmpdir / (path.name if suffix is None else path.stem + suffix)
+        try:
+            yield tmp
+            if tmp.is_dir():
+                wrote = sorted(str(f.relative_to(tmp)) for f in tmp.rglob("*") if not f.is_dir())
+                (tmp / MARKER).write_text("".join(f"{w}\n" for w in wrote), encoding="utf-8")
+            if path.is_dir() and not path.is_symlink():
+                shutil.rmtree(path)
+            os.replace(tmp, path)
+        finally:
+            shutil.rmtree(tmpdir, ignore_errors=True)
     finally:
-        shutil.rmtree(tmpdir, ignore_errors=True)
+        release(path)
 
 
 @contextlib.contextmanager

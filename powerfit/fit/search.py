@@ -434,6 +434,17 @@ def fit_model(table: Table, settings: FitSettings | None = None, *, source: str 
                              seed=s.seed)
     interrupted = interrupted or (stop is not None and stop.raised)
     run = _run_search(engine, d, s, t0, interrupted, on_chunk, stop)
+    # the front is found: a signal from here on is recorded (the caller exits with it), and the
+    # front is scored and returned whole rather than lost
+    with stop.deferred() if stop is not None else contextlib.nullcontext():
+        return _document(table, s, d, engine, run, baselines, skipped, source, sha256, t0)
+
+
+def _document(table: Table, s: FitSettings, d: FitData, engine: Any, run: _SearchRun, baselines: list[dict[str, Any]],
+              skipped: list[str], source: str, sha256: str, t0: float) -> dict[str, Any]:
+    """The model document of a finished search: the front scored, one member selected."""
+    feats, tr = d.features, d.train
+    va = ~tr
     front, chunk, interrupted, pick = run.front, run.chunks, run.interrupted, run.pick
     if not front:
         raise FitError(f"{source}: the search returned no expression; give it more --time-limit")

@@ -181,6 +181,29 @@ def test_a_signal_a_library_swallowed_still_ends_the_search() -> None:
     assert not fitted and skipped[0] == "linear regression" and len(skipped) == 5
 
 
+def test_a_signal_once_the_front_is_found_keeps_it(monkeypatch) -> None:
+    """SIGINT while the finished front is scored: recorded, not raised; the document comes back
+    whole and the caller sees the signal (the CLI then saves the model and exits 130)."""
+    import os
+    import signal
+
+    from powerfit.core.signals import stop_on_signals
+    from powerfit.fit import search
+
+    real = search._score_front
+
+    def scored_under_a_signal(*a, **k):
+        os.kill(os.getpid(), signal.SIGINT)
+        return real(*a, **k)
+
+    monkeypatch.setattr(search, "_score_front", scored_under_a_signal)
+    frame, _ = planted(n=600)
+    with stop_on_signals() as stop:
+        doc = fit_model(Table(frame, {}), FitSettings(features=(C.V, C.OMEGA), time_limit_s=30, max_evaluations=50_000,
+                                                      baselines=False), stop=stop)
+    assert stop.raised and doc["front"] and doc["selected"] is not None and not doc["search"]["interrupted"]
+
+
 def _member(c: int, mse: float, safe: bool = True) -> dict:
     return {"complexity": c, "val": {"mse": mse}, "safety": {"safe": safe}}
 
