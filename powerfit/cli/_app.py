@@ -122,8 +122,8 @@ def cli_errors(fn: F) -> F:
                     return returned[0]
                 except PowerfitError as err:
                     _fail(str(err).splitlines()[0] if str(err) else type(err).__name__)
-                except KeyboardInterrupt:
-                    _interrupted(flag)
+                except KeyboardInterrupt as err:
+                    _interrupted(flag, str(err))
                 except BrokenPipeError as err:
                     if not _stdout_gone():    # another pipe (a subprocess, a socket): an error like any other
                         _fail(f"{err.filename or 'a pipe'}: {err.strerror or 'broken pipe'}; check what it connects to")
@@ -162,11 +162,12 @@ def cli_errors(fn: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
-def _interrupted(flag: StopFlag) -> None:
-    """Say that a signal ended the command, and exit 128 + its number."""
+def _interrupted(flag: StopFlag, kept: str = "") -> None:
+    """Say that a signal ended the command (and what it kept, where it says), and exit 128 + its number."""
     code = flag.exit_code if flag.raised else 128 + (_EARLY_SIGNALS[-1] if _EARLY_SIGNALS else signal.SIGINT)
     _FINISHED["command"] = True           # it has ended and said how
-    _fail("interrupted; outputs already written were kept, none was left half-written", code)
+    _fail(f"interrupted; {kept}" if kept else "interrupted; outputs already written were kept, none was left "
+          "half-written", code)
 
 
 def interactive() -> bool:

@@ -17,10 +17,10 @@ from powerfit.nav.nmpc import Profile
 def _check_common(output: Path, force: bool, runs: int, workers: int, time_limit: float,
                   scheduler: str | None) -> None:
     """The options every experiment takes, refused before any work starts."""
-    from powerfit.core.outputs import check_output
+    from powerfit.core.outputs import check_outputs
     from powerfit.experiment.runner import check_scheduler
 
-    check_output(output, force=force)
+    check_outputs([output], force=force)      # (and claimed for the whole experiment)
     if runs < 1 or workers < 1:
         raise ConfigError(f"--runs {runs}, --workers {workers}: both must be >= 1")
     positive(time_limit, "--time-limit", "seconds")

@@ -84,7 +84,7 @@ def run_energy(plan: EnergyPlan, output: Path, *, workers: int = 2, scheduler: s
     bounds = E.bounds(plan.platforms, plan.routes)
     t0 = time.perf_counter()
     calls = [(s, str(plan.models[s.platform]), plan.time_limit_s) for s in plan.specs]
-    rows = on_cluster(E.run_energy_one, calls, workers=workers, scheduler=scheduler,
+    rows = on_cluster(E.run_energy_one, calls, workers=workers, scheduler=scheduler, partial=output,
                       progress=(lambda d, _t: progress(d)) if progress is not None else None)
     wall = time.perf_counter() - t0
     first = plan.routes[0].route

@@ -19,8 +19,8 @@ import pandas as pd
 
 from powerfit.core.errors import ConfigError
 
-__all__ = ["PROFILES", "RUN_MODES", "SCHEDULER_TIMEOUT_S", "ExperimentSettings", "RunSpec", "check_scheduler",
-           "on_cluster", "plan_specs", "reference_paths", "run_experiment", "run_one"]
+__all__ = ["PROFILES", "RUN_MODES", "SCHEDULER_TIMEOUT_S", "ExperimentInterrupted", "ExperimentSettings", "RunSpec",
+           "check_scheduler", "on_cluster", "plan_specs", "reference_paths", "run_experiment", "run_one"]
 
 #: The profiles the experiment compares, and its modes: the NMPC's modes and the run without a power term.
 PROFILES = ("thesis", "fast")
@@ -164,17 +164,48 @@ def check_scheduler(address: str, timeout_s: float = SCHEDULER_TIMEOUT_S) -> Non
                           "start `dask scheduler` or leave --scheduler out") from err
 
 
+class ExperimentInterrupted(KeyboardInterrupt):
+    """A signal ended an experiment; its message says what was kept."""
+
+
+def _write_partial(folder: Path, calls: list[tuple[Any, ...]], rows: list[dict[str, Any]], done: list[int]) -> Path:
+    """The runs that finished, as a report folder that says it is partial: ``folder``, or beside
+    it where a report is there already (``--force``: the complete report it would have replaced
+    stays); the folder written."""
+    from powerfit.core.outputs import atomic_path
+
+    if folder.exists() or folder.is_symlink():
+        folder = folder.with_name(folder.name + ".partial")
+    flat = [{"call": i, **{k: v for k, v in rows[i].items()
+                           if v is None or isinstance(v, str | bool | int | float | np.number)}} for i in sorted(done)]
+    with atomic_path(folder, force=True) as tmp:
+        tmp.mkdir()
+        pd.DataFrame(flat).to_csv(tmp / "results.csv", index=False)
+        (tmp / "report.md").write_text(
+            f"# PARTIAL: {len(done)} of {len(calls)} runs\n\nA signal (Ctrl-C or SIGTERM) ended the experiment after {len(done)} of its "
+            f"{len(calls)} runs had finished; they are in results.csv, one row each (`call`: the run's place in the "
+            "experiment's order). The tables, figures and verdicts need every run: run the experiment again for "
+            "them.\n", encoding="utf-8")
+    return folder
+
+
 def on_cluster(fn: Callable[..., dict[str, Any]], calls: list[tuple[Any, ...]], *, workers: int = 2,
-               scheduler: str | None = None, progress: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
+               scheduler: str | None = None, progress: Callable[[int, int], None] | None = None,
+               partial: Path | None = None) -> list[dict[str, Any]]:
     """``fn(*args)`` for every ``args`` of ``calls`` on a dask cluster — a ``LocalCluster`` of
-    ``workers`` processes, or the scheduler at ``scheduler`` — results in the order of ``calls``."""
+    ``workers`` processes, or the scheduler at ``scheduler`` — results in the order of ``calls``.
+
+    On Ctrl-C or SIGTERM the runs not finished are cancelled, those that finished are written to
+    ``partial`` (a report folder that says it is partial) and :class:`ExperimentInterrupted` says
+    so. The LocalCluster's workers never see SIGINT (a terminal's Ctrl-C reaches its whole process
+    group): they are shut down by the cluster, quietly, instead of each printing a traceback."""
     from dask.distributed import Client, LocalCluster, as_completed
 
     cluster = None
     if scheduler is None:
         # ":0": the dashboard on a free port, so that two experiments on one machine do not collide
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
-                               silence_logs=40)
+                               silence_logs=40, preload=["powerfit.experiment.quiet"])   # (workers ignore SIGINT)
         client = Client(cluster)
     else:
         try:
@@ -182,14 +213,23 @@ def on_cluster(fn: Callable[..., dict[str, Any]], calls: list[tuple[Any, ...]], 
         except (OSError, TimeoutError, ValueError, MemoryError) as err:   # (something else answering: garbage sizes)
             raise ConfigError(f"--scheduler {scheduler}: no dask scheduler answers there within "
                               f"{SCHEDULER_TIMEOUT_S:g} s ({type(err).__name__}); start `dask scheduler` or leave --scheduler out") from err
+    rows: list[dict[str, Any]] = [{}] * len(calls)
+    done: list[int] = []
     try:
         futures = [client.submit(fn, *args, pure=False) for args in calls]
         index = {f.key: i for i, f in enumerate(futures)}
-        rows: list[dict[str, Any]] = [{}] * len(calls)
-        for done, fut in enumerate(as_completed(futures), 1):
-            rows[index[fut.key]] = fut.result()
-            if progress is not None:
-                progress(done, len(calls))
+        try:
+            for fut in as_completed(futures):
+                rows[index[fut.key]] = fut.result()
+                done.append(index[fut.key])
+                if progress is not None:
+                    progress(len(done), len(calls))
+        except KeyboardInterrupt as err:
+            client.cancel(futures)
+            kept = ""
+            if partial is not None:
+                kept = f"; they are in {_write_partial(partial, calls, rows, done)} (a partial report)"
+            raise ExperimentInterrupted(f"{len(done)} of {len(calls)} runs had finished{kept}") from err
     finally:
         client.close()
         if cluster is not None:
@@ -199,14 +239,15 @@ def on_cluster(fn: Callable[..., dict[str, Any]], calls: list[tuple[Any, ...]], 
 
 def run_experiment(settings: ExperimentSettings, references: dict[int, np.ndarray], model_path: str, *,
                    workers: int = 2, scheduler: str | None = None, keep_logs: frozenset[RunSpec] = frozenset(),
-                   progress: Callable[[int, int], None] | None = None) -> tuple[pd.DataFrame, dict[RunSpec, dict[str, Any]]]:
+                   progress: Callable[[int, int], None] | None = None,
+                   partial: Path | None = None) -> tuple[pd.DataFrame, dict[RunSpec, dict[str, Any]]]:
     """All runs of ``settings`` on a dask cluster (:func:`on_cluster`): one row per run, in spec order,
     and for the specs in ``keep_logs`` their run log, true path and replanned paths (``_log``,
     ``_true_xy``, ``_replanned``)."""
     specs = plan_specs(settings)
     calls = [(spec, references[spec.scenario], model_path, settings.time_limit_s, settings.start_jitter_m,
               spec in keep_logs) for spec in specs]
-    rows = on_cluster(run_one, calls, workers=workers, scheduler=scheduler, progress=progress)
+    rows = on_cluster(run_one, calls, workers=workers, scheduler=scheduler, progress=progress, partial=partial)
     logs: dict[RunSpec, dict[str, Any]] = {}
     for spec, row in zip(specs, rows, strict=True):
         extra: dict[str, Any] = {k: row.pop(k) for k in ("_log", "_true_xy", "_replanned") if k in row}

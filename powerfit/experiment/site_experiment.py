@@ -74,7 +74,7 @@ def run_site(spec: S.SiteSpec, output: Path, *, workers: int = 2, scheduler: str
         calls: list[tuple[Any, ...]] = [(spec, "learn", 0)]
         calls += [(spec, arm, k) for arm in ("shortest", "full", "prior") for k in range(spec.missions)]
         t0 = time.perf_counter()
-        results = on_cluster(site_task, calls, workers=workers, scheduler=scheduler,
+        results = on_cluster(site_task, calls, workers=workers, scheduler=scheduler, partial=output,
                              progress=(lambda d, _t: progress(d)) if progress is not None else None)
         wall = time.perf_counter() - t0
         learning = results[0]

@@ -71,7 +71,7 @@ def run_terrain(plan: TerrainPlan, output: Path, *, workers: int = 2, scheduler:
     bounds = T.terrain_bounds(routes)
     t0 = time.perf_counter()
     calls = [(s, str(plan.model), plan.time_limit_s) for s in plan.specs]
-    rows = on_cluster(T.run_terrain_one, calls, workers=workers, scheduler=scheduler,
+    rows = on_cluster(T.run_terrain_one, calls, workers=workers, scheduler=scheduler, partial=output,
                       progress=(lambda d, _t: progress(d)) if progress is not None else None)
     wall = time.perf_counter() - t0
     first = routes[0]

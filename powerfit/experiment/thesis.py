@@ -80,7 +80,7 @@ def run_thesis(plan: ThesisPlan, output: Path, *, workers: int = 2, scheduler: s
               for c in s.configs for w in [thesis_world(c)]}
     t0 = time.perf_counter()
     df, logs = run_experiment(s, refs, str(plan.model), workers=workers, scheduler=scheduler, keep_logs=plan.examples,
-                              progress=(lambda d, _t: progress(d)) if progress is not None else None)
+                              progress=(lambda d, _t: progress(d)) if progress is not None else None, partial=output)
     wall = time.perf_counter() - t0
     df["lower_bound_j"] = df["scenario"].map({c: b.energy_j for c, b in bounds.items()})         # every obstacle known
     df["reference_bound_j"] = df["scenario"].map({c: b.energy_j for c, b in ref_bounds.items()})  # on the reference path

@@ -64,3 +64,38 @@ def test_experiment_refuses_bad_input(tmp_path: Path) -> None:
         r = cli("experiment", "thesis", "-o", "rep", *bad, cwd=tmp_path)
         assert r.returncode == code and word in r.stderr and "Traceback" not in r.stderr, r.stderr
         assert not (tmp_path / "rep").exists()
+
+
+@pytest.mark.slow
+def test_ctrl_c_keeps_the_finished_runs_as_a_partial_report(tmp_path: Path) -> None:
+    """Ctrl-C at a terminal reaches the whole process group, workers included: the experiment
+    exits 130 with one line saying how many runs finished and where they are; the report folder
+    holds them and says it is partial; no worker prints a traceback or outlives it."""
+    import os
+    import re
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    p = subprocess.Popen([sys.executable, "-m", "powerfit", "experiment", "thesis", "-o", "rep", "--runs", "3",
+                          "--profile", "fast", "--workers", "1"], cwd=tmp_path, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True, start_new_session=True)
+    time.sleep(25)                        # (51 runs of about 1.5 s each: some are done, most are not)
+    assert p.poll() is None, p.communicate()
+    os.killpg(p.pid, signal.SIGINT)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 130 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    done = re.search(r"interrupted; (\d+) of 51 runs had finished; they are in rep \(a partial report\)", err)
+    assert done and int(done.group(1)) >= 1, err
+    rows = pd.read_csv(tmp_path / "rep" / "results.csv")
+    assert len(rows) == int(done.group(1)) and rows["success"].all()
+    assert (tmp_path / "rep" / "report.md").read_text().startswith(f"# PARTIAL: {len(rows)} of 51 runs")
+    deadline = time.monotonic() + 20
+    while True:                           # the workers went with it
+        try:
+            os.killpg(p.pid, 0)
+        except ProcessLookupError:
+            break
+        assert time.monotonic() < deadline, "a worker outlived the experiment"
+        time.sleep(0.2)

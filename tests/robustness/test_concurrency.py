@@ -18,8 +18,9 @@ from powerfit.core.outputs import CLAIM_SUFFIX, atomic_write_text, claim, output
 
 
 def _start(*args: str, cwd: Path) -> subprocess.Popen[str]:
+    """In a session of its own: an experiment's workers are killed with it."""
     return subprocess.Popen([sys.executable, "-m", "powerfit", *args], cwd=cwd, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
 
 
 def _claimed(output: Path, first: subprocess.Popen[str], timeout: float = 60) -> None:
@@ -61,14 +62,14 @@ def test_a_second_writer_is_refused_while_the_first_runs(tmp_path: Path, table: 
         if running:                   # (a quick first writer may be done: then its output exists, as refused)
             assert f"another powerfit (pid {first.pid}) is writing it now" in second.stderr, second.stderr
         if cmd == "experiment":       # the first would run for a minute: enough that it was not disturbed
-            first.send_signal(signal.SIGKILL)
+            os.killpg(first.pid, signal.SIGKILL)
             first.communicate(timeout=60)
             return
         _, err = first.communicate(timeout=300)
         assert first.returncode == 0, err
     finally:
         if first.poll() is None:
-            first.kill()
+            os.killpg(first.pid, signal.SIGKILL)
             first.communicate()
     assert out.exists() and not (out.parent / f".{out.name}{CLAIM_SUFFIX}").exists()
     if cmd == "fit":

@@ -24,8 +24,11 @@ pytestmark = SKIP
 
 @pytest.mark.slow
 def test_nav_over_ros2_reaches_the_goal_of_configuration_1(ros2, tmp_path: Path) -> None:
-    node = sim_node(ros2, tmp_path, "--world", "thesis_config1", "--speed", "4")
-    nav = powerfit("nav", "--robot", "ros2", "-o", "run", env=ros2, cwd=tmp_path)
+    """Commands as TwistStamped, as Jazzy's Nav2 can send them, to a node configured for them (a
+    Twist would not reach it: DDS matches types), judged by the true pose; the other tests
+    drive with Twist."""
+    node = sim_node(ros2, tmp_path, "--world", "thesis_config1", "--speed", "4", "--twist-stamped")
+    nav = powerfit("nav", "--robot", "ros2", "--twist-stamped", "-o", "run", env=ros2, cwd=tmp_path)
     out, err = nav.communicate(timeout=240)
     assert nav.returncode == 0, out + err
     code, _, err = stop(node, signal.SIGINT)
@@ -181,20 +184,3 @@ def test_a_topic_of_another_type_is_named(ros2, tmp_path: Path) -> None:
     assert nav.returncode == 1 and len(err.strip().splitlines()) == 1, err
     assert "/odom carries geometry_msgs/msg/PoseStamped, not nav_msgs/msg/Odometry" in err
     assert not (tmp_path / "run").exists()
-
-
-@pytest.mark.slow
-def test_twist_stamped_commands_drive_a_node_that_takes_them(ros2, tmp_path: Path) -> None:
-    """Jazzy's Nav2 can send TwistStamped: a node configured for it is driven to the goal by a nav
-    that sends it, judged by the true pose."""
-    node = sim_node(ros2, tmp_path, "--world", "open_room", "--speed", "4", "--twist-stamped")
-    echo(ros2, tmp_path, "/cmd_vel", "TwistStamped", "cmd.csv")
-    nav = powerfit("nav", "--robot", "ros2", "--twist-stamped", "--world", "open_room", "--goal", "0.6,0.0",
-                   "--no-power", "-o", "run", env=ros2, cwd=tmp_path)
-    out, err = nav.communicate(timeout=180)
-    assert nav.returncode == 0, out + err
-    code, _, err = stop(node, signal.SIGINT)
-    truth = json.loads((tmp_path / "truth.json").read_text())
-    assert code == 0 and np.hypot(truth["pose"][0] - 0.6, truth["pose"][1]) < 0.1, truth["pose"]
-    cmds = read(tmp_path / "cmd.csv")
-    assert (cmds["linear_x"] > 0.05).any() and cmds.iloc[-1]["linear_x"] == 0
