@@ -22,7 +22,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from powerfit.core.version import __version__
+from powerfit._version import __version__
 
 #: Public name -> the module that defines it.
 _ENTRY_POINTS = {

@@ -1,5 +1,5 @@
-"""``python -m powerfit`` runs the CLI."""
+"""``python -m powerfit`` runs the CLI (signal handlers first: :mod:`powerfit._entry`)."""
 
-from powerfit.cli import main
+from powerfit._entry import main
 
 main()

@@ -11,7 +11,8 @@ import powerfit
 ROOT = Path(powerfit.__file__).parent
 #: What each part of the package may import of powerfit (besides itself).
 ALLOWED: dict[str, set[str]] = {
-    "core": set(),
+    "core": {"_version"},
+    "_version": set(),
     "model": {"core"},
     "fit": {"core", "model"},
     "export": {"core", "model"},
@@ -29,9 +30,11 @@ ALLOWED: dict[str, set[str]] = {
     "estimator": {"core", "model", "fit", "export"},
     # goals served one after another over ROS 2: missions on one connected robot
     "serve": {"core", "mission", "ros", "sim"},
-    "__init__": {"core", "model", "fit", "export", "ingest", "nav", "sim", "ros", "mission", "routes", "experiment",
-                 "estimator"},
-    "__main__": {"cli"},
+    "__init__": {"_version", "core", "model", "fit", "export", "ingest", "nav", "sim", "ros", "mission", "routes",
+                 "experiment", "estimator"},
+    # the executable: its signal handlers first, then the command line
+    "__main__": {"_entry"},
+    "_entry": {"cli"},
     "cli": {"core", "model", "fit", "export", "ingest", "nav", "sim", "ros", "mission", "routes", "experiment",
             "estimator", "learn", "serve"},
 }

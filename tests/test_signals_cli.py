@@ -145,3 +145,25 @@ def test_an_interrupt_through_exec_of_a_string_still_exits_128_plus_the_signal(t
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 128 + signal.SIGTERM, (r.returncode, r.stderr)
     assert r.stderr.startswith("powerfit: error: interrupted") and "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_while_the_executable_imports_is_one_line(tmp_path: Path, signum: int) -> None:
+    """Importing the command line takes a third of a second; a signal then gives the same line and
+    exit code as later (its handlers are set before anything heavy is imported: powerfit._entry),
+    not a KeyboardInterrupt traceback and exit -2."""
+    import subprocess
+    import sys
+    import time
+
+    for delay in (0.1, 0.2):
+        p = subprocess.Popen([sys.executable, "-c", "import time; t = time.monotonic(); "
+                              "from powerfit._entry import main; print(time.monotonic() - t, flush=True); "
+                              "import sys; sys.argv = ['powerfit', 'nav', '-o', 'run']; main()"],
+                             cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(delay)
+        p.send_signal(signum)
+        _, err = p.communicate(timeout=60)
+        assert p.returncode == 128 + signum and "Traceback" not in err, err
+        assert err == "powerfit: error: interrupted before the command started; nothing was written\n", err
+        assert not (tmp_path / "run").exists()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -174,9 +175,11 @@ def _report(out: Any, output: Path, req: Any) -> None:
     s = out.summary
     where = (f" (true pose {s['true_goal_error_m']:.3f} m from the goal)" if "true_goal_error_m" in s else
              f" (by {s['judged_by']})")
+    clearance = s.get("min_clearance_m", float("nan"))
+    seen = (f"{s['collisions']} collisions, min clearance {clearance:.3f} m" if math.isfinite(clearance) else
+            "collisions and clearance unknown (a live robot: no truth)")
     typer.echo(f"wrote {output}: {s['status']} in {s['time_s']:.1f} s{where}, {s.get('energy_j', 0):.0f} J, "
-               f"{s['collisions']} collisions, min clearance {s.get('min_clearance_m', float('nan')):.3f} m, "
-               f"solve {s.get('solve_ms_median', float('nan')):.2f} ms median")
+               f"{seen}, solve {s.get('solve_ms_median', float('nan')):.2f} ms median")
     if "predicted_energy_j" in s:
         typer.echo(f"  energy: measured {s.get('energy_j', float('nan')):.0f} J, the model predicts "
                    f"{s['predicted_energy_j']:.0f} J for the drive ({s.get('prediction_error_pct', float('nan')):+.1f} %), "

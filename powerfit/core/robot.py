@@ -479,16 +479,48 @@ _SECTION_TYPES: dict[str, type] = {
     "electronics": Electronics, "battery": Battery, "sensors": Sensors, "firmware": Firmware}
 
 
+#: the counts a description holds, and the range a robot's can take
+COUNT_RANGES: dict[str, tuple[int, int]] = {
+    "cells_series": (1, 64), "cells_parallel": (1, 64), "encoder_ticks_per_rev": (1, 10_000_000),
+    "lidar_beams": (3, 100_000), "current_adc_bits": (1, 32)}
+#: a number larger than this is no robot's (volts, amps, metres, kilograms, ohms, …)
+MAX_PHYSICAL = 1e6
+#: quantities with a physical floor above zero
+FLOORS: dict[str, float] = {"capacity_ah": 1e-4}      # 0.1 mAh: below the smallest coin cell
+
+
+def _typed(source: str, where: str, key: str, kind: str, value: Any) -> Any:
+    """``value`` checked for what its section's own checks leave out: a count is a whole number
+    in its range (2.5 beams, ``true`` cells), a number is no boolean and no larger than any
+    robot's (:data:`MAX_PHYSICAL`), a capacity above its floor — one line naming the key. Numbers
+    that are not numbers at all are the section's to refuse."""
+    at = f"{source}: {where}.{key} = {brief(value)}"
+    if kind == "int":
+        lo, hi = COUNT_RANGES.get(key, (1, 1_000_000))
+        if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+            raise ConfigError(f"{at}: must be a whole number from {lo} to {hi}")
+    elif kind in ("float", "float | None") and value is not None:
+        if isinstance(value, bool):
+            raise ConfigError(f"{at}: must be a number, not true or false")
+        if finite_number(value) and abs(float(value)) > MAX_PHYSICAL:
+            raise ConfigError(f"{at}: larger than any robot's (at most {MAX_PHYSICAL:g} in its unit)")
+        if key in FLOORS and finite_number(value) and 0 < float(value) < FLOORS[key]:
+            raise ConfigError(f"{at}: below {FLOORS[key]:g}; no robot's is")
+    return value
+
+
 def _build(source: str, section: str, cls: type, raw: Any) -> Any:
     if not isinstance(raw, dict):
         raise ConfigError(f"{source}: section '{section}' must be a mapping, got {type(raw).__name__}")
-    names = {f.name for f in dataclasses.fields(cls)}
+    kinds = {f.name: str(f.type) for f in dataclasses.fields(cls)}
+    names = set(kinds)
     kwargs: dict[str, Any] = {}
     for key, value in raw.items():
         if key not in names:
             hint = difflib.get_close_matches(str(key), names, n=1)
             more = f"; did you mean '{hint[0]}'?" if hint else f"; known: {', '.join(sorted(names))}"
             raise ConfigError(f"{source}: unknown key {brief(key)} in section '{section}'{more}")
+        value = _typed(source, section, key, kinds[key], value)
         if isinstance(value, list):
             value = tuple(value)
         kwargs[key] = value

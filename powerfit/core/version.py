@@ -1,3 +1,5 @@
-"""The package version, in one place (``pyproject.toml`` reads it from here)."""
+"""The package version (defined in :mod:`powerfit._version`, which imports nothing)."""
 
-__version__ = "0.1.0"
+from powerfit._version import __version__
+
+__all__ = ["__version__"]

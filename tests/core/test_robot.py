@@ -107,6 +107,14 @@ def test_firmware_conventions() -> None:
      "limits.wheel_limit_voltage_v = (9, " + "1" * 16 + "… (405 characters): must be a list of numbers"),
     ("sensors: {slip_std: .nan}\n", "sensors.slip_std = nan: must be zero or positive"),
     ("geometry:\n  " + "x" * 1000 + ": 1\n", "unknown key '" + "x" * 19 + "… (1002 characters) in section 'geometry'"),
+    # counts are whole numbers in a robot's range; numbers no booleans, no larger than any robot's
+    ("sensors: {lidar_beams: 2.5}\n", "sensors.lidar_beams = 2.5: must be a whole number from 3 to 100000"),
+    ("sensors: {current_adc_bits: 2000}\n", "sensors.current_adc_bits = 2000: must be a whole number from 1 to 32"),
+    ("sensors: {encoder_ticks_per_rev: 0.001}\n", "sensors.encoder_ticks_per_rev = 0.001: must be a whole number"),
+    ("battery: {cells_series: true}\n", "battery.cells_series = True: must be a whole number from 1 to 64"),
+    ("battery: {capacity_ah: 1.0e-300}\n", "battery.capacity_ah = 1e-300: below 0.0001"),
+    ("battery: {internal_resistance_ohm: 1.0e+308}\n", "battery.internal_resistance_ohm = 1e+308: larger than any"),
+    ("geometry: {mass_kg: yes}\n", "geometry.mass_kg = True: must be a number, not true or false"),
 ])
 def test_bad_descriptions_are_refused_in_one_line(tmp_path: Path, text: str, message: str) -> None:
     f = tmp_path / "robot.yaml"

@@ -81,7 +81,8 @@ def test_ctrl_c_keeps_the_finished_runs_as_a_partial_report(tmp_path: Path) -> N
     p = subprocess.Popen([sys.executable, "-m", "powerfit", "experiment", "thesis", "-o", "rep", "--runs", "3",
                           "--profile", "fast", "--workers", "1"], cwd=tmp_path, stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True, start_new_session=True)
-    time.sleep(25)                        # (51 runs of about 1.5 s each: some are done, most are not)
+    assert p.stdout is not None and "runs on a LocalCluster" in p.stdout.readline()     # the runs begin
+    time.sleep(10)                        # (51 runs of about 1.5 s each: some are done, most are not)
     assert p.poll() is None, p.communicate()
     os.killpg(p.pid, signal.SIGINT)
     _, err = p.communicate(timeout=120)

@@ -102,8 +102,9 @@ def _row_count(path: Path, n: int, proc, timeout: float = 90) -> list[str]:
 @pytest.mark.slow
 def test_goals_from_goal_pose_are_served_one_after_another(ros2, tmp_path: Path) -> None:
     """Nav2's convention: goals on /goal_pose. One in the odom frame and one inside a wall are
-    refused with a line each and serving goes on; two real ones are driven in turn, the second
-    from where the first ended; /plan and the energy topics carry the drive; Ctrl-C ends it."""
+    refused with a line each and serving goes on; a goal sent while one is driven preempts it (as
+    a new RViz2 goal does Nav2's) and is driven from where the robot stopped; /plan and the
+    energy topics carry the drives; Ctrl-C ends serving."""
     node = sim_node(ros2, tmp_path, "--world", "open_room", "--speed", "4")
     echo(ros2, tmp_path, "/plan", "Path", "plan.csv")
     echo(ros2, tmp_path, "/powerfit/energy_measured_j", "Float64", "energy.csv")
@@ -113,23 +114,32 @@ def test_goals_from_goal_pose_are_served_one_after_another(ros2, tmp_path: Path)
                        cwd=tmp_path, stdout=out, stderr=err)
     nav.log_dir = tmp_path  # type: ignore[attr-defined]
     goals = tmp_path / "serve" / "goals.csv"
-    send = [("1.0", "0.5", "odom"), ("2.0", "0.0", "map"), ("1.0", "0.5", "map"), ("0.0", "-0.5", "map")]
-    for n, goal in enumerate(send, 1):
+    for n, goal in enumerate([("1.0", "0.5", "odom"), ("2.0", "0.0", "map")], 1):
         sender = powerfit_goal(ros2, tmp_path, *goal)
         assert sender.wait(60) == 0, sender.communicate()
-        rows = _row_count(goals, n, nav)
+        _row_count(goals, n, nav)
+    before = len(read(tmp_path / "energy.csv"))
+    assert powerfit_goal(ros2, tmp_path, "1.0", "0.5").wait(60) == 0
+    deadline = time.monotonic() + 60
+    while len(read(tmp_path / "energy.csv")) < before + 5:       # goal 3 is being driven
+        assert time.monotonic() < deadline and nav.poll() is None, (tmp_path / "serve.err").read_text()
+        time.sleep(0.05)
+    assert powerfit_goal(ros2, tmp_path, "0.0", "-0.5").wait(60) == 0
+    rows = _row_count(goals, 4, nav)
     code, _, _ = stop(nav, signal.SIGINT)
     said = (tmp_path / "serve.out").read_text()
     assert code == 130, said + (tmp_path / "serve.err").read_text()
     status = [r.split(",")[3] for r in rows]
-    assert status == ["wrong_frame", "no_path", "reached", "reached"], rows
+    assert status == ["wrong_frame", "no_path", "preempted", "reached"], rows
     assert "goal 1 (1, 0.5) refused: its frame is 'odom', not 'map'" in said and "goal 2 (2, 0) refused" in said
     assert (tmp_path / "serve" / "goal_002" / "summary.json").exists()        # the refusal, as nav keeps one
-    for n, xy in ((3, (1.0, 0.5)), (4, (0.0, -0.5))):
-        s = json.loads((tmp_path / "serve" / f"goal_{n:03d}" / "summary.json").read_text())
-        assert s["success"] and s["goal"] == list(xy) and s["energy_j"] > 0
+    first = json.loads((tmp_path / "serve" / "goal_003" / "summary.json").read_text())
     second = json.loads((tmp_path / "serve" / "goal_004" / "summary.json").read_text())
-    assert np.hypot(second["start"][0] - 1.0, second["start"][1] - 0.5) < 0.1      # from where the first ended
+    assert first["status"] == "preempted" and first["goal"] == [1.0, 0.5] and first["energy_j"] > 0
+    assert second["success"] and second["goal"] == [0.0, -0.5] and second["energy_j"] > 0
+    stopped = pd.read_parquet(tmp_path / "serve" / "goal_003" / "log.parquet").iloc[-1]
+    assert np.hypot(second["start"][0] - stopped["x"], second["start"][1] - stopped["y"]) < 1e-6   # from there
+    assert np.hypot(stopped["x"] - 1.0, stopped["y"] - 0.5) > 0.1            # short of the goal it gave up
     code, _, err = stop(node, signal.SIGINT)
     truth = json.loads((tmp_path / "truth.json").read_text())
     assert code == 0 and truth["collisions"] == 0 and np.hypot(truth["pose"][0], truth["pose"][1] + 0.5) < 0.15
@@ -144,15 +154,15 @@ def test_goals_from_goal_pose_are_served_one_after_another(ros2, tmp_path: Path)
 def test_a_recorded_ros2_teleop_ingests_within_1_percent_of_truth_and_fits(ros2, tmp_path: Path) -> None:
     """The pipeline's first step on a ROS 2 robot: teleop over DDS, `powerfit record --ros2` to an
     MCAP bag (ended by Ctrl-C, as a recording is), ingested within 1 % of the simulator's true
-    power over the same minute, and fitted."""
+    power over the same half minute, and fitted."""
     from powerfit.core.table import read_table
     from powerfit.ingest.resample import Series, resample_mean
 
     node = sim_node(ros2, tmp_path, "--speed", "4")
     rec = powerfit("record", "--ros2", "-o", "teleop_bag", env=ros2, cwd=tmp_path)
-    tele = powerfit("simulate", "teleop", "--ros2", "--minutes", "1", env=ros2, cwd=tmp_path)
+    tele = powerfit("simulate", "teleop", "--ros2", "--minutes", "0.5", env=ros2, cwd=tmp_path)
     out, err = tele.communicate(timeout=120)
-    assert tele.returncode == 0 and "drove 1 min of teleop over ROS 2" in out, err
+    assert tele.returncode == 0 and "drove 0.5 min of teleop over ROS 2" in out, err
     code, out, err = stop(rec, signal.SIGINT)
     assert code == 0 and "wrote teleop_bag (ROS 2 bag, MCAP)" in out, err
     stop(node, signal.SIGINT)
@@ -165,7 +175,7 @@ def test_a_recorded_ros2_teleop_ingests_within_1_percent_of_truth_and_fits(ros2,
     truth = pd.read_parquet(tmp_path / "truth.parquet")
     true = resample_mean(Series(truth["stamp_s"].to_numpy(), truth["power_w"].to_numpy()), grid, t.meta["rate_hz"])
     ok = np.isfinite(true)
-    assert ok.mean() > 0.95 and t.frame["t_s"].iloc[-1] > 55          # the whole minute is there
+    assert ok.mean() > 0.95 and t.frame["t_s"].iloc[-1] > 28          # the whole half minute is there
     measured = t.frame["power_w"].to_numpy()[ok]
     assert abs(measured.mean() / true[ok].mean() - 1) < 0.01, (measured.mean(), true[ok].mean())
     r = subprocess.run([sys.executable, "-m", "powerfit", "fit", "t.parquet", "-o", "model.json", "--time-limit", "5"],
