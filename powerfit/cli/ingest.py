@@ -189,7 +189,9 @@ def record_cmd(
     check_outputs([output], force=force)
     with stop_on_signals() as stop, progress_bar("recording", duration) as update:
         rec = record_ros2(output, topics, wait_s=positive(wait, "--wait", "seconds"), duration_s=duration, stop=stop,
-                          force=force, progress=lambda s, _n: update(s))
+                          force=force, progress=lambda s, _n: update(s),
+                          started=lambda _types: typer.echo(f"recording {len(topics)} topics to {output}; Ctrl-C "
+                                                            "ends it"))
     counts = ", ".join(f"{t} {n}" for t, n in rec.counts.items())
     typer.echo(f"wrote {output} (ROS 2 bag, MCAP): {rec.messages} messages over {rec.duration_s:.1f} s ({counts})")
     silent = [t for t, n in rec.counts.items() if n == 0]

@@ -7,7 +7,8 @@ by rosbags' ROS 2 bag writer with the message definitions of ROS 2 Jazzy. Messag
 on the node's clock when they arrive, as ``ros2 bag record`` does; where ``/clock`` has a
 publisher (a simulated robot) that is the simulated clock, as ``--use-sim-time`` records. The
 bag appears at its path when recording ends (Ctrl-C, SIGTERM or ``--duration``) with everything
-received until then; a topic with no publisher within the wait is refused, naming it.
+received until then; a topic with no publisher within the wait is refused, naming it — except
+``/cmd_vel``, which has one only once something drives the robot, and is recorded from then.
 """
 
 from __future__ import annotations
@@ -25,10 +26,12 @@ from powerfit.core.outputs import atomic_path
 from powerfit.core.signals import StopFlag
 from powerfit.ros.ros2 import Ros2Node
 
-__all__ = ["DEFAULT_TOPICS", "Recording", "record_ros2"]
+__all__ = ["DEFAULT_TOPICS", "LATE_TOPICS", "Recording", "record_ros2"]
 
 #: what ``turtlebot3_node`` and its lidar publish, and the commands it is sent
 DEFAULT_TOPICS = ("/odom", "/joint_states", "/battery_state", "/imu", "/scan", "/cmd_vel")
+#: topics with a publisher only once someone drives (teleop, nav): recorded from when one appears
+LATE_TOPICS = {"/cmd_vel": "geometry_msgs/msg/Twist"}
 
 
 @dataclass
@@ -66,12 +69,15 @@ def _qos(node: Any, topic: str) -> Any:
 
 
 def _wait_for(node: Any, topics: Sequence[str], wait_s: float) -> dict[str, str]:
+    """Each topic's type, once every topic but the late ones (:data:`LATE_TOPICS`) has a
+    publisher; a late topic not there yet takes its usual type."""
     deadline = time.monotonic() + wait_s
     while True:
         graph = {name: types for name, types in node.get_topic_names_and_types()}
-        missing = [t for t in topics if t not in graph or node.count_publishers(t) == 0]
+        there = {t for t in topics if t in graph and node.count_publishers(t) > 0}
+        missing = [t for t in topics if t not in there and t not in LATE_TOPICS]
         if not missing:
-            return {t: graph[t][0] for t in topics}
+            return {t: graph[t][0] if t in there else LATE_TOPICS[t] for t in topics}
         if time.monotonic() > deadline:
             raise ControlError(f"no publisher of {', '.join(missing)} within {wait_s:g} s: is the robot (or `powerfit "
                                "simulate robot --ros2`) running on this ROS_DOMAIN_ID, and are the names right "
@@ -81,9 +87,10 @@ def _wait_for(node: Any, topics: Sequence[str], wait_s: float) -> dict[str, str]
 
 def record_ros2(output: Path, topics: Sequence[str] = DEFAULT_TOPICS, *, wait_s: float = 10.0,
                 duration_s: float | None = None, stop: StopFlag | None = None, force: bool = False,
-                progress: Any = None) -> Recording:
+                progress: Any = None, started: Any = None) -> Recording:
     """Record ``topics`` to the ROS 2 bag folder ``output`` (MCAP) until ``stop`` or ``duration_s``
-    (on the node's clock); ``progress(seconds, messages)`` is called about once a second."""
+    (on the node's clock); ``started(types)`` is called once every topic is subscribed,
+    ``progress(seconds, messages)`` about once a second."""
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
 
@@ -118,6 +125,8 @@ def record_ros2(output: Path, topics: Sequence[str] = DEFAULT_TOPICS, *, wait_s:
 
                 for t in topics:
                     ros.node.create_subscription(classes[t], t, keep(t), _qos(ros.node, t), raw=True)
+                if started is not None:
+                    started(types)
                 shown = time.monotonic()
                 while not stop.raised and (duration_s is None or out.duration_s < duration_s):
                     time.sleep(0.05)

@@ -160,6 +160,8 @@ def test_a_recorded_ros2_teleop_ingests_within_1_percent_of_truth_and_fits(ros2,
 
     node = sim_node(ros2, tmp_path, "--speed", "4")
     rec = powerfit("record", "--ros2", "-o", "teleop_bag", env=ros2, cwd=tmp_path)
+    assert rec.stdout is not None and rec.stdout.readline().startswith("recording 6 topics to teleop_bag")
+    time.sleep(0.5)                                   # (the publishers see the new subscriptions)
     tele = powerfit("simulate", "teleop", "--ros2", "--minutes", "0.5", env=ros2, cwd=tmp_path)
     out, err = tele.communicate(timeout=120)
     assert tele.returncode == 0 and "drove 0.5 min of teleop over ROS 2" in out, err
