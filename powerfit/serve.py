@@ -127,7 +127,7 @@ class _Preempt:
     """The stop flag a drive runs under: set by a signal (the caller's flag) or by a new goal."""
 
     def __init__(self, outer: StopFlag) -> None:
-        self.outer, self.flag, self.preempted = outer, _Linked(outer), False
+        self.flag, self.preempted = _Linked(outer), False
         self._lock = threading.Lock()
 
     def set(self) -> None:

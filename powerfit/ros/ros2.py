@@ -56,7 +56,7 @@ def ros2_available() -> bool:
     imported there would take ROS 1's ``rosgraph_msgs``."""
     import importlib.util
 
-    return all(importlib.util.find_spec(m) is not None for m in ("rclpy", "rclpy.qos"))
+    return importlib.util.find_spec("rclpy") is not None     # (a submodule's spec would import rclpy)
 
 
 @dataclass
@@ -238,8 +238,3 @@ class Ros2Robot(RosRobotCore):
             self._pub.publish(msg)
         else:
             self._pub.publish(twist)
-
-    def close(self) -> None:
-        """Stop the robot and leave the graph."""
-        super().stop()
-        self.ros.close()
