@@ -457,7 +457,7 @@ def load_run(folder: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
     if summary_path.is_file():
         try:
             summary = json.loads(summary_path.read_text())
-        except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as err:
+        except (ValueError, RecursionError) as err:   # (JSON, UTF-8, a number of over 4300 digits)
             raise ConfigError(f"{summary_path}: not valid JSON ({type(err).__name__}); re-run `powerfit nav -o` "
                               "or remove it") from err
         if not isinstance(summary, dict):

@@ -10,8 +10,10 @@ from __future__ import annotations
 import functools
 import inspect
 import os
+import re
 import signal
 import sys
+import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import TYPE_CHECKING, Any, TypeVar
@@ -82,9 +84,47 @@ _FINISHED = {"command": False}
 _EARLY_SIGNALS: list[int] = []
 
 
+#: the longest run of characters without a space an error line echoes whole (a path, a value)
+MAX_ECHOED = 160
+#: the longest error line
+MAX_ERROR_LINE = 2000
+
+
+def bounded_line(message: str) -> str:
+    """``message`` with every over-long word (a 200,000-character value, a path of a thousand
+    folders) cut in its middle, saying how long it was, and the line itself cut at
+    :data:`MAX_ERROR_LINE`: an error names the value, it does not echo a megabyte of it."""
+    def cut(m: re.Match[str]) -> str:
+        word = m.group(0)
+        return f"{word[:MAX_ECHOED // 2]}…{word[-MAX_ECHOED // 4:]} ({len(word)} characters)"
+
+    line = re.sub(rf"\S{{{MAX_ECHOED + 1},}}", cut, message)
+    return line if len(line) <= MAX_ERROR_LINE else line[:MAX_ERROR_LINE - 1] + "…"
+
+
 def _fail(message: str, code: int = 1) -> None:
-    typer.echo(f"powerfit: error: {message}", err=True)
+    typer.echo(f"powerfit: error: {bounded_line(message)}", err=True)
     raise typer.Exit(code)
+
+
+@contextmanager
+def _warnings_after_success() -> Iterator[list[str]]:
+    """Python warnings raised while a command runs (numpy's "invalid value encountered", a
+    library's deprecation), held back: a command that fails says its one line alone; one that
+    succeeds says each warning once, in one line, when it ends (:func:`_say_warnings`). The
+    filters in force stay (a test run's ``error`` still raises)."""
+    held: list[str] = []
+    with warnings.catch_warnings(record=True) as caught:
+        try:
+            yield held
+        finally:
+            held.extend(dict.fromkeys(bounded_line(f"{w.category.__name__}: {w.message}".replace("\n", " "))
+                                      for w in caught))
+
+
+def _say_warnings(held: list[str]) -> None:
+    for text in held:
+        typer.echo(f"powerfit: warning: {text}", err=True)
 
 
 def _stdout_gone() -> bool:
@@ -118,7 +158,9 @@ def cli_errors(fn: F) -> F:
         try:
             with stop_on_signals(flag), output_claims():   # (the outputs it checks stay claimed until it ends)
                 try:
-                    returned.append(fn(*args, **kwargs))
+                    with _warnings_after_success() as held:
+                        returned.append(fn(*args, **kwargs))
+                    _say_warnings(held)
                     return returned[0]
                 except PowerfitError as err:
                     _fail(str(err).splitlines()[0] if str(err) else type(err).__name__)

@@ -90,7 +90,7 @@ def fit_cmd(
                            search_rows=search_rows or None, mirror=mirror)
     distinct_inputs(tables, "table")
     names = [str(t) for t in tables]
-    tbl = combine_tables([read_table(t) for t in tables], names)
+    tbl = combine_tables([read_table(t) for t in tables], names, needed=(target, *(feats or C.THESIS_FEATURES)))
     source, sha = " + ".join(names), ",".join(sha256_of(t) for t in tables)      # (one digest per table)
     live = _LiveFront() if interactive() else None
 

@@ -16,7 +16,7 @@ import yaml
 from powerfit.core.errors import ConfigError
 from powerfit.core.numbers import brief
 from powerfit.core.outputs import atomic_path, check_output
-from powerfit.core.yamlio import load_yaml
+from powerfit.core.yamlio import load_yaml, read_text
 
 if TYPE_CHECKING:
     from powerfit.core.terrain import TerrainLayer
@@ -122,8 +122,8 @@ def is_map_file(source: Path | str) -> bool:
     try:
         if path.suffix.lower() not in (".yaml", ".yml") or not path.is_file():
             return False
-        meta = load_yaml(path.read_text(), str(path))
-    except (OSError, ValueError, yaml.YAMLError, RecursionError):
+        meta = load_yaml(read_text(path), str(path))
+    except (OSError, ValueError, yaml.YAMLError, RecursionError, ConfigError):
         return False
     return isinstance(meta, dict) and "image" in meta
 
@@ -132,7 +132,7 @@ def map_image(source: Path | str) -> Path | None:
     """The image file a map_server map YAML names (None for anything else)."""
     if not is_map_file(source):
         return None
-    image = load_yaml(Path(source).read_text(), str(source)).get("image")
+    image = load_yaml(read_text(source), str(source)).get("image")
     return Path(source).parent / image if isinstance(image, str) and image else None
 
 
@@ -140,7 +140,7 @@ def load_map(path: Path | str) -> OccupancyMap:
     """Load a map_server map; ``mode`` trinary, scale or raw (default trinary, as map_server)."""
     path = Path(path)
     try:
-        meta = load_yaml(path.read_text(), str(path))
+        meta = load_yaml(read_text(path), str(path))
     except FileNotFoundError as err:
         raise ConfigError(f"{path}: map file not found") from err
     except (yaml.YAMLError, UnicodeDecodeError, RecursionError) as err:

@@ -205,7 +205,12 @@ def atomic_path(path: Path, *, force: bool = False, suffix: str | None = None) -
         tmpdir = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
         tmp = tmpdir / (path.name if suffix is None else path.stem + suffix)
         try:
-            yield tmp
+            try:
+                yield tmp
+            except OSError as err:        # a full disk names no file, a temporary's name is no help:
+                if err.filename is None or str(err.filename).startswith(str(tmpdir)):   # name the output
+                    raise OSError(err.errno, err.strerror or str(err), str(path)) from err
+                raise
             if tmp.is_dir():
                 wrote = sorted(str(f.relative_to(tmp)) for f in tmp.rglob("*") if not f.is_dir())
                 (tmp / MARKER).write_text("".join(f"{w}\n" for w in wrote), encoding="utf-8")

@@ -30,7 +30,7 @@ from powerfit.core.columns import ONSET_RATE_RADPS, ONSET_SPEED_MPS
 from powerfit.core.errors import ConfigError
 from powerfit.core.numbers import brief, finite_number
 from powerfit.core.terrain import TerrainPhysics
-from powerfit.core.yamlio import load_yaml
+from powerfit.core.yamlio import load_yaml, read_text
 
 __all__ = [
     "DEFAULT_PLATFORM", "Battery", "Drive", "Drivetrain", "Electronics", "Firmware", "Geometry",
@@ -586,8 +586,8 @@ def load_platform(platform: str | Path | None = None) -> RobotDescription:
             raise ConfigError(f"--platform {text!r}: no such robot description file or bundled platform; {more}")
         source = str(path)
         try:
-            raw_text = path.read_text()
-        except (OSError, UnicodeDecodeError) as err:
+            raw_text = read_text(path)
+        except OSError as err:
             raise ConfigError(f"{path}: cannot read the robot description ({err})") from err
     try:
         raw = load_yaml(raw_text, source)

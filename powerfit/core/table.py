@@ -9,6 +9,7 @@ and warnings.
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path
@@ -201,13 +202,23 @@ def assign_split(segment: np.ndarray, t_s: np.ndarray, how: Split, val_frac: flo
     return np.where(val, "val", "train"), note
 
 
-def combine_tables(tables: list[Table], names: list[str]) -> Table:
+def combine_tables(tables: list[Table], names: list[str], needed: Sequence[str] = ()) -> Table:
     """Several training tables of one robot as one: each run stays a run (ids renumbered so that no
     two tables' runs merge), each row keeps its split, and the scaler is taken afresh over every
-    training row. The columns are those all the tables have. ``names`` say where each came from,
-    for messages and the runs' sources."""
+    training row. The columns are those all the tables have; one of ``needed`` (the fit's target
+    and inputs) that some table lacks is refused, naming it, rather than silently fitted without.
+    ``names`` say where each came from, for messages and the runs' sources."""
+    for t, name in zip(tables, names, strict=True):
+        if t.frame.empty:
+            raise ConfigError(f"{name}: the table holds no rows; leave it out of the tables to fit")
     if len(tables) == 1:
         return tables[0]
+    for c in needed:
+        have = [n for t, n in zip(tables, names, strict=True) if c in t.frame]
+        if have and len(have) < len(tables):
+            lacking = next(n for t, n in zip(tables, names, strict=True) if c not in t.frame)
+            raise ConfigError(f"{lacking}: has no column {c}, which {have[0]} has; ingest the logs alike, or name "
+                              "the inputs every table has with --features")
     robots = {t.meta["platform"] for t in tables if t.meta.get("platform")}
     digests = {t.meta["platform_sha256"] for t in tables if t.meta.get("platform_sha256")}
     if len(robots) > 1:

@@ -55,7 +55,7 @@ import yaml
 from powerfit.core import columns as C
 from powerfit.core.errors import ConfigError
 from powerfit.core.numbers import brief, finite_number
-from powerfit.core.yamlio import load_yaml
+from powerfit.core.yamlio import load_yaml, read_text
 
 __all__ = ["ROLE_UNITS", "Recipe", "Signal", "bundled_recipes", "load_recipe", "unit_scale"]
 
@@ -66,6 +66,10 @@ ROLE_UNITS: dict[str, str] = {
 }
 #: Wheel speeds may also be given as the tyre's ground speed.
 _WHEEL_LINEAR = "m/s"
+#: the largest scale or offset a signal takes, and a nominal value other than a voltage
+MAX_FACTOR = 1e9
+#: the highest nominal pack voltage (V): an electric car's is 400-800 V
+MAX_NOMINAL_VOLTAGE_V = 1000.0
 _KINDS = ("column", "sum", "mean", "hypot", "products", "nominal", "folder", "labels", "lookup")
 _MAX_BYTES = 1 << 20
 
@@ -212,8 +216,10 @@ def _signal(raw: Any, where: str, role: str | None) -> Signal:
     unit = str(raw.get("unit", ""))
     scale, offset = raw.get("scale", 1.0), raw.get("offset", 0.0)
     for key, v in (("scale", scale), ("offset", offset)):
-        if not finite_number(v):
-            raise ConfigError(f"{where}.{key} {brief(v)}: must be a finite number")
+        if not (finite_number(v) and abs(v) <= MAX_FACTOR):
+            raise ConfigError(f"{where}.{key} {brief(v)}: must be a number within ±{MAX_FACTOR:g}")
+    if scale == 0:
+        raise ConfigError(f"{where}.scale 0: would make the signal zero; give the factor (-1 flips its sign)")
     linear = False
     target = ROLE_UNITS.get(role or "")
     factor = 1.0
@@ -225,8 +231,10 @@ def _signal(raw: Any, where: str, role: str | None) -> Signal:
     elif unit:
         _dimension(unit, where)                       # a feature's unit: it must at least parse
     if kind == "nominal":
-        if not (finite_number(value) and value > 0):
-            raise ConfigError(f"{where}.nominal {brief(value)}: must be a positive number")
+        top = MAX_NOMINAL_VOLTAGE_V if role == "voltage" else MAX_FACTOR
+        if not (finite_number(value) and 0 < value * factor * scale <= top):
+            raise ConfigError(f"{where}.nominal {brief(value)}: must be a positive number up to {top:g}"
+                              + (" V (no battery-powered robot's pack is higher)" if role == "voltage" else ""))
         return Signal(kind, (), 1.0, 0.0, float(value) * factor * float(scale), unit=unit)
     if kind == "folder":
         if not (isinstance(value, list) and value and all(isinstance(c, str) for c in value)):
@@ -395,7 +403,7 @@ def load_recipe(recipe: str | Path) -> Recipe:
                               (f"did you mean {hint[0]!r}?" if hint else f"bundled: {', '.join(bundled_recipes())}"))
         if path.stat().st_size > _MAX_BYTES:
             raise ConfigError(f"{path}: {path.stat().st_size} bytes is not a recipe")
-        source, body = str(path), path.read_text(encoding="utf-8")
+        source, body = str(path), read_text(path)
     try:
         raw = load_yaml(body, source)
     except yaml.YAMLError as err:

@@ -48,7 +48,7 @@ def load_terrain_map(path: Path | str) -> TerrainMap:
     ``terrain:`` section, or a YAML holding only that section."""
     import yaml
 
-    from powerfit.core.yamlio import load_yaml
+    from powerfit.core.yamlio import load_yaml, read_text
     from powerfit.sim.world import BUNDLED_WORLDS, bundled_world
 
     if str(path) in BUNDLED_WORLDS:
@@ -59,7 +59,7 @@ def load_terrain_map(path: Path | str) -> TerrainMap:
         return TerrainMap(layer, None, {}, Path(str(path)))
     path = Path(path)
     try:
-        doc = load_yaml(path.read_text(encoding="utf-8"), str(path))
+        doc = load_yaml(read_text(path), str(path))
     except FileNotFoundError as err:
         raise ConfigError(f"{path}: no such terrain map; give a learnt map (terrain_learnt.yaml in a run folder, "
                           "or `powerfit map terrain -o`) or a world with a terrain: section") from err

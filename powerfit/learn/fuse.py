@@ -134,13 +134,13 @@ def _prior_document(source: str) -> dict[str, Any] | None:
     only a terrain map."""
     from importlib import resources
 
-    from powerfit.core.yamlio import load_yaml
+    from powerfit.core.yamlio import load_yaml, read_text
     from powerfit.sim.world import BUNDLED_WORLDS
 
     if source in BUNDLED_WORLDS:
         text = resources.files("powerfit").joinpath("data", "worlds", f"{source}.yaml").read_text()
     else:
-        text = Path(source).read_text(encoding="utf-8")
+        text = read_text(source)
     doc = load_yaml(text, source)
     if not isinstance(doc, dict) or not ("obstacles" in doc or "image" in doc):
         return None

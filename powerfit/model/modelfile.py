@@ -203,4 +203,6 @@ def load_model(path: Path | str) -> PowerModel:
         raise FitError(f"{path}: JSON nested too deeply; is it a powerfit model file?") from err
     except json.JSONDecodeError as err:
         raise FitError(f"{path}: not valid JSON ({err.msg} at line {err.lineno}); is it a powerfit model file?") from err
+    except ValueError as err:             # a number of more digits than Python converts (4300)
+        raise FitError(f"{path}: {str(err).split(';')[0]}; is it a powerfit model file?") from err
     return model_from_dict(doc, str(path))

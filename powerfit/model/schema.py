@@ -183,8 +183,10 @@ def validate_document(doc: Any, source: str) -> ModelDocument:
         if ns is not None and not (finite_number(ns) and ns >= 0):
             raise _fail(source, f"front[{k}].eval_ns_per_point", "a number >= 0 or null")
         safety = _mapping(mm.get("safety"), source, f"front[{k}].safety")
-        if not isinstance(safety.get("safe"), bool) or not isinstance(safety.get("reasons", []), list):
-            raise _fail(source, f"front[{k}].safety", "an object with safe (true/false) and reasons (a list)")
+        reasons = safety.get("reasons", [])
+        if not isinstance(safety.get("safe"), bool) or not isinstance(reasons, list) \
+                or not all(isinstance(r, str) and len(r) <= 500 for r in reasons):
+            raise _fail(source, f"front[{k}].safety", "an object with safe (true/false) and reasons (a list of text)")
     sel = d["selected"]
     if sel is not None and (isinstance(sel, bool) or not isinstance(sel, int) or not 0 <= sel < len(front)):
         raise _fail(source, f"selected ({brief(sel)})", f"null or a member index 0..{len(front) - 1}")
@@ -193,17 +195,53 @@ def validate_document(doc: Any, source: str) -> ModelDocument:
     eng = _mapping(d["engine"], source, "engine")
     _text(eng.get("name"), source, "engine.name", 64)
     _text(str(eng.get("version", "")), source, "engine.version", 64)
-    data = _mapping(d["data"], source, "data")
-    if "rows" in data:
-        _number(data["rows"], source, "data.rows")
+    _whole(_mapping(d["data"], source, "data").get("rows"), source, "data.rows")
     _mapping(d["normalization"], source, "normalization")
-    for k, b in enumerate(d.get("baselines", []) or []):
+    _mapping(d.get("selection", {}), source, "selection")
+    for k, b in enumerate(_list(d.get("baselines", []), source, "baselines")):
         bb = _mapping(b, source, f"baselines[{k}]")
         _text(bb.get("name"), source, f"baselines[{k}].name", 100)
         _metrics(bb.get("val"), source, f"baselines[{k}].val")
+        for name, score in _mapping(bb.get("val_by", {}), source, f"baselines[{k}].val_by").items():
+            if not _score(_mapping(score, source, f"baselines[{k}].val_by.{name}").get("r2")):
+                raise _fail(source, f"baselines[{k}].val_by.{name}.r2", "a number or null")
+    _held_out(d, source)
     if "coverage" in d:
         _coverage(d["coverage"], source)
     return d  # type: ignore[return-value]
+
+
+def _held_out(d: dict[str, Any], source: str) -> None:
+    """The selected member's scores per held-out run and per terrain (``predict`` takes its energy
+    band from the runs' energy errors)."""
+    for k, r in enumerate(_list(d.get("validation_runs", []), source, "validation_runs")):
+        rr = _mapping(r, source, f"validation_runs[{k}]")
+        for key in ("run", "rows"):
+            _whole(rr.get(key), source, f"validation_runs[{k}].{key}")
+        _text(rr.get("source", ""), source, f"validation_runs[{k}].source", 4096)
+        for key in ("r2", "nmae", "mae"):
+            if not _score(rr.get(key)):
+                raise _fail(source, f"validation_runs[{k}].{key}", "a number or null")
+        _number(rr.get("energy_error"), source, f"validation_runs[{k}].energy_error", nullable=True)
+    for name, score in _mapping(d.get("validation_terrains", {}), source, "validation_terrains").items():
+        sc = _mapping(score, source, f"validation_terrains.{name}")
+        _whole(sc.get("rows"), source, f"validation_terrains.{name}.rows")
+        for key in ("r2", "nmae", "mse"):
+            if not _score(sc.get(key)):
+                raise _fail(source, f"validation_terrains.{name}.{key}", "a number or null")
+
+
+def _list(v: Any, source: str, where: str, limit: int = 100_000) -> list[Any]:
+    if v is None:
+        return []
+    if not isinstance(v, list) or len(v) > limit:
+        raise _fail(source, where, f"a list of at most {limit}")
+    return v
+
+
+def _whole(v: Any, source: str, where: str) -> None:
+    if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v <= 1 << 53:
+        raise _fail(source, where, "a whole number >= 0")
 
 
 def _coverage(v: Any, source: str) -> None:

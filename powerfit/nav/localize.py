@@ -27,6 +27,7 @@ from enum import StrEnum
 
 import numpy as np
 
+from powerfit.core.bounds import bounded, check_bounds
 from powerfit.core.errors import ControlError
 from powerfit.core.maps import OccupancyMap
 from powerfit.core.poses import compose, invert, wrap
@@ -48,18 +49,21 @@ class LostError(ControlError):
 
 @dataclass(frozen=True, slots=True)
 class LocalizerSettings:
-    range_sigma_m: float = 0.03        # a return's distance to the mapped wall: lidar noise + map raster
-    outlier_m: float = 0.15            # farther from any mapped obstacle: not the map's, not matched
-    inlier_m: float = 0.05             # within this of a wall after the match: counts for the confidence
-    odom_sigma_m: float = 0.01         # prior between scans: 1 cm + 5 % of the distance driven
-    odom_sigma_frac: float = 0.05
-    odom_sigma_rad: float = 0.01       # 0.01 rad + 5 % of the turn
-    min_confidence: float = 0.3        # fraction of returns that match the map
-    lost_scans: int = 5                # this many scans in a row below it: lost
-    min_returns: int = 10              # fewer usable returns: odometry alone for this scan
-    min_explained: float = 0.2         # fewer returns near the map than this share: not evidence either way
-    iterations: int = 12
-    max_points: int = 360              # returns used per scan (evenly subsampled above this)
+    range_sigma_m: float = bounded(0.03, 0.0, 1.0, "m", lo_open=True)     # a return's distance to the mapped wall: lidar noise + map raster
+    outlier_m: float = bounded(0.15, 0.0, 10.0, "m", lo_open=True)        # farther from any mapped obstacle: not the map's, not matched
+    inlier_m: float = bounded(0.05, 0.0, 10.0, "m", lo_open=True)         # within this of a wall after the match: counts for the confidence
+    odom_sigma_m: float = bounded(0.01, 0.0, 10.0, "m", lo_open=True)     # prior between scans: 1 cm + 5 % of the distance driven
+    odom_sigma_frac: float = bounded(0.05, 0.0, 10.0)
+    odom_sigma_rad: float = bounded(0.01, 0.0, 3.15, "rad", lo_open=True)  # 0.01 rad + 5 % of the turn
+    min_confidence: float = bounded(0.3, 0.0, 1.0)         # fraction of returns that match the map
+    lost_scans: int = bounded(5, 1, 10_000, whole=True)    # this many scans in a row below it: lost
+    min_returns: int = bounded(10, 3, 100_000, whole=True)   # fewer usable returns: odometry alone for this scan
+    min_explained: float = bounded(0.2, 0.0, 1.0)          # fewer returns near the map than this share: not evidence either way
+    iterations: int = bounded(12, 1, 1000, whole=True)
+    max_points: int = bounded(360, 3, 100_000, whole=True)   # returns used per scan (evenly subsampled above this)
+
+    def __post_init__(self) -> None:
+        check_bounds(self)
 
 
 class ScanLocalizer:

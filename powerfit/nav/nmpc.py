@@ -37,6 +37,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from powerfit.core.bounds import bounded, check_bounds
 from powerfit.core.errors import ConfigError, ControlError
 from powerfit.core.numbers import brief
 from powerfit.core.robot import RobotDescription, default_platform
@@ -74,6 +75,9 @@ __all__ = [
 #: 2 cores, the fast profile: 0.24 s at 10 moves, 7 s at 100, 28 s at 200), and a horizon of
 #: 100 moves looks 40 s ahead at the fast profile's 0.4 s, past any local goal.
 MAX_HORIZON = 100
+#: the largest weight of a cost term, and of a potential's shape parameter: far beyond any tuning
+MAX_WEIGHT = 1e6
+MAX_SHAPE = 1e4
 
 class Profile(StrEnum):
     """The NMPC's named settings (:data:`PROFILES`)."""
@@ -98,27 +102,27 @@ class Shooting(StrEnum):
 class NMPCSettings:
     horizon: int = 4
     control_horizon: int = 1
-    dt_s: float = 1.8
-    control_period_s: float | None = None   # how long a move is driven before the next solve; None: dt_s
-    w_goal: float = 2.0
-    w_power: float = 0.001
-    w_oa: float = 12.0
-    alpha_obs: float = 8.0
-    mu_obs: float = 15.0
-    alpha_goal: float = 1.0
-    mu_goal: float = 12.0
-    w_rate: float = 0.0
-    w_clear: float = 0.0                    # safety guard on the nearest return per sector (0: off)
-    clearance_margin_m: float = 0.02        # the safety guard keeps the robot's radius plus this from returns
+    dt_s: float = bounded(1.8, 0.01, 10.0, "s")
+    control_period_s: float | None = bounded(None, 0.01, 10.0, "s", nullable=True)   # how long a move is driven before the next solve; None: dt_s
+    w_goal: float = bounded(2.0, 0.0, MAX_WEIGHT)
+    w_power: float = bounded(0.001, 0.0, MAX_WEIGHT)
+    w_oa: float = bounded(12.0, 0.0, MAX_WEIGHT)
+    alpha_obs: float = bounded(8.0, 0.0, MAX_SHAPE)
+    mu_obs: float = bounded(15.0, 0.0, MAX_SHAPE)
+    alpha_goal: float = bounded(1.0, 0.0, MAX_SHAPE)
+    mu_goal: float = bounded(12.0, 0.0, MAX_SHAPE)
+    w_rate: float = bounded(0.0, 0.0, MAX_WEIGHT)
+    w_clear: float = bounded(0.0, 0.0, MAX_WEIGHT)    # safety guard on the nearest return per sector (0: off)
+    clearance_margin_m: float = bounded(0.02, 0.0, 1.0, "m")   # the safety guard keeps the robot's radius plus this from returns
     guard_points: int = 6
     mode: Mode = Mode.power
-    w_energy: float = 0.02                  # per joule, energy mode
-    energy_price_jpm: float | None = None   # λ of the energy mode; None: cruise_energy_per_m(power)
-    v_max_mps: float = 0.2
-    v_min_mps: float = 0.0
-    omega_max_radps: float = 1.0
-    accel_max_mps2: float = 0.3
-    alpha_max_radps2: float = 2.0
+    w_energy: float = bounded(0.02, 0.0, MAX_WEIGHT)  # per joule, energy mode
+    energy_price_jpm: float | None = bounded(None, 0.0, 1e5, "J/m", nullable=True)   # λ of the energy mode; None: cruise_energy_per_m(power)
+    v_max_mps: float = bounded(0.2, 0.0, 50.0, "m/s", lo_open=True)
+    v_min_mps: float = bounded(0.0, -50.0, 0.0, "m/s")
+    omega_max_radps: float = bounded(1.0, 0.0, 50.0, "rad/s", lo_open=True)
+    accel_max_mps2: float = bounded(0.3, 0.0, 100.0, "m/s²", lo_open=True)
+    alpha_max_radps2: float = bounded(2.0, 0.0, 1000.0, "rad/s²", lo_open=True)
     rk4_steps: int = 4
     solver: Solver = Solver.ipopt
     transcription: Shooting = Shooting.single   # or multiple: fatrop's stage-wise layout (long horizons)
@@ -127,6 +131,7 @@ class NMPCSettings:
     seed_levels: tuple[int, int] | None = (3, 5)   # (v, ω) grid of seeds scored before each solve; None: warm start only
 
     def __post_init__(self) -> None:
+        check_bounds(self)
         if not 1 <= self.control_horizon <= self.horizon <= MAX_HORIZON:
             raise ConfigError(f"horizon {brief(self.horizon)}, control horizon {brief(self.control_horizon)}: "
                               f"need 1 <= Nc <= N <= {MAX_HORIZON}")
@@ -135,9 +140,7 @@ class NMPCSettings:
                 raise ConfigError(f"{name} {brief(getattr(self, name))}: need 1 .. {top}")
         if self.seed_levels is not None and not (len(self.seed_levels) == 2 and all(1 <= n <= 50 for n in self.seed_levels)):
             raise ConfigError(f"seed_levels {brief(self.seed_levels)}: two counts (v, omega) in 1 .. 50, or null")
-        if not self.dt_s > 0:
-            raise ConfigError(f"dt_s = {self.dt_s}: must be > 0")
-        if self.control_period_s is not None and not 0 < self.control_period_s <= self.dt_s:
+        if self.control_period_s is not None and not self.control_period_s <= self.dt_s:
             raise ConfigError(f"control_period_s = {self.control_period_s}: must be in (0, dt_s = {self.dt_s}]")
         object.__setattr__(self, "solver", check_solver(self.solver))       # the enum, from its name
         for name, enum in (("transcription", Shooting), ("mode", Mode)):
@@ -148,8 +151,6 @@ class NMPCSettings:
         if self.transcription is Shooting.multiple and self.solver is not Solver.fatrop:
             raise ConfigError(f"multiple shooting (--shooting multiple) is for fatrop's stage-wise layout, not {self.solver}: "
                               "use --solver fatrop, or --shooting single")
-        if not (self.v_max_mps > 0 and self.omega_max_radps > 0 and self.v_min_mps <= 0 <= self.v_max_mps):
-            raise ConfigError("speed limits must satisfy v_min <= 0 < v_max and omega_max > 0")
 
 
 #: The thesis profile (table 3.6, section 3.6): N 4, Nc 1, dt 1.8 s.

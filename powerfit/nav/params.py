@@ -26,10 +26,11 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from powerfit.core.bounds import bound_of
 from powerfit.core.errors import ConfigError
 from powerfit.core.numbers import brief, finite_number
 from powerfit.core.robot import RobotDescription
-from powerfit.core.yamlio import load_yaml
+from powerfit.core.yamlio import load_yaml, read_text
 from powerfit.nav.localize import LocalizerSettings
 from powerfit.nav.nmpc import PROFILES, Mode, NMPCSettings, Profile, Shooting, Solver
 from powerfit.nav.run import NavSettings
@@ -163,7 +164,7 @@ def load_params(source: str | Path | None, *, profile: Profile | str | None = No
     if path.stat().st_size > _MAX_BYTES:
         raise ConfigError(f"{path}: {path.stat().st_size} bytes is not a parameter file (at most {_MAX_BYTES})")
     try:
-        doc = load_yaml(path.read_text(encoding="utf-8"), str(path))
+        doc = load_yaml(read_text(path), str(path))
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         at = f" at line {mark.line + 1}" if mark is not None else ""
@@ -248,12 +249,12 @@ class NavOverrides:
                 raise ConfigError(f"{name} {brief(value)}: {hint}choose {', '.join(enum)}")
             if value is not None:
                 object.__setattr__(self, name, enum(value))
-        for name, option, floor in (("power_weight", "--power-weight", 0.0), ("stall_s", "--recover-after", 0.0)):
-            value = getattr(self, name)
-            if value is not None and not (finite_number(value) and value >= floor):
-                raise ConfigError(f"{option} {brief(value)}: must be a finite number >= {floor:g}")
-        if self.time_limit_s is not None and not (finite_number(self.time_limit_s) and self.time_limit_s > 0):
-            raise ConfigError(f"--time-limit {brief(self.time_limit_s)}: must be a finite number > 0 seconds")
+        # the ranges a parameter file's keys meet (one set of checks for the file and the options)
+        for name, option, cls, key in (("power_weight", "--power-weight", NMPCSettings, "w_power"),
+                                       ("stall_s", "--recover-after", NavSettings, "stall_s"),
+                                       ("time_limit_s", "--time-limit", NavSettings, "time_limit_s")):
+            if (value := getattr(self, name)) is not None:
+                bound_of(cls, key).check(value, option)
         if self.monitor_margin_m is not None and not finite_number(self.monitor_margin_m):
             raise ConfigError(f"--monitor-margin {brief(self.monitor_margin_m)}: must be a finite number of metres "
                               "(negative: the monitor off)")

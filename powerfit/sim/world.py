@@ -39,7 +39,7 @@ from powerfit.core.errors import ConfigError
 from powerfit.core.maps import MAX_COORDINATE_M
 from powerfit.core.numbers import brief, finite_number
 from powerfit.core.terrain import TerrainLayer, terrain_from_spec
-from powerfit.core.yamlio import load_yaml
+from powerfit.core.yamlio import load_yaml, read_text
 
 __all__ = [
     "BUNDLED_WORLDS",
@@ -467,7 +467,7 @@ def load_world(path: Path | str) -> VectorWorld | GridWorld:
     """Load a world YAML, or a map_server map YAML (it has an ``image`` key)."""
     path = Path(path)
     try:
-        raw = load_yaml(path.read_text(), str(path))
+        raw = load_yaml(read_text(path), str(path))
     except FileNotFoundError as err:
         raise ConfigError(f"{path}: world file not found") from err
     except yaml.YAMLError as err:

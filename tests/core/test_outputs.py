@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 from pathlib import Path
 
 import pytest
@@ -128,3 +129,11 @@ def test_a_device_or_a_pipe_is_never_replaced(tmp_path: Path) -> None:
     assert fifo.is_fifo()
     with pytest.raises(ConfigError, match="not a regular file or folder"):
         check_outputs([Path("/dev/null")], force=True)
+
+
+def test_a_full_disk_names_the_output_not_a_temporary(tmp_path: Path) -> None:
+    with pytest.raises(OSError) as info, atomic_path(tmp_path / "m.json") as tmp:
+        tmp.write_text("{")
+        raise OSError(errno.ENOSPC, "No space left on device")      # as a write() to a full disk raises it
+    assert info.value.filename == str(tmp_path / "m.json") and info.value.errno == errno.ENOSPC
+    assert not list(tmp_path.iterdir())                                 # the temporary is gone too

@@ -39,3 +39,11 @@ def test_every_loader_refuses_a_bomb_naming_the_file(tmp_path: Path, kind: str) 
             "map": load_map}[kind]
     with pytest.raises(ConfigError, match=f"{kind}.yaml: its aliases expand it"):
         load(str(path) if kind == "recipe" else path)
+
+
+def test_numbers_read_as_yaml_1_2_reads_them() -> None:
+    """PyYAML (YAML 1.1) reads 1e9 and 1.0e-9 as text: a parameter of 1.0e-9 s was refused as "must be
+    a number", and a recipe's nominal 1.0e308 V as "must be a positive number", hiding the real range."""
+    got = load_yaml("a: 1.0e9\nb: 1e-9\nc: 12\nd: 1_000\ne: .inf\nf: v1e9\ng: '1e9'\nh: 0.5\n", "f.yaml")
+    assert got == {"a": 1e9, "b": 1e-9, "c": 12, "d": 1000, "e": float("inf"), "f": "v1e9", "g": "1e9", "h": 0.5}
+    assert isinstance(got["c"], int)

@@ -139,7 +139,7 @@ def test_keep_trims_each_stretch_of_rows_inside_at_both_ends(tmp_path: Path) -> 
     (("voltage: {nominal: 24}", "voltage: {nominal: -24}"), "must be a positive number"),
     (("voltage: {nominal: 24}", "voltage: {nominal: 1" + "0" * 400 + "}"), "(401 characters): must be a positive"),
     (("unit: km/h}\n  wheel_right", "unit: km/h, scale: 1" + "0" * 400 + "}\n  wheel_right"),
-     "scale 10000000000000000000… (401 characters): must be a finite number"),
+     "scale 10000000000000000000… (401 characters): must be a number within ±1e+09"),
     (("signals:", "keep: {column: i1, min: 1" + "0" * 400 + "}\nsignals:"), "keep is {column: NAME"),
     (("platform: husky_a200\n", "platform: [1]\n"), "platform [1]: a bundled platform's name or a robot YAML"),
     (("file: {delimiter: comma}", "file: {delimiter: comma, comment: 5}"), "file.comment 5: the one character"),

@@ -87,6 +87,22 @@ def test_request_overrides_apply_in_order(tmp_path: Path) -> None:
         NavRequest(power_weight=float("nan"))
 
 
+def test_an_option_and_its_key_in_a_file_meet_one_range(tmp_path: Path) -> None:
+    from powerfit.nav.params import NavOverrides
+
+    for option, name, key, value in (("--recover-after", "stall_s", "stall_s", -1.0),
+                                     ("--time-limit", "time_limit_s", "time_limit_s", 0.0),
+                                     ("--power-weight", "power_weight", "w_power", -0.5)):
+        section = "controller" if key == "w_power" else "navigation"
+        (tmp_path / "p.yaml").write_text(f"{section}:\n  {key}: {value}\n")
+        with pytest.raises(ConfigError) as in_file:
+            NavRequest(params=tmp_path / "p.yaml")
+        with pytest.raises(ConfigError) as given:
+            NavOverrides(**{name: value})
+        assert str(given.value).startswith(f"{option} {value}: must be a number in ")
+        assert str(in_file.value).endswith(f"{key} {value}: " + str(given.value).split(": ", 1)[1])
+
+
 @pytest.mark.parametrize(("text", "needle"), [
     ("controller:\n  w_powr: 1\n", "controller.w_powr is not a setting; did you mean controller.w_power?"),
     ("controller:\n  horizon: 2.5\n", "whole number"),
@@ -95,12 +111,19 @@ def test_request_overrides_apply_in_order(tmp_path: Path) -> None:
     ("controller:\n  horizon: 0\n", "1 <= Nc <= N"),
     ("controller:\n  horizon: 101\n", "need 1 <= Nc <= N <= 100"),
     ("controller:\n  rk4_steps: 0\n", "rk4_steps 0: need 1 .. 20"),
-    ("navigation:\n  control_period_s: 1.0e-9\n", "control_period_s = 1e-09: a robot's control period, 0.01 to 10 s"),
-    ("navigation:\n  control_period_s: 0\n", "control_period_s = 0.0: a robot's control period"),
-    ("navigation:\n  stall_s: -1\n", "stall_s = -1.0: must be zero or a positive number"),
-    ("navigation:\n  success_tolerance_m: 0\n", "success_tolerance_m = 0.0: must be a positive number of metres"),
-    ("navigation:\n  lookahead_points: 0\n", "lookahead_points = 0: a whole number of path points"),
-    ("navigation:\n  monitor_margin_m: -0.1\n", "monitor_margin_m = -0.1: zero or positive metres, or null"),
+    ("navigation:\n  control_period_s: 1.0e-9\n", "control_period_s 1e-09: must be a number in [0.01, 10] s"),
+    ("navigation:\n  control_period_s: 0\n", "control_period_s 0.0: must be a number in [0.01, 10] s"),
+    ("controller:\n  dt_s: 1e-9\n", "dt_s 1e-09: must be a number in [0.01, 10] s"),      # (YAML 1.2's 1e-9)
+    ("controller:\n  accel_max_mps2: 0\n", "accel_max_mps2 0.0: must be a number in (0, 100] m/s²"),
+    ("controller:\n  w_goal: -1\n", "w_goal -1.0: must be a number in [0, 1e+06]"),
+    ("navigation:\n  stall_s: -1\n", "stall_s -1.0: must be a number in [0, 1e+06] s"),
+    ("navigation:\n  success_tolerance_m: 0\n", "success_tolerance_m 0.0: must be a number in (0, 100] m"),
+    ("navigation:\n  lookahead_points: 0\n", "lookahead_points 0: must be a whole number in 1 .. 100000"),
+    ("navigation:\n  monitor_margin_m: -0.1\n", "monitor_margin_m -0.1: must be a number in [0, 100] m, or null"),
+    ("controller:\n  v_max_mps: 1.0e9\n", "v_max_mps 1000000000.0: must be a number in (0, 50] m/s"),   # not text
+    ("localization:\n  lost_scans: 0\n", "lost_scans 0: must be a whole number in 1 .. 10000"),
+    ("localization:\n  range_sigma_m: 0\n", "range_sigma_m 0.0: must be a number in (0, 1] m"),
+    ("localization:\n  min_confidence: 5\n", "min_confidence 5.0: must be a number in [0, 1]"),
     ("controller:\n  seed_levels: [3, 500]\n", "seed_levels (3, 500): two counts"),
     ("localization:\n  iterations: 10000000\n", "iterations 10000000: must be a whole number in 0 .. 1000000"),
     ("controller:\n  solver: [" + "1, " * 2000 + "1]\n", "solver [1, 1, 1, 1, 1, 1, 1… (6003 characters): must be text, one of ipopt, fatrop"),

@@ -38,7 +38,7 @@ controller:
   seed_levels: [3, 5]                   # (v, ω) grid of seeds scored before each solve; None: warm start only
 
 navigation:
-  control_period_s: 0.2
+  control_period_s: 0.2                 # a robot's control period: from a 100 Hz loop to one move every 10 s
   lookahead_points: 29
   activation_range_m: 0.45
   corridor_margin_m: 0.01               # an obstacle meets the path within the robot's radius plus this
