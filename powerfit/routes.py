@@ -147,7 +147,7 @@ class PlanRequest:
     (``inflation_m`` None: its radius plus the planning margin, as nav plans)."""
 
     source: str
-    start: tuple[float, float]
+    start: tuple[float, float] | tuple[float, float, float]   # (x, y) or (x, y, heading): the lattice's start pose
     goal: tuple[float, float]
     platform: RobotDescription = field(default_factory=default_platform)
     planner: Planner = Planner.grid
@@ -201,7 +201,8 @@ def write_plan(req: PlanRequest, output: Path, png: Path, *, force: bool = False
     else:
         w = resolve_world(req.source)
         m = known_map(w) if req.known_only else render_map(w)
-    s, g, robot = req.start, req.goal, req.platform
+    s, g, robot = (req.start[0], req.start[1]), req.goal, req.platform
+    heading = req.start[2] if len(req.start) == 3 else float(np.arctan2(g[1] - s[1], g[0] - s[0]))
     if m.terrain is not None:
         m.terrain.check(robot)
     out = PlanOutcome(plan_path(m, s, g, planner=req.planner, time_s=req.time_s, seed=req.seed,
@@ -214,7 +215,7 @@ def write_plan(req: PlanRequest, output: Path, png: Path, *, force: bool = False
         check_model(pf, robot, insist=None)
         note = check_terrain(m.terrain, robot, pf)
         v_top, w_top = path_speeds(robot, req.v_max_mps, req.omega_max_radps)
-        r = lattice_reference(m, (s[0], s[1], float(np.arctan2(g[1] - s[1], g[0] - s[0]))), g, pf.function, robot,
+        r = lattice_reference(m, (s[0], s[1], heading), g, pf.function, robot,
                               v_max_mps=v_top, omega_max_radps=w_top, accel_mps2=0.3, objective=req.objective)
 
         def priced(path: np.ndarray) -> EnergyPrediction:

@@ -19,11 +19,52 @@ def test_cli_md_is_current() -> None:
     assert (ROOT / "cli.md").read_text() == render(), "cli.md is stale: run `make cli-doc`"
 
 
-@pytest.mark.parametrize("cmd", [[], ["simulate"], ["simulate", "teleop"], ["map", "build"], ["inspect"],
-                                 ["ingest"], ["demo"], ["fit"], ["show"], ["export"], ["plan"], ["nav"]])
-def test_help(cmd: list[str]) -> None:
-    r = subprocess.run([sys.executable, "-m", "powerfit", *cmd, "--help"], capture_output=True, text=True, timeout=60)
-    assert r.returncode == 0 and "Usage" in r.stdout
+#: run with COLUMNS set: every command's --help, as JSON {command: [exit code, text, [option names]]}
+_RENDER_ALL = """
+import contextlib, io, json, sys
+from powerfit.cli import main
+from powerfit.cli._app import register
+from typer.main import get_command
+
+def walk(cmd, path):
+    yield path, cmd
+    for name, sub in sorted((getattr(cmd, "commands", None) or {}).items()):
+        yield from walk(sub, [*path, name])
+
+out = {}
+for path, cmd in walk(get_command(register()), []):
+    names = [n for p in cmd.params for n in (*p.opts, *getattr(p, "secondary_opts", ())) if n.startswith("-")]
+    text, code = io.StringIO(), 0
+    sys.argv = ["powerfit", *path, "--help"]
+    with contextlib.redirect_stdout(text):
+        try:
+            main()
+        except SystemExit as exc:
+            code = exc.code or 0
+    out[" ".join(path)] = [code, text.getvalue(), names]
+print(json.dumps(out))
+"""
+
+
+@pytest.mark.parametrize("columns", [80, 120])
+def test_every_help_fits_its_terminal_and_never_cuts_a_name(columns: int) -> None:
+    """At 80 columns the help is click's plain form (rich's boxed table cut option names and defaults
+    to "--max-complexi…", "turtlebot3_burg…"), at 120 rich's panels: in both every option's every
+    name is there whole, nothing is cut, and no line is wider than the terminal."""
+    import json
+
+    r = subprocess.run([sys.executable, "-c", _RENDER_ALL], capture_output=True, text=True, timeout=120,
+                       env={**os.environ, "COLUMNS": str(columns)})
+    helps = json.loads(r.stdout)
+    assert len(helps) >= 20 and "nav" in helps and "experiment thesis" in helps, r.stderr
+    for command, (code, text, names) in helps.items():
+        assert code == 0 and "Usage" in text, (command, text)
+        assert "…" not in text, (command, [line for line in text.splitlines() if "…" in line])
+        assert max(len(line.rstrip()) for line in text.splitlines()) <= columns, command
+        words = set(text.replace(",", " ").replace("/", " ").split())
+        assert [n for n in names if n not in words] == [], (command, text)
+    assert len(helps["nav"][1].splitlines()) < 160          # (it was 360 lines at 80 columns)
+    assert all(f"{panel}:" in helps["nav"][1] or panel in helps["nav"][1] for panel in ("Map and goal", "ROS"))
 
 
 def test_help_reads_in_pipeline_order_without_type_noise() -> None:

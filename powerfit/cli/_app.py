@@ -44,15 +44,58 @@ PLACEHOLDERS = {
 }
 
 
+#: The panels a long command's ``--help`` groups its options in, by command and parameter name
+#: (the rest stay under "Options": the output, --force, --help).
+PANELS: dict[str, dict[str, tuple[str, ...]]] = {
+    "nav": {"Map and goal": ("world", "start", "goal", "terrain", "objective", "planner"),
+            "Robot and power model": ("platform", "model", "no_power", "allow_other_model", "reserve", "learn_terrain"),
+            "Controller": ("params", "profile", "mode", "power_weight", "avoid", "solver", "shooting", "jit",
+                           "localization", "time_limit", "recover_after", "monitor_margin", "seed"),
+            "ROS": ("robot", "odom_topic", "scan_topic", "battery_topic", "cmd_topic", "twist_stamped", "wait",
+                    "serve")},
+    "ingest": {"Signals": ("platform", "recipe", "topic", "current_topic", "current_raw", "soc", "capacity",
+                           "typestore", "recover"),
+               "Grid and split": ("rate", "time", "max_gap", "split", "val_frac", "seed")},
+    "fit": {"Search": ("target", "features", "operators", "engine", "time_limit", "max_complexity", "max_evaluations",
+                       "threads", "seed", "normalize", "search_rows", "mirror", "baselines")},
+    "plan": {"Planner": ("planner", "time", "iterations", "seed", "inflate", "spacing", "known_only"),
+             "Robot and power model": ("platform", "objective", "model", "v_max", "omega_max")},
+}
+#: Terminals at least this wide get rich's boxed help; narrower ones, and pipes, click's plain
+#: form, whose option names are never cut (rich's five columns cut them at 80)
+WIDE_HELP = 100
+
+
 def _bare_help(option: Any) -> Any:
     if option is not None:
         option.metavar = ""           # `--help` is a flag: no `<bool>` beside it
     return option
 
 
+def _wide_help() -> bool:
+    import shutil
+
+    return shutil.get_terminal_size((80, 24)).columns >= WIDE_HELP
+
+
 class _Command(TyperCommand):
     def get_help_option(self, ctx: Any) -> Any:
         return _bare_help(super().get_help_option(ctx))
+
+    def format_help(self, ctx: Any, formatter: Any) -> None:
+        if _wide_help():
+            return super().format_help(ctx, formatter)
+        return super(TyperCommand, self).format_help(ctx, formatter)     # (click's, as typer vendors it)
+
+    def format_options(self, ctx: Any, formatter: Any) -> None:
+        """The plain form's options, one section per panel (:data:`PANELS`)."""
+        panels: dict[str, list[tuple[str, str]]] = {}
+        for param in self.get_params(ctx):
+            if (record := param.get_help_record(ctx)) is not None:
+                panels.setdefault(getattr(param, "rich_help_panel", None) or "Options", []).append(record)
+        for name, rows in panels.items():
+            with formatter.section(name):
+                formatter.write_dl(rows)
 
 
 class _PipelineGroup(TyperGroup):
@@ -64,6 +107,11 @@ class _PipelineGroup(TyperGroup):
 
     def get_help_option(self, ctx: Any) -> Any:
         return _bare_help(super().get_help_option(ctx))
+
+    def format_help(self, ctx: Any, formatter: Any) -> None:
+        if _wide_help():
+            return super().format_help(ctx, formatter)
+        return super(TyperGroup, self).format_help(ctx, formatter)
 
 
 app = typer.Typer(name="powerfit", add_completion=False, no_args_is_help=True, cls=_PipelineGroup,
@@ -256,12 +304,17 @@ def _placeholders(group: typer.Typer) -> None:
     callbacks = [c.callback for c in group.registered_commands]
     if group.registered_callback is not None:
         callbacks.append(group.registered_callback.callback)
+    panels: dict[Any, dict[str, str]] = {}
     for command in group.registered_commands:
         if command.cls in (None, TyperCommand):
             command.cls = _Command
+        name = command.name or getattr(command.callback, "__name__", "").removesuffix("_cmd")
+        panels[command.callback] = {p: panel for panel, params in PANELS.get(name, {}).items() for p in params}
     for callback in callbacks:
         for name, param in inspect.signature(callback).parameters.items():  # type: ignore[arg-type]
             info = param.default
+            if isinstance(info, OptionInfo) and (panel := panels.get(callback, {}).get(name)) is not None:
+                info.rich_help_panel = panel
             if not isinstance(info, OptionInfo) or info.metavar is not None:
                 continue
             if param.annotation in ("bool", bool):

@@ -22,7 +22,7 @@ from powerfit.nav.planning import REFERENCE_INFLATION_M, Planner
 @cli_errors
 def plan_cmd(
     source: str = typer.Argument(..., help="map_server map YAML, world YAML, or a bundled world (e.g. thesis_config1)."),
-    start: str = typer.Option(..., "--start", help="Start X,Y in metres."),
+    start: str = typer.Option(..., "--start", help="Start X,Y[,TH] in metres and radians, as nav takes it; TH sets the heading --objective energy or time starts from (without it: facing the goal)."),
     goal: str = typer.Option(..., "--goal", help="Goal X,Y in metres."),
     output: Path = typer.Option(..., "-o", "--output", help="Path CSV to write (x, y in metres); a PNG is drawn beside it."),
     planner: Planner = typer.Option(Planner.grid, "--planner", help="grid (exact 8-connected search, pulled taut: the shortest grid path, or proof there is none) or OMPL's rrtstar, informed, bitstar."),
@@ -45,7 +45,8 @@ def plan_cmd(
 
     png = output.with_suffix(".png")
     check_outputs([output, png], force=force, inputs=files(source, platform, model))
-    req = PlanRequest(source, point(start, "--start"), point(goal, "--goal"), platform=load_platform(platform),
+    x, y, th = pose(start, "--start")
+    req = PlanRequest(source, (x, y) if start.count(",") == 1 else (x, y, th), point(goal, "--goal"), platform=load_platform(platform),
                       planner=planner, time_s=positive(time_s, "--time", "seconds"), iterations=iterations, seed=seed,
                       inflation_m=inflate, spacing_m=positive(spacing, "--spacing", "metres"), known_only=hide_hidden,
                       objective=objective, model=model,

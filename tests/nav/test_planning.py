@@ -82,12 +82,12 @@ def test_refusals() -> None:
 
 
 def test_plan_cli(tmp_path: Path) -> None:
-    r = subprocess.run([sys.executable, "-m", "powerfit", "plan", "thesis_config2", "--start", "0,0", "--goal", "1.8,1.8",
+    r = subprocess.run([sys.executable, "-m", "powerfit", "plan", "thesis_config2", "--start", "0,0,0.5", "--goal", "1.8,1.8",
                         "-o", "p.csv", "--planner", "informed", "--time", "0.3"], cwd=tmp_path, capture_output=True,
                        text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     xy = np.loadtxt(tmp_path / "p.csv", delimiter=",", skiprows=1)
-    assert xy.shape[1] == 2 and np.allclose(xy[-1], (1.8, 1.8))
+    assert xy.shape[1] == 2 and np.allclose(xy[0], (0, 0)) and np.allclose(xy[-1], (1.8, 1.8))
     assert (tmp_path / "p.png").read_bytes()[:4] == b"\x89PNG"
     assert "leaked" not in r.stderr
     r = subprocess.run([sys.executable, "-m", "powerfit", "plan", "thesis_config2", "--start", "0,0", "--goal", "0.6,0.6",
