@@ -22,6 +22,7 @@ from powerfit.core.choices import RobotKind
 from powerfit.core.errors import ConfigError, NavRefused, PlanningError
 from powerfit.core.interfaces import Robot
 from powerfit.core.maps import MAX_COORDINATE_M, is_map_file, load_map
+from powerfit.core.numbers import measured
 from powerfit.core.outputs import atomic_path, check_output
 from powerfit.core.robot import RobotDescription, default_platform
 from powerfit.core.signals import StopFlag
@@ -393,7 +394,7 @@ def write_refusal(err: NavRefused, output: Path, *, force: bool = False) -> None
     with atomic_path(output, force=force) as tmp:
         tmp.mkdir()
         empty_log().to_parquet(tmp / "log.parquet", index=False)
-        (tmp / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
+        (tmp / "summary.json").write_text(json.dumps(measured(s), indent=2) + "\n")
         if err.params is not None:
             (tmp / "params.yaml").write_text(dump_params(err.params), encoding="utf-8")
         plot_plan(a["known"], a["inflated"], np.empty((0, 2)), a["start"][:2], a["goal"][:2], tmp / "path.png",
@@ -413,7 +414,7 @@ def write_run(out: NavOutcome, output: Path, *, force: bool = False) -> None:
         out.result.log.to_parquet(tmp / "log.parquet", index=False)
         np.savetxt(tmp / "reference_path.csv", out.reference.path, delimiter=",", header="x,y", comments="",
                    fmt="%.6f")
-        (tmp / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
+        (tmp / "summary.json").write_text(json.dumps(measured(s), indent=2) + "\n")
         if out.params is not None:
             (tmp / "params.yaml").write_text(dump_params(out.params), encoding="utf-8")
         if out.platform is not None:        # the robot as driven: `predict RUN` prices it as this one

@@ -11,7 +11,7 @@ import math
 import numbers
 from typing import Any
 
-__all__ = ["brief", "finite_number"]
+__all__ = ["MEASURED_DIGITS", "brief", "finite_number", "measured"]
 
 
 def finite_number(v: Any) -> bool:
@@ -28,3 +28,19 @@ def brief(v: Any, limit: int = 40) -> str:
     """``repr(v)``, cut to about ``limit`` characters with the whole length said."""
     text = repr(v)
     return text if len(text) <= limit else f"{text[:limit // 2]}… ({len(text)} characters)"
+
+
+#: significant digits a measurement is written to (a float's noise, 36.199999999999974 s, is in the 16th)
+MEASURED_DIGITS = 10
+
+
+def measured(o: Any) -> Any:
+    """``o`` (a summary: dicts, lists, numbers, text) with every float rounded to
+    :data:`MEASURED_DIGITS` significant digits, as a run's summary.json is written."""
+    if isinstance(o, float):
+        return float(f"{o:.{MEASURED_DIGITS}g}") if math.isfinite(o) else o
+    if isinstance(o, dict):
+        return {k: measured(v) for k, v in o.items()}
+    if isinstance(o, list | tuple):
+        return [measured(v) for v in o]
+    return o

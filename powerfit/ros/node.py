@@ -36,6 +36,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from powerfit.core.numbers import measured
 from powerfit.core.signals import StopFlag
 from powerfit.ros import import_rospy, init_ros1_node
 from powerfit.ros.robot import to_odom
@@ -312,4 +313,4 @@ def _write_truth(sim: Simulator, path: Path, summary: dict[str, Any]) -> None:
     with atomic_path(Path(path), force=True) as tmp:
         frame.to_parquet(tmp, index=False)
     with atomic_path(Path(path).with_suffix(".json"), force=True) as tmp:
-        tmp.write_text(json.dumps(summary, indent=2) + "\n")
+        tmp.write_text(json.dumps(measured(summary), indent=2) + "\n")
