@@ -191,6 +191,7 @@ def run_energy_one(spec: EnergySpec, model_path: str, time_limit_s: float) -> di
             out = navigate(req)
         except PowerfitError as err:               # a refusal is this run's failure, not the experiment's
             return {**row, "success": False, "status": f"error: {str(err)[:160]}", "collisions": 0,
+                    "recoveries": 0, "replans": 0,
                     "time_s": float("nan"), "energy_j": float("nan"), "predicted_energy_j": float("nan"),
                     "driven_bound_j": float("nan"), "wall_s": time.perf_counter() - t}
     s = out.summary
@@ -257,34 +258,62 @@ def lower_bounds(df: Any) -> Any:
 
 def attribution(df: Any) -> Any:
     """Per robot: the saving split into path choice and velocity profile (medians of the per-pair
-    differences, as shares of shortest/no_power), over the pairs whose compared runs all
-    succeeded without collision, and the headroom: how much the lower bound lies below
+    differences, as shares of shortest/no_power), over the pairs whose compared runs are all
+    :func:`comparable` (the rest are counted in ``pairs_left_out``), and the headroom: how much the lower bound lies below
     shortest/no_power (what no planner or controller could beat)."""
     import pandas as pd
 
     rows = []
-    ok = df["success"].astype(bool) & (df["collisions"] == 0)
-    df = df.assign(energy_j=df["energy_j"].where(ok), time_s=df["time_s"].where(ok))   # failed runs compare nothing
+    df = df.assign(energy_j=df["energy_j"].where(comparable(df)), time_s=df["time_s"].where(comparable(df)))
     for plat, g in df.groupby("platform", sort=False):
-        piv = g.pivot_table(index=["route", "seed"], columns=["planner", "mode"], values="energy_j")
-        tim = g.pivot_table(index=["route", "seed"], columns=["planner", "mode"], values="time_s")
+        piv = g.pivot_table(index=["route", "seed"], columns=["planner", "mode"], values="energy_j", dropna=False)
+        tim = g.pivot_table(index=["route", "seed"], columns=["planner", "mode"], values="time_s", dropna=False)
         bound = g.groupby(["route", "seed"])["lower_bound_j"].first() if "lower_bound_j" in g else None
-        need = [("shortest", "no_power"), ("energy", "no_power"), ("energy", "energy")]
-        if not all(c in piv.columns for c in need):
+        if not all(c in piv.columns for c in COMPARED):
             continue
-        base = piv[("shortest", "no_power")]
-        best = piv[("energy", "energy")]
-        full = base.notna() & piv[("energy", "no_power")].notna() & best.notna()
+        full = piv[list(COMPARED)].notna().all(axis=1)          # every compared run of the pair comparable
+        piv, tim = piv[full], tim[full]
+        base, path, best = (piv[c] for c in COMPARED)
         rows.append({
-            "platform": plat, "pairs": int(full.sum()),
-            "shortest_no_power_j": float(np.nanmedian(base)),
-            "path_choice_pct": float(np.nanmedian((base - piv[("energy", "no_power")]) / base * 100)),
-            "velocity_profile_pct": float(np.nanmedian((piv[("energy", "no_power")] - best) / base * 100)),
-            "total_saving_pct": float(np.nanmedian((base - best) / base * 100)),
-            "time_change_pct": float(np.nanmedian((tim[("energy", "energy")] - tim[("shortest", "no_power")])
-                                                  / tim[("shortest", "no_power")] * 100)),
+            "platform": plat, "pairs": int(full.sum()), "pairs_left_out": int((~full).sum()),
+            "shortest_no_power_j": float(np.median(base)) if full.any() else float("nan"),
+            "path_choice_pct": _median((base - path) / base * 100),
+            "velocity_profile_pct": _median((path - best) / base * 100),
+            "total_saving_pct": _median((base - best) / base * 100),
+            "time_change_pct": _median((tim[COMPARED[2]] - tim[COMPARED[0]]) / tim[COMPARED[0]] * 100),
             # the most any route and speed profile known could save: down to the lower bound
-            "headroom_pct": float(np.nanmedian((base - bound.reindex(base.index)) / base * 100))
+            "headroom_pct": _median((base - bound.reindex(base.index)) / base * 100)
             if bound is not None else float("nan"),
         })
     return pd.DataFrame(rows)
+
+
+#: the (planner, mode) runs of a pair the saving compares: the shortest path without power, the
+#: energy-aware path without power (path choice), and with the energy mode (velocity profile)
+COMPARED = (("shortest", "no_power"), ("energy", "no_power"), ("energy", "energy"))
+
+
+def comparable(df: Any) -> Any:
+    """Which runs a saving may be measured on: reached, no collision, no recovery. A crash ends a run
+    early and cheaply; a recovery (backing off, replanning, waiting) adds its own energy and time —
+    a Jackal's shortest path without power that needed 5 recoveries made a "59 % saving" of the
+    energy-aware one's clean run."""
+    rec = df["recoveries"].fillna(0) if "recoveries" in df else 0
+    return df["success"].astype(bool) & (df["collisions"] == 0) & (rec == 0)
+
+
+def left_out(df: Any) -> Any:
+    """The pairs the saving leaves out, with the runs that made them incomparable and why."""
+    import pandas as pd
+
+    bad = df[~comparable(df) & df[["planner", "mode"]].apply(tuple, axis=1).isin(COMPARED)]
+    why = np.where(~bad["success"].astype(bool), bad["status"].astype(str),
+                   np.where(bad["collisions"] > 0, "collision",
+                            bad["recoveries"].fillna(0).astype(int).astype(str) + " recoveries"))
+    if bad.empty:
+        return pd.DataFrame(columns=["platform", "route", "seed", "planner", "mode", "why"])
+    return bad.assign(why=why)[["platform", "route", "seed", "planner", "mode", "why"]]
+
+
+def _median(values: Any) -> float:
+    return float(np.median(values)) if len(values) else float("nan")

@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 
 from powerfit.core.plotting import figure, save_png
-from powerfit.experiment.energy import attribution
+from powerfit.experiment.energy import attribution, comparable, left_out
 from powerfit.experiment.report import md_table
 
 __all__ = ["energy_targets", "summary_table", "write_energy_report"]
@@ -18,14 +18,15 @@ SKID_STEER = "husky_a200"
 
 
 def summary_table(df: pd.DataFrame) -> pd.DataFrame:
-    """Per robot, planner and mode: runs, successes, collisions, medians of time and energy,
-    energy over the lower bound (see :func:`powerfit.experiment.energy.lower_bounds`), and the
-    model's whole-run prediction error."""
+    """Per robot, planner and mode: runs, successes, collisions, recoveries and replans beside the
+    medians of time and energy, energy over the lower bound (see
+    :func:`powerfit.experiment.energy.lower_bounds`), and the model's whole-run prediction error."""
     rows = []
     for (plat, planner, mode), g in df.groupby(["platform", "planner", "mode"], sort=False):
         err = (g["predicted_energy_j"] - g["energy_j"]) / g["energy_j"] * 100
         rows.append({"platform": plat, "planner": planner, "mode": mode, "runs": len(g),
                      "success": int(g["success"].sum()), "collisions": int(g["collisions"].sum()),
+                     "recoveries": int(g["recoveries"].fillna(0).sum()), "replans": int(g["replans"].fillna(0).sum()),
                      "time_s": float(g["time_s"].median()), "energy_j": float(g["energy_j"].median()),
                      "energy / bound": float((g["energy_j"] / g["lower_bound_j"]).median()),
                      "prediction error % (median)": float(err.median()),
@@ -42,8 +43,9 @@ def energy_targets(df: pd.DataFrame, attr: pd.DataFrame) -> list[tuple[str, bool
         out.append(("skid-steer: energy-aware path + energy mode >= 15 % less energy than the shortest path "
                     "without power", r["total_saving_pct"] >= 15,
                     f"{r['total_saving_pct']:.1f} % (path choice {r['path_choice_pct']:.1f} %, velocity profile "
-                    f"{r['velocity_profile_pct']:.1f} %; medians over {int(r['pairs'])} pair runs; the lower bound "
-                    f"is {r.get('headroom_pct', float('nan')):.1f} % below the shortest path without power)"))
+                    f"{r['velocity_profile_pct']:.1f} %; medians over the {int(r['pairs'])} pairs whose compared runs all "
+                    f"reached the goal without a collision or a recovery, {int(r['pairs_left_out'])} left out; the "
+                    f"lower bound is {r.get('headroom_pct', float('nan')):.1f} % below the shortest path without power)"))
         out.append(("skid-steer: at <= 10 % more time", r["time_change_pct"] <= 10, f"{r['time_change_pct']:+.1f} %"))
         best = sk[(sk["planner"] == "energy") & (sk["mode"] == "energy")]
         ok = bool(best["success"].all() and (best["collisions"] == 0).all())
@@ -60,15 +62,15 @@ def energy_targets(df: pd.DataFrame, attr: pd.DataFrame) -> list[tuple[str, bool
 
 
 def plot_energy(df: pd.DataFrame, path: Path) -> None:
-    """Energy of each (planner, mode) per pair, over the pair's shortest/no_power run, per robot;
-    failed runs (a collision, a missed goal, a timeout) are left out as gaps."""
+    """Energy of each (planner, mode) per pair, over the pair's shortest/no_power run, per robot,
+    drawn from the baseline 1 (a 2 % saving is a bar 0.02 down, not one of 0.98 from zero); runs
+    that compare nothing (a collision, a missed goal, a timeout, a recovery) are left out as gaps."""
     plats = list(dict.fromkeys(df["platform"]))
-    fig, axes = figure(ncols=len(plats), figsize=(6.5 * len(plats), 4.5), squeeze=False)
+    fig, axes = figure(ncols=len(plats), figsize=(6.5 * len(plats), 5), squeeze=False, layout="constrained")
     combos = [("shortest", "no_power"), ("shortest", "energy"), ("energy", "no_power"), ("energy", "energy")]
     for ax, plat in zip(axes[0], plats, strict=True):
         g = df[df["platform"] == plat]
-        ok = g["success"].astype(bool) & (g["collisions"] == 0)
-        g = g.assign(energy_j=g["energy_j"].where(ok))          # a failed run's part-way energy is no saving
+        g = g.assign(energy_j=g["energy_j"].where(comparable(g)))    # a failed run's part-way energy is no saving
         piv = g.pivot_table(index="route", columns=["planner", "mode"], values="energy_j", aggfunc="median",
                             dropna=False)
         routes = list(piv.index)
@@ -78,15 +80,18 @@ def plot_energy(df: pd.DataFrame, path: Path) -> None:
         for i, c in enumerate(combos):
             if c not in piv.columns or base is None:
                 continue
-            ax.bar(x + (i - len(combos) / 2 + 0.5) * width, piv[c] / base, width, label=f"{c[0]} path, {c[1]}")
+            ax.bar(x + (i - len(combos) / 2 + 0.5) * width, piv[c] / base - 1, width, bottom=1.0,
+                   label=f"{c[0]} path, {c[1]}")
         bound = g.groupby("route")["lower_bound_j"].first().reindex(routes)
         if base is not None:
             ax.plot(x, bound / base, "k_", ms=14, mew=2, label="lower bound (known routes)")
         ax.axhline(1.0, color="k", lw=0.8)
         ax.set_xticks(x, routes, rotation=45, ha="right", fontsize=8)
+        ax.set_xlabel("start-goal pair")
         ax.set_ylabel("energy / shortest path without power")
         ax.set_title(plat)
-        ax.legend(fontsize=7)
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=5, fontsize=8)    # one legend, off the bars
     save_png(fig, path)
 
 
@@ -148,6 +153,11 @@ def write_energy_report(out: Path, df: pd.DataFrame, examples: dict[str, dict[st
     if len(fails):
         lines += ["## Runs that failed", "",
                   md_table(fails[["platform", "route", "planner", "mode", "seed", "status", "collisions", "time_s"]]), ""]
+    if len(out_pairs := left_out(df)):
+        lines += ["## Pairs left out of the saving", "",
+                  "A saving is measured only where the shortest path without power, the energy-aware path without "
+                  "power and the energy-aware path in energy mode all reached the goal without a collision or a "
+                  "recovery; these runs kept their pairs out:", "", md_table(out_pairs), ""]
     lines += ["## How it was measured", "",
               "Pairs are the navigation suite's generated maps (offices, pillar corridors, cellular fields, S-bends, "
               "mazes; `powerfit.sim.mapgen`), each scaled by the robot's radius over the TurtleBot3's so that a "

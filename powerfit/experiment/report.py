@@ -49,15 +49,22 @@ DIFFERENCES = [
 ]
 
 
+def _reached(g: pd.DataFrame) -> pd.Series:
+    """The runs that reached the goal without a collision: a crash ends a run early and cheaply, so
+    only these are held against an energy bound."""
+    return g["success"].astype(bool) & (g["collisions"] == 0)
+
+
 def _agg(g: pd.DataFrame) -> pd.Series:
+    ok = g[_reached(g)]
     return pd.Series({"runs": len(g), "success": int(g["success"].sum()), "collisions": int(g["collisions"].sum()),
                       "recoveries": int(g["recoveries"].sum()) if "recoveries" in g else 0,
                       "time_s": g["time_s"].mean(), "time_sd": g["time_s"].std(ddof=0),
                       "energy_j": g["energy_j"].mean(), "energy_sd": g["energy_j"].std(ddof=0),
-                      "compute_s": g["compute_s"].mean(), "bound_ratio": (g["energy_j"] / g["lower_bound_j"]).mean(),
-                      "reference_bound_ratio": (g["energy_j"] / g["reference_bound_j"]).mean()
+                      "compute_s": g["compute_s"].mean(), "bound_ratio": (ok["energy_j"] / ok["lower_bound_j"]).mean(),
+                      "reference_bound_ratio": (ok["energy_j"] / ok["reference_bound_j"]).mean()
                       if "reference_bound_j" in g else float("nan"),
-                      "driven_bound_ratio": (g["energy_j"] / g["driven_bound_j"]).mean()})
+                      "driven_bound_ratio": (ok["energy_j"] / ok["driven_bound_j"]).mean()})
 
 
 def _pm(values: pd.Series, fmt: str = ".1f") -> str:
@@ -167,14 +174,24 @@ def targets(df: pd.DataFrame) -> list[tuple[str, bool, str]]:
         gain = 1 - mean[best] / mean[("thesis", "no_power")]
         out.append((f"best profile/mode ({best[0]}/{best[1]}) uses >= 10 % less energy than thesis/no_power",
                     gain >= 0.10, f"{gain * 100:.1f} % less"))
-    sel = pot[(pot["profile"] == best[0]) & (pot["mode"] == best[1])]
-    ratio = float((sel["energy_j"] / sel["lower_bound_j"]).mean())
-    driven = float((sel["energy_j"] / sel["driven_bound_j"]).median())
-    why = "" if ratio <= 1.15 else (
-        f"; the bound knows every obstacle from the start, the robot meets the hidden one on the way: against the "
-        f"bound of the path each run actually drove the median is {driven:.2f}x")
-    out.append(("best profile/mode within 1.15x of the full-knowledge energy lower bound", ratio <= 1.15,
-                f"{ratio:.2f}x{why}"))
+    # the closest to the bound of the combinations whose every run reached the goal cleanly, by the
+    # mode table's own column (its mean over those runs), so that the verdict names a row of the table
+    whole = df.groupby(["profile", "mode", "avoid"], sort=False).filter(lambda g: bool(_reached(g).all()))
+    if len(whole):
+        ratios = (whole["energy_j"] / whole["lower_bound_j"]).groupby([whole["profile"], whole["mode"],
+                                                                        whole["avoid"]], sort=False).mean()
+        top = ratios.idxmin()
+        ratio = float(ratios[top])
+        sel = whole[(whole["profile"] == top[0]) & (whole["mode"] == top[1]) & (whole["avoid"] == top[2])]
+        driven = float((sel["energy_j"] / sel["driven_bound_j"]).median())
+        why = "" if ratio <= 1.15 else (
+            f"; the bound knows every obstacle from the start, the robot meets the hidden one on the way: against the "
+            f"bound of the path each run actually drove the median is {driven:.2f}x")
+        out.append((f"best profile/mode/avoidance ({'/'.join(top)}) within 1.15x of the full-knowledge energy lower "
+                    "bound", ratio <= 1.15, f"{ratio:.2f}x (mean over its {len(sel)} runs, every one reached){why}"))
+    else:
+        out.append(("best profile/mode/avoidance within 1.15x of the full-knowledge energy lower bound", False,
+                    "no combination reached the goal cleanly on every run"))
     good = df["success"] & (df["collisions"] == 0)
     bad = df[~good]
     why = "" if bad.empty else "; failed: " + ", ".join(
@@ -205,16 +222,19 @@ def md_table(t: pd.DataFrame) -> str:
 
 
 def plot_energy_vs_bound(df: pd.DataFrame, path: Path) -> None:
-    pot = df[df["avoid"] == "potential"].copy()
+    """Every profile, mode and avoidance's energy over the bound, per configuration, as ratios from
+    the baseline 1 (points with their spread, not bars from zero, which hid the few per cent they
+    are about); runs that did not reach the goal cleanly are left out, as in the tables."""
+    pot = df[_reached(df)].copy()
     pot["ratio"] = pot["energy_j"] / pot["lower_bound_j"]
-    groups = list(pot.groupby(["profile", "mode"], sort=False))
-    fig, ax = figure(figsize=(9, 4.5))
+    groups = list(pot.groupby(["profile", "mode", "avoid"], sort=False))
+    fig, ax = figure(figsize=(10, 4.5), layout="constrained")
     width = 0.8 / max(len(groups), 1)
-    for i, ((prof, mode), g) in enumerate(groups):
+    for i, ((prof, mode, avoid), g) in enumerate(groups):
         m = g.groupby("scenario")["ratio"].agg(["median", "min", "max"])
-        ax.bar(m.index + (i - len(groups) / 2 + 0.5) * width, m["median"], width, capsize=2, label=f"{prof}/{mode}",
-               yerr=np.vstack([m["median"] - m["min"], m["max"] - m["median"]]))
-    ax.axhline(1.0, color="k", lw=1)
+        ax.errorbar(m.index + (i - len(groups) / 2 + 0.5) * width, m["median"], capsize=2, fmt="o", ms=4,
+                    yerr=np.vstack([m["median"] - m["min"], m["max"] - m["median"]]), label=f"{prof}/{mode}/{avoid}")
+    ax.axhline(1.0, color="k", lw=1, label="the bound")
     ax.axhline(1.15, color="k", lw=0.8, ls="--", label="1.15x bound (target)")
     configs = sorted(int(c) for c in pot["scenario"].unique())
     ax.set_xticks(configs, [str(c) for c in configs])          # configurations are categories
@@ -222,8 +242,9 @@ def plot_energy_vs_bound(df: pd.DataFrame, path: Path) -> None:
     several = pot["seed"].nunique() > 1
     ax.set_ylabel("energy / full-knowledge lower bound" +
                   ("\n(median; whiskers: min–max over seeds)" if several else "\n(one seed)"))
-    ax.legend(fontsize=8, ncols=3)
-    ax.set_title("Energy of each profile and mode against the least energy possible with every obstacle known")
+    fig.legend(fontsize=7, loc="outside right upper")                      # off the points
+    ax.set_title("Energy of each profile, mode and avoidance against the least energy possible with every obstacle "
+                 "known", fontsize=9)
     save_png(fig, path)
 
 

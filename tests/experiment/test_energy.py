@@ -67,6 +67,18 @@ def test_attribution_splits_the_saving_into_path_and_profile() -> None:
     assert a["headroom_pct"] == pytest.approx(30.0)                    # the bound is 0.7 of shortest/no_power
 
 
+def test_a_pair_with_a_recovery_is_left_out_of_the_saving_and_listed() -> None:
+    """A Jackal's shortest path without power that needed 5 recoveries (94.7 s against 33.4 s) made a
+    "59 % saving": a pair is compared only where its three compared runs are clean."""
+    df = _frame().assign(recoveries=0, replans=0, status="reached")
+    slow = df["route"].eq("b_0") & df["planner"].eq("shortest") & df["mode"].eq("no_power")
+    df.loc[slow, ["energy_j", "time_s", "recoveries"]] = [9000.0, 94.7, 5]
+    a = E.attribution(df).iloc[0]
+    assert a["pairs"] == 1 and a["pairs_left_out"] == 1 and a["total_saving_pct"] == pytest.approx(20.0)
+    out = E.left_out(df)
+    assert out[["route", "planner", "mode", "why"]].values.tolist() == [["b_0", "shortest", "no_power", "5 recoveries"]]
+
+
 def test_targets_judge_the_skid_steer_numbers() -> None:
     df = _frame()
     got = {what: ok for what, ok, _ in energy_targets(df, E.attribution(df))}

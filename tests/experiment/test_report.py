@@ -70,3 +70,20 @@ def test_a_run_the_robot_believed_reached_but_truly_missed_is_not_reached(tmp_pa
     reached = dict(zip(tm["Mode"], tm["Reached (true pose)"], strict=True))
     assert (reached["no_power"], reached["power"]) == (3, 4)
     assert "true pose ends within 0.10 m of the goal" in _report(tmp_path, df, 2, (1, 2))
+
+
+def test_the_bound_verdict_names_the_tables_best_row_replan_included() -> None:
+    """The report said "MISSED: best profile/mode within 1.15x … 1.34x" while its own table showed
+    fast/no_power/replan at 1.14x: the verdict weighs every combination whose runs all reached the
+    goal, by the table's own column."""
+    from powerfit.experiment.report import targets
+
+    df = _rows(1, profiles=("thesis", "fast"))
+    df["energy_j"] = df["profile"].map({"thesis": 134.0, "fast": 140.0})
+    replan = df[df["profile"].eq("fast") & df["mode"].eq("no_power")].assign(avoid="replan", energy_j=114.0)
+    crashed = replan.assign(mode="power", energy_j=60.0, collisions=1)        # cheap because it stopped early
+    df = pd.concat([df, replan, crashed], ignore_index=True)
+    verdict = next(t for t in targets(df) if "1.15x" in t[0])
+    table = mode_table(df).set_index(["Profile", "Mode", "Avoidance"])["Energy / full-knowledge bound"]
+    assert verdict[1] and "fast/no_power/replan" in verdict[0] and verdict[2].startswith("1.14x")
+    assert table.min() == table[("fast", "no_power", "replan")] == 1.14     # the crashed run's 0.6x is in neither
