@@ -182,7 +182,8 @@ def _report(out: Any, output: Path, req: Any) -> None:
     typer.echo(f"wrote {output}: {s['status']} in {s['time_s']:.1f} s{where}, {s.get('energy_j', 0):.0f} J, "
                f"{seen}, solve {s.get('solve_ms_median', float('nan')):.2f} ms median")
     if "predicted_energy_j" in s:
-        typer.echo(f"  energy: measured {s.get('energy_j', float('nan')):.0f} J, the model predicts "
+        spent = "true (the simulator's)" if "true_goal_error_m" in s else "measured (the battery's)"   # as the figures say
+        typer.echo(f"  energy: {spent} {s.get('energy_j', float('nan')):.0f} J, the model predicts "
                    f"{s['predicted_energy_j']:.0f} J for the drive ({s.get('prediction_error_pct', float('nan')):+.1f} %), "
                    f"{s['planned_energy']['predicted_energy_j']:.0f} J for the reference path before it; "
                    f"end SoC {s['predicted_end_soc']:.3f}")
@@ -223,7 +224,7 @@ def predict_cmd(
                           v_max_mps=positive(v_max, "--v-max", "m/s") if v_max is not None else None,
                           omega_max_radps=positive(omega_max, "--omega-max", "rad/s") if omega_max is not None else None,
                           allow_other_model=allow_other_model, world=world)
-    extra = f"; measured {measured:.0f} J ({(p.energy_j - measured) / measured * 100:+.1f} %)" if measured else ""
+    extra = f"; the run took {measured:.0f} J ({(p.energy_j - measured) / measured * 100:+.1f} %)" if measured else ""
     typer.echo(f"{source}: {p.energy_j:.1f} J ({p.low_j:.1f} .. {p.high_j:.1f}), {p.time_s:.1f} s, end SoC "
                f"{p.end_soc:.3f}{extra}")
     typer.echo(f"  {p.how}")

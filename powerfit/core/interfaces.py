@@ -47,6 +47,7 @@ class TruthSample:
     theta: float
     collided: bool               # any collision so far
     step_power_w: float          # true mean battery power over the last command
+    energy_j: float = float("nan")   # true battery energy since the start
 
 
 @dataclass(frozen=True, slots=True)

@@ -20,6 +20,10 @@ TERRAIN_COLOURS = {"asphalt": "#9a9a9a", "flooring": "#dcc9a2", "ice": "#a8dff5"
                    "snow": "#f3f7ff", "grass": "#9cc86c", "gravel": "#b4ab9c", "mud": "#8b6b47"}
 
 
+#: what the band around each obstacle is: where the robot's centre may not go
+INFLATION_LABEL = "inflation: the robot's radius + margin"
+
+
 def draw_map(ax: Any, m: OccupancyMap, inflated: np.ndarray, *, inflated_grey: float = 0.55) -> list[Any]:
     """The map on ``ax``: obstacles black, the robot's inflation grey, unknown cells light grey,
     and, where the map has a terrain layer, each free cell in its terrain's colour; returns the
@@ -33,7 +37,8 @@ def draw_map(ax: Any, m: OccupancyMap, inflated: np.ndarray, *, inflated_grey: f
         img = np.where(m.occupied, 0.0, np.where(inflated, inflated_grey, 1.0))
         img = np.where(np.isnan(m.prob), 0.8, img)
         ax.imshow(img, origin="lower", extent=(x0, x1, y0, y1), cmap="gray", vmin=0, vmax=1, interpolation="nearest")
-        return []
+        return [Patch(facecolor="black", label="obstacles"),
+                Patch(facecolor=str(inflated_grey), label=INFLATION_LABEL)]
     idx = layer.on_grid(m.origin, m.resolution_m, m.shape)
     colours = np.array([to_rgb(TERRAIN_COLOURS.get(name, f"C{i}")) for i, name in enumerate(layer.classes)])
     ax.imshow(colours[idx], origin="lower", extent=(x0, x1, y0, y1), interpolation="nearest")
@@ -46,7 +51,8 @@ def draw_map(ax: Any, m: OccupancyMap, inflated: np.ndarray, *, inflated_grey: f
     ys = y0 + (np.arange(rows) + 0.5) * m.resolution_m
     ax.contourf(xs, ys, (inflated & ~m.occupied).astype(float), levels=[0.5, 1.5], colors="none", hatches=["////"])
     shown = set(np.unique(idx).tolist())
-    return [Patch(facecolor="none", hatch="////", edgecolor="0.3", lw=0.5, label="inflated obstacles"),
+    return [Patch(facecolor="black", label="obstacles"),
+            Patch(facecolor="none", hatch="////", edgecolor="0.3", lw=0.5, label=INFLATION_LABEL),
             *(Patch(facecolor=colours[i], edgecolor="0.3", lw=0.5, label=f"terrain: {name}")
               for i, name in enumerate(layer.classes) if i in shown)]
 
@@ -61,8 +67,9 @@ def plot_plan(m: OccupancyMap, inflated: np.ndarray, path: np.ndarray, start: tu
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_aspect("equal")
-    ax.legend(handles=ax.get_legend_handles_labels()[0] + ground, loc="upper left", fontsize=8)
-    ax.set_title(title or "reference path (grey: inflated obstacles)", fontsize=9)
+    ax.legend(handles=ax.get_legend_handles_labels()[0] + ground, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+              fontsize=8)                       # beside the map, off the paths
+    ax.set_title(title or "reference path", fontsize=9)
     save_png(fig, out, force=force)
 
 
@@ -90,11 +97,15 @@ def plot_run(world_map: OccupancyMap, inflated: np.ndarray, path: np.ndarray, lo
         ax.plot(true_xy[:, 0], true_xy[:, 1], ":", color="k", lw=1, label="driven (true)")
     act = log["oa_active"].to_numpy(bool)
     ax.plot(log["x"][act], log["y"][act], ".", color="tab:red", ms=4, label="potential field active")
-    ax.plot(*goal, "*", color="tab:red", ms=14)
+    start = true_xy[0] if true_xy is not None and len(true_xy) else log[["x", "y"]].to_numpy()[0] if len(log) else None
+    if start is not None:
+        ax.plot(*start[:2], "o", color="tab:green", ms=9, label="start")
+    ax.plot(*goal, "*", color="tab:red", ms=14, label="goal")
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.legend(handles=ax.get_legend_handles_labels()[0] + ground, fontsize=8, loc="upper left")
+    ax.legend(handles=ax.get_legend_handles_labels()[0] + ground, fontsize=8, loc="upper left",
+              bbox_to_anchor=(1.01, 1.0))      # beside the map, off the paths
     ax.set_title(title + (f"\n{subtitle}" if subtitle else ""), fontsize=9)
     p1 = out_dir / "path.png"
     save_png(fig, p1, force=force)
@@ -114,6 +125,7 @@ def _timeseries(log: pd.DataFrame, out: Path, *, title: str, force: bool) -> Non
     ax = axes[0]
     ax.plot(t, log["v_mps"], color="tab:blue", label="forward speed v [m/s]")
     ax.set_ylabel("speed [m/s]")
+    ax.set_ylim(min(0.0, ax.get_ylim()[0]), max(0.0, ax.get_ylim()[1]))    # zero in view: 4 mm/s is no oscillation
     tw = ax.twinx()
     tw.plot(t, log["omega_radps"], color="tab:orange", lw=0.9, label="turn rate ω [rad/s]")
     tw.set_ylabel("turn rate [rad/s]")
@@ -125,7 +137,8 @@ def _timeseries(log: pd.DataFrame, out: Path, *, title: str, force: bool) -> Non
         if col in log and np.isfinite(log[col]).any():
             ax.plot(t, log[col], style, lw=0.9, label=label)
     ax.set_ylabel("power [W]")
-    ax.legend(fontsize=8, loc="upper right")
+    ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))          # from zero: a 0.5 W ripple is not a swing
+    ax.legend(fontsize=8, loc="lower right")
     ax = axes[2]
     for col, label in (("power_true_w", "true energy"), ("power_measured_w", "measured energy")):
         if col in log and np.isfinite(log[col]).any():

@@ -146,7 +146,19 @@ class Recorder:
         self.steps.append(step)
 
     def log(self) -> pd.DataFrame:
-        return pd.DataFrame([s.row() for s in self.steps]) if self.steps else pd.DataFrame()
+        """The steps as the run log. A behaviour's step (a back-off, a replan's wait) may span several
+        commands: its true power is the mean from the simulator's energy to the next step's, so
+        that the true energy integrates over recoveries too (it went flat over them)."""
+        if not self.steps:
+            return pd.DataFrame()
+        log = pd.DataFrame([s.row() for s in self.steps])
+        energy = np.array([s.truth.energy_j if s.truth is not None else NAN for s in self.steps])
+        dt = np.diff(log["t_s"].to_numpy())
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mean = np.where(dt > 0, np.diff(energy) / dt, NAN)
+        fill = np.flatnonzero(np.isnan(log["power_true_w"].to_numpy()[:-1]) & np.isfinite(mean))
+        log.loc[fill, "power_true_w"] = mean[fill]
+        return log
 
     def summary(self, log: pd.DataFrame, robot: Robot, status: str, error: str | None, goal_xy: np.ndarray, *,
                 success_tolerance_m: float, localization: str, localization_ms: list[float]) -> RunSummary:

@@ -96,7 +96,7 @@ class SimRobot:
 
     def truth(self) -> TruthSample:
         sim = self.sim
-        return TruthSample(sim.x, sim.y, sim.theta, bool(sim.collisions), sim.step_power_w)
+        return TruthSample(sim.x, sim.y, sim.theta, bool(sim.collisions), sim.step_power_w, sim.energy_j)
 
     def run_truth(self) -> RunTruth:
         sim, tr = self.sim, self.sim.trace

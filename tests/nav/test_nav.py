@@ -270,3 +270,20 @@ def test_nav_reaches_the_goal_on_maps_it_was_not_tuned_on(case: str, tmp_path: P
     s = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert s["success"] and s["true_goal_error_m"] <= 0.10 and s["collisions"] == 0 and s["planner"] == "grid"
     assert "true pose" in r.stdout
+
+
+def test_a_recoverys_true_power_is_its_mean_so_the_true_energy_counts_it() -> None:
+    """A back-off or a replan's wait spans several commands and logged no true power, so the run's
+    true-energy curve went flat over each recovery (290 J against the summary's 315 J): its power is
+    the mean from the simulator's energy to the next step's."""
+    from powerfit.core.interfaces import Observation, TruthSample
+    from powerfit.nav.recorder import Recorder, Step, StepKind
+
+    rec = Recorder(0.2)
+    for kind, t, energy, power in ((StepKind.drive, 0.0, 0.0, 10.0), (StepKind.back_off, 0.2, 2.0, float("nan")),
+                                   (StepKind.recovery, 3.4, 24.4, float("nan")), (StepKind.drive, 4.4, 24.4, 9.0)):
+        ob = Observation(t, 0.0, 0.0, 0.0, 0.0, 0.0, np.empty((0, 2)), 12.0, 0.5, 0.9)
+        rec.add(Step(kind, ob, np.zeros(3), (0.0, 0.0), np.zeros(2), TruthSample(0, 0, 0, False, power, energy),
+                     power_true_w=power))
+    log = rec.log()
+    assert log["power_true_w"].tolist() == pytest.approx([10.0, 7.0, 0.0, 9.0])    # 22.4 J over 3.2 s, then none

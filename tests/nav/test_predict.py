@@ -138,7 +138,7 @@ def test_predict_command_on_a_plan_and_a_run(tmp_path: Path) -> None:
     assert cli("nav", "-o", "run", "--world", "open_room", "--goal", "1.5,0.5", "--profile", "fast").returncode == 0
     r = cli("predict", "run")
     s = json.loads((tmp_path / "run" / "summary.json").read_text())
-    assert r.returncode == 0 and f"measured {s['energy_j']:.0f} J" in r.stdout
+    assert r.returncode == 0 and f"the run took {s['energy_j']:.0f} J" in r.stdout
     bad = cli("predict", "nope.csv")
     assert bad.returncode == 1 and len(bad.stderr.splitlines()) == 1
 
