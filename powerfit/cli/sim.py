@@ -129,9 +129,10 @@ def map_build_cmd(
     source: Path = typer.Argument(..., help="World YAML or bundled world (rendered exactly), or a log with LaserScan and Odometry (log-odds mapping)."),
     output: Path = typer.Option(..., "-o", "--output", help="Map YAML to write (its PGM is written beside it)."),
     resolution: float = typer.Option(MAP_RESOLUTION_M, "--resolution", help="Cell size in metres (0.05 = 20 cells/m, the thesis's map)."),
+    match: bool = typer.Option(True, "--match/--odometry-only", help="A log: match each scan to the map built so far (the localizer's scan matcher), so that the odometry's drift does not smear the walls; or place each scan at its odometry pose."),
     force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
 ) -> None:
-    """Build a map_server occupancy map (YAML + PGM): render a world, or map a recorded drive (log-odds)."""
+    """Build a map_server occupancy map (YAML + PGM): render a world, or map a recorded drive (log-odds, each scan matched to the map so far)."""
     from powerfit.core.maps import save_map
     from powerfit.core.outputs import all_or_nothing, check_outputs
     from powerfit.sim.api import render_map, resolve_world
@@ -141,8 +142,10 @@ def map_build_cmd(
     check_outputs(outputs, force=force, inputs=[source])
     if source.suffix in (".bag", ".mcap", ".db3", ".csv") or source.is_dir():
         from powerfit.ingest.mapping import build_map
+        from powerfit.nav.localize import ScanLocalizer
 
-        m = build_map([source], resolution_m=resolution)
+        with progress_bar(f"mapping {source.name}", 1.0) as update:
+            m = build_map([source], resolution_m=resolution, matcher=ScanLocalizer if match else None, progress=update)
     else:
         m = render_map(resolve_world(str(source)), resolution)
     with all_or_nothing(outputs):

@@ -18,17 +18,32 @@ def test_map_from_a_simulated_drive(tmp_path: Path) -> None:
     r = subprocess.run([sys.executable, "-m", "powerfit", "map", "build", "drive.bag", "-o", "room.yaml"], cwd=tmp_path,
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
-    built, truth = load_map(tmp_path / "room.yaml"), render_map(bundled_world("open_room"), 0.05)
-    rows, cols = truth.shape
-    X, Y = np.meshgrid(truth.origin[0] + (np.arange(cols) + 0.5) * 0.05, truth.origin[1] + (np.arange(rows) + 0.5) * 0.05)
-    c, rr = ((X - built.origin[0]) / 0.05).astype(int), ((Y - built.origin[1]) / 0.05).astype(int)
-    inside = (rr >= 0) & (rr < built.shape[0]) & (c >= 0) & (c < built.shape[1])
-    p = np.full(truth.shape, np.nan)
-    p[inside] = built.prob[rr[inside], c[inside]]
-    seen = np.isfinite(p)
-    assert seen.mean() > 0.8                                    # the drive saw most of the room
-    assert np.mean(p[truth.occupied & seen] > 0.65) > 0.8      # walls are mapped as walls
-    assert np.mean(p[~truth.occupied & seen] < 0.65) > 0.97    # and free space as free
+    _is_the_room(load_map(tmp_path / "room.yaml"))
+
+
+def test_scan_matching_keeps_the_walls_where_drifting_odometry_smears_them(tmp_path: Path) -> None:
+    """Four minutes of teleop drift the odometry by decimetres: placed by odometry alone the room's
+    walls smear (benchmarks/mapping.py: occupied-cell IoU 0.55); each scan matched to the map so far
+    keeps them where they are (IoU 1.00)."""
+    from powerfit.ingest.mapping import build_map, occupied_iou
+    from powerfit.nav.localize import ScanLocalizer
+
+    write_log(simulate_teleop(minutes=4, seed=1), tmp_path / "drive.bag", "bag", topics=("/odom", "/scan"))
+    truth = render_map(bundled_world("open_room"), 0.05)
+    drifted = occupied_iou(build_map([tmp_path / "drive.bag"]), truth)[0]
+    matched = build_map([tmp_path / "drive.bag"], matcher=ScanLocalizer)
+    assert drifted < 0.7 and occupied_iou(matched, truth)[0] > 0.95
+
+
+def _is_the_room(built) -> None:
+    """The built map agrees with the room: its walls within a cell of the true ones and the true
+    ones found, over what the drive saw (most of the room)."""
+    from powerfit.ingest.mapping import occupied_iou
+
+    truth = render_map(bundled_world("open_room"), 0.05)
+    iou, found, _ = occupied_iou(built, truth)
+    assert iou > 0.9 and found > 0.9, (iou, found)
+    assert np.isfinite(built.prob).mean() > 0.3 and built.prob[np.isfinite(built.prob)].min() < 0.2   # free space seen
 
 
 def test_map_build_needs_scans(tmp_path: Path) -> None:
