@@ -454,6 +454,7 @@ def load_run(folder: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
                           + (f" (lacks {', '.join(missing)})" if missing else ""))
     if log.empty:
         raise ConfigError(f"{log_path}: the run log holds no rows; nothing to predict")
+    _check_run_log(log, log_path)
     summary: Any = {}
     if summary_path.is_file():
         try:
@@ -467,6 +468,10 @@ def load_run(folder: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
             value = summary.get(key)
             if value is not None and not (finite_number(value) and 0 < value <= top):
                 raise ConfigError(f"{summary_path}: {key} {brief(value)} must be a positive number up to {top:g}")
+        for key in ("world", "platform", "model", "platform_sha256", "model_sha256", "status"):
+            value = summary.get(key)
+            if value is not None and not (isinstance(value, str) and len(value) <= 4096):
+                raise ConfigError(f"{summary_path}: {key} {brief(value)} must be text (a name or a path)")
     return log, summary
 
 
@@ -533,6 +538,37 @@ def _run_terrain(folder: Path, summary: dict[str, Any]) -> TerrainLayer | None:
             return None
         raise ConfigError(f"{folder}: the run drove on terrain ({', '.join(summary['terrain'])}), and its world "
                           f"{summary.get('world')!r} cannot be read ({err}); pass --world with it") from err
+
+
+#: the fastest a run's logged speed or turn rate is (m/s, rad/s): beyond any wheeled robot's
+MAX_LOGGED_SPEED = 100.0
+
+
+def _check_run_log(log: pd.DataFrame, log_path: Path) -> None:
+    """What a run log ``nav`` writes always holds: times that run forward, speeds a robot has, a
+    state of charge between 0 and 1 — so that a tampered log is refused, not priced (a reversed
+    clock gave -31 J, a SoC of 5 an end SoC of 5)."""
+    from powerfit.core import columns as C
+
+    for col in (C.V, C.OMEGA):
+        values = log[col].to_numpy(float)
+        if not (np.isfinite(values).all() and np.abs(values).max() <= MAX_LOGGED_SPEED):
+            row = int(np.argmax(~np.isfinite(values) | (np.abs(np.nan_to_num(values, nan=np.inf)) > MAX_LOGGED_SPEED)))
+            raise ConfigError(f"{log_path}: row {row} has {col} = {values[row]:.6g}; a run log's speeds are finite "
+                              f"and within ±{MAX_LOGGED_SPEED:g}; re-run `powerfit nav -o`")
+    for col in ("odom_v_mps", "odom_omega_radps"):        # the measured motion predict prices (NaN: the command)
+        if col in log and (np.abs(np.nan_to_num(log[col].to_numpy(float))) > MAX_LOGGED_SPEED).any():
+            raise ConfigError(f"{log_path}: its {col} reaches {np.nanmax(np.abs(log[col].to_numpy(float))):.3g}; a run "
+                              f"log's speeds are within ±{MAX_LOGGED_SPEED:g}; re-run `powerfit nav -o`")
+    if "t_s" in log:
+        t = log["t_s"].to_numpy(float)
+        if not (np.isfinite(t).all() and (np.diff(t) >= 0).all()):
+            raise ConfigError(f"{log_path}: its t_s does not run forward in finite steps; re-run `powerfit nav -o`")
+    if C.SOC in log:
+        soc = log[C.SOC].to_numpy(float)
+        if np.isfinite(soc).any() and not (0.0 <= np.nanmin(soc) and np.nanmax(soc) <= 1.0):
+            raise ConfigError(f"{log_path}: its {C.SOC} runs {np.nanmin(soc):.3g} .. {np.nanmax(soc):.3g}; a state "
+                              "of charge lies between 0 and 1")
 
 
 def _world_terrain(world: str | None) -> TerrainLayer | None:

@@ -23,7 +23,7 @@ from powerfit.model.modelfile import BUNDLED_TERRAIN_MODELS, bundled_model
 from powerfit.model.power import PowerCallable, PowerFunction
 from powerfit.nav.params import resolve_params
 from powerfit.nav.planning import Planner, PlanResult, inflate, reference_inflation_m, reference_path
-from powerfit.nav.powerterm import TerrainAware, model_terrains
+from powerfit.nav.powerterm import TerrainAware, evaluate_power, model_terrains
 from powerfit.nav.predict import EnergyPrediction, predict_path
 
 __all__ = ["Objective", "PlanRequest", "check_model", "check_terrain", "lattice_reference", "path_speeds", "plan",
@@ -47,6 +47,13 @@ def check_model(pf: PowerFunction, platform: RobotDescription, *, allow_other: b
         anyway = f", or {insist} to use it anyway" if insist else ""
         raise ConfigError(f"{other}; pass {fix} with a model of the {platform.name} (from `powerfit fit` on its "
                           f"logs){anyway}")
+    terrains = model_terrains(pf.function)
+    idle = float(evaluate_power(pf.function, platform.geometry, 0.0, 0.0, soc=0.9,
+                                voltage_v=float(platform.battery.ocv(0.9)),
+                                terrain=terrains[0] if terrains else None)[0])
+    if not (np.isfinite(idle) and idle > 0):          # its electronics draw power at rest: every robot's do
+        raise ConfigError(f"{pf.source} predicts {idle:.4g} W for the {platform.name} standing still; no robot "
+                          f"draws that at rest (an edited expression?): pass {fix} with a model from `powerfit fit`")
     return other or pf.description_changed(platform)
 
 
@@ -138,6 +145,8 @@ def path_speeds(platform: RobotDescription, v_max_mps: float | None, omega_max_r
 #: the path's point spacing: below a millimetre a path is millions of points; above a metre it
 #: skips corners
 MIN_SPACING_M, MAX_SPACING_M = 0.001, 1.0
+#: the largest planning budgets: RRT* iterations, and seconds
+MAX_ITERATIONS, MAX_PLAN_S = 10_000_000, 3600.0
 
 
 @dataclass(frozen=True)
@@ -166,8 +175,11 @@ class PlanRequest:
         if not MIN_SPACING_M <= self.spacing_m <= MAX_SPACING_M:
             raise ConfigError(f"--spacing {self.spacing_m}: give {MIN_SPACING_M} to {MAX_SPACING_M} m between path "
                               "points (the NMPC's local goal is counted in points; 0.02 is the thesis's)")
-        if self.iterations is not None and self.iterations < 1:
-            raise ConfigError(f"--iterations {self.iterations}: must be >= 1")
+        if self.iterations is not None and not 1 <= self.iterations <= MAX_ITERATIONS:
+            raise ConfigError(f"--iterations {self.iterations}: must be 1 to {MAX_ITERATIONS:g} (RRT* converges in "
+                              "a few thousand on a room)")
+        if not (np.isfinite(self.time_s) and 0 < self.time_s <= MAX_PLAN_S):
+            raise ConfigError(f"--time {self.time_s:g}: a planning budget in (0, {MAX_PLAN_S:g}] seconds")
         if self.inflation_m is not None and not (np.isfinite(self.inflation_m) and self.inflation_m >= 0):
             raise ConfigError(f"--inflate {self.inflation_m}: must be a finite number of metres >= 0")
         object.__setattr__(self, "objective", objective_of(self.objective))

@@ -135,7 +135,7 @@ _EARLY_SIGNALS: list[int] = []
 #: the longest run of characters without a space an error line echoes whole (a path, a value)
 MAX_ECHOED = 160
 #: the longest error line
-MAX_ERROR_LINE = 2000
+MAX_ERROR_LINE = 1000
 
 
 def bounded_line(message: str) -> str:

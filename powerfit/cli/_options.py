@@ -70,6 +70,19 @@ def positive(value: float, option: str, unit: str = "") -> float:
     return value
 
 
+def robot_limit(value: float | None, option: str, key: str, unit: str) -> float | None:
+    """A speed or turn-rate limit given on the command line, in the range a robot file's ``key``
+    meets (one set of checks: a 1e-300 m/s top speed planned a path of 1e300 steps)."""
+    from powerfit.core.robot import RANGES
+
+    if value is None:
+        return None
+    lo, hi = RANGES[key]
+    if not (math.isfinite(value) and lo <= value <= hi):
+        raise ConfigError(f"{option} {value:g}: must be {lo:g} to {hi:g} {unit}, as a robot's limits are")
+    return value
+
+
 def finite(value: float, option: str) -> float:
     if not math.isfinite(value):
         raise ConfigError(f"{option} {value}: must be a finite number")

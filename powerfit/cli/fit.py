@@ -193,8 +193,12 @@ def show_cmd(
     """Show the front as Eureqa's solution table; --pick K -o OUT selects another member."""
     import copy
 
+    import numpy as np
+
     from powerfit.core.outputs import check_outputs
-    from powerfit.model.modelfile import load_model, save_model
+    from powerfit.model.expr import depth, evaluate
+    from powerfit.model.modelfile import MAX_DEPTH, load_model, save_model
+    from powerfit.model.safety import check_safety
 
     m = load_model(model)
     doc = m.doc
@@ -221,10 +225,21 @@ def show_cmd(
     if not 0 <= pick < len(doc["front"]):
         raise ConfigError(f"--pick {pick}: the front has members 0..{len(doc['front']) - 1}")
     member = doc["front"][pick]
-    if not member["safety"]["safe"] and not allow_unsafe:
-        raise FitError(f"{model}: member #{pick} is unsafe for a controller ({'; '.join(member['safety']['reasons'])}); "
+    node = m.member_node(pick)
+    if (levels := depth(node)) > MAX_DEPTH:           # what load_model refuses, never written
+        raise FitError(f"{model}: member #{pick} is nested {levels} levels deep (at most {MAX_DEPTH}); pick another")
+    # checked afresh over the envelope: the file's own safe flag is only what it says of itself
+    rep = check_safety(node, m.envelope, bound=100.0 * max(1.0, abs(float(doc["target"].get("max", 1.0)))))
+    if not (rep.safe and member["safety"]["safe"]) and not allow_unsafe:
+        reasons = rep.reasons or member["safety"]["reasons"]
+        raise FitError(f"{model}: member #{pick} is unsafe for a controller ({'; '.join(reasons)[:300]}); "
                        "pass --allow-unsafe to pick it anyway")
-    m.member_node(pick)
+    if doc["target"]["name"] == C.POWER:              # at rest (every input at 0, within the envelope)
+        rest = {k: np.array([min(max(0.0, lo), hi)]) for k, (lo, hi) in m.envelope.items()}
+        idle = float(np.broadcast_to(evaluate(node, rest), (1,))[0])
+        if not idle > 0:
+            raise FitError(f"{model}: member #{pick} predicts {idle:.4g} W standing still; no robot draws that at "
+                           "rest (nav and predict refuse it): pick another")
     new = copy.deepcopy(doc)
     new["selected"] = pick
     new["expression"] = member["expression"]

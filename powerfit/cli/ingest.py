@@ -46,6 +46,8 @@ def inspect_cmd(
                               f"got {len(logs)} log(s)")
         check_outputs([recipe_out], force=force, inputs=list(logs))
         guessed = guess_recipe(Path(tables[0]))
+        if not any(line and not line.startswith("#") for line in guessed.splitlines()):
+            raise ConfigError(f"{tables[0]}: no data rows to guess a recipe from; {recipe_out} not written")
         with atomic_path(recipe_out, force=force) as tmp:
             tmp.write_text(guessed)
         typer.echo(f"wrote {recipe_out}: the recipe guessed from {tables[0]}; check every line, then `powerfit "

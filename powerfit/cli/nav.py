@@ -9,7 +9,7 @@ from typing import Any
 import typer
 
 from powerfit.cli._app import app, cli_errors
-from powerfit.cli._options import files, platform_option, point, pose, positive
+from powerfit.cli._options import files, platform_option, point, pose, positive, robot_limit
 from powerfit.core.choices import Avoid, Objective, RobotKind
 from powerfit.core.errors import ConfigError
 from powerfit.core.robot import load_platform
@@ -50,8 +50,8 @@ def plan_cmd(
                       planner=planner, time_s=positive(time_s, "--time", "seconds"), iterations=iterations, seed=seed,
                       inflation_m=inflate, spacing_m=positive(spacing, "--spacing", "metres"), known_only=hide_hidden,
                       objective=objective, model=model,
-                      v_max_mps=positive(v_max, "--v-max", "m/s") if v_max is not None else None,
-                      omega_max_radps=positive(omega_max, "--omega-max", "rad/s") if omega_max is not None else None)
+                      v_max_mps=robot_limit(v_max, "--v-max", "v_max_mps", "m/s"),
+                      omega_max_radps=robot_limit(omega_max, "--omega-max", "omega_max_radps", "rad/s"))
     out = write_plan(req, output, png, force=force)
     r = out.result
     if out.note:
@@ -173,6 +173,8 @@ def nav_cmd(
 
 def _report(out: Any, output: Path, req: Any) -> None:
     """The lines ``nav`` prints of a finished run."""
+    from powerfit.nav.predict import end_soc_words
+
     s = out.summary
     where = (f" (true pose {s['true_goal_error_m']:.3f} m from the goal)" if "true_goal_error_m" in s else
              f" (by {s['judged_by']})")
@@ -186,7 +188,7 @@ def _report(out: Any, output: Path, req: Any) -> None:
         typer.echo(f"  energy: {spent} {s.get('energy_j', float('nan')):.0f} J, the model predicts "
                    f"{s['predicted_energy_j']:.0f} J for the drive ({s.get('prediction_error_pct', float('nan')):+.1f} %), "
                    f"{s['planned_energy']['predicted_energy_j']:.0f} J for the reference path before it; "
-                   f"end SoC {s['predicted_end_soc']:.3f}")
+                   f"{end_soc_words(s['predicted_end_soc'])}")
     truth, guess = s.get("terrain") or {}, s.get("predicted_terrain") or {}
     if truth:                           # the ground it crossed: the simulator's truth beside the model's
         typer.echo("  terrain: " + ", ".join(
@@ -221,12 +223,11 @@ def predict_cmd(
     from powerfit.mission import predict
 
     p, measured = predict(source, model=model, platform=load_platform(platform) if platform else None, soc=soc,
-                          v_max_mps=positive(v_max, "--v-max", "m/s") if v_max is not None else None,
-                          omega_max_radps=positive(omega_max, "--omega-max", "rad/s") if omega_max is not None else None,
+                          v_max_mps=robot_limit(v_max, "--v-max", "v_max_mps", "m/s"),
+                          omega_max_radps=robot_limit(omega_max, "--omega-max", "omega_max_radps", "rad/s"),
                           allow_other_model=allow_other_model, world=world)
     extra = f"; the run took {measured:.0f} J ({(p.energy_j - measured) / measured * 100:+.1f} %)" if measured else ""
-    typer.echo(f"{source}: {p.energy_j:.1f} J ({p.low_j:.1f} .. {p.high_j:.1f}), {p.time_s:.1f} s, end SoC "
-               f"{p.end_soc:.3f}{extra}")
+    typer.echo(f"{source}: {p.energy_j:.1f} J ({p.low_j:.1f} .. {p.high_j:.1f}), {p.time_s:.1f} s, {p.soc_words}{extra}")
     typer.echo(f"  {p.how}")
     for name, share in p.terrain.items():
         typer.echo(f"  {name}: {share['distance_m']:.1f} m ({share['distance_share'] * 100:.0f} % of the way), "

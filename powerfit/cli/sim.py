@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +12,7 @@ from powerfit.cli._app import cli_errors, map_app, progress_bar, simulate_app
 from powerfit.cli._options import files, platform_option, pose, positive
 from powerfit.core.choices import LogFormat
 from powerfit.core.errors import ConfigError
-from powerfit.core.maps import MAP_RESOLUTION_M
+from powerfit.core.maps import MAP_RESOLUTION_M, MAX_RESOLUTION_M
 from powerfit.core.robot import load_platform
 
 #: The longest teleop session ``simulate teleop`` drives (a day; a pack is empty within hours).
@@ -137,7 +138,8 @@ def map_build_cmd(
     from powerfit.core.outputs import all_or_nothing, check_outputs
     from powerfit.sim.api import render_map, resolve_world
 
-    positive(resolution, "--resolution", "metres")
+    if not (math.isfinite(resolution) and 0 < resolution <= MAX_RESOLUTION_M):    # (what load_map takes back)
+        raise ConfigError(f"--resolution {resolution:g}: a cell size in (0, {MAX_RESOLUTION_M:g}] m")
     outputs = [output, output.with_suffix(".pgm")]
     check_outputs(outputs, force=force, inputs=[source])
     if source.suffix in (".bag", ".mcap", ".db3", ".csv") or source.is_dir():

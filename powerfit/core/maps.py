@@ -65,6 +65,8 @@ class OccupancyMap:
 MAX_COORDINATE_M = 1e6
 #: The largest map read: 10^8 cells (a 500 m square at 5 cm).
 MAX_CELLS = 100_000_000
+#: The coarsest cell a map has (m): the loader's and `map build --resolution`'s limit alike
+MAX_RESOLUTION_M = 10.0
 
 
 def _read_pgm(path: Path) -> np.ndarray:
@@ -164,8 +166,8 @@ def load_map(path: Path | str) -> OccupancyMap:
         found = False
     if not found:
         raise ConfigError(f"{path}: map image {str(image)[:200]} not found")
-    if not (np.isfinite(res) and 0 < res <= 10):
-        raise ConfigError(f"{path}: resolution {res} must be a finite cell size in (0, 10] m")
+    if not (np.isfinite(res) and 0 < res <= MAX_RESOLUTION_M):
+        raise ConfigError(f"{path}: resolution {res} must be a finite cell size in (0, {MAX_RESOLUTION_M:g}] m")
     if len(origin) != 2 or not all(np.isfinite(origin)) or max(map(abs, origin)) > MAX_COORDINATE_M:
         raise ConfigError(f"{path}: origin {brief(meta['origin'])} must start with two finite numbers x, y "
                           f"within ±{MAX_COORDINATE_M:g} m")

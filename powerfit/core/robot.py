@@ -295,6 +295,13 @@ class Battery:
             raise ConfigError(f"battery.ocv_soc must run from 0 to 1 (got {s[0]}..{s[-1]})")
         if any(b < a for a, b in itertools.pairwise(v)):
             raise ConfigError("battery.ocv_cell_v must not decrease with SoC")
+        if not (0.5 <= v[0] and v[-1] <= 10.0):
+            raise ConfigError(f"battery.ocv_cell_v = {brief(v)}: one cell's volts, 0.5 to 10 (a Li-ion cell's "
+                              "are 3 to 4.2)")
+        if self.cutoff_v >= self.cells_series * v[-1]:
+            raise ConfigError(f"battery.cutoff_v = {self.cutoff_v:g}: at or above the full pack's "
+                              f"{self.cells_series * v[-1]:g} V ({self.cells_series} cells of {v[-1]:g} V); "
+                              "the robot could never drive")
 
     @property
     def thesis_pack(self) -> bool:
@@ -485,8 +492,26 @@ COUNT_RANGES: dict[str, tuple[int, int]] = {
     "lidar_beams": (3, 100_000), "current_adc_bits": (1, 32)}
 #: a number larger than this is no robot's (volts, amps, metres, kilograms, ohms, …)
 MAX_PHYSICAL = 1e6
-#: quantities with a physical floor above zero
-FLOORS: dict[str, float] = {"capacity_ah": 1e-4}      # 0.1 mAh: below the smallest coin cell
+#: each quantity's physical range, where it is narrower than 0 .. MAX_PHYSICAL: no robot's lies
+#: outside it (a 1e-300 m/s top speed made a path of 1e300 steps, a 1e-300 m wheel NaN torques,
+#: a negative no-load current negative energy)
+RANGES: dict[str, tuple[float, float]] = {
+    "wheel_radius_m": (0.005, 2.0), "wheel_separation_m": (0.02, 10.0), "robot_radius_m": (0.02, 5.0),
+    "mass_kg": (0.05, 1e4), "yaw_inertia_kgm2": (1e-6, 1e5), "effective_track_m": (0.02, 20.0),
+    "planning_margin_m": (0.0, 2.0), "v_max_mps": (0.01, 50.0), "omega_max_radps": (0.01, 50.0),
+    "wheel_accel_max_radps2": (0.01, 1e4), "torque_constant_nm_per_a": (1e-4, 100.0),
+    "winding_resistance_ohm": (0.0, 1e3), "coulomb_friction_nm": (0.0, 1e4), "viscous_friction_nms": (0.0, 1e4),
+    "wheel_inertia_kgm2": (0.0, 1e3), "idle_current_a": (0.0, 1e3), "no_load_current_a": (0.0, 1e3),
+    "rolling_resistance": (0.0, 1.0), "scrub_torque_nm": (0.0, 1e5), "scrub_viscous_nms": (0.0, 1e5),
+    "smoothing_radps": (1e-4, 10.0), "scrub_onset_rad_per_m": (0.0, 100.0),
+    "capacity_ah": (1e-3, 1e5),               # 1 mAh (the smallest drone cell's 20) .. a truck's pack
+    "internal_resistance_ohm": (0.0, 10.0), "cutoff_v": (0.5, 1e3), "lidar_range_min_m": (0.0, 100.0),
+    "lidar_range_max_m": (0.1, 1e3), "lidar_rate_hz": (0.1, 100.0), "percentage_ros1_nominal_v": (0.5, 1e3),
+    "slip_std": (0.0, 1.0), "lidar_noise_std_m": (0.0, 1.0), "current_noise_std_a": (0.0, 100.0),
+    "voltage_noise_std_v": (0.0, 10.0), "current_vcc_v": (0.5, 50.0), "current_sensitivity_v_per_a": (1e-5, 10.0),
+}
+#: the largest electronics load (W) and the longest robot name
+MAX_LOAD_W, MAX_NAME = 1e5, 64
 
 
 def _typed(source: str, where: str, key: str, kind: str, value: Any) -> Any:
@@ -504,9 +529,37 @@ def _typed(source: str, where: str, key: str, kind: str, value: Any) -> Any:
             raise ConfigError(f"{at}: must be a number, not true or false")
         if finite_number(value) and abs(float(value)) > MAX_PHYSICAL:
             raise ConfigError(f"{at}: larger than any robot's (at most {MAX_PHYSICAL:g} in its unit)")
-        if key in FLOORS and finite_number(value) and 0 < float(value) < FLOORS[key]:
-            raise ConfigError(f"{at}: below {FLOORS[key]:g}; no robot's is")
+        if key in RANGES and finite_number(value) and not RANGES[key][0] <= float(value) <= RANGES[key][1]:
+            low, high = RANGES[key]
+            raise ConfigError(f"{at}: must be {low:g} to {high:g}; no robot's is outside that")
+    elif kind.startswith("dict") and isinstance(value, dict):     # loads_w: name -> watts
+        for name, watts in value.items():
+            if not (finite_number(watts) and 0 <= float(watts) <= MAX_LOAD_W):
+                raise ConfigError(f"{source}: {where}.{key}.{brief(name)} = {brief(watts)}: must be 0 to "
+                                  f"{MAX_LOAD_W:g} W")
+    elif kind.startswith("tuple") and isinstance(value, list | tuple) and key.endswith("_v"):
+        # (not numbers at all: the section's own check says so)
+        if all(finite_number(v) for v in value) and not all(0 < float(v) <= 1e3 for v in value):
+            raise ConfigError(f"{at}: volts, each above 0 and at most 1000")
     return value
+
+
+def section_changes(source: str, section: str, raw: Any) -> dict[str, Any]:
+    """A part of a section (a recipe's ``battery:`` over its robot's), each key checked as a robot
+    file's is, its lists as tuples."""
+    cls = _SECTION_TYPES[section]
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{source}: '{section}' must be a mapping of the robot description's {section} keys")
+    kinds = {f.name: str(f.type) for f in dataclasses.fields(cls)}
+    out = {}
+    for key, value in raw.items():
+        if key not in kinds:
+            hint = difflib.get_close_matches(str(key), kinds, n=1)
+            more = f"; did you mean '{hint[0]}'?" if hint else f"; known: {', '.join(sorted(kinds))}"
+            raise ConfigError(f"{source}: unknown key {brief(key)} in '{section}'{more}")
+        value = _typed(source, section, key, kinds[key], value)
+        out[key] = tuple(value) if isinstance(value, list) else value
+    return out
 
 
 def _build(source: str, section: str, cls: type, raw: Any) -> Any:
@@ -539,7 +592,11 @@ def robot_from_dict(raw: Any, source: str = "<robot>") -> RobotDescription:
     kwargs: dict[str, Any] = {}
     for key, value in raw.items():
         if key == "name":
-            kwargs["name"] = str(value)
+            value = str(value) if isinstance(value, int | float) and not isinstance(value, bool) else value
+            if not (isinstance(value, str) and 0 < len(value) <= MAX_NAME and value.isprintable()):
+                raise ConfigError(f"{source}: name {brief(value)}: the robot's name, 1 to {MAX_NAME} printable "
+                                  "characters")
+            kwargs["name"] = value
         elif key == "terrain":
             if not isinstance(value, dict):
                 raise ConfigError(f"{source}: section 'terrain' must map terrain names to their drive parameters, "
@@ -551,7 +608,10 @@ def robot_from_dict(raw: Any, source: str = "<robot>") -> RobotDescription:
             hint = difflib.get_close_matches(str(key), [*_SECTION_TYPES, "name", "terrain"], n=1)
             more = f"; did you mean '{hint[0]}'?" if hint else ""
             raise ConfigError(f"{source}: unknown section {brief(key)}{more}")
-    return RobotDescription(**kwargs)
+    try:
+        return RobotDescription(**kwargs)
+    except ConfigError as err:                 # (a check across sections: name the file)
+        raise ConfigError(f"{source}: {err}") from err
 
 
 def _robots_dir() -> Any:

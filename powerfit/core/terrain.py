@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from powerfit.core.errors import ConfigError
+from powerfit.core.maps import MAX_CELLS, MAX_COORDINATE_M
 from powerfit.core.numbers import brief, finite_number
 
 if TYPE_CHECKING:
@@ -38,6 +39,8 @@ __all__ = ["TERRAIN_CELL_M", "TerrainLayer", "TerrainPhysics", "terrain_confiden
 TERRAIN_CELL_M = 0.05
 #: The most terrain classes a layer holds (its cells are uint8).
 MAX_CLASSES = 64
+#: the most pixels a terrain image holds: a map's most cells
+MAX_IMAGE_PIXELS = MAX_CELLS
 #: the keys of a terrain given as an image of classes
 IMAGE_KEYS = ("image", "classes", "resolution", "origin", "default", "confidence", "learnt")
 
@@ -145,6 +148,9 @@ def _polygon(source: str, i: int, raw: Any) -> np.ndarray:
         raise ConfigError(f"{source}: {where} = {brief(raw)}: a list of [x, y] points") from err
     if pts.ndim != 2 or pts.shape[1] != 2 or not np.isfinite(pts).all():
         raise ConfigError(f"{source}: {where} = {brief(raw)}: a list of [x, y] points")
+    if np.abs(pts).max() > MAX_COORDINATE_M:
+        raise ConfigError(f"{source}: {where} reaches {np.abs(pts).max():.3g} m; every corner lies within "
+                          f"±{MAX_COORDINATE_M:g} m (no site is larger)")
     if len(pts) > 1 and np.allclose(pts[0], pts[-1]):
         pts = pts[:-1]                       # a ring given closed
     x, y = pts[:, 0], pts[:, 1]
@@ -211,8 +217,6 @@ def terrain_from_spec(raw: Any, source: str, bounds: tuple[float, float, float, 
         x1, y1 = max(x1, float(pts[:, 0].max())), max(y1, float(pts[:, 1].max()))
     x0, y0 = np.floor(x0 / resolution_m) * resolution_m, np.floor(y0 / resolution_m) * resolution_m
     cols, rows = int(np.ceil((x1 - x0) / resolution_m)) + 1, int(np.ceil((y1 - y0) / resolution_m)) + 1
-    from powerfit.core.maps import MAX_CELLS
-
     if rows * cols > MAX_CELLS:
         raise ConfigError(f"{source}: the terrain spans {rows}x{cols} cells of {resolution_m} m; at most {MAX_CELLS}")
     cells = np.zeros((rows, cols), np.uint8)
@@ -262,8 +266,11 @@ def terrain_from_image(raw: Any, map_yaml: Path, *, map_resolution_m: float | No
         except (TypeError, ValueError, IndexError) as err:
             raise ConfigError(f"{source}: terrain resolution {brief(raw.get('resolution'))} / origin "
                               f"{brief(raw.get('origin'))}: a cell size in m and [x, y]") from err
-        if not (np.isfinite(res) and 0 < res <= 10 and all(np.isfinite(origin))):
+        if not (np.isfinite(res) and 0 < res <= 10):
             raise ConfigError(f"{source}: terrain resolution {res}: a finite cell size in (0, 10] m")
+        if not all(np.isfinite(v) and abs(v) <= MAX_COORDINATE_M for v in origin):
+            raise ConfigError(f"{source}: terrain origin {brief(raw.get('origin'))}: [x, y] within "
+                              f"±{MAX_COORDINATE_M:g} m")
     else:
         assert map_shape is not None
         res, origin = map_resolution_m, map_origin
@@ -292,12 +299,18 @@ def _read_class_image(source: str, image: Path) -> np.ndarray:
 
     try:
         with Image.open(image) as im:
+            if im.width * im.height > MAX_IMAGE_PIXELS:       # (a 60 kB 1-bit PNG can claim 2e8 pixels)
+                raise ConfigError(f"{source}: terrain image {image.name} is {im.width}x{im.height} pixels; at most "
+                                  f"{MAX_IMAGE_PIXELS:g}, a map's cells")
             if im.mode not in ("L", "P", "1"):
                 raise ConfigError(f"{source}: terrain image {image.name} is a {im.mode} image; give one of class "
                                   "values (8-bit grey or palette)")
             return np.asarray(im if im.mode != "1" else im.convert("L"), dtype=np.uint8)
     except FileNotFoundError as err:
         raise ConfigError(f"{source}: terrain image {image} not found") from err
+    except Image.DecompressionBombError as err:
+        raise ConfigError(f"{source}: terrain image {image.name} claims more pixels than any map holds "
+                          f"({err}); give one of at most {MAX_IMAGE_PIXELS:g}") from err
     except (UnidentifiedImageError, OSError, ValueError) as err:
         raise ConfigError(f"{source}: terrain image {image.name} is not an image Pillow reads "
                           f"({type(err).__name__}); give a PNG or PGM of class values") from err

@@ -86,6 +86,9 @@ def load_yaml(text: str, source: str) -> Any:
         if size > MAX_YAML_NODES:
             raise ConfigError(f"{source}: its aliases expand it to {size:.3g} nodes (at most {MAX_YAML_NODES:g}); "
                               "write the values out, or drop the repeated anchors")
-        return loader.construct_document(node)
+        try:
+            return loader.construct_document(node)
+        except ValueError as err:          # an integer of more digits than Python converts (4300)
+            raise ConfigError(f"{source}: {str(err).split(';')[0]}; no setting is that long") from err
     finally:
         loader.dispose()

@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import datetime as _dt
 import functools
+import os
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
@@ -52,6 +53,8 @@ from powerfit.model.safety import check_safety, envelope_samples
 
 __all__ = ["SELECTION_RULE", "ChunkReport", "FitSettings", "Normalize", "baselines_of", "fit_model", "select"]
 
+#: the most search threads (Operon's pool; a machine's cores are the useful number)
+MAX_THREADS = 256
 #: larger magnitudes in a table are corrupt rows, not physics (and overflow float32 in the baselines)
 MAX_MAGNITUDE = 1e12
 #: the baselines get this share of the time limit (wall clock); the ones not started by then are
@@ -86,8 +89,9 @@ class FitSettings:
         object.__setattr__(self, "engine", EngineName(self.engine))
         if not (np.isfinite(self.time_limit_s) and self.time_limit_s > 0):
             raise ConfigError(f"--time-limit {self.time_limit_s}: must be > 0 seconds")
-        if self.threads < 1:
-            raise ConfigError(f"--threads {self.threads}: must be at least 1")
+        if not 1 <= self.threads <= MAX_THREADS:     # (a million threads aborted Operon's pool after a minute)
+            raise ConfigError(f"--threads {self.threads}: must be 1 to {MAX_THREADS} (this machine has "
+                              f"{os.cpu_count()} cores)")
         if not 3 <= self.max_complexity <= 500:
             raise ConfigError(f"--max-complexity {self.max_complexity}: must be between 3 and 500")
         if self.search_rows is not None and self.search_rows < 100:
@@ -141,7 +145,9 @@ def _prepare(table: Table, s: FitSettings, source: str) -> FitData:
         feats = list(s.features)
         missing = [c for c in feats if c not in f]
         if missing:
-            raise FitError(f"{source}: no column {', '.join(missing)}; columns present: {', '.join(cols)}")
+            named = ", ".join(m[:40] for m in missing[:5]) + (f" and {len(missing) - 5} more" if len(missing) > 5 else "")
+            have = ", ".join(cols[:30]) + (f" … ({len(cols)} in all)" if len(cols) > 30 else "")
+            raise FitError(f"{source}: no column {named}; columns present: {have}")
         if s.target in feats:
             raise FitError(f"{source}: the target '{s.target}' cannot also be a feature")
     for c in [*feats, s.target]:

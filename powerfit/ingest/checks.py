@@ -14,10 +14,26 @@ import pandas as pd
 from powerfit.core import columns as C
 from powerfit.core.robot import RobotDescription
 
-__all__ = ["OVER_LIMIT", "robot_warnings"]
+__all__ = ["OVER_LIMIT", "check_power", "robot_warnings"]
 
 #: how far past a limit a table's motion may go (odometry noise, a limit set a little low)
 OVER_LIMIT = 1.2
+
+
+def check_power(frame: pd.DataFrame, where: str) -> None:
+    """Refuse a table no battery-powered robot wrote: a pack voltage at or below zero, or a power
+    whose median is (a reversed current gave "energy -3639 J" and a table, with a warning)."""
+    from powerfit.core.errors import IngestError
+
+    for col, what, fix in ((C.VOLTAGE, "pack voltage", "check the voltage column and its unit"),
+                           (C.POWER, "power", "is the current's sign reversed (scale: -1 in the recipe) or its "
+                                              "column another's?")):
+        if col in frame:
+            x = frame[col].to_numpy(float)
+            x = x[np.isfinite(x)]
+            if x.size and (mid := float(np.median(x))) <= 0:
+                raise IngestError(f"{where}: the {what} is {mid:.4g} {'V' if col == C.VOLTAGE else 'W'} "
+                                  f"(median); a robot's battery discharges as it drives: {fix}")
 
 
 def robot_warnings(frame: pd.DataFrame, robot: RobotDescription, where: str) -> list[str]:

@@ -15,13 +15,14 @@ import pandas as pd
 from powerfit.core import columns as C
 from powerfit.core.choices import SocMethod, TimeBase
 from powerfit.core.errors import ConfigError, IngestError, RoleError
+from powerfit.core.numbers import brief, finite_number
 from powerfit.core.outputs import distinct_inputs, sha256_of
-from powerfit.core.robot import RobotDescription, default_platform
+from powerfit.core.robot import RANGES, RobotDescription, default_platform
 from powerfit.core.table import TABLE_SCHEMA_VERSION, Split, Table, TableMeta, assign_split, minmax_scaler
 from powerfit.core.version import __version__
 from powerfit.ingest import derive
 from powerfit.ingest._formats import open_log
-from powerfit.ingest.checks import robot_warnings
+from powerfit.ingest.checks import check_power, robot_warnings
 from powerfit.ingest.interfaces import LogFile, TopicInfo
 from powerfit.ingest.resample import (
     Series,
@@ -76,8 +77,10 @@ class IngestSettings:
             raise ConfigError(f"--val-frac {self.val_frac}: must be between 0 and 1")
         if not self.max_gap_s > 0:
             raise ConfigError(f"--max-gap {self.max_gap_s}: must be > 0 s")
-        if self.capacity_ah is not None and not (np.isfinite(self.capacity_ah) and self.capacity_ah > 0):
-            raise ConfigError(f"--capacity {self.capacity_ah}: must be > 0 Ah")
+        if self.capacity_ah is not None:         # the range a robot file's capacity_ah meets
+            lo, hi = RANGES["capacity_ah"]
+            if not (finite_number(self.capacity_ah) and lo <= self.capacity_ah <= hi):
+                raise ConfigError(f"--capacity {brief(self.capacity_ah)}: must be {lo:g} to {hi:g} Ah")
         if self.current_raw and not self.current_topic:
             raise ConfigError("--current-raw needs --current-topic NAME (the topic carrying ADC counts)")
         lo, hi = self.soc_voltage_range
@@ -239,6 +242,7 @@ def _ingest(logs: list[LogFile], paths: Sequence[Path | str], s: IngestSettings,
     scaler, constant = minmax_scaler(frame, labels == "train")
     for c in constant:
         warnings.append(f"column {c} is constant on the training rows; kept, flagged, excluded from default features")
+    check_power(frame, where)
     warnings += robot_warnings(frame, s.robot, where)
     meta: TableMeta = {
         "schema_version": TABLE_SCHEMA_VERSION,

@@ -230,6 +230,9 @@ def _signal(raw: Any, where: str, role: str | None) -> Signal:
             factor = unit_scale(unit, target, where)
     elif unit:
         _dimension(unit, where)                       # a feature's unit: it must at least parse
+    if not (finite_number(factor) and 1 / MAX_FACTOR <= abs(factor) <= MAX_FACTOR):
+        raise ConfigError(f"{where}: unit {brief(unit)} is {factor:.3g} of {target}; a log's unit is within a factor "
+                          f"{MAX_FACTOR:g} of it (write the unit the column is in, e.g. mA, km/h)")
     if kind == "nominal":
         top = MAX_NOMINAL_VOLTAGE_V if role == "voltage" else MAX_FACTOR
         if not (finite_number(value) and 0 < value * factor * scale <= top):
@@ -325,6 +328,9 @@ def recipe_from_dict(raw: Any, source: str) -> Recipe:
         raise ConfigError(f"{source}: file.header is true or false, file.names a list of column names")
     if not header and not names:
         raise ConfigError(f"{source}: file.header is false, so file.names must list the columns in order")
+    if len({str(n) for n in names}) < len(names):
+        twice = next(str(n) for n in names if [str(m) for m in names].count(str(n)) > 1)
+        raise ConfigError(f"{source}: file.names lists {brief(twice)} twice; each column once")
     sig_raw = raw.get("signals") or {}
     if not isinstance(sig_raw, dict):
         raise ConfigError(f"{source}: 'signals' maps roles ({', '.join(r for r in ROLE_UNITS if r != 'time')}) "
@@ -360,6 +366,9 @@ def recipe_from_dict(raw: Any, source: str) -> Recipe:
         raise ConfigError(f"{source}: file.comment {brief(f['comment'])}: the one character that starts a comment "
                           "line, e.g. '%' or '#'")
     time_sig = _signal(raw.get("time", {"column": "time", "unit": "s"}), f"{source}: time", "time")
+    if time_sig.kind not in ("column", "sum"):       # a clock is read (seconds + nanoseconds: a sum), not made up
+        raise ConfigError(f"{source}: time: {time_sig.kind} is not a clock; give the column of the log's time, "
+                          "e.g. time: {column: stamp, unit: s}")
     keep = _keep(raw.get("keep"), source)
     r = Recipe(name=str(raw.get("name", Path(source).stem)), source=source, description=str(raw.get("description", "")),
                platform=raw.get("platform"), battery=battery, delimiter=delim,

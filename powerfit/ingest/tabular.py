@@ -25,11 +25,11 @@ import pandas as pd
 from powerfit.core import columns as C
 from powerfit.core.errors import ConfigError, FormatError, IngestError
 from powerfit.core.outputs import sha256_of
-from powerfit.core.robot import Battery, RobotDescription
+from powerfit.core.robot import Battery, RobotDescription, section_changes
 from powerfit.core.table import TABLE_SCHEMA_VERSION, Split, Table, TableMeta, assign_split, minmax_scaler
 from powerfit.core.version import __version__
 from powerfit.ingest import derive
-from powerfit.ingest.checks import robot_warnings
+from powerfit.ingest.checks import check_power, robot_warnings
 from powerfit.ingest.recipe import Recipe, Signal, delimiter_regex
 from powerfit.ingest.resample import clean, find_segments, grid_for, resample_mean
 
@@ -164,12 +164,12 @@ def _side_table(path: Path, mtime_ns: int) -> pd.DataFrame | None:
 def _battery(recipe: Recipe, platform: RobotDescription) -> Battery:
     if not recipe.battery:
         return platform.battery
-    changes: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in recipe.battery.items()}
+    changes = section_changes(recipe.source, "battery", recipe.battery)     # as a robot file's battery is checked
     changes.setdefault("internal_resistance_ohm", 0.0)   # another pack: not the robot's resistance (none known)
     try:
         return replace(platform.battery, ocv_soc=(), ocv_cell_v=(), **changes)
-    except TypeError as err:
-        raise ConfigError(f"{recipe.source}: battery: {err}") from err
+    except (TypeError, ConfigError) as err:
+        raise ConfigError(f"{recipe.source}: {err}") from err
 
 
 def _current(sig: dict[str, np.ndarray], volt: np.ndarray) -> np.ndarray:
@@ -196,6 +196,8 @@ def _run(path: Path, k: int, recipe: Recipe, platform: RobotDescription, battery
          max_gap_s: float, capacity_ah: float | None, seg0: int, warnings: list[str],
          notes: dict[str, Any]) -> tuple[pd.DataFrame, list[dict[str, Any]]]:
     df = read_tabular(path, recipe)
+    if df.empty:
+        raise IngestError(f"{path}: no rows below its header; is it the export you meant?")
     start_v = None                 # the pack's open circuit over the first seconds, before any row is left out
     vsig = recipe.signals.get("voltage")
     if vsig is not None and vsig.kind != "nominal":
@@ -329,7 +331,9 @@ def ingest_with_recipe(paths: Sequence[Path | str], recipe: Recipe, platform: Ro
     scaler, constant = minmax_scaler(frame, labels == "train")
     for c in constant:
         warnings.append(f"column {c} is constant on the training rows; kept, flagged, excluded from default features")
-    warnings += robot_warnings(frame, platform, ", ".join(str(p) for p in files[:3]) + (" ..." if len(files) > 3 else ""))
+    where = ", ".join(str(p) for p in files[:3]) + (" ..." if len(files) > 3 else "")
+    check_power(frame, where)
+    warnings += robot_warnings(frame, platform, where)
     v = recipe.signals.get("voltage")
     power_source = ("motor-side V*I summed over the motors (the electronics are not included)"
                     if "power" in recipe.signals and recipe.signals["power"].kind == "products" else

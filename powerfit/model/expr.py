@@ -326,6 +326,13 @@ def _sympy_number(v: float) -> Any:
     return sp.Integer(int(v)) if v.is_integer() and abs(v) < 2**53 else sp.Float(v, 17)
 
 
+#: the largest constant a function takes exactly in SymPy (beyond it: in floating point)
+EXACT_ARGUMENT_LIMIT = 100.0
+#: the one-argument functions as numpy takes them, for constants
+_FLOAT_FUNCTIONS: dict[str, Any] = {"exp": np.exp, "log": np.log, "sqrt": np.sqrt, "sin": np.sin, "cos": np.cos,
+                                    "tan": np.tan, "tanh": np.tanh, "abs": np.abs, "cbrt": np.cbrt}
+
+
 def to_sympy(n: Node, symbols: Mapping[str, Any] | None = None) -> Any:
     import sympy as sp
 
@@ -339,6 +346,15 @@ def to_sympy(n: Node, symbols: Mapping[str, Any] | None = None) -> Any:
     simple = {"exp": sp.exp, "log": sp.log, "sqrt": sp.sqrt, "sin": sp.sin, "cos": sp.cos, "tan": sp.tan,
               "tanh": sp.tanh, "abs": sp.Abs, "cbrt": sp.cbrt}
     if op in simple:
+        x = args[0]
+        # a function of a large constant is taken in floating point: SymPy's exact exp(exp(exp(9)))
+        # runs mpmath for hours (a small one stays exact, as SymPy simplifies around it)
+        if x.is_number and x.is_real and x.is_finite and abs(float(x)) > EXACT_ARGUMENT_LIMIT:
+            with np.errstate(all="ignore"):
+                v = float(_FLOAT_FUNCTIONS[op](float(x)))
+            if not math.isfinite(v):
+                raise ExpressionError(f"the constant {to_string(n)[:60]} is not a finite real number")
+            return _sympy_number(v)
         return simple[op](args[0])
     if op == "square":
         return args[0] ** 2
@@ -377,7 +393,10 @@ def from_sympy(e: Any) -> Node:
     if e is sp.zoo or e is sp.nan:     # exact arithmetic found no value (tanh(1/0)), where floats give one
         raise ExpressionError(f"the expression's exact value is undefined ({e}: a division by zero?)")
     if e.is_Number:                    # (oo and -oo too: float() gives ±inf)
-        return Node("num", value=float(e))
+        v = float(e)
+        if v == 0.0 and not e.is_zero:  # an exact constant no float holds (1/8^360, split out of (-8v)^-360)
+            raise ExpressionError(f"the constant {str(e)[:40]} is below any float; the expression cannot be rewritten")
+        return Node("num", value=v)
     if e is sp.E:
         return Node("exp", (Node("num", value=1.0),))
     if e.is_Add:

@@ -160,6 +160,9 @@ def model_from_dict(doc: Any, source: str = "<model>") -> PowerModel:
         names = [str(i["name"]) for i in doc["inputs"]]
         if len(names) > MAX_INPUTS:
             raise FitError(f"{source}: {len(names)} inputs; a model has at most {MAX_INPUTS}")
+        if len(set(names)) < len(names):
+            twice = next(n for n in names if names.count(n) > 1)
+            raise FitError(f"{source}: input {twice[:40]!r} is listed twice; each input once")
         for n in [*names, str(doc["target"]["name"])]:
             check_name(n, source)
         env = {k: (float(v[0]), float(v[1])) for k, v in doc["envelope"].items()}

@@ -29,7 +29,7 @@ from powerfit.nav.powerterm import evaluate_along, evaluate_power
 if TYPE_CHECKING:
     from powerfit.core.terrain import TerrainLayer
 
-__all__ = ["EnergyPrediction", "energy_band", "measured_motion", "predict_drive", "predict_path"]
+__all__ = ["EnergyPrediction", "end_soc_words", "energy_band", "measured_motion", "predict_drive", "predict_path"]
 
 
 @dataclass(frozen=True)
@@ -49,6 +49,11 @@ class EnergyPrediction:
     @property
     def high_j(self) -> float:
         return self.energy_j * (1 + self.band_frac)
+
+    @property
+    def soc_words(self) -> str:
+        """The end SoC as a person reads it: below zero the pack does not last the drive."""
+        return end_soc_words(self.end_soc)
 
     def as_dict(self) -> dict[str, Any]:
         out = {"predicted_energy_j": self.energy_j, "predicted_energy_low_j": self.low_j,
@@ -76,6 +81,14 @@ def terrain_split(ground: np.ndarray | None, distance_m: np.ndarray, energy_j: n
         out[str(name)] = {"distance_share": d / d_all if d_all > 0 else 0.0,
                           "energy_share": e / e_all if e_all > 0 else 0.0, "distance_m": d, "energy_j": e}
     return out
+
+
+def end_soc_words(end_soc: float) -> str:
+    """``end SoC 0.883``, or, for a drive the pack cannot last (the linear estimate below zero),
+    that it runs out and by how much, not a negative charge."""
+    if end_soc >= 0:
+        return f"end SoC {end_soc:.3f}"
+    return f"the pack runs out on the way (the drive needs {-end_soc:.3g} of a full charge more than is left)"
 
 
 def _end_soc(platform: RobotDescription, energy_j: float, soc0: float) -> float:

@@ -94,8 +94,10 @@ def render_map(world: World, resolution_m: float = MAP_RESOLUTION_M, margin_m: f
     cols = int(np.ceil((x1 + margin_m - x0) / resolution_m))
     rows = int(np.ceil((y1 + margin_m - y0) / resolution_m))
     if rows * cols > MAX_CELLS:
-        raise ConfigError(f"resolution {resolution_m} m: the map would have {rows}x{cols} cells; at most {MAX_CELLS} "
-                          "— choose a coarser --resolution")
+        where = getattr(world, "source", "") or world.name
+        raise ConfigError(f"{where}: spans {x1 - x0:.3g} x {y1 - y0:.3g} m, {rows}x{cols} cells at {resolution_m} m; "
+                          f"a map has at most {MAX_CELLS} (check the world's coordinates are in metres, or map it "
+                          "coarser with `map build --resolution`)")
     xs = x0 + (np.arange(cols) + 0.5) * resolution_m
     ys = y0 + (np.arange(rows) + 0.5) * resolution_m
     occ = world.touched(xs, ys, resolution_m / 2)   # a cell whose centre lies within half a cell of a solid

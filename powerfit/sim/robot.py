@@ -192,7 +192,9 @@ class Simulator:
         rint = bat.internal_resistance_ohm
         disc = ocv * ocv - 4 * rint * power
         if np.any(disc < 0):
-            raise SimulationError(f"battery cannot deliver {power.max():.1f} W at {ocv:.2f} V")
+            raise SimulationError(f"the {self.p.name}'s battery cannot deliver {power.max():.3g} W at {ocv:.2f} V (its "
+                                  f"{rint:g} Ω internal resistance allows at most {ocv * ocv / (4 * rint):.3g} W): "
+                                  "check the description's battery, motor and electronics values")
         current = (ocv - np.sqrt(disc)) / (2 * rint) if rint > 0 else power / ocv
         voltage = ocv - current * rint
         soc = self.soc - np.cumsum(current) * dt / 3600.0 / bat.capacity_ah

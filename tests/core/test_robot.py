@@ -112,7 +112,9 @@ def test_firmware_conventions() -> None:
     ("sensors: {current_adc_bits: 2000}\n", "sensors.current_adc_bits = 2000: must be a whole number from 1 to 32"),
     ("sensors: {encoder_ticks_per_rev: 0.001}\n", "sensors.encoder_ticks_per_rev = 0.001: must be a whole number"),
     ("battery: {cells_series: true}\n", "battery.cells_series = True: must be a whole number from 1 to 64"),
-    ("battery: {capacity_ah: 1.0e-300}\n", "battery.capacity_ah = 1e-300: below 0.0001"),
+    ("battery: {capacity_ah: 1.0e-300}\n", "battery.capacity_ah = 1e-300: must be 0.001 to 100000"),
+    ("motor: {no_load_current_a: -100}\n", "motor.no_load_current_a = -100: must be 0 to 1000"),
+    ("battery: {cutoff_v: 100}\n", "battery.cutoff_v = 100: at or above the full pack's 12.6 V"),
     ("battery: {internal_resistance_ohm: 1.0e+308}\n", "battery.internal_resistance_ohm = 1e+308: larger than any"),
     ("geometry: {mass_kg: yes}\n", "geometry.mass_kg = True: must be a number, not true or false"),
 ])

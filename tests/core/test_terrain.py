@@ -139,7 +139,7 @@ def test_a_description_without_terrain_keeps_its_digest() -> None:
 
 @pytest.mark.parametrize(("section", "says"), [
     ({"Snow": {}}, "terrain name 'Snow': lower-case letters"),
-    ({"snow": {"rolling_resistance": -1}}, r"terrain\.rolling_resistance = -1: must be zero or positive"),
+    ({"snow": {"rolling_resistance": -1}}, r"terrain\.snow\.rolling_resistance = -1: must be 0 to 1"),
     ({"snow": {"grip": 1}}, "unknown key 'grip' in section 'terrain.snow'"),
     (["snow"], "section 'terrain' must map terrain names"),
 ])

@@ -37,7 +37,9 @@ def test_sympy_conversion_preserves_values(node: Node) -> None:
     except ExpressionError:          # exact arithmetic left the reals (e.g. (-1)^0.5 = I): refused, not wrong
         return
     b = np.broadcast_to(evaluate(back, env), (3,))
-    ok = np.isfinite(a) & (np.abs(a) < 1e6)
+    # where floats hold the value: (|v|(2+v))^exp(7.5) underflows to 0 as written, and its exact
+    # rewrite (2+v)^1808 |v|^1808 to inf * 0
+    ok = np.isfinite(a) & (np.abs(a) < 1e6) & (np.abs(a) > 1e-200)
     assert np.allclose(a[ok], b[ok], rtol=1e-9, atol=1e-9)
 
 
@@ -87,3 +89,21 @@ def test_an_exact_value_that_is_undefined_is_refused_not_turned_into_nan() -> No
     node = Node("tanh", (Node("/", (one, Node("-", (one, one)))),))
     with pytest.raises(ExpressionError, match="exact value is undefined"):
         from_sympy(to_sympy(node))
+
+
+def test_a_constant_function_is_taken_in_floating_point_and_never_runs_for_hours() -> None:
+    """exp(exp(exp(9))) of constants made SymPy's exact evaluation compute ln 2 to millions of digits
+    (a test drew it and ran for twenty minutes)."""
+    node = parse("exp(exp(2.5)) * v_mps + tanh(0.5)", NAMES)
+    back = from_sympy(to_sympy(node))
+    env = {n: np.array([0.13, 0.4]) for n in NAMES}
+    assert np.allclose(evaluate(back, env), np.exp(np.exp(2.5)) * env["v_mps"] + np.tanh(0.5), rtol=1e-12)
+    with pytest.raises(ExpressionError, match="not a finite real number"):
+        to_sympy(parse("exp(exp(exp(9))) * v_mps", NAMES))
+
+
+def test_a_constant_no_float_holds_is_refused_not_turned_into_zero() -> None:
+    """SymPy splits (-8 v)^-360 into v^-360 / 8^360, and 1/8^360 is below any float: the round trip
+    gave 0 where the expression is 7e-7 (a property-test draw); it is refused instead."""
+    with pytest.raises(ExpressionError, match="below any float"):
+        from_sympy(to_sympy(parse("(-8*v_mps)^(-360)", NAMES)))
