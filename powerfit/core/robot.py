@@ -547,16 +547,20 @@ def _typed(source: str, where: str, key: str, kind: str, value: Any) -> Any:
 def section_changes(source: str, section: str, raw: Any) -> dict[str, Any]:
     """A part of a section (a recipe's ``battery:`` over its robot's), each key checked as a robot
     file's is, its lists as tuples."""
-    cls = _SECTION_TYPES[section]
     if not isinstance(raw, dict):
         raise ConfigError(f"{source}: '{section}' must be a mapping of the robot description's {section} keys")
+    return _checked(source, section, _SECTION_TYPES[section], raw)
+
+
+def _checked(source: str, section: str, cls: type, raw: dict[Any, Any]) -> dict[str, Any]:
+    """``raw``'s keys, each known to ``cls`` and checked (:func:`_typed`), its lists as tuples."""
     kinds = {f.name: str(f.type) for f in dataclasses.fields(cls)}
-    out = {}
+    out: dict[str, Any] = {}
     for key, value in raw.items():
         if key not in kinds:
             hint = difflib.get_close_matches(str(key), kinds, n=1)
             more = f"; did you mean '{hint[0]}'?" if hint else f"; known: {', '.join(sorted(kinds))}"
-            raise ConfigError(f"{source}: unknown key {brief(key)} in '{section}'{more}")
+            raise ConfigError(f"{source}: unknown key {brief(key)} in section '{section}'{more}")
         value = _typed(source, section, key, kinds[key], value)
         out[key] = tuple(value) if isinstance(value, list) else value
     return out
@@ -565,18 +569,7 @@ def section_changes(source: str, section: str, raw: Any) -> dict[str, Any]:
 def _build(source: str, section: str, cls: type, raw: Any) -> Any:
     if not isinstance(raw, dict):
         raise ConfigError(f"{source}: section '{section}' must be a mapping, got {type(raw).__name__}")
-    kinds = {f.name: str(f.type) for f in dataclasses.fields(cls)}
-    names = set(kinds)
-    kwargs: dict[str, Any] = {}
-    for key, value in raw.items():
-        if key not in names:
-            hint = difflib.get_close_matches(str(key), names, n=1)
-            more = f"; did you mean '{hint[0]}'?" if hint else f"; known: {', '.join(sorted(names))}"
-            raise ConfigError(f"{source}: unknown key {brief(key)} in section '{section}'{more}")
-        value = _typed(source, section, key, kinds[key], value)
-        if isinstance(value, list):
-            value = tuple(value)
-        kwargs[key] = value
+    kwargs = _checked(source, section, cls, raw)
     try:
         return cls(**kwargs)
     except ConfigError as err:

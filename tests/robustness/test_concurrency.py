@@ -57,9 +57,10 @@ def test_a_second_writer_is_refused_while_the_first_runs(tmp_path: Path, table: 
         _claimed(out, first)
         second = subprocess.run([sys.executable, "-m", "powerfit", *args], cwd=tmp_path, capture_output=True,
                                 text=True, timeout=120)
-        running = first.poll() is None
         assert second.returncode == 1 and len(second.stderr.strip().splitlines()) == 1, second.stderr
-        if running:                   # (a quick first writer may be done: then its output exists, as refused)
+        if "output exists" in second.stderr:     # a quick first writer had written it (and was still exiting)
+            assert out.exists(), second.stderr
+        else:
             assert f"another powerfit (pid {first.pid}) is writing it now" in second.stderr, second.stderr
         if cmd == "experiment":       # the first would run for a minute: enough that it was not disturbed
             os.killpg(first.pid, signal.SIGKILL)
