@@ -547,7 +547,7 @@ MAX_LOGGED_SPEED = 100.0
 def _check_run_log(log: pd.DataFrame, log_path: Path) -> None:
     """What a run log ``nav`` writes always holds: times that run forward, speeds a robot has, a
     state of charge between 0 and 1 — so that a tampered log is refused, not priced (a reversed
-    clock gave -31 J, a SoC of 5 an end SoC of 5)."""
+    clock would give negative joules, a SoC of 5 an end SoC of 5)."""
     from powerfit.core import columns as C
 
     for col in (C.V, C.OMEGA):

@@ -62,7 +62,7 @@ PANELS: dict[str, dict[str, tuple[str, ...]]] = {
              "Robot and power model": ("platform", "objective", "model", "v_max", "omega_max")},
 }
 #: Terminals at least this wide get rich's boxed help; narrower ones, and pipes, click's plain
-#: form, whose option names are never cut (rich's five columns cut them at 80)
+#: form, whose option names are never cut (rich's five columns cut them at 80 columns)
 WIDE_HELP = 100
 
 

@@ -493,7 +493,7 @@ COUNT_RANGES: dict[str, tuple[int, int]] = {
 #: a number larger than this is no robot's (volts, amps, metres, kilograms, ohms, …)
 MAX_PHYSICAL = 1e6
 #: each quantity's physical range, where it is narrower than 0 .. MAX_PHYSICAL: no robot's lies
-#: outside it (a 1e-300 m/s top speed made a path of 1e300 steps, a 1e-300 m wheel NaN torques,
+#: outside it (a 1e-300 m/s top speed would plan a path of 1e300 steps, a 1e-300 m wheel NaN torques,
 #: a negative no-load current negative energy)
 RANGES: dict[str, tuple[float, float]] = {
     "wheel_radius_m": (0.005, 2.0), "wheel_separation_m": (0.02, 10.0), "robot_radius_m": (0.02, 5.0),

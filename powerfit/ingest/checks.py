@@ -22,7 +22,7 @@ OVER_LIMIT = 1.2
 
 def check_power(frame: pd.DataFrame, where: str) -> None:
     """Refuse a table no battery-powered robot wrote: a pack voltage at or below zero, or a power
-    whose median is (a reversed current gave "energy -3639 J" and a table, with a warning)."""
+    whose median is (a reversed current would make a table of negative energy)."""
     from powerfit.core.errors import IngestError
 
     for col, what, fix in ((C.VOLTAGE, "pack voltage", "check the voltage column and its unit"),

@@ -173,7 +173,7 @@ def _read_drive(paths: list[Path]) -> tuple[Any, ...]:
             s, o = data[scan_t[0]], data[odom_t[0]]
             # a scan is placed at the odometry of its own stamp: the recorder's clock lags the robot's
             # by the transport, and at 1 rad/s 50 ms is 3° of a scan turned against the map (matched to
-            # the map so far, that slid the map 0.3 m while the robot spun in place)
+            # the map so far, that would slide the map while the robot spins in place)
             hs, ho = s.header_ns(), o.header_ns()
             stamped = hs is not None and ho is not None and bool(hs.all() and ho.all())
             scans.append((hs if stamped else s.log_ns, s.fields(["ranges", "angle_min", "angle_increment", "range_max"])))

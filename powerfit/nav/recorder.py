@@ -148,7 +148,7 @@ class Recorder:
     def log(self) -> pd.DataFrame:
         """The steps as the run log. A behaviour's step (a back-off, a replan's wait) may span several
         commands: its true power is the mean from the simulator's energy to the next step's, so
-        that the true energy integrates over recoveries too (it went flat over them)."""
+        that the true energy integrates over recoveries too."""
         if not self.steps:
             return pd.DataFrame()
         log = pd.DataFrame([s.row() for s in self.steps])
