@@ -17,7 +17,8 @@ from powerfit.core.choices import SocMethod, TimeBase
 from powerfit.core.errors import ConfigError, IngestError, RoleError
 from powerfit.core.numbers import brief, finite_number
 from powerfit.core.outputs import distinct_inputs, sha256_of
-from powerfit.core.robot import RANGES, RobotDescription, default_platform
+from powerfit.core.robot import RobotDescription, default_platform
+from powerfit.core.robot_ranges import RANGES
 from powerfit.core.table import TABLE_SCHEMA_VERSION, Split, Table, TableMeta, assign_split, minmax_scaler
 from powerfit.core.version import __version__
 from powerfit.ingest import derive
