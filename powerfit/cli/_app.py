@@ -22,7 +22,7 @@ import typer
 from typer.core import TyperCommand, TyperGroup
 from typer.models import OptionInfo
 
-from powerfit.core.errors import PowerfitError
+from powerfit.core.errors import OutputWarning, PowerfitError
 from powerfit.core.version import __version__
 
 if TYPE_CHECKING:
@@ -152,22 +152,33 @@ def bounded_line(message: str) -> str:
 
 def _fail(message: str, code: int = 1) -> None:
     typer.echo(f"powerfit: error: {bounded_line(message)}", err=True)
+    for text in _AFTER_ERROR:            # (the error first, then what became of the user's files)
+        typer.echo(f"powerfit: warning: {text}", err=True)
+    _AFTER_ERROR.clear()
     raise typer.Exit(code)
+
+
+#: warnings about the user's files (:class:`OutputWarning`) a failed command says after its error line
+_AFTER_ERROR: list[str] = []
 
 
 @contextmanager
 def _warnings_after_success() -> Iterator[list[str]]:
     """Python warnings raised while a command runs (numpy's "invalid value encountered", a
-    library's deprecation), held back: a command that fails says its one line alone; one that
-    succeeds says each warning once, in one line, when it ends (:func:`_say_warnings`). The
-    filters in force stay (a test run's ``error`` still raises)."""
+    library's deprecation), held back: a command that fails says its one line alone, then only
+    what concerns the user's files (an :class:`OutputWarning`); one that succeeds says each warning
+    once, in one line, when it ends (:func:`_say_warnings`). The filters in force stay (a test
+    run's ``error`` still raises)."""
     held: list[str] = []
+    _AFTER_ERROR.clear()
     with warnings.catch_warnings(record=True) as caught:
         try:
             yield held
         finally:
             held.extend(dict.fromkeys(bounded_line(f"{w.category.__name__}: {w.message}".replace("\n", " "))
                                       for w in caught))
+            _AFTER_ERROR.extend(dict.fromkeys(bounded_line(str(w.message)) for w in caught
+                                              if issubclass(w.category, OutputWarning)))
 
 
 def _say_warnings(held: list[str]) -> None:

@@ -72,7 +72,7 @@ def positive(value: float, option: str, unit: str = "") -> float:
 
 def robot_limit(value: float | None, option: str, key: str, unit: str) -> float | None:
     """A speed or turn-rate limit given on the command line, in the range a robot file's ``key``
-    meets (one set of checks: a 1e-300 m/s top speed planned a path of 1e300 steps)."""
+    meets (one set of checks: a 1e-300 m/s top speed would plan a path of 1e300 steps)."""
     from powerfit.core.robot_ranges import RANGES
 
     if value is None:

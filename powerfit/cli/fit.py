@@ -198,7 +198,6 @@ def show_cmd(
     from powerfit.core.outputs import check_outputs
     from powerfit.model.expr import depth, evaluate
     from powerfit.model.modelfile import MAX_DEPTH, load_model, save_model
-    from powerfit.model.safety import check_safety
 
     m = load_model(model)
     doc = m.doc
@@ -228,8 +227,7 @@ def show_cmd(
     node = m.member_node(pick)
     if (levels := depth(node)) > MAX_DEPTH:           # what load_model refuses, never written
         raise FitError(f"{model}: member #{pick} is nested {levels} levels deep (at most {MAX_DEPTH}); pick another")
-    # checked afresh over the envelope: the file's own safe flag is only what it says of itself
-    rep = check_safety(node, m.envelope, bound=100.0 * max(1.0, abs(float(doc["target"].get("max", 1.0)))))
+    rep = m.safety(node)                              # afresh: the file's own flag is only what it says
     if not (rep.safe and member["safety"]["safe"]) and not allow_unsafe:
         reasons = rep.reasons or member["safety"]["reasons"]
         raise FitError(f"{model}: member #{pick} is unsafe for a controller ({'; '.join(reasons)[:300]}); "

@@ -19,6 +19,7 @@ __all__ = [
     "IngestError",
     "NavRefused",
     "OutputExistsError",
+    "OutputWarning",
     "PlanningError",
     "PowerfitError",
     "RobotError",
@@ -112,3 +113,8 @@ class ExpressionError(PowerfitError, ValueError):
 
 class ToolchainError(PowerfitError):
     """A build tool the command needs (the C compiler) is missing or failed."""
+
+
+class OutputWarning(UserWarning):
+    """Something about the user's files they must hear even when the command fails (an output
+    that could not be put back, and where it was kept)."""

@@ -27,7 +27,7 @@ from collections import Counter
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
-from powerfit.core.errors import ConfigError, OutputExistsError
+from powerfit.core.errors import ConfigError, OutputExistsError, OutputWarning
 
 __all__ = ["CLAIM_SUFFIX", "MARKER", "all_or_nothing", "atomic_path", "atomic_write_bytes", "atomic_write_text",
            "check_output", "check_outputs", "claim", "distinct_inputs", "output_claims", "release", "sha256_of"]
@@ -254,7 +254,8 @@ def all_or_nothing(outputs: Sequence[Path | None]) -> Iterator[None]:
                 if p in kept:
                     b = kept.pop(p)
                     stranded.add(b.parent)
-                    warnings.warn(f"{p}: could not be put back; the replaced output is in {b}", stacklevel=3)
+                    warnings.warn(f"{p}: could not be put back; the replaced output is in {b}", OutputWarning,
+                                  stacklevel=3)
         raise
     finally:
         for h in holds:

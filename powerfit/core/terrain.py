@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from powerfit.core.errors import ConfigError
-from powerfit.core.maps import MAX_CELLS, MAX_COORDINATE_M
+from powerfit.core.maps import MAX_CELLS, MAX_COORDINATE_M, MAX_RESOLUTION_M
 from powerfit.core.numbers import brief, finite_number
 
 if TYPE_CHECKING:
@@ -266,8 +266,8 @@ def terrain_from_image(raw: Any, map_yaml: Path, *, map_resolution_m: float | No
         except (TypeError, ValueError, IndexError) as err:
             raise ConfigError(f"{source}: terrain resolution {brief(raw.get('resolution'))} / origin "
                               f"{brief(raw.get('origin'))}: a cell size in m and [x, y]") from err
-        if not (np.isfinite(res) and 0 < res <= 10):
-            raise ConfigError(f"{source}: terrain resolution {res}: a finite cell size in (0, 10] m")
+        if not (np.isfinite(res) and 0 < res <= MAX_RESOLUTION_M):
+            raise ConfigError(f"{source}: terrain resolution {res}: a finite cell size in (0, {MAX_RESOLUTION_M:g}] m")
         if not all(np.isfinite(v) and abs(v) <= MAX_COORDINATE_M for v in origin):
             raise ConfigError(f"{source}: terrain origin {brief(raw.get('origin'))}: [x, y] within "
                               f"±{MAX_COORDINATE_M:g} m")

@@ -264,7 +264,8 @@ def attribution(df: Any) -> Any:
     import pandas as pd
 
     rows = []
-    df = df.assign(energy_j=df["energy_j"].where(comparable(df)), time_s=df["time_s"].where(comparable(df)))
+    ok = comparable(df)
+    df = df.assign(energy_j=df["energy_j"].where(ok), time_s=df["time_s"].where(ok))
     for plat, g in df.groupby("platform", sort=False):
         piv = g.pivot_table(index=["route", "seed"], columns=["planner", "mode"], values="energy_j", dropna=False)
         tim = g.pivot_table(index=["route", "seed"], columns=["planner", "mode"], values="time_s", dropna=False)
@@ -296,8 +297,8 @@ COMPARED = (("shortest", "no_power"), ("energy", "no_power"), ("energy", "energy
 def comparable(df: Any) -> Any:
     """Which runs a saving may be measured on: reached, no collision, no recovery. A crash ends a run
     early and cheaply; a recovery (backing off, replanning, waiting) adds its own energy and time —
-    a Jackal's shortest path without power that needed 5 recoveries made a "59 % saving" of the
-    energy-aware one's clean run."""
+    a baseline with 5 recoveries against a clean energy-aware run would show a saving the method
+    did not make."""
     rec = df["recoveries"].fillna(0) if "recoveries" in df else 0
     return df["success"].astype(bool) & (df["collisions"] == 0) & (rec == 0)
 

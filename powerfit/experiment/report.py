@@ -151,7 +151,7 @@ def targets(df: pd.DataFrame) -> list[tuple[str, bool, str]]:
     """(target, met, measured — and, when missed, why) for the report's first lines. Energies are
     compared over the runs that reached the goal without collision (a crash ends a run early and
     cheaply); the failures have their own line."""
-    pot = df[(df["avoid"] == "potential") & df["success"] & (df["collisions"] == 0)]
+    pot = df[(df["avoid"] == "potential") & _reached(df)]
     g = pot.groupby(["profile", "mode"])["energy_j"]
     mean, sd = g.mean(), g.std(ddof=0)
     out = []
@@ -192,7 +192,7 @@ def targets(df: pd.DataFrame) -> list[tuple[str, bool, str]]:
     else:
         out.append(("best profile/mode/avoidance within 1.15x of the full-knowledge energy lower bound", False,
                     "no combination reached the goal cleanly on every run"))
-    good = df["success"] & (df["collisions"] == 0)
+    good = _reached(df)
     bad = df[~good]
     why = "" if bad.empty else "; failed: " + ", ".join(
         f"config {r.scenario} {r.profile}/{r.mode}/{r.avoid} seed {r.seed} ({r.status}, {r.time_s:.0f} s)"
@@ -264,7 +264,7 @@ def write_report(out: Path, df: pd.DataFrame, bounds: dict[str, dict[int, Any]],
     def absent(key: str) -> list[str]:
         return ["Not covered: " + "; ".join(missing[key]) + ".", ""] if missing[key] else []
 
-    fails = df[~(df["success"] & (df["collisions"] == 0))]
+    fails = df[~_reached(df)]
     lines = ["# powerfit experiment thesis", ""]
     lines += [f"- **{'met' if ok else 'MISSED'}**: {what} — {got}" for what, ok, got in tg]
     seeds = f"{meta['runs']} seed{'s' if meta['runs'] != 1 else ''} each; means ± standard deviation over seeds" \

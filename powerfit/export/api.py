@@ -19,7 +19,6 @@ from powerfit.export.targets import casadi_expr, header_lines
 from powerfit.model.expr import Node, variables
 from powerfit.model.modelfile import PowerModel, load_model
 from powerfit.model.power import PowerFunction
-from powerfit.model.safety import check_safety
 
 __all__ = ["Target", "checked_node", "export_model", "load_power", "load_power_function", "power_jacobian", "to_casadi"]
 
@@ -39,7 +38,7 @@ def checked_node(model: PowerModel, *, allow_unsafe: bool = False) -> Node:
     if model.node is None:
         raise ExportError(f"{model.source}: no expression is selected; pick one with "
                           "`powerfit show MODEL --pick K -o OUT.json`")
-    rep = check_safety(model.node, model.envelope, bound=100.0 * max(1.0, abs(float(model.doc["target"].get("max", 1.0)))))
+    rep = model.safety(model.node)
     if not rep.safe and not allow_unsafe:
         first = next((r for r in rep.reasons if "pole" in r), rep.reasons[0])
         more = f" (and {len(rep.reasons) - 1} more problems)" if len(rep.reasons) > 1 else ""

@@ -10,7 +10,9 @@ smears its walls. With a ``matcher`` (the navigation's scan matcher,
 :class:`powerfit.nav.localize.ScanLocalizer`, passed in by the command: mapping is ingest's, the
 matcher navigation's) each scan is first matched to the map built so far, as a scan-matching
 SLAM front end does (Hector SLAM, Kohlbrecher et al. 2011: the same likelihood-field matcher),
-and placed where it fits; the matcher is rebuilt on the growing map every few scans.
+and placed where it fits; the matcher is rebuilt on the map each time the part seen has grown by a
+tenth (rebuilt every few scans, a match's error stays in the map and the next scan meets it
+again: the map slides along a wall while the robot spins).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ import numpy as np
 
 from powerfit.core.errors import ConfigError, ControlError, RoleError
 from powerfit.core.maps import MAP_RESOLUTION_M, MAX_CELLS, OccupancyMap
+from powerfit.core.poses import compose
 from powerfit.ingest import open_log
 
 __all__ = ["L_FREE", "L_OCC", "MatcherFactory", "ScanMatcher", "build_map", "occupied_iou"]
@@ -100,14 +103,14 @@ def build_map(paths: list[Path], *, resolution_m: float = MAP_RESOLUTION_M, marg
         if matcher is not None and k >= WARM_UP_SCANS:
             if match is None or int(seen.sum()) > GROWTH * built_on:
                 correction = match.map_from_odom if match is not None else np.zeros(3)
-                here = _compose(correction, odom)
+                here = compose(correction, odom)
                 match = matcher(grid(), (float(here[0]), float(here[1]), float(here[2])), odom)
                 built_on = int(seen.sum())
             try:
                 match.correct(np.column_stack([hx[k][hit[k]], hy[k][hit[k]]]), odom)
             except ControlError:                     # no longer matching: odometry, with the last correction
                 pass
-            x, y, th = (float(v) for v in _compose(match.map_from_odom, odom))
+            x, y, th = (float(v) for v in compose(match.map_from_odom, odom))
         a = th + rel[k]
         ex, ey = x + reach[k] * np.cos(a), y + reach[k] * np.sin(a)
         n = np.maximum(0, np.floor((reach[k] - resolution_m) / step).astype(int))
@@ -150,12 +153,6 @@ def occupied_iou(built: OccupancyMap, truth: OccupancyMap) -> tuple[float, float
     false, missed = int((mapped & ~near_wall).sum()), int((wall & ~near_mapped).sum())
     strict = int((mapped & wall).sum()) / max(int((mapped | wall).sum()), 1)
     return (hits + found) / 2 / max((hits + found) / 2 + false + missed, 1), found / max(int(wall.sum()), 1), strict
-
-
-def _compose(a: np.ndarray, b: tuple[float, float, float]) -> np.ndarray:
-    """The pose ``b`` (in ``a``'s frame) in the frame ``a`` is given in."""
-    c, s = np.cos(a[2]), np.sin(a[2])
-    return np.array([a[0] + c * b[0] - s * b[1], a[1] + s * b[0] + c * b[1], a[2] + b[2]])
 
 
 def _read_drive(paths: list[Path]) -> tuple[Any, ...]:

@@ -22,6 +22,7 @@ from powerfit.core.errors import FitError
 from powerfit.core.numbers import brief
 from powerfit.core.outputs import atomic_write_text
 from powerfit.model.expr import ExpressionError, Node, depth, evaluate, parse
+from powerfit.model.safety import SafetyReport, check_safety
 from powerfit.model.schema import FrontMember, ModelDocument, validate_document
 
 __all__ = ["BUNDLED_MODELS", "BUNDLED_TERRAIN_MODELS", "DEFAULT_MODEL", "MODEL_SCHEMA_VERSION", "PowerModel", "bundled_model", "bundled_platform", "load_model", "model_from_dict", "save_model"]
@@ -93,6 +94,11 @@ class PowerModel:
             return parse(self.front[k]["expression"], self.inputs)
         except ExpressionError as err:
             raise FitError(f"{self.source}: front[{k}].expression: {err}") from err
+
+    def safety(self, node: Node) -> SafetyReport:
+        """``node``'s safety for a controller, checked afresh over the envelope (a file's own flag
+        is only what it says of itself), up to 100 times the target's largest value."""
+        return check_safety(node, self.envelope, bound=100.0 * max(1.0, abs(float(self.doc["target"].get("max", 1.0)))))
 
     def predict(self, columns: dict[str, np.ndarray], k: int | None = None) -> np.ndarray:
         node = self.node if k is None else self.member_node(k)

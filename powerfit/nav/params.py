@@ -255,10 +255,10 @@ class NavOverrides:
                                        ("time_limit_s", "--time-limit", NavSettings, "time_limit_s")):
             if (value := getattr(self, name)) is not None:
                 bound_of(cls, key).check(value, option)
-        margin = self.monitor_margin_m
-        if margin is not None and not (finite_number(margin) and margin <= bound_of(NavSettings, "monitor_margin_m").hi):
-            raise ConfigError(f"--monitor-margin {brief(margin)}: must be a number of metres up to "
-                              f"{bound_of(NavSettings, 'monitor_margin_m').hi:g} (negative: the monitor off)")
+        margin, top = self.monitor_margin_m, bound_of(NavSettings, "monitor_margin_m").hi
+        if margin is not None and not (finite_number(margin) and margin <= top):      # (negative: off)
+            raise ConfigError(f"--monitor-margin {brief(margin)}: must be a number of metres up to {top:g} "
+                              "(negative: the monitor off)")
 
 
 #: the robot the profiles are stated for: the TurtleBot3 Burger's radius (m)

@@ -218,12 +218,15 @@ def test_warnings_never_precede_the_error_line(capsys: pytest.CaptureFixture[str
     import typer
 
     from powerfit.cli._app import cli_errors
-    from powerfit.core.errors import ConfigError
+    from powerfit.core.errors import ConfigError, OutputWarning
 
     @cli_errors
-    def command(fail: bool) -> float:
+    def command(fail: bool, stranded: bool = False) -> float:
         for _ in range(3):
             value = float(np.log(np.zeros(1))[0])          # RuntimeWarning: divide by zero
+        if stranded:                                        # as all_or_nothing says of an output not put back
+            warnings.warn("m.json: could not be put back; the replaced output is in .m.json.kept", OutputWarning,
+                          stacklevel=2)
         if fail:
             raise ConfigError("x.yaml: refused")
         return value
@@ -235,3 +238,7 @@ def test_warnings_never_precede_the_error_line(capsys: pytest.CaptureFixture[str
         assert capsys.readouterr().err == "powerfit: error: x.yaml: refused\n"
         assert command(False) == -np.inf
         assert capsys.readouterr().err == "powerfit: warning: RuntimeWarning: divide by zero encountered in log\n"
+        with pytest.raises(typer.Exit):                     # what became of the user's files is said, after the error
+            command(True, stranded=True)
+        assert capsys.readouterr().err == ("powerfit: error: x.yaml: refused\npowerfit: warning: m.json: could not be "
+                                           "put back; the replaced output is in .m.json.kept\n")
