@@ -28,8 +28,9 @@ import yaml
 
 from powerfit.core.columns import ONSET_RATE_RADPS, ONSET_SPEED_MPS
 from powerfit.core.errors import ConfigError
-from powerfit.core.numbers import brief, finite_number
-from powerfit.core.robot_ranges import MAX_NAME, typed_value
+from powerfit.core.numbers import brief
+from powerfit.core.robot_ranges import MAX_NAME, check_nonneg, check_numbers, check_positive, typed_value
+from powerfit.core.sensing import Firmware, Sensors, WheelSpeedUnit
 from powerfit.core.terrain import TerrainPhysics
 from powerfit.core.yamlio import load_yaml, read_text
 
@@ -51,32 +52,6 @@ class Drive(StrEnum):
 
     differential = "differential"   # two driven wheels and casters (TurtleBot3)
     skid_steer = "skid_steer"       # wheels on each side driven together, skidding when turning
-
-
-class WheelSpeedUnit(StrEnum):
-    """What a firmware reports as a wheel's joint velocity."""
-
-    radps = "radps"                 # rad/s of the wheel (TurtleBot3 ROS 1 firmware)
-    mps = "mps"                     # m/s at the tyre (TurtleBot3 ROS 2 node)
-
-
-def _positive(owner: str, **values: float) -> None:
-    for name, value in values.items():
-        if not (finite_number(value) and value > 0):
-            raise ConfigError(f"{owner}.{name} = {brief(value)}: must be a positive number")
-
-
-def _numbers(owner: str, **values: Any) -> None:
-    """Each value a list of finite numbers (a table's column)."""
-    for name, value in values.items():
-        if not (isinstance(value, tuple | list) and all(finite_number(x) for x in value)):
-            raise ConfigError(f"{owner}.{name} = {brief(value)}: must be a list of numbers")
-
-
-def _nonneg(owner: str, **values: float) -> None:
-    for name, value in values.items():
-        if not (finite_number(value) and value >= 0):
-            raise ConfigError(f"{owner}.{name} = {brief(value)}: must be zero or positive")
 
 
 def _tanh_for(*values: Any) -> Any:
@@ -106,17 +81,17 @@ class Geometry:
     planning_margin_m: float = 0.055
 
     def __post_init__(self) -> None:
-        _positive("geometry", wheel_radius_m=self.wheel_radius_m, wheel_separation_m=self.wheel_separation_m,
+        check_positive("geometry", wheel_radius_m=self.wheel_radius_m, wheel_separation_m=self.wheel_separation_m,
                   robot_radius_m=self.robot_radius_m, mass_kg=self.mass_kg,
                   yaw_inertia_kgm2=self.yaw_inertia_kgm2)
-        _nonneg("geometry", planning_margin_m=self.planning_margin_m)
+        check_nonneg("geometry", planning_margin_m=self.planning_margin_m)
         try:
             object.__setattr__(self, "drive", Drive(self.drive))
         except ValueError as err:
             raise ConfigError(f"geometry.drive = {brief(self.drive)}: choose "
                               f"{', '.join(d.value for d in Drive)}") from err
         if self.effective_track_m is not None:
-            _positive("geometry", effective_track_m=self.effective_track_m)
+            check_positive("geometry", effective_track_m=self.effective_track_m)
 
     @property
     def track_m(self) -> float:
@@ -172,14 +147,14 @@ class Limits:
     wheel_limit_radps: tuple[float, ...] = (4.92, 5.97, 6.39)
 
     def __post_init__(self) -> None:
-        _positive("limits", v_max_mps=self.v_max_mps, omega_max_radps=self.omega_max_radps,
+        check_positive("limits", v_max_mps=self.v_max_mps, omega_max_radps=self.omega_max_radps,
                   wheel_accel_max_radps2=self.wheel_accel_max_radps2)
         vv, ww = self.wheel_limit_voltage_v, self.wheel_limit_radps
-        _numbers("limits", wheel_limit_voltage_v=vv, wheel_limit_radps=ww)
+        check_numbers("limits", wheel_limit_voltage_v=vv, wheel_limit_radps=ww)
         if len(vv) != len(ww) or len(vv) < 1 or any(b <= a for a, b in itertools.pairwise(vv)):
             raise ConfigError("limits.wheel_limit_voltage_v must increase and match "
                               f"limits.wheel_limit_radps in length (got {brief(vv)} and {brief(ww)})")
-        _positive("limits", **{f"wheel_limit_radps[{i}]": w for i, w in enumerate(ww)})
+        check_positive("limits", **{f"wheel_limit_radps[{i}]": w for i, w in enumerate(ww)})
 
     def wheel_limit(self, voltage_v: float | np.ndarray) -> np.ndarray:
         """Wheel speed limit (rad/s) at a supply voltage, interpolated in table 3.7."""
@@ -201,10 +176,10 @@ class Motor:
     no_load_current_a: float = 0.0          # drawn while the wheel turns, whatever its load (gearbox, tracks)
 
     def __post_init__(self) -> None:
-        _positive("motor", torque_constant_nm_per_a=self.torque_constant_nm_per_a,
+        check_positive("motor", torque_constant_nm_per_a=self.torque_constant_nm_per_a,
                   winding_resistance_ohm=self.winding_resistance_ohm,
                   gear_efficiency=self.gear_efficiency, driver_efficiency=self.driver_efficiency)
-        _nonneg("motor", coulomb_friction_nm=self.coulomb_friction_nm,
+        check_nonneg("motor", coulomb_friction_nm=self.coulomb_friction_nm,
                 viscous_friction_nms=self.viscous_friction_nms,
                 wheel_inertia_kgm2=self.wheel_inertia_kgm2, idle_current_a=self.idle_current_a)
         for name in ("gear_efficiency", "driver_efficiency"):
@@ -228,10 +203,10 @@ class Drivetrain:
     scrub_onset_rad_per_m: float = 0.0
 
     def __post_init__(self) -> None:
-        _nonneg("drivetrain", rolling_resistance=self.rolling_resistance,
+        check_nonneg("drivetrain", rolling_resistance=self.rolling_resistance,
                 scrub_torque_nm=self.scrub_torque_nm, scrub_viscous_nms=self.scrub_viscous_nms,
                 scrub_onset_rad_per_m=self.scrub_onset_rad_per_m)
-        _positive("drivetrain", smoothing_radps=self.smoothing_radps)
+        check_positive("drivetrain", smoothing_radps=self.smoothing_radps)
 
 
 @dataclass(frozen=True, slots=True)
@@ -242,8 +217,8 @@ class Electronics:
     regulator_efficiency: float = 0.85
 
     def __post_init__(self) -> None:
-        _nonneg("electronics.loads_w", **self.loads_w)
-        _positive("electronics", regulator_efficiency=self.regulator_efficiency)
+        check_nonneg("electronics.loads_w", **self.loads_w)
+        check_positive("electronics", regulator_efficiency=self.regulator_efficiency)
         if self.regulator_efficiency > 1:
             raise ConfigError(f"electronics.regulator_efficiency = {self.regulator_efficiency}: at most 1")
 
@@ -280,16 +255,16 @@ class Battery:
     ocv_cell_v: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
-        _positive("battery", cells_series=self.cells_series, capacity_ah=self.capacity_ah,
+        check_positive("battery", cells_series=self.cells_series, capacity_ah=self.capacity_ah,
                   cutoff_v=self.cutoff_v, cells_parallel=self.cells_parallel)
-        _nonneg("battery", internal_resistance_ohm=self.internal_resistance_ohm)
+        check_nonneg("battery", internal_resistance_ohm=self.internal_resistance_ohm)
         if not isinstance(self.chemistry, str) or self.chemistry not in OCV_TABLES:
             raise ConfigError(f"battery.chemistry {brief(self.chemistry)}: choose {', '.join(OCV_TABLES)}")
         if not self.ocv_soc and not self.ocv_cell_v:
             object.__setattr__(self, "ocv_soc", OCV_SOC)
             object.__setattr__(self, "ocv_cell_v", OCV_TABLES[self.chemistry])
         s, v = self.ocv_soc, self.ocv_cell_v
-        _numbers("battery", ocv_soc=s, ocv_cell_v=v)
+        check_numbers("battery", ocv_soc=s, ocv_cell_v=v)
         if len(s) != len(v) or len(s) < 2 or any(b <= a for a, b in itertools.pairwise(s)):
             raise ConfigError("battery.ocv_soc must increase and match battery.ocv_cell_v in length")
         if s[0] != 0.0 or s[-1] != 1.0:
@@ -328,96 +303,6 @@ class Battery:
         curve reads as 0.3 of SoC). A current that is not finite is taken as no load."""
         i = np.nan_to_num(np.asarray(discharge_a, float), nan=0.0, posinf=0.0, neginf=0.0)
         return np.asarray(np.asarray(terminal_v, float) + i * self.internal_resistance_ohm, float)
-
-
-@dataclass(frozen=True, slots=True)
-class Sensors:
-    encoder_ticks_per_rev: int = 4096
-    slip_std: float = 0.004
-    imu_accel_noise_std: float = 0.02
-    imu_gyro_noise_std: float = 0.002
-    imu_accel_bias: float = 0.01
-    imu_gyro_bias: float = 0.001
-    lidar_beams: int = 360
-    lidar_range_min_m: float = 0.12
-    lidar_range_max_m: float = 3.5
-    lidar_noise_std_m: float = 0.005
-    lidar_rate_hz: float = 5.0
-    current_vcc_v: float = 5.0
-    current_adc_bits: int = 10
-    current_sensitivity_v_per_a: float = 0.1
-    current_noise_std_a: float = 0.03
-    voltage_noise_std_v: float = 0.005
-    #: where the odometry's heading comes from: the wheel encoders (the TurtleBot3's firmware), or
-    #: the IMU's yaw rate fused in (a skid-steer's tracks slip sideways whenever it yaws, so its
-    #: encoders make a poor compass: Clearpath's Husky runs robot_localization's EKF on the gyro)
-    odometry_heading: str = "encoders"
-
-    def acs712_current(self, counts: Any) -> np.ndarray:
-        """Thesis eq. 2.1-2.3: I = (VCC/(2^bits - 1)·raw − VCC/2) / sensitivity (A, discharge positive)."""
-        full = 2 ** self.current_adc_bits - 1
-        return np.asarray((self.current_vcc_v / full * np.asarray(counts, float) - self.current_vcc_v / 2)
-                          / self.current_sensitivity_v_per_a, float)
-
-    def __post_init__(self) -> None:
-        _positive("sensors", encoder_ticks_per_rev=self.encoder_ticks_per_rev,
-                  lidar_beams=self.lidar_beams, lidar_range_max_m=self.lidar_range_max_m,
-                  lidar_rate_hz=self.lidar_rate_hz, current_vcc_v=self.current_vcc_v,
-                  current_adc_bits=self.current_adc_bits,
-                  current_sensitivity_v_per_a=self.current_sensitivity_v_per_a)
-        _nonneg("sensors", slip_std=self.slip_std, imu_accel_noise_std=self.imu_accel_noise_std,
-                imu_gyro_noise_std=self.imu_gyro_noise_std, lidar_noise_std_m=self.lidar_noise_std_m,
-                current_noise_std_a=self.current_noise_std_a, voltage_noise_std_v=self.voltage_noise_std_v,
-                lidar_range_min_m=self.lidar_range_min_m)
-        for name in ("imu_accel_bias", "imu_gyro_bias"):
-            if not finite_number(getattr(self, name)):
-                raise ConfigError(f"sensors.{name} = {brief(getattr(self, name))}: must be a number")
-        if not 0 <= self.lidar_range_min_m < self.lidar_range_max_m:
-            raise ConfigError("sensors.lidar_range_min_m must lie in [0, lidar_range_max_m)")
-        if self.odometry_heading not in ("encoders", "imu"):
-            raise ConfigError(f"sensors.odometry_heading {brief(self.odometry_heading)}: choose encoders or imu")
-
-
-@dataclass(frozen=True, slots=True)
-class Firmware:
-    """What the robot's firmware publishes, and how (the conventions ingest and the ROS node share).
-
-    ``percentage_ros1_nominal_v``: the TurtleBot3 ROS 1 firmware reports ``voltage / 11.1`` as
-    ``BatteryState.percentage``; ``percentage_ros2_v``: the ROS 2 node maps this voltage range
-    linearly onto 0-100.
-    """
-
-    joint_velocity_ros1: WheelSpeedUnit = WheelSpeedUnit.radps
-    joint_velocity_ros2: WheelSpeedUnit = WheelSpeedUnit.mps
-    percentage_ros1_nominal_v: float = 11.1
-    percentage_ros2_v: tuple[float, float] = (10.5, 12.3)
-
-    def __post_init__(self) -> None:
-        for name in ("joint_velocity_ros1", "joint_velocity_ros2"):
-            try:
-                object.__setattr__(self, name, WheelSpeedUnit(getattr(self, name)))
-            except ValueError as err:
-                raise ConfigError(f"firmware.{name} = {brief(getattr(self, name))}: choose "
-                                  f"{', '.join(u.value for u in WheelSpeedUnit)}") from err
-        _positive("firmware", percentage_ros1_nominal_v=self.percentage_ros1_nominal_v)
-        pair = self.percentage_ros2_v
-        if not (isinstance(pair, tuple | list) and len(pair) == 2 and all(finite_number(x) for x in pair)
-                and 0 < pair[0] < pair[1]):
-            raise ConfigError(f"firmware.percentage_ros2_v = {brief(pair)}: "
-                              "must be two increasing positive voltages")
-
-    def battery_percentage(self, voltage_v: Any, *, ros2: bool) -> Any:
-        """``BatteryState.percentage`` as the firmware fills it: 0-100 over a voltage range (ROS 2)
-        or voltage over the nominal voltage (ROS 1, not a state of charge)."""
-        if ros2:
-            lo, hi = self.percentage_ros2_v
-            return np.clip((voltage_v - lo) / (hi - lo), 0, 1) * 100.0
-        return voltage_v / self.percentage_ros1_nominal_v
-
-    def joint_velocity(self, wheel_radps: Any, wheel_radius_m: float, *, ros2: bool) -> Any:
-        """A wheel's ``JointState.velocity`` as the firmware reports it."""
-        unit = self.joint_velocity_ros2 if ros2 else self.joint_velocity_ros1
-        return wheel_radps * wheel_radius_m if unit is WheelSpeedUnit.mps else wheel_radps
 
 
 @dataclass(frozen=True, slots=True)
@@ -468,6 +353,10 @@ class RobotDescription:
         out: dict[str, Any] = plain(self.to_dict())
         if not out["terrain"]:              # one kind of floor: the file (and its digest) as before terrains
             del out["terrain"]
+        for section, keys in _OMITTED_AT_DEFAULT.items():   # likewise the settings added since
+            for key in keys:
+                if out[section][key] == getattr(_SECTION_TYPES[section](), key):
+                    del out[section][key]
         return out
 
     def digest(self) -> str:
@@ -481,6 +370,10 @@ class RobotDescription:
         """The description as a YAML file that :func:`load_platform` reads back exactly."""
         return str(yaml.safe_dump(self.plain(), sort_keys=False))
 
+
+#: settings a description gained after descriptions were digested: left out of its plain form
+#: (its file and digest) while at their defaults, so that a model fitted before keeps its robot
+_OMITTED_AT_DEFAULT = {"sensors": ("battery_rate_hz", "battery_average_s")}
 
 _SECTION_TYPES: dict[str, type] = {
     "geometry": Geometry, "limits": Limits, "motor": Motor, "drivetrain": Drivetrain,

@@ -14,7 +14,8 @@ from typing import Any
 from powerfit.core.errors import ConfigError
 from powerfit.core.numbers import brief, finite_number
 
-__all__ = ["COUNT_RANGES", "MAX_LOAD_W", "MAX_NAME", "MAX_PHYSICAL", "RANGES", "typed_value"]
+__all__ = ["COUNT_RANGES", "MAX_LOAD_W", "MAX_NAME", "MAX_PHYSICAL", "RANGES", "check_nonneg", "check_numbers",
+           "check_positive", "typed_value"]
 
 #: the counts a description holds, and the range a robot's can take
 COUNT_RANGES: dict[str, tuple[int, int]] = {
@@ -39,6 +40,7 @@ RANGES: dict[str, tuple[float, float]] = {
     "lidar_range_max_m": (0.1, 1e3), "lidar_rate_hz": (0.1, 100.0), "percentage_ros1_nominal_v": (0.5, 1e3),
     "slip_std": (0.0, 1.0), "lidar_noise_std_m": (0.0, 1.0), "current_noise_std_a": (0.0, 100.0),
     "voltage_noise_std_v": (0.0, 10.0), "current_vcc_v": (0.5, 50.0), "current_sensitivity_v_per_a": (1e-5, 10.0),
+    "battery_rate_hz": (0.1, 1000.0), "battery_average_s": (0.0, 10.0),
 }
 #: the largest electronics load (W) and the longest robot name
 MAX_LOAD_W, MAX_NAME = 1e5, 64
@@ -72,3 +74,22 @@ def typed_value(source: str, where: str, key: str, kind: str, value: Any) -> Any
         if all(finite_number(v) for v in value) and not all(0 < float(v) <= 1e3 for v in value):
             raise ConfigError(f"{at}: volts, each above 0 and at most 1000")
     return value
+
+
+def check_positive(owner: str, **values: float) -> None:
+    for name, value in values.items():
+        if not (finite_number(value) and value > 0):
+            raise ConfigError(f"{owner}.{name} = {brief(value)}: must be a positive number")
+
+
+def check_numbers(owner: str, **values: Any) -> None:
+    """Each value a list of finite numbers (a table's column)."""
+    for name, value in values.items():
+        if not (isinstance(value, tuple | list) and all(finite_number(x) for x in value)):
+            raise ConfigError(f"{owner}.{name} = {brief(value)}: must be a list of numbers")
+
+
+def check_nonneg(owner: str, **values: float) -> None:
+    for name, value in values.items():
+        if not (finite_number(value) and value >= 0):
+            raise ConfigError(f"{owner}.{name} = {brief(value)}: must be zero or positive")

@@ -216,7 +216,7 @@ class _Core:
     def battery(self, now: Any) -> None:
         """``/battery_state`` (the firmware's conventions) and the ACS712's raw counts."""
         M, p = self.msg, self.sim.p
-        bat = sensors.battery(p, self.sim.trace, np.array([len(self.sim.trace) - 1]), self.rng)
+        bat = sensors.battery(p, self.sim.trace, self.sim.trace["t_s"][-1:], self.rng)
         bs = M.BatteryState()
         bs.header.stamp = now
         bs.voltage = float(bat["voltage"][0])

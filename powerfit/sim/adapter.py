@@ -13,7 +13,7 @@ import numpy as np
 from powerfit.core.interfaces import Observation, RunTruth, TruthSample
 from powerfit.core.robot import RobotDescription
 from powerfit.sim.robot import Simulator, terrain_shares
-from powerfit.sim.sensors import IMU_RATE_HZ, adc_counts, lidar_scans
+from powerfit.sim.sensors import IMU_RATE_HZ, adc_counts, lidar_scans, window_mean
 
 __all__ = ["SimRobot"]
 
@@ -65,7 +65,10 @@ class SimRobot:
             self._scan = np.column_stack([self._pose[0] + r[ok] * np.cos(ang[ok]), self._pose[1] + r[ok] * np.sin(ang[ok])])
             self._scan_pose = (float(self._pose[0]), float(self._pose[1]), float(self._pose[2]))
             self._last_scan_t = sim.t_s
-        cur = float(p.sensors.acs712_current(adc_counts(p, np.array([sim.current_a]), self.rng))[0])
+        # the battery monitor's reading: the mean current over its window before now
+        true_a = window_mean(sim.trace, "current_a", sim.trace["t_s"][-1:], p.sensors.battery_window_s) \
+            if len(sim.trace) else np.array([sim.current_a])
+        cur = float(p.sensors.acs712_current(adc_counts(p, true_a, self.rng))[0])
         x, y, theta = (float(v) for v in self._pose)
         return Observation(sim.t_s, x, y, theta, self._twist[0], self._twist[1], self._scan, sim.voltage_v, cur, sim.soc,
                            self._scan_pose, self.scans)

@@ -4,9 +4,10 @@ Formats (:class:`LogFormat`): ROS 1 ``bag``; ROS 2 bags in ``db3`` (sqlite3) or 
 storage, written with rosbags' writers; and ``csv`` — one ``rostopic echo -p`` style file
 per topic (``%time`` in ns, ``field.*`` columns, array items ``field.velocity0``).
 
-Topics: ``/odom``, ``/joint_states``, ``/battery_state`` and ``/tf`` at 30 Hz, ``/imu`` at
-200 Hz, ``/scan`` at 5 Hz, ``/cmd_vel`` on each key press and at 10 Hz, and
-``/battery_current_raw`` (ACS712 ADC counts, ``std_msgs/UInt16``) at 30 Hz.
+Topics: ``/odom``, ``/joint_states`` and ``/tf`` at 30 Hz, ``/imu`` at 200 Hz, ``/scan`` at
+5 Hz, ``/cmd_vel`` on each key press and at 10 Hz, and ``/battery_state`` with
+``/battery_current_raw`` (ACS712 ADC counts, ``std_msgs/UInt16``) on the battery monitor's own
+clock (30 Hz unless the description's ``sensors.battery_rate_hz`` says otherwise).
 
 The ROS 1 logs follow the ROS 1 firmware (``joint_states`` velocity in rad/s, battery
 ``percentage`` = voltage / 11.1); the ROS 2 logs follow the ROS 2 node (velocity in m/s at
@@ -102,7 +103,9 @@ def message_streams(run: SimRun) -> list[Stream]:
     streams.append(Stream("/tf", TOPICS["/tf"], st, lg, {"x": od["x"], "y": od["y"], "qz": qz, "qw": qw}))
     streams.append(Stream("/joint_states", TOPICS["/joint_states"], st, st + lat(st.size, 1, 6),
                           {"pos_l": od["pos_l"], "pos_r": od["pos_r"], "vel_l": od["vel_l"], "vel_r": od["vel_r"]}))
-    bat = sensors.battery(p, tr, i30, rng)
+    bt = sensors.battery_times(p, tr, rng)
+    bat = sensors.battery(p, tr, bt, rng)
+    st = run.epoch_ns + np.round(bt * 1e9).astype(np.int64)
     blg = st + lat(st.size, 1, 6)
     streams.append(Stream("/battery_state", TOPICS["/battery_state"], st, blg,
                           {"voltage": bat["voltage"], "current": bat["current"], "soc": bat["soc"]}))

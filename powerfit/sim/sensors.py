@@ -6,8 +6,13 @@ vectorised over the whole run:
 * encoders: 4096 ticks/rev, quantised wheel angles; odometry integrates tick deltas the way
   the OpenCR firmware does (so wheel slip shows up as odometry drift);
 * IMU (200 Hz): acceleration and yaw rate with white noise and a constant bias;
-* battery (30 Hz): terminal voltage with noise, and the thesis's ACS712 current sensor —
-  noise, then 10-bit ADC quantisation of ``VCC/2 + sensitivity·I`` (eq. 2.1–2.3);
+* battery (30 Hz, ``sensors.battery_rate_hz``): terminal voltage with noise, and the thesis's
+  ACS712 current sensor — noise, then 10-bit ADC quantisation of ``VCC/2 + sensitivity·I``
+  (eq. 2.1–2.3). The sensor runs on its own clock, started at a random phase of its period (a
+  real one is not synchronised with the controller), and each reading is the mean over the
+  ``sensors.battery_average_s`` before it (default: one period, as an integrating battery monitor
+  or a filtered ADC reads): an instantaneous sample on the command clock lands on every key
+  press's acceleration spike, and a Jackal's log then read 13 % more energy than it drew;
 * LDS-01 lidar (5 Hz): exact ray casting, ±15 mm noise, readings outside 0.12–3.5 m → inf.
 """
 
@@ -19,8 +24,8 @@ from powerfit.core.robot import RobotDescription
 from powerfit.sim.robot import Trace
 from powerfit.sim.world import World
 
-__all__ = ["DYNAMIXEL_VELOCITY_UNIT_RADPS", "IMU_RATE_HZ", "adc_counts", "battery", "imu", "lidar_scans", "odometry",
-           "sample_times"]
+__all__ = ["DYNAMIXEL_VELOCITY_UNIT_RADPS", "IMU_RATE_HZ", "adc_counts", "battery", "battery_times", "imu",
+           "lidar_scans", "odometry", "sample_times", "window_mean"]
 
 IMU_RATE_HZ = 200.0
 
@@ -88,14 +93,48 @@ def adc_counts(p: RobotDescription, current_a: np.ndarray, rng: np.random.Genera
     return np.clip(np.round(vout * full / s.current_vcc_v), 0, full).astype(np.int64)
 
 
-def battery(p: RobotDescription, trace: Trace, idx: np.ndarray, rng: np.random.Generator) -> dict[str, np.ndarray]:
-    """Battery samples: voltage (V), ADC counts, sensed current (A, discharge positive), true values."""
+def battery_times(p: RobotDescription, trace: Trace, rng: np.random.Generator) -> np.ndarray:
+    """The battery sensor's sample times (s, trace clock): its own rate, from a random phase."""
+    t = trace["t_s"]
+    if t.size == 0:
+        return np.zeros(0)
+    period = 1.0 / p.sensors.battery_rate_hz
+    return np.arange(t[0] + rng.uniform(0.0, period), t[-1] + 1e-9, period)
+
+
+def window_mean(trace: Trace, field: str, times: np.ndarray, window_s: float) -> np.ndarray:
+    """The mean of trace ``field`` over ``(t - window_s, t]`` at each of ``times``, exactly: a
+    trace value holds over the physics step that ends at its stamp, so its running integral is
+    piecewise linear; a window reaching before the trace starts is cut at its start. A zero
+    window reads the value in force at each time. Only the trace under the windows is read, so
+    a live reading at the end of an hour's trace costs one window."""
+    t_all = trace["t_s"]
+    times = np.asarray(times, float)
+    if window_s <= 0:
+        return np.asarray(trace[field][np.clip(np.searchsorted(t_all, times - 1e-12), 0, t_all.size - 1)], float)
+    dt = float(t_all[1] - t_all[0]) if t_all.size > 1 else 1.0
+    first = max(int(np.searchsorted(t_all, times.min() - window_s)) - 1, 0) if times.size else 0
+    last = int(np.searchsorted(t_all, times.max())) + 1 if times.size else 0
+    t, y = t_all[first:last], trace[field][first:last]
+    knots = np.concatenate([[t[0] - dt], t])
+    integral = np.concatenate([[0.0], np.cumsum(y * dt)])
+    hi = np.clip(times, knots[0], t[-1])
+    lo = np.maximum(hi - window_s, knots[0])
+    return np.asarray((np.interp(hi, knots, integral) - np.interp(lo, knots, integral)) / np.maximum(hi - lo, 1e-12))
+
+
+def battery(p: RobotDescription, trace: Trace, times: np.ndarray, rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """Battery readings at ``times`` (s): voltage (V), ADC counts, sensed current (A, discharge
+    positive), and the true values over each reading's window."""
     s = p.sensors
-    volt = trace["voltage_v"][idx] + s.voltage_noise_std_v * rng.standard_normal(idx.size)
-    counts = adc_counts(p, trace["current_a"][idx], rng)
+    window = s.battery_window_s
+    volt_true = window_mean(trace, "voltage_v", times, window)
+    current_true = window_mean(trace, "current_a", times, window)
+    volt = volt_true + s.voltage_noise_std_v * rng.standard_normal(times.size)
+    counts = adc_counts(p, current_true, rng)
     return {"voltage": volt, "counts": counts, "current": p.sensors.acs712_current(counts),
-            "true_current": trace["current_a"][idx], "true_power": trace["power_w"][idx],
-            "soc": trace["soc"][idx]}
+            "true_current": current_true, "true_power": window_mean(trace, "power_w", times, window),
+            "soc": window_mean(trace, "soc", times, 0.0)}
 
 
 def lidar_scans(p: RobotDescription, world: World, poses: np.ndarray, rng: np.random.Generator,
