@@ -28,6 +28,7 @@ def inspect_cmd(
     recover: bool = typer.Option(False, "--recover", help="Read the readable prefix of a truncated MCAP."),
     recipe_out: Path = typer.Option(None, "--recipe-out", help="Write the recipe guessed from a table's columns (CSV, text) to this YAML, alone; the report goes to stderr."),
     force: bool = typer.Option(False, "--force", help="Overwrite --recipe-out."),
+    platform: str = typer.Option(None, "--platform", help="The robot that wrote the log (bundled name or robot YAML): a guessed recipe names it, checks the speeds against its limits and the voltage against its pack, and takes its pack's nominal voltage where the log has none."),
 ) -> None:
     """What each log holds, as `rosbag info` tells it.
 
@@ -39,13 +40,22 @@ def inspect_cmd(
     from powerfit.ingest.inspect import inspect_log
 
     width = terminal_width()
+    robot = None
+    if platform is not None:
+        from powerfit.core.robot import load_platform
+
+        robot = load_platform(platform)
+
+    def guessed_for(path: Path) -> str:
+        return guess_recipe(path, robot, platform)
+
     if recipe_out is not None:
         tables = [p for p in logs if Path(p).is_file() and Path(p).suffix.lower() in _TABULAR]
         if len(tables) != 1 or len(logs) != 1:
             raise ConfigError(f"--recipe-out {recipe_out}: give one table (CSV or text) to guess a recipe from; "
                               f"got {len(logs)} log(s)")
         check_outputs([recipe_out], force=force, inputs=list(logs))
-        guessed = guess_recipe(Path(tables[0]))
+        guessed = guessed_for(Path(tables[0]))
         if not any(line and not line.startswith("#") for line in guessed.splitlines()):
             raise ConfigError(f"{tables[0]}: no data rows to guess a recipe from; {recipe_out} not written")
         with atomic_path(recipe_out, force=force) as tmp:
@@ -61,7 +71,7 @@ def inspect_cmd(
             if not tabular:
                 raise
             typer.echo(fit_width(f"{path}: not a ROS log or topic export ({str(err).split(': ', 1)[-1]})", width))
-            typer.echo(guess_recipe(Path(path)), nl=False)
+            typer.echo(guessed_for(Path(path)), nl=False)
             continue
         starts = [r.start_ns for r in reports if r.start_ns is not None]
         ends = [r.end_ns for r in reports if r.end_ns is not None]
@@ -91,7 +101,7 @@ def inspect_cmd(
         if tabular and any(r.msgtype.endswith("unknown") for r in reports):
             typer.echo(fit_width("no ROS message fields: a recipe guessed from the columns (edit; --recipe FILE):",
                                  width))
-            typer.echo(guess_recipe(Path(path)), nl=False)
+            typer.echo(guessed_for(Path(path)), nl=False)
 
 
 #: Files that may be any robot's table rather than a ROS topic export.

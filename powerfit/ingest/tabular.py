@@ -29,7 +29,7 @@ from powerfit.core.robot import Battery, RobotDescription, section_changes
 from powerfit.core.table import TABLE_SCHEMA_VERSION, Split, Table, TableMeta, assign_split, minmax_scaler
 from powerfit.core.version import __version__
 from powerfit.ingest import derive
-from powerfit.ingest.checks import check_power, robot_warnings
+from powerfit.ingest.checks import check_clock, check_power, robot_warnings
 from powerfit.ingest.recipe import Recipe, Signal, delimiter_regex
 from powerfit.ingest.resample import clean, find_segments, grid_for, resample_mean
 
@@ -242,6 +242,7 @@ def _run(path: Path, k: int, recipe: Recipe, platform: RobotDescription, battery
               for col, (name, level) in recipe.feature_columns().items()}
     names = [C.V, C.OMEGA, C.WHEEL_L, C.WHEEL_R, C.VOLTAGE, C.CURRENT, C.POWER, *extras]
     y = np.column_stack([v, om, wheels[0], wheels[1], volt, current, power, *extras.values()])
+    check_clock(t_raw, str(path), recipe.time.unit or "s", recipe.time.scale, max_gap_s, warnings)
     series = clean(t_raw, y, str(path), warnings)
     if series.t.size < 2:
         raise IngestError(f"{path}: fewer than two rows with every mapped column finite")

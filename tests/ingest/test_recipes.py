@@ -335,7 +335,8 @@ def test_recipe_errors_are_config_errors() -> None:
 def test_inspect_prints_a_recipe_guess_that_loads_and_fits_80_columns(tmp_path: Path, name: str) -> None:
     import os
 
-    r = subprocess.run([sys.executable, "-m", "powerfit", "inspect", str(REALPOWER / name)], capture_output=True,
+    robot = ["--platform", "husky_a200"] if name.startswith("borealtc") else []
+    r = subprocess.run([sys.executable, "-m", "powerfit", "inspect", str(REALPOWER / name), *robot], capture_output=True,
                        text=True, timeout=120, env={**os.environ, "COLUMNS": "80"})
     assert r.returncode == 0, r.stderr
     assert max(len(line) for line in r.stdout.splitlines()) <= 80
@@ -347,6 +348,8 @@ def test_inspect_prints_a_recipe_guess_that_loads_and_fits_80_columns(tmp_path: 
     if name.startswith("borealtc"):                  # names a robot would use are found
         assert raw["signals"]["current"] == {"sum": ["curL", "curR"], "unit": "A"}
         assert raw["signals"]["wheel_left"]["column"] == "velL"
-        (tmp_path / "g.yaml").write_text(guess.replace("nominal: 12.0", "nominal: 24.0"))
-        table = ingest_logs(REALPOWER / name, recipe=str(tmp_path / "g.yaml"), platform="husky_a200")
-        assert 150 < table.frame[C.POWER].mean() < 260
+        assert raw["platform"] == "husky_a200" and 23 < raw["signals"]["voltage"]["nominal"] < 25   # its pack's
+        (tmp_path / "g.yaml").write_text(guess)
+        table = ingest_logs(REALPOWER / name, recipe=str(tmp_path / "g.yaml"))
+        bundled = ingest_logs(REALPOWER / name, recipe="borealtc_husky").frame[C.POWER].mean()
+        assert table.frame[C.POWER].mean() == pytest.approx(bundled, rel=0.02)
