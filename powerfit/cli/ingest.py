@@ -123,7 +123,7 @@ def ingest_cmd(
     output: Path = typer.Option(..., "-o", "--output", help="Parquet table to write."),
     rate: float = typer.Option(10.0, "--rate", help="Grid rate in Hz."),
     time: TimeBase = typer.Option(TimeBase.log, "--time", help="Time base: record (log) time or header stamps."),
-    topic: list[str] = typer.Option([], "--topic", help="Role override ROLE=NAME (battery, odom, joint_states, imu, cmd_vel)."),
+    topic: list[str] = typer.Option([], "--topic", help="Role override ROLE=NAME (battery, odom, joint_states, imu, cmd_vel); a battery that is no BatteryState by its fields, of any message type: battery_voltage=/status.measured_battery and current=/status.total_current."),
     current_topic: str = typer.Option(None, "--current-topic", help="Topic carrying battery current (A) when BatteryState lacks it."),
     current_raw: bool = typer.Option(False, "--current-raw", help="--current-topic carries ACS712 ADC counts (thesis eq. 2.1-2.3)."),
     soc: SocMethod = typer.Option(SocMethod.auto, "--soc", help="State of charge: percentage, coulomb counting, voltage map, or auto."),

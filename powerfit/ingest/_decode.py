@@ -184,8 +184,18 @@ def _layout(ts: Any, msgtype: str, msg: Any, cdr: bool) -> dict[str, tuple[int, 
 
 
 def _get(obj: Any, path: str) -> Any:
+    """The field at ``path``; ``KeyError`` names a path the message lacks, or one that leads to a
+    message or text rather than a number."""
     for part in path.split("."):
-        obj = getattr(obj, part)
+        try:
+            obj = getattr(obj, part)
+        except AttributeError:
+            raise KeyError(path) from None
+    if hasattr(obj, "__msgtype__") and not (hasattr(obj, "sec") and hasattr(obj, "nanosec")):
+        raise KeyError(f"{path} (a {obj.__msgtype__}, not a number: name one of its fields, "
+                       f"{', '.join(f'{path}.{n}' for n in list(getattr(obj, '__dataclass_fields__', {}))[:4])} ...)")
+    if isinstance(obj, str):
+        raise KeyError(f"{path} (text, not a number)")
     return obj
 
 

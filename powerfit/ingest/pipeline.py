@@ -33,7 +33,7 @@ from powerfit.ingest.resample import (
     resample_hold,
     resample_mean,
 )
-from powerfit.ingest.roles import REQUIRED, Role, assign_roles, check_current_topic
+from powerfit.ingest.roles import Role, assign_roles, check_current_topic, required_roles, split_field
 from powerfit.ingest.streams import CLOCK_OFFSET_S, RunStreams, read_run, split_at_clock_jumps
 
 __all__ = ["CLOCK_OFFSET_S", "IngestSettings", "SocMethod", "TimeBase", "ingest", "ingest_logs"]
@@ -47,6 +47,7 @@ class IngestSettings:
     time: TimeBase = TimeBase.log
     topics: dict[Role, str] = field(default_factory=dict)
     current_topic: str | None = None
+    current_field: str | None = None           # a field of any message type; None: a std_msgs number's data
     current_raw: bool = False
     soc: SocMethod = SocMethod.auto
     capacity_ah: float | None = None          # None: the platform's pack
@@ -82,6 +83,15 @@ class IngestSettings:
             lo, hi = RANGES["capacity_ah"]
             if not (finite_number(self.capacity_ah) and lo <= self.capacity_ah <= hi):
                 raise ConfigError(f"--capacity {brief(self.capacity_ah)}: must be {lo:g} to {hi:g} Ah")
+        if Role.current in self.topics:            # --topic current=TOPIC[.FIELD]: the current topic
+            if self.current_topic:
+                raise ConfigError(f"--topic current={self.topics[Role.current]} and --current-topic "
+                                  f"{self.current_topic} both name the current: give one")
+            topics = dict(self.topics)
+            topic, path = split_field(topics.pop(Role.current))
+            object.__setattr__(self, "topics", topics)
+            object.__setattr__(self, "current_topic", topic)
+            object.__setattr__(self, "current_field", path)
         if self.current_raw and not self.current_topic:
             raise ConfigError("--current-raw needs --current-topic NAME (the topic carrying ADC counts)")
         lo, hi = self.soc_voltage_range
@@ -197,7 +207,7 @@ def _ingest(logs: list[LogFile], paths: Sequence[Path | str], s: IngestSettings,
         hint = difflib.get_close_matches(s.current_topic, list(union), n=1)
         more = f"; did you mean {hint[0]}?" if hint else f"; topics: {', '.join(sorted(union))}"
         raise RoleError(f"{where}: --current-topic {s.current_topic}: no such topic{more}")
-    if s.current_topic:
+    if s.current_topic and s.current_field is None:
         check_current_topic(union, s.current_topic, source=where)
     # spans from the role topics' log times, to group logs into runs
     names = list(roles.values()) + ([s.current_topic] if s.current_topic else [])
@@ -215,16 +225,17 @@ def _ingest(logs: list[LogFile], paths: Sequence[Path | str], s: IngestSettings,
     seg_id = run_id = 0
     for k, run in enumerate(runs):
         say(f"resampling run {k + 1} of {len(runs)}")
-        present = {r for r in REQUIRED if any(roles[r] in lf.topics for lf in run.logs)}
-        if present != set(REQUIRED) and run.clash is not None:
+        need = set(required_roles(roles))
+        present = {r for r in need if any(roles[r] in lf.topics for lf in run.logs)}
+        if present != need and run.clash is not None:
             raise IngestError(f"{run.clash}: two recordings (or one given twice), and this one alone lacks "
-                              f"{' and '.join(sorted(r.value for r in set(REQUIRED) - present))}; "
+                              f"{' and '.join(sorted(r.value for r in need - present))}; "
                               "ingest each recording on its own")
-        if present != set(REQUIRED):
+        if present != need:
             others = [f"{', '.join(str(lf.path) for lf in r.logs)} spans {_fmt_time(r.span[0])} .. {_fmt_time(r.span[1])}"
                       for r in runs]
             raise IngestError(f"{where}: clock mismatch — the logs do not overlap in time, so "
-                              f"{' and '.join(sorted(r.value for r in set(REQUIRED) - present))} cannot be "
+                              f"{' and '.join(sorted(r.value for r in need - present))} cannot be "
                               f"aligned with the rest ({'; '.join(others)}); export all topics with the same "
                               "clock (record time) or ingest each run on its own")
         for piece in split_at_clock_jumps(read_run(run.logs, roles, s, warnings, clocks), warnings):
@@ -249,7 +260,9 @@ def _ingest(logs: list[LogFile], paths: Sequence[Path | str], s: IngestSettings,
         "schema_version": TABLE_SCHEMA_VERSION,
         "powerfit_version": __version__,
         "sources": [{"path": str(lf.path), "sha256": sha256_of(lf.path), "format": lf.format} for lf in logs],
-        "topics": {r.value: n for r, n in roles.items()} | ({"current": s.current_topic} if s.current_topic else {}),
+        "topics": {r.value: n for r, n in roles.items()} | ({Role.battery_voltage.value: s.topics[Role.battery_voltage]}
+                                                            if Role.battery_voltage in s.topics else {})
+        | ({"current": s.current_topic + (f".{s.current_field}" if s.current_field else "")} if s.current_topic else {}),
         "rate_hz": s.rate_hz,
         "time_base": s.time.value,
         "clock_offsets_s": clocks,
@@ -296,7 +309,7 @@ def _resample_run(d: RunStreams, roles: dict[Role, str], s: IngestSettings, warn
             detail = ", ".join(f"{n} {o:+.6g} s" for n, o in sorted(used.items()))
             raise IngestError(f"{d.where}: clock mismatch — header stamps of the role topics sit in different "
                               f"clocks (log time minus header: {detail}); use --time log")
-    P, I, V, pct, sign_note = _battery_series(d, roles[Role.battery], s, warnings)
+    P, I, V, pct, sign_note = _battery_series(d, roles.get(Role.battery_voltage) or roles[Role.battery], s, warnings)
     odom = clean(d.odom.t, np.column_stack([d.odom.y["v"], d.odom.y["omega"]]), roles[Role.odom], warnings)
     cont = [P, V, odom]
     wheels = imu = None

@@ -3,18 +3,25 @@
 Roles: ``battery`` (voltage, current, percentage), ``odom`` (v, ω), ``joint_states``
 (wheel speeds), ``imu`` (acceleration), ``cmd_vel`` (commands), and ``current`` — a
 separate current topic (A, or raw ACS712 counts) for robots whose battery message lacks it.
+
+A robot whose battery is no ``sensor_msgs/BatteryState`` (a stock Jackal's ``jackal_msgs/Status``
+on ``/status``) names the fields instead: ``battery_voltage=/status.measured_battery`` and
+``current=/status.total_current``, a field of any message type, decoded from the log's own
+message definitions (a topic name holds no dot, so the first dot starts the field's path).
 """
 
 from __future__ import annotations
 
 import difflib
+import re
 from collections.abc import Mapping
 from enum import StrEnum
 
 from powerfit.core.errors import ConfigError, RoleError
 from powerfit.ingest.interfaces import TopicInfo
 
-__all__ = ["REQUIRED", "ROLE_TYPES", "Role", "assign_roles", "check_current_topic", "parse_topic_overrides"]
+__all__ = ["FIELD_ROLES", "REQUIRED", "ROLE_TYPES", "Role", "assign_roles", "check_current_topic",
+           "parse_topic_overrides", "required_roles", "split_field"]
 
 
 class Role(StrEnum):
@@ -24,9 +31,15 @@ class Role(StrEnum):
     imu = "imu"
     cmd_vel = "cmd_vel"
     current = "current"
+    battery_voltage = "battery_voltage"
 
 
 REQUIRED = (Role.battery, Role.odom)
+
+
+def required_roles(roles: Mapping[Role, object]) -> tuple[Role, ...]:
+    """The roles a run must have: the battery (or the field that holds the pack voltage) and odometry."""
+    return tuple(Role.battery_voltage if r is Role.battery and Role.battery_voltage in roles else r for r in REQUIRED)
 
 ROLE_TYPES: dict[Role, tuple[str, ...]] = {
     Role.battery: ("sensor_msgs/msg/BatteryState",),
@@ -35,7 +48,18 @@ ROLE_TYPES: dict[Role, tuple[str, ...]] = {
     Role.imu: ("sensor_msgs/msg/Imu",),
     Role.cmd_vel: ("geometry_msgs/msg/Twist", "geometry_msgs/msg/TwistStamped"),
     Role.current: (),
+    Role.battery_voltage: (),
 }
+#: the roles that take a field of any message (TOPIC.FIELD), and the field they read without one
+#: (None: one must be named)
+FIELD_ROLES: dict[Role, str | None] = {Role.current: "data", Role.battery_voltage: None}
+_FIELD_PATH = re.compile(r"[A-Za-z_]\w*(\.[A-Za-z_]\w*)*")
+
+
+def split_field(value: str) -> tuple[str, str | None]:
+    """``/status.measured_battery`` -> (``/status``, ``measured_battery``); a topic alone -> (topic, None)."""
+    topic, dot, path = value.partition(".")
+    return topic, (path if dot else None)
 
 _KNOWN_TYPES = frozenset(t for types in ROLE_TYPES.values() for t in types)
 #: ROS's own message packages: a type from one of them that a role does not list lacks the role's
@@ -64,7 +88,18 @@ def parse_topic_overrides(items: list[str]) -> dict[Role, str]:
             hint = difflib.get_close_matches(role, names, n=1)
             more = f"; did you mean '{hint[0]}'?" if hint else f"; roles: {', '.join(names)}"
             raise ConfigError(f"--topic {item!r}: unknown role '{role}'{more}")
-        out[Role(role)] = topic
+        name, path = split_field(topic)
+        r = Role(role)
+        if path is not None and r not in FIELD_ROLES:
+            raise ConfigError(f"--topic {item!r}: the {role} role reads its message type's own fields; only "
+                              f"{' and '.join(x.value for x in FIELD_ROLES)} take TOPIC.FIELD")
+        if path is not None and not _FIELD_PATH.fullmatch(path):
+            raise ConfigError(f"--topic {item!r}: {path!r} is no field path (names joined by dots, e.g. "
+                              "/status.measured_battery)")
+        if r in FIELD_ROLES and FIELD_ROLES[r] is None and path is None:
+            raise ConfigError(f"--topic {item!r}: name the field that holds the pack voltage, e.g. "
+                              f"--topic {role}={name}.measured_battery")
+        out[r] = topic
     return out
 
 
@@ -76,7 +111,7 @@ def assign_roles(topics: Mapping[str, TopicInfo], overrides: Mapping[Role, str] 
                  *, source: str = "logs") -> dict[Role, str]:
     """Map each role to a topic; raise :class:`RoleError` naming what is present when a
     required role has no topic."""
-    overrides = dict(overrides or {})
+    overrides = {role: split_field(value)[0] for role, value in (overrides or {}).items()}
     roles: dict[Role, str] = {}
     for role, topic in overrides.items():
         if topic not in topics:
@@ -87,8 +122,8 @@ def assign_roles(topics: Mapping[str, TopicInfo], overrides: Mapping[Role, str] 
                             f"(topics: {_describe(topics)})")
         got = topics[topic].msgtype
         want = ROLE_TYPES[role]
-        if role is Role.current:
-            check_current_topic(topics, topic, source=source, option=f"--topic current={topic}")
+        if role in FIELD_ROLES:          # a field of any type (a current topic alone: a std_msgs number)
+            pass
         elif want and _foreign(got, want):          # a topic of another kind (custom types pass)
             raise RoleError(f"{source}: --topic {role.value}={topic}: {topic} carries {got}, the {role.value} role "
                             f"needs {' or '.join(want)}")
@@ -101,7 +136,7 @@ def assign_roles(topics: Mapping[str, TopicInfo], overrides: Mapping[Role, str] 
             continue
         pref = [c for c in cands if c.strip("/").split("/")[-1] in _PREFERRED.get(role, ())]
         roles[role] = sorted(pref or cands, key=lambda n: (-topics[n].count if role is Role.odom else 0, n))[0]
-    missing = [r for r in REQUIRED if r not in roles]
+    missing = [r for r in required_roles(roles) if r not in roles]
     if missing and topics and all(t.msgtype.endswith("/unknown") for t in topics.values()):
         # a plain table (columns, not ROS messages): a recipe says what its columns are
         raise RoleError(f"{source}: a table of columns, not ROS messages; run `powerfit inspect {source} "

@@ -8,6 +8,7 @@ its clock restarts. The pipeline resamples each piece onto the even grid.
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING
@@ -18,7 +19,7 @@ from powerfit.core.choices import TimeBase
 from powerfit.core.errors import IngestError, RoleError
 from powerfit.ingest.interfaces import LogFile, Topic
 from powerfit.ingest.resample import BACKWARD_JUMP_S
-from powerfit.ingest.roles import REQUIRED, Role
+from powerfit.ingest.roles import Role, required_roles, split_field
 
 if TYPE_CHECKING:
     from powerfit.ingest.pipeline import IngestSettings
@@ -91,7 +92,23 @@ def _field(topic: Topic, paths: Sequence[str], where: str) -> dict[str, np.ndarr
     try:
         return topic.fields(list(paths))
     except KeyError as err:
-        raise IngestError(f"{where}: topic {topic.name} has no field {err.args[0]!r}") from err
+        path = str(err.args[0])
+        what = f"has no field {path!r}" if " " not in path else f"field {path}"
+        close = difflib.get_close_matches(path, _leaf_paths(topic.first_message()), n=1)
+        hint = f"; did you mean {close[0]!r}?" if close and " " not in path else ""
+        raise IngestError(f"{where}: topic {topic.name} ({topic.msgtype}) {what}{hint}") from err
+
+
+def _leaf_paths(msg: object, prefix: str = "", depth: int = 3) -> list[str]:
+    """The dotted paths of a message's fields, nested messages opened ``depth`` levels."""
+    out: list[str] = []
+    for name in getattr(msg, "__dataclass_fields__", {}):
+        value = getattr(msg, name)
+        if hasattr(value, "__dataclass_fields__") and depth > 1:
+            out += _leaf_paths(value, f"{prefix}{name}.", depth - 1)
+        else:
+            out.append(prefix + name)
+    return out
 
 
 def _wheel_order(topic: Topic) -> tuple[int, int]:
@@ -141,20 +158,32 @@ def read_run(logs: list[LogFile], roles: dict[Role, str], s: IngestSettings, war
         want[Role.current] = s.current_topic
     r = _Reader(logs, want, s, warnings, clocks)
     where = r.where
-    for role in REQUIRED:
+    voltage_role = Role.battery_voltage if Role.battery_voltage in roles else Role.battery
+    for role in required_roles(roles):
         if role not in r.data:
             raise RoleError(f"{where}: no {role.value} topic ({roles[role]}) in this run")
-    t, f = r.series(Role.battery, ["voltage"], optional=["current", "percentage"])
-    battery = Stream(t, {"voltage": f["voltage"], "percentage": f["percentage"]})
-    current = f["current"]
+    if voltage_role is Role.battery_voltage:       # the pack voltage from a field of any message
+        path = split_field(s.topics[Role.battery_voltage])[1] or ""
+        t, f = r.series(Role.battery_voltage, [path])
+        battery = Stream(t, {"voltage": f[path], "percentage": np.full(t.size, np.nan)})
+        current = np.full(t.size, np.nan)
+    else:
+        t, f = r.series(Role.battery, ["voltage"], optional=["current", "percentage"])
+        battery = Stream(t, {"voltage": f["voltage"], "percentage": f["percentage"]})
+        current = f["current"]
     if Role.current in want:
         if Role.current not in r.data:
-            raise RoleError(f"{where}: --current-topic {s.current_topic} is not in this run")
-        ct, cf = r.series(Role.current, ["data"])
-        cur = s.robot.sensors.acs712_current(cf["data"]) if s.current_raw else cf["data"]
-        src = f"{s.current_topic} ({'ACS712 counts, thesis eq. 2.1-2.3' if s.current_raw else 'A'})"
+            raise RoleError(f"{where}: the current topic {s.current_topic} is not in this run")
+        path = s.current_field or "data"
+        ct, cf = r.series(Role.current, [path])
+        cur = s.robot.sensors.acs712_current(cf[path]) if s.current_raw else cf[path]
+        src = (f"{s.current_topic}{'.' + s.current_field if s.current_field else ''} "
+               f"({'ACS712 counts, thesis eq. 2.1-2.3' if s.current_raw else 'A'})")
         # raw here: cleaned (and the voltage put on the current's stamps) once split at clock jumps
         power, shared = Stream(ct, {"current": cur}), False
+    elif voltage_role is Role.battery_voltage:
+        raise RoleError(f"{where}: the pack voltage comes from {s.topics[Role.battery_voltage]}; name the current's "
+                        "field too, e.g. --topic current=/status.total_current")
     else:
         usable = np.isfinite(current) & (current != 0)
         if usable.mean() < 0.5:
