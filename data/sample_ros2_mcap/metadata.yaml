@@ -3,20 +3,20 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 30099956320
+    nanoseconds: 30101272371
   files:
   - duration:
-      nanoseconds: 30099956320
+      nanoseconds: 30101272371
     message_count: 10987
     path: sample_ros2_mcap.mcap
     starting_time:
-      nanoseconds_since_epoch: 1718000000001897968
+      nanoseconds_since_epoch: 1718000000000471414
   message_count: 10987
   relative_file_paths:
   - sample_ros2_mcap.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1718000000001897968
+    nanoseconds_since_epoch: 1718000000000471414
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 903
