@@ -3,6 +3,7 @@ nothing half-written — no partial output, no hidden temporary folder."""
 
 from __future__ import annotations
 
+import shutil
 import signal
 import subprocess
 import sys
@@ -25,15 +26,23 @@ def _interrupt(args: list[str], cwd: Path, after_s: float, signum: int) -> tuple
     return p.returncode, err
 
 
+@pytest.fixture(scope="module")
+def long_session(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Twenty simulated minutes as CSV exports: an ingest that a signal finds at work."""
+    root = tmp_path_factory.mktemp("long")
+    r = subprocess.run([sys.executable, "-m", "powerfit", "simulate", "teleop", "-o", "s", "--format", "csv",
+                        "--minutes", "20"], cwd=root, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    return root / "s"
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
-def test_simulate_and_ingest_leave_nothing_behind(tmp_path: Path, signum: int) -> None:
+def test_simulate_and_ingest_leave_nothing_behind(tmp_path: Path, signum: int, long_session: Path) -> None:
     code, err = _interrupt(["simulate", "teleop", "-o", "long.bag", "--minutes", "600"], tmp_path, 4.0, signum)
     assert code == 128 + signum and "interrupted" in err and "Traceback" not in err, err
     assert sorted(p.name for p in tmp_path.iterdir()) == []          # neither the bag nor a temporary
-    r = subprocess.run([sys.executable, "-m", "powerfit", "simulate", "teleop", "-o", "s", "--format", "csv",
-                        "--minutes", "20"], cwd=tmp_path, capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
+    shutil.copytree(long_session, tmp_path / "s")
     code, err = _interrupt(["ingest", "s", "-o", "t.parquet", "--plot", "t.png"], tmp_path, 2.5, signum)
     finished = (tmp_path / "t.parquet").exists() and (tmp_path / "t.png").exists()
     if code == 0 or (code == -signum and finished):      # done, or killed while the interpreter was exiting

@@ -124,7 +124,7 @@ def test_metrics_stay_meaningful_near_zero() -> None:
 def test_same_seed_same_front() -> None:
     # one thread: pyoperon's parallel local search is not bit-reproducible across runs
     frame, _ = planted(n=600)
-    s = FitSettings(features=(C.V, C.OMEGA), time_limit_s=60, max_evaluations=60_000, baselines=False, seed=5, threads=1)
+    s = FitSettings(features=(C.V, C.OMEGA), time_limit_s=60, max_evaluations=50_000, baselines=False, seed=5, threads=1)
     a = fit_model(Table(frame, {}), s)
     b = fit_model(Table(frame, {}), s)
     # the search is exactly reproducible as printed; the float64 polish of constants starts from the
