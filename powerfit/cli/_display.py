@@ -57,3 +57,17 @@ def shown(expression: str, inputs: list[str], digits: int = 4) -> str:
         return str(to_sympy_rounded(parse(expression, inputs), digits)).replace("**", "^")
     except (ExpressionError, ValueError, TypeError, RecursionError):
         return expression
+
+
+def physics_note(robot: object = None, platform: object = None) -> None:
+    """Say once, on stderr, where a robot's power physics do not stand on its own data: ``robot`` a
+    description, or ``platform`` a model's ``{name, sha256}`` (a bundled description it matches)."""
+    from powerfit.core.robot import RobotDescription, bundled_platforms, load_platform
+
+    if robot is None and isinstance(platform, dict) and platform.get("name") in bundled_platforms():
+        bundled = load_platform(str(platform["name"]))
+        robot = bundled if bundled.digest() == platform.get("sha256") else None
+    if isinstance(robot, RobotDescription) and (note := robot.power_physics_note()):
+        import textwrap
+
+        print(textwrap.fill(note, terminal_width(), initial_indent="note: ", subsequent_indent="  "), file=sys.stderr)

@@ -10,7 +10,7 @@ from typing import Any
 import typer
 
 from powerfit.cli._app import app, cli_errors, interactive
-from powerfit.cli._display import fit_width, shown, terminal_width, wrap_after
+from powerfit.cli._display import fit_width, physics_note, shown, terminal_width, wrap_after
 from powerfit.core import columns as C
 from powerfit.core.choices import EngineName, Normalize
 from powerfit.core.errors import ConfigError, FitError
@@ -143,6 +143,7 @@ def fit_cmd(
                        "`powerfit show --pick K --allow-unsafe`")
     typer.echo("\n".join(wrap_after(f"selected #{doc['selected']}: {doc['target']['name']} = ",
                                     shown(doc["expression"], [i["name"] for i in doc["inputs"]]), terminal_width())))
+    physics_note(platform=doc.get("platform"))
 
 
 def _coverage(doc: dict[str, Any]) -> tuple[list[dict[str, Any]], list[str]]:
@@ -217,6 +218,7 @@ def show_cmd(
             typer.echo(w)
         sel = doc.get("selected")
         typer.echo(f"selected: #{sel}" if sel is not None else "selected: none")
+        physics_note(platform=doc.get("platform"))
         return
     if output is None:
         raise ConfigError("--pick needs -o OUT.json (the original file is never modified)")

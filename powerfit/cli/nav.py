@@ -9,6 +9,7 @@ from typing import Any
 import typer
 
 from powerfit.cli._app import app, cli_errors
+from powerfit.cli._display import physics_note
 from powerfit.cli._options import files, platform_option, point, pose, positive, robot_limit
 from powerfit.core.choices import Avoid, Objective, RobotKind
 from powerfit.core.errors import ConfigError
@@ -169,6 +170,8 @@ def nav_cmd(
             "collision": "the robot collided"}.get(s["status"], s["status"])
         typer.echo(f"powerfit: error: {why}; the robot was stopped and the run is in {output}", err=True)
         raise typer.Exit(1)
+    if req.robot is RobotKind.sim:
+        physics_note(req.platform)
 
 
 def _report(out: Any, output: Path, req: Any) -> None:

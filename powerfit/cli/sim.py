@@ -9,6 +9,7 @@ import numpy as np
 import typer
 
 from powerfit.cli._app import cli_errors, map_app, progress_bar, simulate_app
+from powerfit.cli._display import physics_note
 from powerfit.cli._options import files, platform_option, pose, positive
 from powerfit.core.choices import LogFormat
 from powerfit.core.errors import ConfigError
@@ -79,6 +80,7 @@ def simulate_teleop_cmd(
     typer.echo(f"wrote {output} ({fmt.value}): {n} messages, {sim.t_s:.0f} s simulated, "
                f"{sim.energy_j:.0f} J, {sim.trace['voltage_v'][0]:.2f} -> {sim.voltage_v:.2f} V, "
                f"{len(sim.collisions)} collisions")
+    physics_note(params)
 
 
 @simulate_app.command("robot")

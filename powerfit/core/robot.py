@@ -29,6 +29,7 @@ import yaml
 from powerfit.core.columns import ONSET_RATE_RADPS, ONSET_SPEED_MPS
 from powerfit.core.errors import ConfigError
 from powerfit.core.numbers import brief
+from powerfit.core.provenance import Provenance, power_physics_note, provenance_from_dict
 from powerfit.core.robot_ranges import MAX_NAME, check_nonneg, check_numbers, check_positive, typed_value
 from powerfit.core.sensing import Firmware, Sensors, WheelSpeedUnit
 from powerfit.core.terrain import TerrainPhysics
@@ -318,6 +319,8 @@ class RobotDescription:
     firmware: Firmware = field(default_factory=Firmware)
     #: per terrain name, the drive parameters that ground changes (empty: one kind of floor)
     terrain: dict[str, TerrainPhysics] = field(default_factory=dict)
+    #: per section, the basis of its values and their source (:mod:`powerfit.core.provenance`)
+    provenance: dict[str, Provenance] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         for name in self.terrain:
@@ -353,6 +356,8 @@ class RobotDescription:
         out: dict[str, Any] = plain(self.to_dict())
         if not out["terrain"]:              # one kind of floor: the file (and its digest) as before terrains
             del out["terrain"]
+        if not out["provenance"]:
+            del out["provenance"]
         for section, keys in _OMITTED_AT_DEFAULT.items():   # likewise the settings added since
             for key in keys:
                 if out[section][key] == getattr(_SECTION_TYPES[section](), key):
@@ -364,7 +369,14 @@ class RobotDescription:
         import hashlib
         import json
 
-        return hashlib.sha256(json.dumps(self.plain(), sort_keys=True).encode()).hexdigest()
+        values = self.plain()
+        values.pop("provenance", None)      # documentation, not the robot
+        return hashlib.sha256(json.dumps(values, sort_keys=True).encode()).hexdigest()
+
+    def power_physics_note(self) -> str | None:
+        """One line where the power physics do not stand on a real robot's data (see
+        :func:`powerfit.core.provenance.power_physics_note`), else None."""
+        return power_physics_note(self.name, self.provenance, bool(self.terrain))
 
     def dump(self) -> str:
         """The description as a YAML file that :func:`load_platform` reads back exactly."""
@@ -433,8 +445,10 @@ def robot_from_dict(raw: Any, source: str = "<robot>") -> RobotDescription:
             kwargs["terrain"] = {k: _build(source, f"terrain.{k}", TerrainPhysics, v or {}) for k, v in value.items()}
         elif key in _SECTION_TYPES:
             kwargs[key] = _build(source, key, _SECTION_TYPES[key], value or {})
+        elif key == "provenance":
+            kwargs["provenance"] = provenance_from_dict(value, source, (*_SECTION_TYPES, "terrain"))
         else:
-            hint = difflib.get_close_matches(str(key), [*_SECTION_TYPES, "name", "terrain"], n=1)
+            hint = difflib.get_close_matches(str(key), [*_SECTION_TYPES, "name", "terrain", "provenance"], n=1)
             more = f"; did you mean '{hint[0]}'?" if hint else ""
             raise ConfigError(f"{source}: unknown section {brief(key)}{more}")
     try:

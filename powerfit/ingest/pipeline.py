@@ -83,7 +83,8 @@ class IngestSettings:
             lo, hi = RANGES["capacity_ah"]
             if not (finite_number(self.capacity_ah) and lo <= self.capacity_ah <= hi):
                 raise ConfigError(f"--capacity {brief(self.capacity_ah)}: must be {lo:g} to {hi:g} Ah")
-        if Role.current in self.topics:            # --topic current=TOPIC[.FIELD]: the current topic
+        if Role.current in self.topics and split_field(self.topics[Role.current])[1] is not None:
+            # --topic current=TOPIC.FIELD: the current from a field of any message
             if self.current_topic:
                 raise ConfigError(f"--topic current={self.topics[Role.current]} and --current-topic "
                                   f"{self.current_topic} both name the current: give one")

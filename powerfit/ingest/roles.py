@@ -111,9 +111,9 @@ def assign_roles(topics: Mapping[str, TopicInfo], overrides: Mapping[Role, str] 
                  *, source: str = "logs") -> dict[Role, str]:
     """Map each role to a topic; raise :class:`RoleError` naming what is present when a
     required role has no topic."""
-    overrides = {role: split_field(value)[0] for role, value in (overrides or {}).items()}
+    given = dict(overrides or {})
     roles: dict[Role, str] = {}
-    for role, topic in overrides.items():
+    for role, topic in ((r, split_field(v)[0]) for r, v in given.items()):
         if topic not in topics:
             alt = [n.lstrip("/") for n in topics]
             hint = difflib.get_close_matches(topic.lstrip("/"), alt, n=1)
@@ -122,7 +122,9 @@ def assign_roles(topics: Mapping[str, TopicInfo], overrides: Mapping[Role, str] 
                             f"(topics: {_describe(topics)})")
         got = topics[topic].msgtype
         want = ROLE_TYPES[role]
-        if role in FIELD_ROLES:          # a field of any type (a current topic alone: a std_msgs number)
+        if role is Role.current and split_field(given[role])[1] is None:
+            check_current_topic(topics, topic, source=source, option=f"--topic current={topic}")
+        elif role in FIELD_ROLES:        # a field of any message type
             pass
         elif want and _foreign(got, want):          # a topic of another kind (custom types pass)
             raise RoleError(f"{source}: --topic {role.value}={topic}: {topic} carries {got}, the {role.value} role "

@@ -173,11 +173,11 @@ def read_run(logs: list[LogFile], roles: dict[Role, str], s: IngestSettings, war
         current = f["current"]
     if Role.current in want:
         if Role.current not in r.data:
-            raise RoleError(f"{where}: the current topic {s.current_topic} is not in this run")
+            raise RoleError(f"{where}: the current topic {want[Role.current]} is not in this run")
         path = s.current_field or "data"
         ct, cf = r.series(Role.current, [path])
         cur = s.robot.sensors.acs712_current(cf[path]) if s.current_raw else cf[path]
-        src = (f"{s.current_topic}{'.' + s.current_field if s.current_field else ''} "
+        src = (f"{want[Role.current]}{'.' + s.current_field if s.current_field else ''} "
                f"({'ACS712 counts, thesis eq. 2.1-2.3' if s.current_raw else 'A'})")
         # raw here: cleaned (and the voltage put on the current's stamps) once split at clock jumps
         power, shared = Stream(ct, {"current": cur}), False

@@ -8,7 +8,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from powerfit.core.robot import bundled_platforms, load_platform
+from powerfit.core.robot import Drivetrain, Motor, bundled_platforms, load_platform
 from powerfit.ingest.pipeline import ingest_logs
 from powerfit.sim import sensors, write_log
 from powerfit.sim.api import simulate_teleop
@@ -48,13 +48,14 @@ def test_ingested_energy_is_within_1_percent_of_the_truth(name: str, tmp_path) -
     assert _ingested_ratio(run, tmp_path) == pytest.approx(1.0, abs=0.01)
 
 
-def test_instantaneous_readings_miss_a_jackals_energy(jackal_run, tmp_path) -> None:
-    """The known answer the averaging fixes: the Jackal's key presses draw 25 ms acceleration spikes
-    at the start of command periods, and a 30 Hz reading at the instant over- or under-samples them
-    by where its clock's phase falls."""
-    p = jackal_run.params
-    instant = dataclasses.replace(p, sensors=dataclasses.replace(p.sensors, battery_average_s=0.0))
-    run = simulate_teleop(robot=instant, minutes=1.0, seed=1, epoch_s=1.7e9)
-    assert run.sim.energy_j == pytest.approx(jackal_run.sim.energy_j)      # the same drive
-    assert abs(_ingested_ratio(run, tmp_path) - 1.0) > 0.03
-    assert _ingested_ratio(jackal_run, tmp_path) == pytest.approx(1.0, abs=0.01)
+def test_instantaneous_readings_miss_a_spiky_robots_energy(tmp_path) -> None:
+    """The known answer the averaging fixes: a Jackal on the Burger's 9-ohm servos draws 470 W for
+    25 ms at each key press, at the start of a command period, and a 30 Hz reading at the instant
+    over- or under-samples those spikes by where its clock's phase falls (6-13 % over, measured)."""
+    jackal = load_platform("jackal")
+    spiky = dataclasses.replace(jackal, motor=Motor(), drivetrain=Drivetrain())
+    instant = dataclasses.replace(spiky, sensors=dataclasses.replace(spiky.sensors, battery_average_s=0.0))
+    runs = [simulate_teleop(robot=r, minutes=1.0, seed=1, epoch_s=1.7e9) for r in (spiky, instant)]
+    assert runs[0].sim.energy_j == pytest.approx(runs[1].sim.energy_j)      # the same drive
+    assert _ingested_ratio(runs[0], tmp_path) == pytest.approx(1.0, abs=0.01)
+    assert abs(_ingested_ratio(runs[1], tmp_path) - 1.0) > 0.03

@@ -96,3 +96,14 @@ terrain:
   ice:        {no_load_current_a: 1.9147, rolling_resistance: 0.0,    scrub_torque_nm: 40.695,  scrub_onset_rad_per_m: 13.2114}
   sandy_loam: {no_load_current_a: 3.4164, rolling_resistance: 0.0,    scrub_torque_nm: 140.631, scrub_onset_rad_per_m: 5.8251}
   snow:       {no_load_current_a: 4.7836, rolling_resistance: 0.0,    scrub_torque_nm: 58.429,  scrub_onset_rad_per_m: 7.7969}
+# Where each section's values come from (powerfit/core/provenance.py).
+provenance:
+  geometry: {basis: published, source: "husky_description's URDF; the A200 user manual's effective track"}
+  limits: {basis: published, source: "Clearpath spec sheet (1.0 m/s); husky_control's control.yaml (2.0 rad/s)"}
+  motor: {basis: calibrated, source: "BorealTC's motor-driver currents (benchmarks/husky_calibration.py); torque constant, resistance and gear from BorealTC's model"}
+  drivetrain: {basis: calibrated, source: "BorealTC ASPHALT and FLOORING (benchmarks/husky_calibration.py)"}
+  electronics: {basis: assumed, source: "an MCU and a small onboard PC, 30 W: the drivers' currents leave the computer out"}
+  terrain: {basis: calibrated, source: "BorealTC's drives of each terrain (benchmarks/husky_calibration.py)"}
+  battery: {basis: published, source: "Husky A200 user manual: sealed 24 V 20 Ah lead-acid"}
+  sensors: {basis: published, source: "a Hokuyo UST-10LX class lidar and the UM6/UM7 gyro of Husky integrations"}
+  firmware: {basis: assumed, source: "as the TurtleBot3's battery topic"}

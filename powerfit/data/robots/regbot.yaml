@@ -24,3 +24,11 @@ battery:
   cells_series: 3
   capacity_ah: 0.8
   cutoff_v: 10.0
+provenance:
+  geometry: {basis: published, source: "zachasme/regbot qtgui/regbot.ini [robot60]"}
+  limits: {basis: measured, source: "the speeds the public logs reach"}
+  motor: {basis: borrowed, source: "the Burger's; the REGBOT's JGA25-370 motors are not calibrated (the public logs hold their currents and voltages)"}
+  drivetrain: {basis: borrowed, source: "the Burger's"}
+  electronics: {basis: borrowed, source: "the Burger's loads; DTU's rsewiki gives about 100 mA at rest"}
+  battery: {basis: published, source: "DTU rsewiki (Regbot maintenance)"}
+  sensors: {basis: borrowed, source: "the Burger's"}

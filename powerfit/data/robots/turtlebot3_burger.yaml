@@ -73,3 +73,15 @@ sensors:
   current_sensitivity_v_per_a: 0.1
   current_noise_std_a: 0.03
   voltage_noise_std_v: 0.005
+# Where each section's values come from (powerfit/core/provenance.py): the power sections are
+# tuned to the thesis's measured run energies (a thesis-like 70 s run uses about 490 J); how that
+# power splits between standing, driving and turning is a design target, not a measurement.
+provenance:
+  geometry: {basis: published, source: "ROBOTIS turtlebot3_description and e-Manual"}
+  limits: {basis: published, source: "OpenCR firmware clamps; thesis table 3.7 (wheel limit vs voltage)"}
+  motor: {basis: figures, source: "XL430-W250 datasheet (torque constant, resistance); friction tuned to the thesis's run energies"}
+  drivetrain: {basis: figures, source: "scrub and rolling drag tuned to the thesis's run energies"}
+  electronics: {basis: figures, source: "Raspberry Pi 3, LDS-01 and OpenCR loads tuned to the thesis's run energies"}
+  battery: {basis: published, source: "ROBOTIS 3S LiPo 11.1 V 1800 mAh; a common LiPo resting-voltage table"}
+  sensors: {basis: published, source: "XL430 4096-tick encoders, LDS-01 datasheet; slip and IMU noise assumed"}
+  firmware: {basis: published, source: "ROBOTIS OpenCR firmware and turtlebot3_node"}

@@ -21,3 +21,12 @@ battery:
   cells_series: 3
   capacity_ah: 1.8
   cutoff_v: 10.5
+provenance:
+  geometry: {basis: published, source: "ROBOTIS turtlebot3 waffle_pi.yaml and e-Manual"}
+  limits: {basis: published, source: "ROBOTIS e-Manual specifications"}
+  motor: {basis: borrowed, source: "the Burger's (the same XL430 servos), not measured on a Waffle Pi"}
+  drivetrain: {basis: borrowed, source: "the Burger's, not measured on a Waffle Pi (it is 1.8 kg against 1.1)"}
+  electronics: {basis: borrowed, source: "the Burger's loads (a Waffle Pi carries a camera besides)"}
+  battery: {basis: published, source: "ROBOTIS 3S LiPo 11.1 V 1800 mAh"}
+  sensors: {basis: borrowed, source: "the Burger's"}
+  firmware: {basis: published, source: "ROBOTIS OpenCR firmware and turtlebot3_node"}
