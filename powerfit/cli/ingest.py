@@ -36,7 +36,7 @@ def inspect_cmd(
     header-clock offset; for a table of columns, a recipe guessed from them."""
     from powerfit.core.errors import ConfigError, FormatError
     from powerfit.core.outputs import atomic_path, check_outputs
-    from powerfit.ingest.guess import guess_recipe
+    from powerfit.ingest.guess import guess_joined_recipe, guess_recipe
     from powerfit.ingest.inspect import inspect_log
 
     width = terminal_width()
@@ -47,13 +47,17 @@ def inspect_cmd(
         robot = load_platform(platform)
 
     def guessed_for(path: Path) -> str:
+        run = _run_of_tables(Path(path))
+        if run is not None:
+            return guess_joined_recipe(run[0], run[1], robot, platform)
         return guess_recipe(path, robot, platform)
 
     if recipe_out is not None:
-        tables = [p for p in logs if Path(p).is_file() and Path(p).suffix.lower() in _TABULAR]
+        tables = [p for p in logs if (Path(p).is_file() and Path(p).suffix.lower() in _TABULAR)
+                  or _run_of_tables(Path(p)) is not None]
         if len(tables) != 1 or len(logs) != 1:
-            raise ConfigError(f"--recipe-out {recipe_out}: give one table (CSV or text) to guess a recipe from; "
-                              f"got {len(logs)} log(s)")
+            raise ConfigError(f"--recipe-out {recipe_out}: give one table (CSV or text), or one run's folder of "
+                              f"tables, to guess a recipe from; got {len(logs)} log(s)")
         check_outputs([recipe_out], force=force, inputs=list(logs))
         guessed = guessed_for(Path(tables[0]))
         if not any(line and not line.startswith("#") for line in guessed.splitlines()):
@@ -98,7 +102,12 @@ def inspect_cmd(
                 off = f"header {r.header_offset_s * 1e3:+.3f} ms"
             typer.echo(fit_width(f"  {r.topic:<{tw}}  {r.count:>{cw}} msgs @ {r.rate_hz:7.2f} Hz  {r.msgtype}  ({off})",
                                  width))
-        if tabular and any(r.msgtype.endswith("unknown") for r in reports):
+        joined = _run_of_tables(Path(path))
+        if joined is not None:
+            typer.echo(fit_width(f"tables, not ROS messages: one run of {len(joined[1])} files in {joined[0]}, a "
+                                 "recipe that joins them by time (edit; --recipe FILE):", width))
+            typer.echo(guessed_for(Path(path)), nl=False)
+        elif tabular and any(r.msgtype.endswith("unknown") for r in reports):
             typer.echo(fit_width("no ROS message fields: a recipe guessed from the columns (edit; --recipe FILE):",
                                  width))
             typer.echo(guessed_for(Path(path)), nl=False)
@@ -106,6 +115,22 @@ def inspect_cmd(
 
 #: Files that may be any robot's table rather than a ROS topic export.
 _TABULAR = (".csv", ".txt", ".tsv", ".dat", ".log")
+
+
+def _run_of_tables(path: Path) -> tuple[Path, list[Path]] | None:
+    """A folder of a robot's own tables (no rostopic export: none starts with ``%time``) as one run:
+    the folder and its tables; a folder of such folders stands for its first. None otherwise."""
+    if not path.is_dir():
+        return None
+    for folder in (path, *sorted(p for p in path.iterdir() if p.is_dir())):
+        tables = sorted(p for p in folder.iterdir() if p.is_file() and p.suffix.lower() in _TABULAR)
+        if len(tables) >= 2:
+            heads = []
+            for t in tables:
+                with t.open("r", encoding="utf-8", errors="replace") as f:
+                    heads.append(f.readline())
+            return None if any(h.lstrip().startswith("%time") for h in heads) else (folder, tables)
+    return None
 
 
 def _size(n: int) -> str:
@@ -135,7 +160,7 @@ def ingest_cmd(
     typestore: str = typer.Option(None, "--typestore", help="Message definitions for logs that lack them: noetic, humble or jazzy."),
     recover: bool = typer.Option(False, "--recover", help="Read the readable prefix of a truncated MCAP."),
     platform: str = typer.Option(None, "--platform", help="Robot description: a bundled platform name or a robot YAML file; default: the recipe's platform, else turtlebot3_burger."),
-    recipe: str = typer.Option(None, "--recipe", help="Tabular logs (CSV, whitespace text, Parquet) through a recipe: a bundled one (borealtc_husky, regbot_dtu, m100_rodrigues, turtlebot3_acs712; powerfit_run: run folders of `powerfit nav`, what the robot measured) or a recipe YAML mapping columns to roles; `powerfit inspect LOG` prints a guess to edit."),
+    recipe: str = typer.Option(None, "--recipe", help="Tabular logs (CSV, whitespace text, Parquet) through a recipe: a bundled one (borealtc_husky, regbot_dtu, m100_rodrigues, turtlebot3_acs712; powerfit_run: run folders of `powerfit nav`, what the robot measured) or a recipe YAML mapping columns to roles (with join: a run of several files, given as its folder); `powerfit inspect LOG` prints a guess to edit."),
     plot: Path = typer.Option(None, "--plot", help="Also draw the final input data (thesis fig. 3.8) to this PNG."),
     csv: bool = typer.Option(False, "--csv", help="Also write the table as CSV beside the Parquet file."),
     force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),

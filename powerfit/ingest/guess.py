@@ -26,6 +26,7 @@ names (``_mps``, ``[A]``, ``ms_``) and the time's unit from its magnitude.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 import textwrap
@@ -37,7 +38,7 @@ import numpy as np
 
 from powerfit.core.robot import RobotDescription
 
-__all__ = ["Role", "guess_recipe", "guess_roles"]
+__all__ = ["Role", "guess_joined_recipe", "guess_recipe", "guess_roles"]
 
 _HEAD_LINES = 2000
 _WIDTH = 76
@@ -252,10 +253,32 @@ def _flow(columns: Sequence[str], kind: str = "column", unit: str | None = None,
     return "{" + body + (f", unit: {unit}" if unit else "") + extra + "}"
 
 
+def _time_role(cols: Sequence[_Column]) -> Role | None:
+    """The clock: a time-like name, confirmed by a clock running forward; else the first column that
+    runs forward."""
+    timed = next((c for c in cols if c.has(_TIME) or c.words[:2] == ("ms", "today")), None)
+    forward = next((c for c in cols if c.finite.size > 1 and np.all(np.diff(c.finite) >= 0)), None)
+    tcol = timed or forward or (cols[0] if cols else None)
+    if tcol is None:
+        return None
+    unit, why = _time_unit(tcol)
+    runs = tcol.finite.size > 1 and bool(np.all(np.diff(tcol.finite) >= 0))
+    return Role("time", _flow([tcol.name], unit=unit), _sure(tcol is timed, runs),
+                f"{'a time name' if tcol is timed else 'the first column'}"
+                f"{', running forward' if runs else ', NOT running forward'}; {why}", (tcol.name,))
+
+
 def guess_roles(names: Sequence[str], rows: list[list[str]], units: dict[str, str | None] | None = None,
                 robot: RobotDescription | None = None) -> list[Role]:
     """The roles found among ``names`` (values in ``rows``), in recipe order."""
     cols = _columns(names, rows, units or {})
+    time = _time_role(cols)
+    return ([time] if time else []) + _signal_roles([c for c in cols if time is None or c.name not in time.columns],
+                                                    robot)
+
+
+def _signal_roles(cols: Sequence[_Column], robot: RobotDescription | None) -> list[Role]:
+    """The roles other than the clock found among ``cols``, in recipe order."""
     out: list[Role] = []
     used: set[str] = set()
 
@@ -263,16 +286,6 @@ def guess_roles(names: Sequence[str], rows: list[list[str]], units: dict[str, st
         out.append(role)
         used.update(role.columns)
 
-    # time: a time-like name, confirmed by a clock running forward; else the first column that runs forward
-    timed = next((c for c in cols if c.has(_TIME) or c.words[:2] == ("ms", "today")), None)
-    forward = next((c for c in cols if c.finite.size > 1 and np.all(np.diff(c.finite) >= 0)), None)
-    tcol = timed or forward or (cols[0] if cols else None)
-    if tcol is not None:
-        unit, why = _time_unit(tcol)
-        runs = tcol.finite.size > 1 and bool(np.all(np.diff(tcol.finite) >= 0))
-        take(Role("time", _flow([tcol.name], unit=unit), _sure(tcol is timed, runs),
-                  f"{'a time name' if tcol is timed else 'the first column'}"
-                  f"{', running forward' if runs else ', NOT running forward'}; {why}", (tcol.name,)))
     v_max = robot.limits.v_max_mps if robot else 50.0
     w_max = robot.limits.omega_max_radps if robot else 50.0
 
@@ -374,43 +387,57 @@ def _others(currents: Sequence[_Column], chosen: _Column) -> str:
     return f" (alone: {', '.join(rest)} are other kinds)" if rest else ""
 
 
-def guess_recipe(path: Path, robot: RobotDescription | None = None, platform: str | None = None) -> str:
-    """A commented recipe YAML for ``path`` (see the module docstring); ``robot`` (named
-    ``platform`` in the recipe) checks the values against its pack and limits."""
+@dataclass(frozen=True, slots=True)
+class _Table:
+    """A tabular log's head as the guess reads it."""
+
+    delim: str
+    comment: str | None
+    header: bool
+    names: list[str]
+    legend: bool
+    columns: list[_Column]
+
+
+def _read_head(path: Path) -> _Table | None:
     with path.open("r", encoding="utf-8", errors="replace") as f:
         lines = [ln.rstrip("\n") for _, ln in zip(range(_HEAD_LINES), f, strict=False)]
     delim, comment, notes, rows = _layout(lines)
     if not rows:
-        return f"# {path}: no data rows to guess a recipe from\n"
+        return None
     header = not all(_number(c) for c in rows[0] if c)
     width = len([c for c in rows[0] if c])
     legend = {} if header else _legend(notes, width)
     names = [c for c in rows[0] if c] if header else [legend.get(i, (f"col{i + 1}", None))[0] for i in range(width)]
     units = {legend[i][0]: legend[i][1] for i in legend}
-    roles = guess_roles(names, rows[1:] if header else rows, units, robot)
-    stem = re.sub(r"[^A-Za-z0-9_]", "_", path.stem)
-    out = [f"# A recipe guessed from {path.name}: check every line, fill in what is",
+    return _Table(delim, comment, header, names, bool(legend), _columns(names, rows[1:] if header else rows, units))
+
+
+def _head_lines(what: str, stem: str, platform: str | None, t: _Table) -> list[str]:
+    out = [f"# A recipe guessed from {what}: check every line, fill in what is",
            "# missing, save it, then: powerfit ingest LOGS --recipe FILE.yaml",
            "#   -o table.parquet" + ("" if platform else " --platform ROBOT.yaml"),
            f"name: {stem if stem[:1].isalpha() else 'my_log'}"]
     if platform:
         out.append(f"platform: {platform}")
-    out += ["file:", f"  delimiter: {delim}"]
-    if comment:
-        out.append(f"  comment: \"{comment}\"")
-    out.append(f"  header: {'true' if header else 'false'}")
-    if not header:
-        out.append("  # the columns in order" + (" (from the log's legend)" if legend else ": rename them"))
-        out += textwrap.wrap(f"names: [{', '.join(map(_q, names))}]", _WIDTH, initial_indent="  ", subsequent_indent="         ")
+    out += ["file:", f"  delimiter: {t.delim}"]
+    if t.comment:
+        out.append(f"  comment: \"{t.comment}\"")
+    out.append(f"  header: {'true' if t.header else 'false'}")
+    if not t.header:
+        out.append("  # the columns in order" + (" (from the log's legend)" if t.legend else ": rename them"))
+        out += textwrap.wrap(f"names: [{', '.join(map(_q, t.names))}]", _WIDTH, initial_indent="  ",
+                             subsequent_indent="         ")
+    return out
+
+
+def _signal_lines(roles: list[Role], names: Sequence[str]) -> list[str]:
     by_role = {r.role: r for r in roles}
-    t = by_role["time"]
-    out += [*_commented(f"time ({t.sure}): {t.why}", ""), f"time: {t.signal}", "signals:"]
+    out = ["signals:"]
     if "v" not in by_role and "wheel_left" not in by_role:
         out += ["  # motion: v and omega, or wheel_left and wheel_right",
                 "  # v: {column: NAME, unit: m/s}", "  # omega: {column: NAME, unit: rad/s}"]
     for r in roles:
-        if r.role == "time":
-            continue
         out += _commented(f"{r.role} ({r.sure}): {r.why}", "  ")
         if r.role == "current":
             out += _commented("taken discharge positive: add scale: -1 if the log's is not", "  ")
@@ -426,8 +453,63 @@ def guess_recipe(path: Path, robot: RobotDescription | None = None, platform: st
     if rest:
         out += ["# features (pass columns through, e.g. climb: {column: C, unit: m/s}):",
                 *textwrap.wrap(", ".join(rest), _WIDTH, initial_indent="#   ", subsequent_indent="#   ")]
-    return "\n".join(out) + "\n"
+    return out
 
 
+def guess_recipe(path: Path, robot: RobotDescription | None = None, platform: str | None = None) -> str:
+    """A commented recipe YAML for ``path`` (see the module docstring); ``robot`` (named
+    ``platform`` in the recipe) checks the values against its pack and limits."""
+    t = _read_head(path)
+    if t is None:
+        return f"# {path}: no data rows to guess a recipe from\n"
+    time = _time_role(t.columns)
+    roles = _signal_roles([c for c in t.columns if time is None or c.name not in time.columns], robot)
+    out = _head_lines(path.name, re.sub(r"[^A-Za-z0-9_]", "_", path.stem), platform, t)
+    if time is not None:
+        out += [*_commented(f"time ({time.sure}): {time.why}", ""), f"time: {time.signal}"]
+    return "\n".join(out + _signal_lines(roles, [n for n in t.names if time is None or n not in time.columns])) + "\n"
+
+
+def guess_joined_recipe(folder: Path, files: Sequence[Path], robot: RobotDescription | None = None,
+                        platform: str | None = None) -> str:
+    """A commented recipe YAML that joins ``files`` (one run's, in ``folder``) by time: each file a
+    member named for its stem, each member's clock found in it, the roles found across every
+    file's columns (``FILE.COLUMN``), the base the file that carries the power."""
+    heads = {p: h for p in files if (h := _read_head(p)) is not None}
+    if len(heads) < 2:
+        return f"# {folder}: fewer than two tables with data rows to join\n"
+    members: dict[str, tuple[Path, Role | None, _Table]] = {}
+    for p, h in heads.items():
+        name = re.sub(r"\W", "_", p.stem) or "file"
+        name = name if name[:1].isalpha() else f"f_{name}"
+        while name in members:
+            name += "_"
+        members[name] = (p, _time_role(h.columns), h)
+    cols = [dataclasses.replace(c, name=f"{m}.{c.name}") for m, (_, t, h) in members.items() for c in h.columns
+            if t is None or c.name not in t.columns]
+    roles = _signal_roles(cols, robot)
+    power = next((r for r in roles if r.role in ("power", "current")), None)
+    base = power.columns[0].split(".", 1)[0] if power else next(iter(members))
+    clocks = {m: t.columns[0] if t else h.names[0] for m, (_, t, h) in members.items()}
+    clock = clocks[base]
+    steps = [float(np.median(np.diff(c.finite))) for m, (_, t, h) in members.items() for c in h.columns
+             if c.name == clocks[m] and c.finite.size > 2]
+    scale = _time_unit(next(c for c in members[base][2].columns if c.name == clock))
+    tolerance = float(f"{1.5 * max(steps) * dict(_UNITS_S).get(scale[0], 1.0):.2g}") if steps else 0.1
+    out = _head_lines(f"the {len(members)} files of {folder.name}", re.sub(r"[^A-Za-z0-9_]", "_", folder.name),
+                      platform, members[base][2])
+    time = members[base][1]
+    out += [*_commented(f"time ({time.sure if time else 'guess'}): each file's clock, {scale[1]}", ""),
+            f"time: {_flow([clock], unit=scale[0])}", "join:", "  files:"]
+    for m, (p, _t, _h) in members.items():
+        out.append(f"    {m}: " + (_q(p.name) if clocks[m] == clock else f"{{pattern: {_q(p.name)}, time: {_q(clocks[m])}}}"))
+    out += [f"  base: {base}", "  method: interpolate",
+            *_commented(f"one and a half times the slowest file's step: {tolerance:g} s", "  "),
+            f"  tolerance_s: {tolerance:g}"]
+    names = [c.name for c in cols]
+    return "\n".join(out + _signal_lines(roles, names)) + "\n"
+
+
+_UNITS_S = (("s", 1.0), ("ms", 1e-3), ("us", 1e-6), ("ns", 1e-9))
 def _commented(text: str, indent: str) -> list[str]:
     return textwrap.wrap(text, _WIDTH, initial_indent=f"{indent}# ", subsequent_indent=f"{indent}#   ")

@@ -203,7 +203,7 @@ def _ingest(logs: list[LogFile], paths: Sequence[Path | str], s: IngestSettings,
             prev = union.get(name)
             union[name] = TopicInfo(name, ti.msgtype, ti.count + (prev.count if prev else 0))
     where = ", ".join(str(p) for p in paths)
-    roles = assign_roles(union, s.topics, source=where)
+    roles = assign_roles(union, s.topics, source=where, tables=all(lf.format == "csv (generic)" for lf in logs))
     if s.current_topic and s.current_topic not in union:
         hint = difflib.get_close_matches(s.current_topic, list(union), n=1)
         more = f"; did you mean {hint[0]}?" if hint else f"; topics: {', '.join(sorted(union))}"

@@ -25,6 +25,9 @@ which combination of columns — carries each role, in which unit:
     under the robot), or a per-run value from a side table:
     ``lookup: {file: ../parameters.csv, key: flight, value: payload}`` takes the ``payload``
     of the row whose ``flight`` is the log's file name, the file found beside the log).
+``join``
+    several files a run (power, odometry and IMU apart), joined by time; columns are then named
+    ``FILE.COLUMN`` (:mod:`powerfit.ingest.join`).
 ``keep``
     ``{column: NAME, min: LOW, max: HIGH}``: only rows inside are used (a drone's flight, not
     its minutes on the ground with the motors idle); what is left out becomes gaps. With
@@ -56,6 +59,7 @@ from powerfit.core import columns as C
 from powerfit.core.errors import ConfigError
 from powerfit.core.numbers import brief, finite_number
 from powerfit.core.yamlio import load_yaml, read_text
+from powerfit.ingest.join import Join, join_from_dict
 
 __all__ = ["ROLE_UNITS", "Recipe", "Signal", "bundled_recipes", "load_recipe", "unit_scale"]
 
@@ -172,6 +176,7 @@ class Recipe:
     features: dict[str, Signal] = field(default_factory=dict)
     wheels: bool = True                # false: no wheel columns in the table (a drone)
     keep: Keep | None = None           # rows outside are left out
+    join: Join | None = None           # several files a run, joined by time (powerfit.ingest.join)
 
     def feature_columns(self) -> dict[str, tuple[str, int | None]]:
         """The table's extra columns: name -> (the feature, None for its value or the index of the
@@ -189,6 +194,13 @@ class Recipe:
         for s in (*self.signals.values(), *self.features.values()):
             out.update(s.columns)
         return out
+
+    def member_columns(self, name: str) -> set[str]:
+        """The columns a joined recipe reads from its file ``name``: those it names ``name.COLUMN``,
+        and the file's clock."""
+        assert self.join is not None
+        own = {c.split(".", 1)[1] for c in self.columns_used() - set(self.time.columns) if c.startswith(name + ".")}
+        return own | {self.join.member(name).time or self.time.columns[0]}
 
 
 def _signal(raw: Any, where: str, role: str | None) -> Signal:
@@ -310,7 +322,8 @@ def _keep(raw: Any, source: str) -> Keep | None:
 def recipe_from_dict(raw: Any, source: str) -> Recipe:
     if not isinstance(raw, dict):
         raise ConfigError(f"{source}: a recipe is a mapping with file, time, signals (and features)")
-    known = {"name", "description", "platform", "battery", "file", "time", "signals", "features", "wheels", "keep"}
+    known = {"name", "description", "platform", "battery", "file", "time", "signals", "features", "wheels", "keep",
+             "join"}
     extra = sorted(str(k) for k in raw if k not in known)
     if extra:
         hint = difflib.get_close_matches(extra[0], known, n=1)
@@ -370,12 +383,29 @@ def recipe_from_dict(raw: Any, source: str) -> Recipe:
         raise ConfigError(f"{source}: time: {time_sig.kind} is not a clock; give the column of the log's time, "
                           "e.g. time: {column: stamp, unit: s}")
     keep = _keep(raw.get("keep"), source)
+    join = join_from_dict(raw.get("join"), source)
     r = Recipe(name=str(raw.get("name", Path(source).stem)), source=source, description=str(raw.get("description", "")),
                platform=raw.get("platform"), battery=battery, delimiter=delim,
                comment=f.get("comment"), header=header, names=tuple(str(n) for n in names), time=time_sig,
-               signals=signals, features=features, wheels=bool(raw.get("wheels", True)), keep=keep)
+               signals=signals, features=features, wheels=bool(raw.get("wheels", True)), keep=keep,
+               join=join)
     _check_complete(r)
+    if join is not None:
+        _check_joined(r, join)
     return r
+
+
+def _check_joined(r: Recipe, join: Join) -> None:
+    """A joined recipe names each column as FILE.COLUMN, and reads one clock column per file."""
+    if r.time.kind != "column":
+        raise ConfigError(f"{r.source}: time: a joined recipe reads each file's clock from one column "
+                          "(time: {column: NAME, unit: s}; a file's own: join.files.NAME.time)")
+    names = {m.name for m in join.members}
+    for column in sorted(r.columns_used() - set(r.time.columns)):
+        owner = column.split(".", 1)[0] if "." in column else None
+        if owner not in names:
+            raise ConfigError(f"{r.source}: column {brief(column)}: a joined recipe names a column with its file, "
+                              f"FILE.COLUMN (files: {', '.join(sorted(names))})")
 
 
 def _check_complete(r: Recipe) -> None:

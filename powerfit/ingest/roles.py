@@ -108,9 +108,9 @@ def _describe(topics: Mapping[str, TopicInfo]) -> str:
 
 
 def assign_roles(topics: Mapping[str, TopicInfo], overrides: Mapping[Role, str] | None = None,
-                 *, source: str = "logs") -> dict[Role, str]:
+                 *, source: str = "logs", tables: bool = False) -> dict[Role, str]:
     """Map each role to a topic; raise :class:`RoleError` naming what is present when a
-    required role has no topic."""
+    required role has no topic (``tables``: the logs are a robot's own tables, not topic exports)."""
     given = dict(overrides or {})
     roles: dict[Role, str] = {}
     for role, topic in ((r, split_field(v)[0]) for r, v in given.items()):
@@ -139,7 +139,7 @@ def assign_roles(topics: Mapping[str, TopicInfo], overrides: Mapping[Role, str] 
         pref = [c for c in cands if c.strip("/").split("/")[-1] in _PREFERRED.get(role, ())]
         roles[role] = sorted(pref or cands, key=lambda n: (-topics[n].count if role is Role.odom else 0, n))[0]
     missing = [r for r in required_roles(roles) if r not in roles]
-    if missing and topics and all(t.msgtype.endswith("/unknown") for t in topics.values()):
+    if missing and topics and (tables or all(t.msgtype.endswith("/unknown") for t in topics.values())):
         # a plain table (columns, not ROS messages): a recipe says what its columns are
         raise RoleError(f"{source}: a table of columns, not ROS messages; run `powerfit inspect {source} "
                         "--recipe-out RECIPE.yaml` for a guessed recipe, check it, then `powerfit ingest "

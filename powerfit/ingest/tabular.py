@@ -30,6 +30,7 @@ from powerfit.core.table import TABLE_SCHEMA_VERSION, Split, Table, TableMeta, a
 from powerfit.core.version import __version__
 from powerfit.ingest import derive
 from powerfit.ingest.checks import check_clock, check_power, robot_warnings
+from powerfit.ingest.join import RunFiles, find_runs, join_frames
 from powerfit.ingest.recipe import Recipe, Signal, delimiter_regex
 from powerfit.ingest.resample import clean, find_segments, grid_for, resample_mean
 
@@ -53,16 +54,17 @@ def log_file(path: Path) -> Path:
     return path / "log.parquet" if path.is_dir() and (path / "log.parquet").is_file() else path
 
 
-def read_tabular(path: Path, recipe: Recipe) -> pd.DataFrame:
-    """The file's columns, numeric where they can be; refuses a file that lacks a recipe's column.
-    Delimited text, or Parquet (a ``.parquet`` file, such as a run folder's log)."""
+def read_tabular(path: Path, recipe: Recipe, needed: set[str] | None = None) -> pd.DataFrame:
+    """The file's columns, numeric where they can be; refuses a file that lacks a column the recipe
+    reads from it (``needed``; default every column it names). Delimited text, or Parquet (a
+    ``.parquet`` file, such as a run folder's log)."""
     if not path.is_file():
         raise FormatError(f"{path}: no such file" + (" (a folder; give its log files, or a run folder of "
                                                      "`powerfit nav` with its log.parquet)" if path.is_dir() else ""))
     if path.stat().st_size > _MAX_FILE_BYTES:
         raise FormatError(f"{path}: {path.stat().st_size} bytes is too large for a tabular log")
     if path.suffix.lower() == ".parquet":
-        return _checked_columns(_read_parquet(path), path, recipe)
+        return _checked_columns(_read_parquet(path), path, recipe, needed)
     sep = delimiter_regex(recipe) or _sniff(path, recipe.comment)
     kw: dict[str, Any] = {"sep": sep, "comment": recipe.comment, "skipinitialspace": True}
     if not recipe.header:        # trailing separators and extra columns beyond the named ones are ignored
@@ -72,7 +74,7 @@ def read_tabular(path: Path, recipe: Recipe) -> pd.DataFrame:
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, ValueError) as err:
         raise FormatError(f"{path}: not a {recipe.delimiter}-separated table as recipe {recipe.name!r} expects "
                           f"({str(err).splitlines()[0]})") from err
-    return _checked_columns(df, path, recipe)
+    return _checked_columns(df, path, recipe, needed)
 
 
 def _read_parquet(path: Path) -> pd.DataFrame:
@@ -84,9 +86,9 @@ def _read_parquet(path: Path) -> pd.DataFrame:
         raise FormatError(f"{path}: not a readable Parquet file ({str(err).splitlines()[0]})") from err
 
 
-def _checked_columns(df: pd.DataFrame, path: Path, recipe: Recipe) -> pd.DataFrame:
+def _checked_columns(df: pd.DataFrame, path: Path, recipe: Recipe, needed: set[str] | None = None) -> pd.DataFrame:
     df.columns = [str(c).strip() for c in df.columns]
-    missing = sorted(recipe.columns_used() - set(df.columns))
+    missing = sorted((recipe.columns_used() if needed is None else needed) - set(df.columns))
     if missing:
         raise ConfigError(f"{path}: recipe {recipe.name!r} names column {missing[0]!r}, which the file lacks; "
                           f"its columns: {', '.join(df.columns[:40])}")
@@ -192,10 +194,22 @@ def _trim_stretches(inside: np.ndarray, t: np.ndarray, trim_s: float) -> np.ndar
     return out
 
 
+def _joined(run: RunFiles, recipe: Recipe, warnings: list[str]) -> pd.DataFrame:
+    """A joined recipe's run: each of its files read, on the base file's rows."""
+    assert recipe.join is not None
+    frames, times = {}, {}
+    for m in recipe.join.members:
+        df = read_tabular(run.files[m.name], recipe, recipe.member_columns(m.name))
+        frames[m.name] = df
+        clock = m.time or recipe.time.columns[0]
+        times[m.name] = pd.to_numeric(df[clock], errors="coerce").to_numpy(float) * recipe.time.scale
+    return join_frames(frames, times, recipe.join, recipe.time.columns[0], run.where, warnings)
+
+
 def _run(path: Path, k: int, recipe: Recipe, platform: RobotDescription, battery: Battery, rate_hz: float,
          max_gap_s: float, capacity_ah: float | None, seg0: int, warnings: list[str],
-         notes: dict[str, Any]) -> tuple[pd.DataFrame, list[dict[str, Any]]]:
-    df = read_tabular(path, recipe)
+         notes: dict[str, Any], frame: pd.DataFrame | None = None) -> tuple[pd.DataFrame, list[dict[str, Any]]]:
+    df = read_tabular(path, recipe) if frame is None else frame
     if df.empty:
         raise IngestError(f"{path}: no rows below its header; is it the export you meant?")
     start_v = None                 # the pack's open circuit over the first seconds, before any row is left out
@@ -313,16 +327,20 @@ def ingest_with_recipe(paths: Sequence[Path | str], recipe: Recipe, platform: Ro
     frames: list[pd.DataFrame] = []
     segs: list[dict[str, Any]] = []
     runs: list[dict[str, Any]] = []
-    files = [log_file(Path(p)) for p in paths]
+    joined = find_runs([Path(p) for p in paths], recipe.join) if recipe.join is not None else None
+    files = [log_file(Path(p)) for p in paths] if joined is None else \
+        [r.files[recipe.join.base] for r in joined]      # type: ignore[union-attr]
     for k, path in enumerate(files):
         say(f"reading {path} ({k + 1} of {len(files)})")
         frame, run_segs = _run(path, k, recipe, platform, battery, rate_hz, max_gap_s, capacity_ah, len(segs),
-                               warnings, notes)
+                               warnings, notes, None if joined is None else _joined(joined[k], recipe, warnings))
         frames.append(frame)
         segs.extend(run_segs)
-        runs.append({"run": k, "source": str(path), "rows": len(frame),
+        runs.append({"run": k, "source": str(path) if joined is None else joined[k].where, "rows": len(frame),
                      "duration_s": float(frame[C.T].max() - frame[C.T].min()),
                      "soc": notes.get("soc_runs", {}).get(str(path), "")})
+    if joined is not None:                 # every file of every run is a source
+        files = [f for r in joined for f in r.files.values()]
     frame = pd.concat(frames, ignore_index=True)
     groups = frame["run"].to_numpy() if split is Split.run and len(files) >= 3 else frame[C.SEGMENT].to_numpy()
     labels, note = assign_split(groups, frame[C.T].to_numpy(), split, val_frac, seed)
