@@ -143,7 +143,8 @@ def fit_cmd(
                        "`powerfit show --pick K --allow-unsafe`")
     typer.echo("\n".join(wrap_after(f"selected #{doc['selected']}: {doc['target']['name']} = ",
                                     shown(doc["expression"], [i["name"] for i in doc["inputs"]]), terminal_width())))
-    physics_note(platform=doc.get("platform"))
+    if not tbl.meta.get("recipe"):           # a real robot's own logs learn its physics, not the description's
+        physics_note(platform=doc.get("platform"))
 
 
 def _coverage(doc: dict[str, Any]) -> tuple[list[dict[str, Any]], list[str]]:

@@ -256,6 +256,9 @@ def combine_tables(tables: list[Table], names: list[str], needed: Sequence[str] 
         meta["platform"] = robots.pop()
     if len(digests) == 1:                   # (descriptions of one name that differ: no one digest)
         meta["platform_sha256"] = digests.pop()
+    recipes = [t.meta.get("recipe") for t in tables]
+    if recipes[0] and all(r == recipes[0] for r in recipes):    # one recipe's tables: its features stand
+        meta["recipe"] = recipes[0]
     return Table(frame, meta)
 
 

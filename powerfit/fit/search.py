@@ -130,6 +130,40 @@ class FitData:
     terrain: dict[str, np.ndarray] = field(default_factory=dict)
 
 
+def default_features(table: Table, target: str) -> list[str]:
+    """The inputs a fit takes when none are named, from what the table is:
+
+    * the thesis's motion inputs that are present (speeds, wheel speeds, accelerations);
+    * the features its recipe declares (a drone's payload and airflow), a one-hot feature as its
+      0/1 columns, and a terrain world's ``terrain_<name>`` columns;
+    * the onset terms ``moving`` and ``turning`` for a skid-steer, whose tracks' scrub steps on as it
+      yaws whatever the rate (a formula does not build that step from the speeds);
+    * the SoC only where it is the pack's own state along one discharge (a ROS log's): a recipe's
+      real logs start each file on another pack's charge, or count it from full where the voltage
+      is nominal, so there the SoC tells the runs apart rather than the physics.
+    The supply voltage is never a default input: where the target is power, it is derived from it."""
+    f, meta = table.frame, table.meta
+    recipe = meta.get("recipe") or {}
+    motion = [c for c in C.THESIS_FEATURES if c != C.SOC]
+    out = [c for c in motion if c in f]
+    for name in recipe.get("features", {}):
+        levels = [c for c in f.columns if c.startswith(f"{name}_")]
+        out += levels or ([name] if name in f else [])
+    out += [c for c in f.columns if c.startswith(C.TERRAIN_PREFIX) and c not in out]
+    if _skid_steer(meta.get("platform")) and C.MOVING in f and C.TURNING in f:
+        out += [C.MOVING, C.TURNING]
+    if not recipe and C.SOC in f:
+        out.append(C.SOC)
+    return [c for c in dict.fromkeys(out) if c != target and pd.api.types.is_numeric_dtype(f[c])]
+
+
+def _skid_steer(name: object) -> bool:
+    """Whether the table's robot (a bundled description it names) is a skid-steer."""
+    from powerfit.core.robot import Drive, bundled_platforms, load_platform
+
+    return name in bundled_platforms() and load_platform(str(name)).geometry.drive is Drive.skid_steer
+
+
 def _prepare(table: Table, s: FitSettings, source: str) -> FitData:
     f = table.frame
     cols = list(f.columns)
@@ -137,7 +171,7 @@ def _prepare(table: Table, s: FitSettings, source: str) -> FitData:
         raise FitError(f"{source}: no target column '{s.target}'; columns present: {', '.join(cols)}")
     constant = set(table.meta.get("constant_columns", []))
     if s.features is None:
-        feats = [c for c in C.THESIS_FEATURES if c in f and c not in constant and c != s.target]
+        feats = [c for c in default_features(table, s.target) if c not in constant]
         if not feats:
             raise FitError(f"{source}: none of the default features ({', '.join(C.THESIS_FEATURES)}) is present; "
                            f"columns: {', '.join(cols)}; pass --features")
