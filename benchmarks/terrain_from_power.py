@@ -98,7 +98,7 @@ def fit_on_even_drives(folder: Path, time_limit_s: int) -> Path:
     subprocess.run([*exe, "ingest", *files, "--recipe", "borealtc_husky", "--split", "block", "-o", str(table)], check=True,
                    capture_output=True)
     subprocess.run([*exe, "fit", str(table), "-o", str(model), "--features", FEATURES,
-                    "--operators", "add,sub,mul,aq,square,abs,tanh,exp", "--time-limit", str(time_limit_s),
+                    "--operators", "add,sub,mul,aq,square,abs,tanh,exp", "--budget", str(time_limit_s),
                     "--threads", "1", "--seed", "1"], check=True, capture_output=True)
     return model
 

@@ -129,14 +129,26 @@ class PowerRegressor(RegressorMixin, BaseEstimator):
     # -- the model -----------------------------------------------------------------------
     @property
     def equations_(self) -> pd.DataFrame:
-        """The front: one row per member, simplest first, the selected one marked."""
+        """The front: one row per member, simplest first, the selected one marked.
+
+        ``loss`` and ``score`` mean what PySR's do: the training MSE, and the drop in log loss per
+        unit of complexity from the simpler member before (0 for the first). The held-out metrics
+        are the ``val_*`` columns (``val_r2``, ``val_mse``, ...): the selection judges by those."""
         check_is_fitted(self, "model_")
         sel = self.model_.selected
-        return pd.DataFrame([{"complexity": m["complexity"], "loss": m["val"]["mse"], "score": m["val"]["r2"],
-                              "expression": m["expression"], "val_mae": m["val"]["mae"],
-                              "val_nmae": m["val"].get("nmae"),
-                              "val_max_error": m["val"]["max_error"], "safe": m["safety"]["safe"],
-                              "selected": k == sel} for k, m in enumerate(self.model_.front)])
+        rows = []
+        prev: tuple[float, float] | None = None
+        for k, m in enumerate(self.model_.front):
+            mse = m.get("train", m["val"])["mse"]
+            loss, size = (float("nan") if mse is None else float(mse)), float(m["complexity"])
+            score = 0.0 if prev is None or size <= prev[1] or not (loss > 0 and prev[0] > 0) else \
+                -(np.log(loss) - np.log(prev[0])) / (size - prev[1])
+            prev = (loss, size)
+            rows.append({"complexity": m["complexity"], "loss": loss, "score": float(score),
+                         "expression": m["expression"], "val_r2": m["val"]["r2"], "val_mse": m["val"]["mse"],
+                         "val_mae": m["val"]["mae"], "val_nmae": m["val"].get("nmae"),
+                         "val_max_error": m["val"]["max_error"], "safe": m["safety"]["safe"], "selected": k == sel})
+        return pd.DataFrame(rows)
 
     def _node(self, index: int | None) -> Any:
         check_is_fitted(self, "model_")

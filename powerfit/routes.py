@@ -179,7 +179,7 @@ class PlanRequest:
             raise ConfigError(f"--iterations {self.iterations}: must be 1 to {MAX_ITERATIONS:g} (RRT* converges in "
                               "a few thousand on a room)")
         if not (np.isfinite(self.time_s) and 0 < self.time_s <= MAX_PLAN_S):
-            raise ConfigError(f"--time {self.time_s:g}: a planning budget in (0, {MAX_PLAN_S:g}] seconds")
+            raise ConfigError(f"--budget {self.time_s:g}: a planning budget in (0, {MAX_PLAN_S:g}] seconds")
         if self.inflation_m is not None and not (np.isfinite(self.inflation_m) and self.inflation_m >= 0):
             raise ConfigError(f"--inflate {self.inflation_m}: must be a finite number of metres >= 0")
         object.__setattr__(self, "objective", objective_of(self.objective))

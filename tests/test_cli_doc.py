@@ -33,7 +33,8 @@ def walk(cmd, path):
 
 out = {}
 for path, cmd in walk(get_command(register()), []):
-    names = [n for p in cmd.params for n in (*p.opts, *getattr(p, "secondary_opts", ())) if n.startswith("-")]
+    names = [n for p in cmd.params if not getattr(p, "hidden", False)
+             for n in (*p.opts, *getattr(p, "secondary_opts", ())) if n.startswith("-")]
     text, code = io.StringIO(), 0
     sys.argv = ["powerfit", *path, "--help"]
     with contextlib.redirect_stdout(text):

@@ -12,7 +12,7 @@ from powerfit.core.errors import ConfigError
 from powerfit.core.maps import MAX_COORDINATE_M
 from powerfit.core.robot import DEFAULT_PLATFORM
 
-__all__ = ["PLATFORM_HELP", "finite", "int_list", "platform_option", "point", "pose", "positive"]
+__all__ = ["PLATFORM_HELP", "finite", "int_list", "old_name", "platform_option", "point", "pose", "positive", "renamed"]
 
 PLATFORM_HELP = (f"Robot description: a bundled platform name (default {DEFAULT_PLATFORM}) or a robot "
                  "YAML file (geometry, limits, battery, sensors, firmware).")
@@ -102,3 +102,23 @@ def files(*values: Path | str | None) -> list[Path]:
 def platform_option() -> Any:
     """The ``--platform NAME|FILE.yaml`` option (its value goes to :func:`load_platform`)."""
     return typer.Option(DEFAULT_PLATFORM, "--platform", help=PLATFORM_HELP)
+
+
+def old_name(option: str) -> Any:
+    """A renamed option's old spelling, kept hidden for one release so that scripts still run."""
+    return typer.Option(None, option, hidden=True)
+
+
+def renamed(new: Any, old: Any, new_name: str, old_name: str, default: Any) -> Any:
+    """The value of an option renamed so that one name means one thing in every command: the new
+    spelling's, else the old one's (a warning says the new name once the command succeeds), else
+    ``default``. Both given is one line."""
+    import warnings
+
+    if old is not None and new is not None:
+        raise ConfigError(f"{old_name} and {new_name} are one option ({old_name} is its old name): give {new_name}")
+    if old is not None:
+        warnings.warn(f"{old_name} is now {new_name} here (the old name goes in the next release)", FutureWarning,
+                      stacklevel=2)
+        return old
+    return default if new is None else new

@@ -11,6 +11,7 @@ import typer
 
 from powerfit.cli._app import app, cli_errors, interactive
 from powerfit.cli._display import fit_width, physics_note, shown, terminal_width, wrap_after
+from powerfit.cli._options import old_name, renamed
 from powerfit.core import columns as C
 from powerfit.core.choices import EngineName, Normalize
 from powerfit.core.errors import ConfigError, FitError
@@ -60,7 +61,8 @@ def fit_cmd(
     features: str = typer.Option(None, "--features", help="Comma-separated input columns (default: the thesis's inputs that are present)."),
     operators: str = typer.Option(None, "--operators", help="Building blocks, comma-separated (default add,sub,mul,div,square,abs,tanh,exp); aq, the analytic quotient a/sqrt(1+b^2), divides without poles (Operon only)."),
     engine: EngineName = typer.Option(EngineName.operon, "--engine", help="Symbolic-regression engine."),
-    time_limit: float = typer.Option(60.0, "--time-limit", help="Wall-clock budget in seconds for the whole fit."),
+    budget: float = typer.Option(None, "--budget", help="Wall-clock budget in seconds for the whole fit (default 60; as plan's --budget: the computer's time, where --time-limit is the robot's)."),
+    time_limit: float = old_name("--time-limit"),
     max_complexity: int = typer.Option(40, "--max-complexity", help="Largest expression size (nodes)."),
     max_evaluations: int = typer.Option(None, "--max-evaluations", help="Evaluation budget; with it, the same seed and threads give the same front."),
     threads: int = typer.Option(2, "--threads", help="Search threads."),
@@ -85,7 +87,7 @@ def fit_cmd(
     if features is not None and not feats:
         raise ConfigError("--features: give at least one column")
     settings = FitSettings(target=target, features=feats, operators=parse_operators(operators), engine=engine,
-                           time_limit_s=time_limit, max_complexity=max_complexity, max_evaluations=max_evaluations,
+                           time_limit_s=renamed(budget, time_limit, "--budget", "--time-limit", 60.0), max_complexity=max_complexity, max_evaluations=max_evaluations,
                            threads=threads, seed=seed, normalize=normalize, baselines=baselines,
                            search_rows=search_rows or None, mirror=mirror)
     distinct_inputs(tables, "table")

@@ -8,7 +8,7 @@ import typer
 
 from powerfit.cli._app import app, cli_errors
 from powerfit.cli._display import fit_width, terminal_width
-from powerfit.cli._options import files
+from powerfit.cli._options import files, old_name, renamed
 from powerfit.core import columns as C
 from powerfit.core.choices import SocMethod, Split, TimeBase
 from powerfit.core.robot import load_platform
@@ -147,7 +147,8 @@ def ingest_cmd(
     logs: list[Path] = typer.Argument(..., help="Logs of one or more runs; files whose times overlap form one run."),
     output: Path = typer.Option(..., "-o", "--output", help="Parquet table to write."),
     rate: float = typer.Option(10.0, "--rate", help="Grid rate in Hz."),
-    time: TimeBase = typer.Option(TimeBase.log, "--time", help="Time base: record (log) time or header stamps."),
+    time_base: TimeBase = typer.Option(None, "--time-base", help="Time base: record (log) time or header stamps (default log)."),
+    time: TimeBase = old_name("--time"),
     topic: list[str] = typer.Option([], "--topic", help="Role override ROLE=NAME (battery, odom, joint_states, imu, cmd_vel); a battery that is no BatteryState by its fields, of any message type: battery_voltage=/status.measured_battery and current=/status.total_current."),
     current_topic: str = typer.Option(None, "--current-topic", help="Topic carrying battery current (A) when BatteryState lacks it."),
     current_raw: bool = typer.Option(False, "--current-raw", help="--current-topic carries ACS712 ADC counts (thesis eq. 2.1-2.3)."),
@@ -172,7 +173,7 @@ def ingest_cmd(
 
     outputs = [output, output.with_suffix(".csv") if csv else None, plot]
     check_outputs(outputs, force=force, inputs=[*logs, *files(platform, recipe)])
-    settings = IngestSettings(rate_hz=rate, time=time, topics=parse_topic_overrides(topic),
+    settings = IngestSettings(rate_hz=rate, time=renamed(time_base, time, "--time-base", "--time", TimeBase.log), topics=parse_topic_overrides(topic),
                               current_topic=current_topic, current_raw=current_raw, soc=soc,
                               capacity_ah=capacity, split=split, val_frac=val_frac, seed=seed,
                               max_gap_s=max_gap, typestore=typestore, recover=recover,

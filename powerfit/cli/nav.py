@@ -10,7 +10,7 @@ import typer
 
 from powerfit.cli._app import app, cli_errors
 from powerfit.cli._display import physics_note
-from powerfit.cli._options import files, platform_option, point, pose, positive, robot_limit
+from powerfit.cli._options import files, old_name, platform_option, point, pose, positive, renamed, robot_limit
 from powerfit.core.choices import Avoid, Objective, RobotKind
 from powerfit.core.errors import ConfigError
 from powerfit.core.robot import load_platform
@@ -27,7 +27,8 @@ def plan_cmd(
     goal: str = typer.Option(..., "--goal", help="Goal X,Y in metres."),
     output: Path = typer.Option(..., "-o", "--output", help="Path CSV to write (x, y in metres); a PNG is drawn beside it."),
     planner: Planner = typer.Option(Planner.grid, "--planner", help="grid (exact 8-connected search, pulled taut: the shortest grid path, or proof there is none) or OMPL's rrtstar, informed, bitstar."),
-    time_s: float = typer.Option(0.5, "--time", help="Planning budget in seconds."),
+    budget: float = typer.Option(None, "--budget", help="Planning budget in seconds of the computer's time (default 0.5; as fit's --budget)."),
+    time_s: float = old_name("--time"),
     iterations: int = typer.Option(None, "--iterations", help="Planning budget in RRT* iterations instead of seconds: the same path on any machine."),
     seed: int = typer.Option(0, "--seed", min=0, help="Seed of OMPL's sampler."),
     inflate: float = typer.Option(None, "--inflate", help=f"Obstacle inflation in metres (default: the platform's radius + its planning margin, as nav plans: {REFERENCE_INFLATION_M} m for the TurtleBot3; the thesis inflated by {REFERENCE_INFLATION_M} m alone)."),
@@ -48,7 +49,7 @@ def plan_cmd(
     check_outputs([output, png], force=force, inputs=files(source, platform, model))
     x, y, th = pose(start, "--start")
     req = PlanRequest(source, (x, y) if start.count(",") == 1 else (x, y, th), point(goal, "--goal"), platform=load_platform(platform),
-                      planner=planner, time_s=positive(time_s, "--time", "seconds"), iterations=iterations, seed=seed,
+                      planner=planner, time_s=positive(renamed(budget, time_s, "--budget", "--time", 0.5), "--budget", "seconds"), iterations=iterations, seed=seed,
                       inflation_m=inflate, spacing_m=positive(spacing, "--spacing", "metres"), known_only=hide_hidden,
                       objective=objective, model=model,
                       v_max_mps=robot_limit(v_max, "--v-max", "v_max_mps", "m/s"),

@@ -88,7 +88,7 @@ class FitSettings:
         object.__setattr__(self, "normalize", Normalize(self.normalize))
         object.__setattr__(self, "engine", EngineName(self.engine))
         if not (np.isfinite(self.time_limit_s) and self.time_limit_s > 0):
-            raise ConfigError(f"--time-limit {self.time_limit_s}: must be > 0 seconds")
+            raise ConfigError(f"--budget {self.time_limit_s}: must be > 0 seconds")
         if not 1 <= self.threads <= MAX_THREADS:     # (a million threads abort Operon's pool)
             raise ConfigError(f"--threads {self.threads}: must be 1 to {MAX_THREADS} (this machine has "
                               f"{os.cpu_count()} cores)")

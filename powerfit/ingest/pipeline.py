@@ -309,7 +309,7 @@ def _resample_run(d: RunStreams, roles: dict[Role, str], s: IngestSettings, warn
         if used and max(used.values()) - min(used.values()) > CLOCK_OFFSET_S:
             detail = ", ".join(f"{n} {o:+.6g} s" for n, o in sorted(used.items()))
             raise IngestError(f"{d.where}: clock mismatch — header stamps of the role topics sit in different "
-                              f"clocks (log time minus header: {detail}); use --time log")
+                              f"clocks (log time minus header: {detail}); use --time-base log")
     P, I, V, pct, sign_note = _battery_series(d, roles.get(Role.battery_voltage) or roles[Role.battery], s, warnings)
     odom = clean(d.odom.t, np.column_stack([d.odom.y["v"], d.odom.y["omega"]]), roles[Role.odom], warnings)
     cont = [P, V, odom]

@@ -328,7 +328,7 @@ def plan_path(m: OccupancyMap, start: tuple[float, float], goal: tuple[float, fl
     """
     planner = Planner(planner)
     if not time_s > 0:
-        raise ConfigError(f"--time {time_s}: the planning budget must be > 0 s")
+        raise ConfigError(f"--budget {time_s}: the planning budget must be > 0 s")
     if iterations is not None and iterations < 1:
         raise ConfigError(f"--iterations {iterations}: must be >= 1")
     occ = inflate(m, inflation_m)

@@ -33,7 +33,7 @@ def workdir(tmp_path_factory) -> Path:
     frame.to_csv(d / "t.csv", index=False)
     # an evaluation budget bounds the search, and 30 s leaves the baselines their share however
     # loaded the machine (the suite runs on both cores)
-    r = cli("fit", "t.csv", "-o", "m.json", "--features", "v_mps,omega_radps", "--time-limit", "30",
+    r = cli("fit", "t.csv", "-o", "m.json", "--features", "v_mps,omega_radps", "--budget", "30",
             "--max-evaluations", "100000", "--plot", "fit.png", cwd=d)
     assert r.returncode == 0, r.stderr
     return d
@@ -107,11 +107,11 @@ def test_fit_refusals(workdir: Path, tmp_path: Path) -> None:
     refused(cli("fit", "t.csv", "-o", "m.json", "--target", "watts", cwd=tmp_path), "no target column 'watts'", "power_w")
     refused(cli("fit", "t.csv", "-o", "m.json", "--features", "v_mps,speed", cwd=tmp_path), "no column speed", "omega_radps")
     refused(cli("fit", "t.csv", "-o", "m.json", "--operators", "add,mull", cwd=tmp_path), "did you mean 'mul'")
-    refused(cli("fit", "t.csv", "-o", "m.json", "--time-limit", "0", cwd=tmp_path), "--time-limit 0")
+    refused(cli("fit", "t.csv", "-o", "m.json", "--budget", "0", cwd=tmp_path), "--budget 0")
     import importlib.util
 
     if importlib.util.find_spec("pysr") is None:         # where PySR and Julia exist, the engine runs instead
-        refused(cli("fit", "t.csv", "-o", "m.json", "--engine", "pysr", "--time-limit", "2", cwd=tmp_path), "Julia",
+        refused(cli("fit", "t.csv", "-o", "m.json", "--engine", "pysr", "--budget", "2", cwd=tmp_path), "Julia",
                 "--engine operon")
     frame.head(30).to_csv(tmp_path / "small.csv", index=False)
     refused(cli("fit", "small.csv", "-o", "m.json", cwd=tmp_path), "only 30 usable rows", "at least 50")
@@ -131,7 +131,7 @@ def test_nan_rows_are_dropped_and_counted(tmp_path: Path) -> None:
     frame, _ = planted(n=1500)
     frame.loc[:9, C.V] = np.inf
     frame.to_csv(tmp_path / "t.csv", index=False)
-    r = cli("fit", "t.csv", "-o", "m.json", "--features", "v_mps,omega_radps", "--time-limit", "4", "--no-baselines",
+    r = cli("fit", "t.csv", "-o", "m.json", "--features", "v_mps,omega_radps", "--budget", "4", "--no-baselines",
             cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert json.loads((tmp_path / "m.json").read_text())["data"]["dropped_rows"] == 10
@@ -141,7 +141,7 @@ def test_several_tables_fit_together(tmp_path: Path) -> None:
     frame, _ = planted(n=1500)
     frame.iloc[:700].to_csv(tmp_path / "a.csv", index=False)
     frame.iloc[700:].to_csv(tmp_path / "b.csv", index=False)
-    r = cli("fit", "a.csv", "b.csv", "-o", "m.json", "--features", "v_mps,omega_radps", "--time-limit", "4",
+    r = cli("fit", "a.csv", "b.csv", "-o", "m.json", "--features", "v_mps,omega_radps", "--budget", "4",
             "--no-baselines", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     data = json.loads((tmp_path / "m.json").read_text())["data"]
@@ -166,7 +166,7 @@ def test_a_signal_keeps_the_front(tmp_path: Path, signum: int, after: str | floa
 
     frame, _ = planted(n=1500)
     frame.to_csv(tmp_path / "t.csv", index=False)
-    p = subprocess.Popen([sys.executable, "-m", "powerfit", "fit", "t.csv", "-o", "m.json", "--time-limit", "60",
+    p = subprocess.Popen([sys.executable, "-m", "powerfit", "fit", "t.csv", "-o", "m.json", "--budget", "60",
                           "--baselines" if baselines else "--no-baselines", "--features", "v_mps,omega_radps"],
                          cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert p.stdout is not None

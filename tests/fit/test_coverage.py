@@ -87,7 +87,7 @@ def test_the_fit_reports_the_regimes_and_warns_of_one_only_the_held_out_rows_sho
 
 def test_powerfit_fit_prints_the_warning_and_still_writes_the_model(tmp_path: Path) -> None:
     _parked_in_validation().to_csv(tmp_path / "t.csv", index=False)
-    r = cli("fit", "t.csv", "-o", "m.json", "--features", "v_mps,omega_radps", "--time-limit", "3", "--no-baselines",
+    r = cli("fit", "t.csv", "-o", "m.json", "--features", "v_mps,omega_radps", "--budget", "3", "--no-baselines",
             cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert "warning: the held-out rows spend" in r.stderr

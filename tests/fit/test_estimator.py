@@ -23,8 +23,16 @@ def test_fit_predict_and_the_model_it_holds(tmp_path: Path) -> None:
     est = powerfit.PowerRegressor(time_limit_s=30.0, max_evaluations=100_000).fit(X, y)    # the same on a loaded machine
     assert est.score(X, y) > 0.99 and list(est.feature_names_in_) == ["v_mps", "omega_radps"]
     eq = est.equations_
-    assert {"complexity", "loss", "score", "expression", "safe", "selected"} <= set(eq.columns)
+    assert {"complexity", "loss", "score", "expression", "val_r2", "val_mse", "safe", "selected"} <= set(eq.columns)
     assert eq["selected"].sum() == 1 and eq["complexity"].is_monotonic_increasing
+    # loss and score as PySR's: the training MSE, and minus its log's slope along the front
+    front = est.model_.front
+    assert eq["loss"].tolist() == [m["train"]["mse"] for m in front] and eq["score"].iloc[0] == 0.0
+    k = int(np.argmax(eq["complexity"].to_numpy() > eq["complexity"].iloc[0]))
+    slope = -(np.log(eq["loss"].iloc[k]) - np.log(eq["loss"].iloc[k - 1])) / (eq["complexity"].iloc[k] -
+                                                                                eq["complexity"].iloc[k - 1])
+    assert eq["score"].iloc[k] == pytest.approx(slope)
+    assert eq["val_r2"].tolist() == [m["val"]["r2"] for m in front]
     assert {str(s) for s in est.sympy().free_symbols} <= {"v_mps", "omega_radps"}
     assert "v_{mps}" in est.latex()
     f = est.casadi()

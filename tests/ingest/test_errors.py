@@ -132,8 +132,8 @@ def test_clock_mismatch_between_header_stamps(tmp_path: Path) -> None:
     write_bag(tmp_path / "b.bag", odom_header_offset_s=1.7e9)
     r = cli("ingest", "b.bag", "-o", "t.parquet", cwd=tmp_path)             # log time: fine, reported
     assert r.returncode == 0 and "another clock" in r.stdout
-    refused(cli("ingest", "b.bag", "-o", "u.parquet", "--time", "header", "--force", cwd=tmp_path),
-            "clock mismatch", "--time log")
+    refused(cli("ingest", "b.bag", "-o", "u.parquet", "--time-base", "header", "--force", cwd=tmp_path),
+            "clock mismatch", "--time-base log")
     assert not (tmp_path / "u.parquet").exists()
 
 

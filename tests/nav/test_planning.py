@@ -83,7 +83,7 @@ def test_refusals() -> None:
 
 def test_plan_cli(tmp_path: Path) -> None:
     r = subprocess.run([sys.executable, "-m", "powerfit", "plan", "thesis_config2", "--start", "0,0,0.5", "--goal", "1.8,1.8",
-                        "-o", "p.csv", "--planner", "informed", "--time", "0.3"], cwd=tmp_path, capture_output=True,
+                        "-o", "p.csv", "--planner", "informed", "--budget", "0.3"], cwd=tmp_path, capture_output=True,
                        text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     xy = np.loadtxt(tmp_path / "p.csv", delimiter=",", skiprows=1)

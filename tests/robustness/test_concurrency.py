@@ -47,7 +47,7 @@ def table(tmp_path: Path) -> Path:
 @pytest.mark.parametrize("cmd", ["fit", "nav", "ingest", "experiment"])
 def test_a_second_writer_is_refused_while_the_first_runs(tmp_path: Path, table: Path, cmd: str) -> None:
     out = tmp_path / {"fit": "m.json", "nav": "run", "ingest": "t2.parquet", "experiment": "rep"}[cmd]
-    args = {"fit": ["fit", "t.parquet", "-o", "m.json", "--time-limit", "4"],
+    args = {"fit": ["fit", "t.parquet", "-o", "m.json", "--budget", "4"],
             "nav": ["nav", "--world", "thesis_config1", "-o", "run", "--no-power"],
             "ingest": ["ingest", "s.bag", "-o", "t2.parquet"],
             "experiment": ["experiment", "thesis", "-o", "rep", "--runs", "1", "--configs", "1", "--profile", "fast",

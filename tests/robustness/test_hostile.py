@@ -56,7 +56,7 @@ def test_a_corrupt_row_of_a_table_is_named_not_a_traceback(tmp_path: Path, power
     f["power_w"] = 6 + 8 * f["v_mps"]
     f.loc[3, "power_w"] = 1e300
     f.to_csv(tmp_path / "t.csv", index=False)
-    rc, err = powerfit_here("fit", "t.csv", "-o", "m.json", "--time-limit", "2")
+    rc, err = powerfit_here("fit", "t.csv", "-o", "m.json", "--budget", "2")
     _refused(rc, err, "power_w", "1e+300", "row 3")
     assert not (tmp_path / "m.json").exists()
 

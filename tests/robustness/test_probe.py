@@ -161,7 +161,7 @@ CASES: list[tuple[str, dict[str, str | bytes], list[str], tuple[str, ...]]] = [
     ("option-iterations-huge", {}, ["plan", "thesis_config1", "--start", "0,0", "--goal", "1.8,1.8", "-o", "p.csv",
                                     "--planner", "rrtstar", "--iterations", "1000000000000"], ("--iterations",)),
     ("option-plan-time-huge", {}, ["plan", "thesis_config1", "--start", "0,0", "--goal", "1.8,1.8", "-o", "p.csv",
-                                   "--planner", "rrtstar", "--time", "1e6"], ("--time",)),
+                                   "--planner", "rrtstar", "--budget", "1e6"], ("--budget",)),
     ("option-capacity-huge", {"log.csv": LOG, "r.yaml": recipe()}, [*INGEST, "--capacity", "1e300"], ("--capacity",)),
     ("option-map-resolution-huge", {}, ["map", "build", "open_room", "-o", "m.yaml", "--resolution", "1e300"],
      ("--resolution",)),
@@ -242,3 +242,24 @@ def test_warnings_never_precede_the_error_line(capsys: pytest.CaptureFixture[str
             command(True, stranded=True)
         assert capsys.readouterr().err == ("powerfit: error: x.yaml: refused\npowerfit: warning: m.json: could not be "
                                            "put back; the replaced output is in .m.json.kept\n")
+
+
+def test_a_renamed_options_old_spelling_still_runs_and_says_the_new_one(tmp_path) -> None:
+    """Renamed so that one name means one thing: ingest's --time is --time-base, plan's --time and
+    fit's --time-limit are --budget (the computer's time; --time-limit is the robot's). The old
+    spelling runs for one release, with a warning once the command succeeds; both at once: one line."""
+    import subprocess
+    import sys
+
+    def run(*args: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run([sys.executable, "-m", "powerfit", *args], cwd=tmp_path, capture_output=True, text=True,
+                              timeout=120)
+
+    old = run("plan", "thesis_config1", "--start", "0,0", "--goal", "1.8,1.8", "-o", "a.csv", "--time", "0.2")
+    assert old.returncode == 0 and "--time is now --budget" in old.stderr, old.stderr
+    both = run("plan", "thesis_config1", "--start", "0,0", "--goal", "1.8,1.8", "-o", "b.csv", "--time", "0.2",
+               "--budget", "0.2")
+    assert both.returncode == 1 and both.stderr.count("\n") == 1 and "give --budget" in both.stderr
+    assert not (tmp_path / "b.csv").exists()
+    new = run("plan", "thesis_config1", "--start", "0,0", "--goal", "1.8,1.8", "-o", "c.csv", "--budget", "0.2")
+    assert new.returncode == 0 and "warning" not in new.stderr

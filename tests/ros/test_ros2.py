@@ -180,7 +180,7 @@ def test_a_recorded_ros2_teleop_ingests_within_1_percent_of_truth_and_fits(ros2,
     assert ok.mean() > 0.95 and t.frame["t_s"].iloc[-1] > 28          # the whole half minute is there
     measured = t.frame["power_w"].to_numpy()[ok]
     assert abs(measured.mean() / true[ok].mean() - 1) < 0.01, (measured.mean(), true[ok].mean())
-    r = subprocess.run([sys.executable, "-m", "powerfit", "fit", "t.parquet", "-o", "model.json", "--time-limit", "5"],
+    r = subprocess.run([sys.executable, "-m", "powerfit", "fit", "t.parquet", "-o", "model.json", "--budget", "5"],
                        env=ros2, cwd=tmp_path, capture_output=True, text=True, timeout=300)
     model = json.loads((tmp_path / "model.json").read_text())
     assert r.returncode == 0, r.stderr
