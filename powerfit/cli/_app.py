@@ -32,7 +32,7 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 #: The order ``powerfit --help`` lists the commands in: the pipeline's, left to right.
 PIPELINE_ORDER = ("simulate", "inspect", "ingest", "fit", "show", "export", "map", "plan", "nav", "predict",
-                  "experiment", "demo")
+                  "experiment", "demo", "record", "platform", "world", "recipe", "params")
 
 #: Help placeholders for text options, by parameter name (flags show none; choices their values).
 PLACEHOLDERS = {
@@ -303,7 +303,7 @@ def _root(version: bool = typer.Option(False, "--version", callback=version_call
 
 def register() -> typer.Typer:
     """Import the command modules (each registers its commands on import), in pipeline order."""
-    from powerfit.cli import demo, experiment, export, fit, ingest, nav, sim  # noqa: F401
+    from powerfit.cli import bundled, demo, experiment, export, fit, ingest, nav, sim  # noqa: F401
 
     _placeholders(app)
     return app

@@ -81,7 +81,7 @@ def nav_cmd(
     platform: str = platform_option(),
     model: Path = typer.Option(None, "--model", help="Power model: a model JSON (from `powerfit fit`) or a CasADi Function file (`powerfit export --to function`); default: the bundled model of --platform (TurtleBot3 Burger, Husky A200)."),
     no_power: bool = typer.Option(False, "--no-power", help="Drop the power term (weight 0)."),
-    params: Path = typer.Option(None, "--params", help="Parameter YAML (controller weights, horizons and limits; navigation tolerances, recoveries and monitor; localization), over its profile, in powerfit's form or a ROS 2 parameter file's (powerfit_nav: ros__parameters: ...); copy a bundled one from powerfit/data/params/ (thesis.yaml, fast.yaml). Options given here override it."),
+    params: Path = typer.Option(None, "--params", help="Parameter YAML (controller weights, horizons and limits; navigation tolerances, recoveries and monitor; localization), over its profile, in powerfit's form or a ROS 2 parameter file's (powerfit_nav: ros__parameters: ...); start from a bundled one: `powerfit params copy thesis` (or fast). Options given here override it."),
     profile: Profile = typer.Option(None, "--profile", help="NMPC profile: thesis (N 4, Nc 1, dt 1.8 s) or fast (N 10, dt 0.4 s re-solved every 0.2 s, safety guard); default: the --params file's, else thesis."),
     mode: Mode = typer.Option(None, "--mode", help="With a power model: power (thesis: w·ΣP) or energy (energy per metre of progress); default: the profile's (power)."),
     power_weight: float = typer.Option(None, "--power-weight", help="Weight of the power term: w_power per watt (power mode) or w_energy per joule (energy mode); default: the profile's (0.001, 0.02)."),

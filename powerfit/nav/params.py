@@ -159,8 +159,8 @@ def load_params(source: str | Path | None, *, profile: Profile | str | None = No
         return for_platform(base, platform) if platform is not None else base
     path = Path(source)
     if not path.is_file():
-        raise ConfigError(f"{path}: no such parameter file; copy a bundled one "
-                          f"(powerfit/data/params/fast.yaml) or pass none")
+        raise ConfigError(f"{path}: no such parameter file; start from a bundled one (`powerfit params copy "
+                          "fast`) or pass none")
     if path.stat().st_size > _MAX_BYTES:
         raise ConfigError(f"{path}: {path.stat().st_size} bytes is not a parameter file (at most {_MAX_BYTES})")
     try:
