@@ -51,7 +51,7 @@ _ENTRY_POINTS = {
     "navigate": "powerfit.mission",
     "NavOutcome": "powerfit.mission",
     "NavRequest": "powerfit.mission",
-    "write_run": "powerfit.mission",
+    "write_run": "powerfit.runfolder",
 }
 
 __all__ = ["__version__", *_ENTRY_POINTS]

@@ -83,7 +83,8 @@ class _Server:
         atomic_write_text(self.output / "goals.csv", "\n".join(self.rows) + "\n", force=True)
 
     def drive(self, msg: Any) -> None:
-        from powerfit.mission import navigate, write_refusal, write_run
+        from powerfit.mission import navigate
+        from powerfit.runfolder import write_refusal, write_run
 
         self.preempt.clear()
         self.count = n = self.count + 1

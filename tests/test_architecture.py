@@ -22,21 +22,24 @@ ALLOWED: dict[str, set[str]] = {
     # the robot over ROS; a ROS 2 drive's telemetry is a navigator behaviour
     "ros": {"core", "sim", "nav"},
     # composition layers: anything but the CLI
-    "experiment": {"core", "model", "fit", "export", "ingest", "nav", "sim", "ros", "mission", "routes", "learn"},
+    "experiment": {"core", "model", "fit", "export", "ingest", "nav", "sim", "ros", "mission", "runfolder", "routes",
+                   "learn"},
     "routes": {"core", "model", "export", "nav", "sim"},
     # the terrain a robot learns from its power: a model's fit record, routes on the learnt map
     "learn": {"core", "model", "fit", "nav", "sim", "routes"},
     "mission": {"core", "model", "export", "nav", "sim", "ros", "routes", "learn"},
+    # a drive's run folder, written and read back, and a run priced again
+    "runfolder": {"core", "model", "export", "nav", "sim", "routes", "mission", "learn"},
     "estimator": {"core", "model", "fit", "export"},
     # goals served one after another over ROS 2: missions on one connected robot
-    "serve": {"core", "mission", "ros", "sim"},
-    "__init__": {"_version", "core", "model", "fit", "export", "ingest", "nav", "sim", "ros", "mission", "routes",
+    "serve": {"core", "mission", "runfolder", "ros", "sim"},
+    "__init__": {"_version", "core", "model", "fit", "export", "ingest", "nav", "sim", "ros", "mission", "runfolder", "routes",
                  "experiment", "estimator"},
     # the executable: its signal handlers first, then the command line
     "__main__": {"_entry"},
     "_entry": {"cli"},
-    "cli": {"core", "model", "fit", "export", "ingest", "nav", "sim", "ros", "mission", "routes", "experiment",
-            "estimator", "learn", "serve"},
+    "cli": {"core", "model", "fit", "export", "ingest", "nav", "sim", "ros", "mission", "runfolder", "routes",
+            "experiment", "estimator", "learn", "serve"},
 }
 
 

@@ -289,6 +289,30 @@ def progress_bar(description: str, total: float | None) -> Iterator[Callable[[fl
         yield lambda done: prog.update(task, completed=done)
 
 
+@contextmanager
+def nav_progress(goal: tuple[float, float] | None = None) -> Iterator[Callable[[float, float, float], None] | None]:
+    """A live line on a terminal while a robot drives (its clock, distance to the goal, energy its
+    battery sensor measured), redrawn at most four times a second; None in pipes and CI."""
+    if not interactive():
+        yield None
+        return
+    import time
+
+    from rich.console import Console
+
+    where = f" to ({goal[0]:g}, {goal[1]:g})" if goal is not None else ""
+    with Console(stderr=True).status(f"driving{where}") as status:
+        last = [0.0]
+
+        def update(t_s: float, distance_m: float, energy_j: float) -> None:
+            now = time.monotonic()
+            if now - last[0] >= 0.25:
+                last[0] = now
+                status.update(f"driving{where}: {t_s:6.1f} s, {distance_m:6.2f} m to go, {energy_j:7.0f} J measured")
+
+        yield update
+
+
 def version_callback(value: bool) -> None:
     if value:
         typer.echo(f"powerfit {__version__}")

@@ -8,7 +8,7 @@ from typing import Any
 
 import typer
 
-from powerfit.cli._app import app, cli_errors
+from powerfit.cli._app import app, cli_errors, nav_progress
 from powerfit.cli._display import physics_note
 from powerfit.cli._options import files, old_name, platform_option, point, pose, positive, renamed, robot_limit
 from powerfit.core.choices import Avoid, Objective, RobotKind
@@ -113,8 +113,9 @@ def nav_cmd(
     """Drive the robot to a goal on a map: reference path, localization on the map, then the energy-aware NMPC with potential-field avoidance."""
     from powerfit.core.outputs import check_outputs
     from powerfit.core.signals import stop_on_signals
-    from powerfit.mission import NavRefused, NavRequest, is_refusal, navigate, write_refusal, write_run
+    from powerfit.mission import NavRefused, NavRequest, navigate
     from powerfit.nav.params import NavOverrides, resolve_params
+    from powerfit.runfolder import is_refusal, write_refusal, write_run
 
     robot_description = load_platform(platform)
     resolved = resolve_params(params, NavOverrides(
@@ -144,9 +145,9 @@ def nav_cmd(
         if stop.raised:
             raise typer.Exit(stop.exit_code)
         return
-    with stop_on_signals() as stop:
+    with stop_on_signals() as stop, nav_progress(req.goal) as progress:
         try:
-            out = navigate(req, stop=stop)
+            out = navigate(req, stop=stop, progress=progress)
         except NavRefused as err:
             with stop.deferred():
                 write_refusal(err, output, force=force)
@@ -224,7 +225,7 @@ def predict_cmd(
     world: str = typer.Option(None, "--world", help="The world or map whose terrain the path crosses (a run folder names its own): each stretch priced on its ground."),
 ) -> None:
     """The energy, time and end SoC the power model predicts for a plan or a finished run, with a band from its validation."""
-    from powerfit.mission import predict
+    from powerfit.runfolder import predict
 
     p, measured = predict(source, model=model, platform=load_platform(platform) if platform else None, soc=soc,
                           v_max_mps=robot_limit(v_max, "--v-max", "v_max_mps", "m/s"),

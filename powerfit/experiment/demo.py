@@ -128,7 +128,8 @@ def _drives(tmp: Path, seed: int) -> list[str]:
 
 def _drive_config1(out: Path, model_json: Path | None, seed: int) -> dict:
     """One navigation run of thesis configuration 1, with its log, summary and plots in ``out``."""
-    from powerfit.mission import NavRequest, navigate, write_run
+    from powerfit.mission import NavRequest, navigate
+    from powerfit.runfolder import write_run
 
     res = navigate(NavRequest(world="thesis_config1", model=model_json, power_term=model_json is not None, seed=seed))
     write_run(res, out)

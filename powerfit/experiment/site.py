@@ -186,7 +186,7 @@ def run_learning(spec: SiteSpec) -> dict[str, Any]:
     their rows, each mission's accuracy on the cells it drove, and the belief after the last."""
     from powerfit.learn.drive import load_terrain_map
     from powerfit.learn.fuse import fuse_runs, read_run_evidence, write_site
-    from powerfit.mission import write_run
+    from powerfit.runfolder import write_run
     from powerfit.sim.yards import yard, yard_world
 
     truth = yard_world(spec.yard).terrain

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -35,7 +36,7 @@ from powerfit.nav.replan import Replanner
 from powerfit.nav.settings import NavSettings
 from powerfit.nav.shooting import Solution
 
-__all__ = ["Controller", "LoopState", "Navigator", "collision_monitor", "local_goal_index", "obstacle_activation"]
+__all__ = ["Controller", "LoopState", "Navigator", "Progress", "collision_monitor", "local_goal_index", "obstacle_activation"]
 
 
 class Controller(Protocol):
@@ -116,6 +117,11 @@ def collision_monitor(platform: RobotDescription, ctrl: NMPCSettings, s: NavSett
                                             memory_reach_m=max(0.6, reach)))
 
 
+#: what a navigator reports each period: the robot's clock (s), its distance to the goal (m) and the
+#: energy its battery sensor measured so far (J)
+Progress = Callable[[float, float, float], None]
+
+
 class Navigator:
     """Drives a robot along a reference path to a goal (see the module docstring).
 
@@ -130,7 +136,7 @@ class Navigator:
     def __init__(self, robot: Robot, ctrl: Controller, *, settings: NavSettings | None = None,
                  avoid: str = "potential", replanner: Replanner | None = None, stop: StopFlag | None = None,
                  localizer: ScanLocalizer | None = None, unmapped_only: bool | None = None,
-                 behaviours: list[Behaviour] | None = None) -> None:
+                 behaviours: list[Behaviour] | None = None, progress: Progress | None = None) -> None:
         s = self.settings = settings or NavSettings()
         if not (s.held_s > 0 and s.back_off_m >= 0 and s.success_tolerance_m > 0):
             raise ConfigError("nav settings: held_s and success_tolerance_m must be > 0, back_off_m >= 0")
@@ -140,7 +146,7 @@ class Navigator:
             raise ConfigError(f"the controller assumes a {ctrl.s.control_period_s} s control period; the loop runs at "
                               f"{s.control_period_s} s")
         self.robot, self.ctrl, self.avoid, self.replanner, self.stop_flag = robot, ctrl, avoid, replanner, stop
-        self.localizer = localizer
+        self.localizer, self.progress = localizer, progress
         self.unmapped_only = ctrl.s.w_clear > 0 if unmapped_only is None else unmapped_only
         energy_mode = bool(ctrl.uses_power and ctrl.s.mode is Mode.energy)
         self.behaviours = behaviours if behaviours is not None else \
@@ -166,6 +172,7 @@ class Navigator:
         self.recorder = Recorder(self.settings.control_period_s)
         self.replanned = []
         stop = self.stop_flag
+        energy_j = 0.0                    # what the robot's own battery sensor measured so far
         try:
             while True:
                 if stop is not None and stop.raised:
@@ -174,6 +181,10 @@ class Navigator:
                 period = self._observe()
                 if period is None or not self._act(period):
                     break
+                if self.progress is not None:
+                    ob = period.ob
+                    energy_j += ob.voltage_v * ob.current_a * self.settings.control_period_s
+                    self.progress(ob.t_s, float(np.hypot(*(period.xy - self.goal_xy))), energy_j)
         except LostError as err:          # stop, keep the log, say why
             st.status, st.error = "lost", str(err)
         except Stuck as err:              # the recoveries ran out at one place

@@ -54,13 +54,20 @@ from powerfit.core.interfaces import Robot
 from powerfit.core.signals import StopFlag
 from powerfit.nav.behaviours import Behaviour, default_behaviours, within_stopping
 from powerfit.nav.localize import ScanLocalizer
-from powerfit.nav.navigator import Controller, Navigator, collision_monitor, local_goal_index, obstacle_activation
+from powerfit.nav.navigator import (
+    Controller,
+    Navigator,
+    Progress,
+    collision_monitor,
+    local_goal_index,
+    obstacle_activation,
+)
 from powerfit.nav.nmpc import Mode
 from powerfit.nav.recorder import RunSummary, StepKind, empty_log
 from powerfit.nav.replan import Replanner
 from powerfit.nav.settings import NavSettings
 
-__all__ = ["Avoid", "NavSettings", "Replanner", "RunResult", "RunSummary", "StepKind", "collision_monitor",
+__all__ = ["Avoid", "NavSettings", "Progress", "Replanner", "RunResult", "RunSummary", "StepKind", "collision_monitor",
            "empty_log", "local_goal_index", "obstacle_activation", "run_navigation", "within_stopping"]
 
 
@@ -75,7 +82,7 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
                    settings: NavSettings | None = None, avoid: Avoid | str = Avoid.potential,
                    replanner: Replanner | None = None, stop: StopFlag | None = None,
                    localizer: ScanLocalizer | None = None, unmapped_only: bool | None = None,
-                   more_behaviours: Sequence[Behaviour] = ()) -> RunResult:
+                   more_behaviours: Sequence[Behaviour] = (), progress: Progress | None = None) -> RunResult:
     """Drive ``robot`` along ``path`` to ``goal``; the run's log and summary.
 
     ``localizer``: the robot's pose on the map, each scan matched against it (None: the robot's
@@ -86,6 +93,8 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
     simulator's true pose ends within ``success_tolerance_m`` of the goal, without collision.
 
     ``more_behaviours``: behaviours run before the defaults each period (the terrain learner).
+    ``progress``: called each period with the robot's clock, its distance to the goal and the
+    energy its battery sensor measured so far.
     ``stop``: the flag of :func:`powerfit.core.signals.stop_on_signals`; when a signal arrives
     (even one a solver swallowed) the run ends within the control period with status
     ``interrupted``, the robot stopped, and the log and summary of what was driven.
@@ -95,6 +104,6 @@ def run_navigation(robot: Robot, path: np.ndarray, goal: tuple[float, float], ct
     energy_mode = bool(ctrl.uses_power and ctrl.s.mode is Mode.energy)
     behaviours = [*more_behaviours, *default_behaviours(Avoid(avoid), replanner=replanner, energy_mode=energy_mode)]
     nav = Navigator(robot, ctrl, settings=settings, avoid=Avoid(avoid), replanner=replanner, stop=stop,
-                    localizer=localizer, unmapped_only=unmapped_only, behaviours=behaviours)
+                    localizer=localizer, unmapped_only=unmapped_only, behaviours=behaviours, progress=progress)
     log, summary = nav.run(path, goal)
     return RunResult(log, summary, nav.replanned)
