@@ -261,7 +261,7 @@ def _drive(req: NavRequest, w: Any, start: tuple[float, float, float], goal: tup
                                     accel_mps2=ctrl.s.accel_max_mps2, objective=req.objective)
         else:
             ref = reference_path(m, (start[0], start[1]), (float(goal[0]), float(goal[1])), req.platform,
-                                 seed=req.seed, planner=req.reference_planner)
+                                 seed=req.seed, planner=req.reference_planner, heading=float(start[2]))
     except PlanningError as err:        # nothing has moved: keep the refusal as a run folder that says why
         raise _refused(req, m, start, goal, "no_path", str(err)) from err
     leverage = power_leverage(power.controller, req.platform, v_max_mps=ctrl.s.v_max_mps,

@@ -128,7 +128,7 @@ def plan(world: str | Path = "thesis_config1", start: tuple[float, ...] | None =
                 raise ConfigError(f"{world}: the world names no goal; pass goal=(x, y)")
             goal = (float(w.goals[0][0]), float(w.goals[0][1]))
     return reference_path(m, (float(start[0]), float(start[1])), (float(goal[0]), float(goal[1])), robot,
-                          planner=planner, seed=seed)
+                          planner=planner, seed=seed, heading=float(start[2]) if len(start) > 2 else None)
 
 
 def path_speeds(platform: RobotDescription, v_max_mps: float | None, omega_max_radps: float | None) -> tuple[float, float]:

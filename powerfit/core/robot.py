@@ -53,6 +53,7 @@ class Drive(StrEnum):
 
     differential = "differential"   # two driven wheels and casters (TurtleBot3)
     skid_steer = "skid_steer"       # wheels on each side driven together, skidding when turning
+    ackermann = "ackermann"         # a car: front wheels steered, rear axle driven (an F1TENTH car)
 
 
 def _tanh_for(*values: Any) -> Any:
@@ -80,6 +81,10 @@ class Geometry:
     #: how far beyond its radius the planners keep the robot from walls: room for its tracking
     #: error at corners, which grows with its speed (the thesis's 0.055 m for a TurtleBot3)
     planning_margin_m: float = 0.055
+    #: a car's (``drive: ackermann``) axle distance and steering limit: its tightest turn has the
+    #: radius wheelbase / tan(steer_max), and it cannot turn in place
+    wheelbase_m: float | None = None
+    steer_max_rad: float | None = None
 
     def __post_init__(self) -> None:
         check_positive("geometry", wheel_radius_m=self.wheel_radius_m, wheel_separation_m=self.wheel_separation_m,
@@ -93,6 +98,33 @@ class Geometry:
                               f"{', '.join(d.value for d in Drive)}") from err
         if self.effective_track_m is not None:
             check_positive("geometry", effective_track_m=self.effective_track_m)
+        car = (self.wheelbase_m, self.steer_max_rad)
+        if (self.drive is Drive.ackermann) != (None not in car) or (self.drive is not Drive.ackermann and any(
+                x is not None for x in car)):
+            raise ConfigError("geometry: a car (drive: ackermann) gives wheelbase_m and steer_max_rad, and only a car "
+                              f"does (drive {self.drive.value}, wheelbase_m {brief(car[0])}, steer_max_rad "
+                              f"{brief(car[1])})")
+        if self.wheelbase_m is not None and self.steer_max_rad is not None:
+            check_positive("geometry", wheelbase_m=self.wheelbase_m, steer_max_rad=self.steer_max_rad)
+            if not self.steer_max_rad < 1.4:
+                raise ConfigError(f"geometry.steer_max_rad = {self.steer_max_rad:g}: a steering limit below 1.4 rad "
+                                  "(80 degrees; a car's is 0.3-0.7)")
+
+    @property
+    def min_turn_radius_m(self) -> float:
+        """The tightest turn's radius (m): a car's wheelbase / tan(steer_max); 0 for a base that
+        turns in place."""
+        if self.wheelbase_m is None or self.steer_max_rad is None:
+            return 0.0
+        return float(self.wheelbase_m / np.tan(self.steer_max_rad))
+
+    def steerable(self, v_mps: Any, omega_radps: Any) -> Any:
+        """The turn rate a car can make at speed ``v_mps``: ``omega_radps`` within ±|v|/R_min
+        (numbers or arrays; unchanged for a base that turns in place)."""
+        if self.drive is not Drive.ackermann:
+            return omega_radps
+        cap = np.abs(v_mps) / self.min_turn_radius_m
+        return np.clip(omega_radps, -cap, cap)
 
     @property
     def track_m(self) -> float:
@@ -104,6 +136,15 @@ class Geometry:
         """(left, right) wheel speeds in rad/s for a body twist (thesis eq. 3.5-3.6)."""
         r, sep = self.wheel_radius_m, self.track_m
         return (2 * v_mps - omega_radps * sep) / (2 * r), (2 * v_mps + omega_radps * sep) / (2 * r)
+
+    def derived_wheel_speeds(self, v_mps: Any, omega_radps: Any) -> tuple[Any, Any]:
+        """What a table records as wheel speeds where the log has none: the kinematics' (thesis
+        eq. 3.5-3.6) for a base whose two sides are driven apart, NaN for a car, whose one drive
+        motor turns both rear wheels through a differential."""
+        if self.drive is Drive.ackermann:
+            nan = np.full(np.shape(v_mps), np.nan)
+            return nan, nan.copy()
+        return self.wheel_speeds(v_mps, omega_radps)
 
     def body_motion(self, left: Any, right: Any) -> tuple[Any, Any]:
         """(linear, angular) body motion from the ground motion of the left and right wheels:
@@ -385,7 +426,7 @@ class RobotDescription:
 
 #: settings a description gained after descriptions were digested: left out of its plain form
 #: (its file and digest) while at their defaults, so that a model fitted before keeps its robot
-_OMITTED_AT_DEFAULT = {"sensors": ("battery_rate_hz", "battery_average_s")}
+_OMITTED_AT_DEFAULT = {"sensors": ("battery_rate_hz", "battery_average_s"), "geometry": ("wheelbase_m", "steer_max_rad")}
 
 _SECTION_TYPES: dict[str, type] = {
     "geometry": Geometry, "limits": Limits, "motor": Motor, "drivetrain": Drivetrain,

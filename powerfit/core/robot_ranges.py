@@ -40,7 +40,8 @@ RANGES: dict[str, tuple[float, float]] = {
     "lidar_range_max_m": (0.1, 1e3), "lidar_rate_hz": (0.1, 100.0), "percentage_ros1_nominal_v": (0.5, 1e3),
     "slip_std": (0.0, 1.0), "lidar_noise_std_m": (0.0, 1.0), "current_noise_std_a": (0.0, 100.0),
     "voltage_noise_std_v": (0.0, 10.0), "current_vcc_v": (0.5, 50.0), "current_sensitivity_v_per_a": (1e-5, 10.0),
-    "battery_rate_hz": (0.1, 1000.0), "battery_average_s": (0.0, 10.0),
+    "battery_rate_hz": (0.1, 1000.0), "battery_average_s": (0.0, 10.0), "wheelbase_m": (0.05, 10.0),
+    "steer_max_rad": (0.01, 1.4),
 }
 #: the largest electronics load (W) and the longest robot name
 MAX_LOAD_W, MAX_NAME = 1e5, 64

@@ -163,6 +163,8 @@ def minmax_scaler(frame: pd.DataFrame, train_mask: np.ndarray) -> tuple[dict[str
         if col in _NOT_SCALED or not pd.api.types.is_numeric_dtype(frame[col]):
             continue
         vals = frame.loc[train_mask, col].to_numpy(float)
+        if not np.isfinite(vals).any():     # a column the robot has no values of (a car's wheel speeds)
+            continue
         lo, hi = float(np.nanmin(vals)), float(np.nanmax(vals))
         scaler[col] = {"min": lo, "max": hi}
         if not hi > lo:

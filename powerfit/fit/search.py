@@ -154,7 +154,8 @@ def default_features(table: Table, target: str) -> list[str]:
         out += [C.MOVING, C.TURNING]
     if not recipe and C.SOC in f:
         out.append(C.SOC)
-    return [c for c in dict.fromkeys(out) if c != target and pd.api.types.is_numeric_dtype(f[c])]
+    return [c for c in dict.fromkeys(out) if c != target and pd.api.types.is_numeric_dtype(f[c])
+            and f[c].notna().any()]           # (a car's table has no wheel speeds)
 
 
 def _skid_steer(name: object) -> bool:

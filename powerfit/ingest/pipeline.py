@@ -17,7 +17,7 @@ from powerfit.core.choices import SocMethod, TimeBase
 from powerfit.core.errors import ConfigError, IngestError, RoleError
 from powerfit.core.numbers import brief, finite_number
 from powerfit.core.outputs import distinct_inputs, sha256_of
-from powerfit.core.robot import RobotDescription, default_platform
+from powerfit.core.robot import Drive, RobotDescription, default_platform
 from powerfit.core.robot_ranges import RANGES
 from powerfit.core.table import TABLE_SCHEMA_VERSION, Split, Table, TableMeta, assign_split, minmax_scaler
 from powerfit.core.version import __version__
@@ -282,6 +282,12 @@ def _ingest(logs: list[LogFile], paths: Sequence[Path | str], s: IngestSettings,
     return Table(frame, meta)
 
 
+def _driven(row: pd.DataFrame, geo: Any, v: np.ndarray, om: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The wheel speeds the onset terms read: the table's, or a car's rear axle's from its motion."""
+    wl, wr = row[C.WHEEL_L].to_numpy(), row[C.WHEEL_R].to_numpy()
+    return geo.wheel_speeds(v, om) if np.isnan(wl).all() else (wl, wr)
+
+
 def _battery_series(d: RunStreams, bname: str, s: IngestSettings,
                     warnings: list[str]) -> tuple[Series, Series, Series, Series | None, str]:
     """The run's cleaned power, current (discharge positive), voltage and percentage, and how the
@@ -349,8 +355,10 @@ def _resample_run(d: RunStreams, roles: dict[Role, str], s: IngestSettings, warn
             notes["joint_states_unit"] = unit_note
             row[C.WHEEL_L], row[C.WHEEL_R] = wl[:, 0] * factor, wl[:, 1] * factor
         else:
-            row[C.WHEEL_L], row[C.WHEEL_R] = s.robot.geometry.wheel_speeds(v, om)
-            notes["joint_states_unit"] = "no joint_states: wheel speeds from v, omega (thesis eq. 3.5-3.6)"
+            row[C.WHEEL_L], row[C.WHEEL_R] = s.robot.geometry.derived_wheel_speeds(v, om)
+            notes["joint_states_unit"] = ("no joint_states: a car's wheel speeds are not derived (one drive motor)"
+                                          if s.robot.geometry.drive is Drive.ackermann else
+                                          "no joint_states: wheel speeds from v, omega (thesis eq. 3.5-3.6)")
         if imu is not None:
             ax = resample_mean(imu, g, s.rate_hz)
             still = (np.abs(v) < 1e-3) & (np.abs(om) < 1e-3)
@@ -361,7 +369,7 @@ def _resample_run(d: RunStreams, roles: dict[Role, str], s: IngestSettings, warn
             row[C.ACC] = derive.derivative(v, s.rate_hz)
             notes["acceleration"] = "derivative of odometry speed (Savitzky-Golay)"
         row[C.ALPHA] = derive.derivative(om, s.rate_hz)
-        row[C.MOVING], row[C.TURNING] = s.robot.geometry.onset(row[C.WHEEL_L].to_numpy(), row[C.WHEEL_R].to_numpy(), om)
+        row[C.MOVING], row[C.TURNING] = s.robot.geometry.onset(*_driven(row, s.robot.geometry, v, om), om)
         row[C.VOLTAGE] = resample_mean(V, g, s.rate_hz)
         row[C.CURRENT] = resample_mean(I, g, s.rate_hz)
         row[C.POWER] = resample_mean(P, g, s.rate_hz)

@@ -241,7 +241,7 @@ def _run(path: Path, k: int, recipe: Recipe, platform: RobotDescription, battery
     sig = {role: _values(s, df, path) for role, s in recipe.signals.items()}
     if "v" in sig and "omega" in sig:
         v, om = sig["v"], sig["omega"]
-        wheels = (sig["wheel_left"], sig["wheel_right"]) if "wheel_left" in sig else geo.wheel_speeds(v, om)
+        wheels = (sig["wheel_left"], sig["wheel_right"]) if "wheel_left" in sig else geo.derived_wheel_speeds(v, om)
     else:
         lin = recipe.signals["wheel_left"].linear
         wl, wr = sig["wheel_left"], sig["wheel_right"]
@@ -255,6 +255,9 @@ def _run(path: Path, k: int, recipe: Recipe, platform: RobotDescription, battery
     extras = {col: values[name] if level is None else (values[name] == level).astype(float)
               for col, (name, level) in recipe.feature_columns().items()}
     names = [C.V, C.OMEGA, C.WHEEL_L, C.WHEEL_R, C.VOLTAGE, C.CURRENT, C.POWER, *extras]
+    no_wheels = bool(np.isnan(np.asarray(wheels[0], float)).all())     # a car: none logged, none derived
+    if no_wheels:
+        wheels = (np.zeros(len(df)), np.zeros(len(df)))                # (kept out of the finite-row check)
     y = np.column_stack([v, om, wheels[0], wheels[1], volt, current, power, *extras.values()])
     check_clock(t_raw, str(path), recipe.time.unit or "s", recipe.time.scale, max_gap_s, warnings)
     series = clean(t_raw, y, str(path), warnings)
@@ -276,8 +279,11 @@ def _run(path: Path, k: int, recipe: Recipe, platform: RobotDescription, battery
         row = pd.DataFrame({C.T: g - t0, C.SEGMENT: seg, "run": k} | {n: m[:, i] for i, n in enumerate(names)})
         row[C.ACC] = derive.derivative(row[C.V].to_numpy(), rate_hz)
         row[C.ALPHA] = derive.derivative(row[C.OMEGA].to_numpy(), rate_hz)
-        row[C.MOVING], row[C.TURNING] = geo.onset(row[C.WHEEL_L].to_numpy(), row[C.WHEEL_R].to_numpy(),
-                                                  row[C.OMEGA].to_numpy())
+        wl_, wr_ = row[C.WHEEL_L].to_numpy(), row[C.WHEEL_R].to_numpy()
+        if no_wheels:                    # a car: the onset from its rear axle's speeds, from its motion
+            wl_, wr_ = geo.wheel_speeds(row[C.V].to_numpy(), row[C.OMEGA].to_numpy())
+            row[C.WHEEL_L] = row[C.WHEEL_R] = np.nan
+        row[C.MOVING], row[C.TURNING] = geo.onset(wl_, wr_, row[C.OMEGA].to_numpy())
         rows.append(row)
     if not rows:
         raise IngestError(f"{path}: no segment longer than two grid steps at {rate_hz} Hz (gaps > {max_gap_s} s)")

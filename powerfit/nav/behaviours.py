@@ -236,7 +236,8 @@ class RotateToPath:
     """The NMPC's cost sees the heading only through the moves that follow, so facing away from
     the local goal at a standstill is a stationary point it cannot leave (any turn alone costs
     nothing more or less). There, as Nav2's RotationShimController does, turn in place toward
-    the goal for one period."""
+    the goal for one period. A car cannot: it creeps forward at a quarter of its top speed on full
+    lock toward the goal instead (its tightest circle)."""
 
     phase = Phase.after_solve
 
@@ -246,6 +247,10 @@ class RotateToPath:
             spun = self.turn(period.u, period.pose, nav.state.path[period.goal_index], nav.ctrl.s.omega_max_radps,
                              nav.settings)
             if spun is not None:
+                radius = nav.robot.description.geometry.min_turn_radius_m
+                if radius > 0:
+                    creep = 0.25 * nav.ctrl.s.v_max_mps
+                    spun = (creep, float(np.sign(spun[1]) * min(creep / radius, nav.ctrl.s.omega_max_radps)))
                 period.u, period.kind = spun, StepKind.rotate
         return False
 

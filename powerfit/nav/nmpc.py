@@ -269,6 +269,7 @@ class NMPC:
         import casadi as ca
 
         s, power, geo = self.s, self._power, self.platform.geometry
+        turn_radius = geo.min_turn_radius_m          # a car's tightest turn (0: turns in place)
         capacity_ah = self.platform.battery.capacity_ah
         clearance_m = geo.robot_radius_m + s.clearance_margin_m
         dt, n_rk, n_guard, interval = s.dt_s, s.rk4_steps, s.guard_points, self._interval
@@ -317,9 +318,12 @@ class NMPC:
             # each wheel's speed and each acceleration as a fraction of its limit, within ±1
             wl, wr = geo.wheel_speeds(u[0], u[1])
             h = interval(k)
-            return [(wr / p.wheel_limit, -1.0, 1.0), (wl / p.wheel_limit, -1.0, 1.0),
-                    ((u[0] - before[0]) / (h * s.accel_max_mps2), -1.0, 1.0),
-                    ((u[1] - before[1]) / (h * s.alpha_max_radps2), -1.0, 1.0)]
+            out = [(wr / p.wheel_limit, -1.0, 1.0), (wl / p.wheel_limit, -1.0, 1.0),
+                   ((u[0] - before[0]) / (h * s.accel_max_mps2), -1.0, 1.0),
+                   ((u[1] - before[1]) / (h * s.alpha_max_radps2), -1.0, 1.0)]
+            if turn_radius > 0:      # a car: |ω|·R_min ≤ |v|, squared to stay smooth at v = 0
+                out.append((((u[1] * turn_radius) ** 2 - u[0] ** 2) / s.v_max_mps ** 2, -ca.inf, 0.0))
+            return out
 
         uses_power = power is not None
         weights = {"goal": s.w_goal, "power": s.w_power if uses_power and s.mode is Mode.power else 0.0,

@@ -311,10 +311,66 @@ def _ompl_solve(m: OccupancyMap, grid: Grid, start: tuple[float, float], goal: t
     return raw, status, solve_s
 
 
+def _ompl_car(m: OccupancyMap, grid: Grid, start: tuple[float, float, float], goal: tuple[float, float, float],
+              radius_m: float, time_s: float, iterations: int | None, seed: int) -> np.ndarray | None:
+    """A car's path: OMPL's RRT* in the Reeds-Shepp space of its turning radius (arcs no tighter,
+    forward and in reverse), each state checked on the grid at a tenth of a cell; the path as
+    points 2 cm apart along the curves, None where no exact solution was found in the budget."""
+    from ompl import base as ob
+    from ompl import geometric as og
+
+    _seed_ompl(seed)
+    x0, x1, y0, y1 = m.extent
+    space = ob.ReedsSheppStateSpace(float(radius_m))
+    bounds = ob.RealVectorBounds(2)
+    bounds.setLow(0, x0)
+    bounds.setHigh(0, x1)
+    bounds.setLow(1, y0)
+    bounds.setHigh(1, y1)
+    space.setBounds(bounds)
+    si = ob.SpaceInformation(space)
+    si.setStateValidityChecker(lambda st: bool(grid.free(np.array([st.getX(), st.getY()]))[()]))
+    si.setStateValidityCheckingResolution(max(1e-4, 0.1 * m.resolution_m / max(x1 - x0, y1 - y0)))
+    si.setup()
+    a, b = space.allocState(), space.allocState()
+    a.setXY(float(start[0]), float(start[1]))
+    a.setYaw(float(start[2]))
+    b.setXY(float(goal[0]), float(goal[1]))
+    b.setYaw(float(goal[2]))
+    pdef = ob.ProblemDefinition(si)
+    pdef.setStartAndGoalStates(a, b, 0.05)
+    pdef.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
+    pl = og.RRTstar(si)
+    pl.setProblemDefinition(pdef)
+    pl.setup()
+    if iterations is None:
+        pl.solve(float(time_s))
+    else:
+        asked = [0]
+
+        def done() -> bool:
+            asked[0] += 1
+            return asked[0] > iterations
+
+        pl.solve(ob.PlannerTerminationCondition(done))
+    out = None
+    try:
+        if pdef.hasExactSolution():
+            sol = pdef.getSolutionPath()
+            sol.interpolate(max(2, int(sol.length() / 0.02)))
+            out = np.array([[sol.getState(i).getX(), sol.getState(i).getY()] for i in range(sol.getStateCount())])
+    finally:
+        pl.clear()
+        del pl, pdef, si, space, a, b
+        gc.collect()
+    return out
+
+
 def plan_path(m: OccupancyMap, start: tuple[float, float], goal: tuple[float, float], *,
               planner: Planner | str = Planner.rrtstar, time_s: float = 0.5, seed: int = 0,
               inflation_m: float = REFERENCE_INFLATION_M, spacing_m: float = 0.02,
-              free_start_m: float = 0.0, iterations: int | None = None) -> PlanResult:
+              free_start_m: float = 0.0, iterations: int | None = None, turn_radius_m: float = 0.0,
+              heading: float | None = None) -> PlanResult:
     """Plan a collision-free reference path from ``start`` to ``goal`` (metres).
 
     The planner runs for ``time_s`` seconds, or — reproducibly, whatever the machine's load —
@@ -325,6 +381,10 @@ def plan_path(m: OccupancyMap, start: tuple[float, float], goal: tuple[float, fl
     ``free_start_m`` > 0 clears the *inflation* (never an occupied cell) within that radius of
     the start: a robot that stands inside a margin drawn around an obstacle it has just seen
     can still plan its way out.
+
+    ``turn_radius_m`` > 0 is a car's tightest turn: its path is planned in OMPL's Reeds-Shepp space
+    from its ``heading``, arriving along the exact grid path's last leg, with arcs no tighter
+    (the grid path where the sampler finds none in the budget, saying so).
     """
     planner = Planner(planner)
     if not time_s > 0:
@@ -344,6 +404,9 @@ def plan_path(m: OccupancyMap, start: tuple[float, float], goal: tuple[float, fl
             where = "outside the map" if not (0 <= r < grid.rows and 0 <= c < grid.cols) else \
                 f"in an obstacle (inflated by {inflation_m} m)"
             raise PlanningError(f"{name} ({p[0]:.3f}, {p[1]:.3f}) is {where}; choose a free {name}")
+    if turn_radius_m > 0:
+        return _car_path(m, grid, start, goal, inflation_m, turn_radius_m, heading, time_s, iterations, seed,
+                         spacing_m)
     if planner is Planner.grid:
         t0 = time.perf_counter()
         raw = _grid_search(grid, start, goal, inflation_m)
@@ -365,6 +428,27 @@ def plan_path(m: OccupancyMap, start: tuple[float, float], goal: tuple[float, fl
         short = _shortcut(grid, raw)
     path = resample_path(short, spacing_m)
     return PlanResult(path, raw, path_length(short), used, solve_s)
+
+
+def _car_path(m: OccupancyMap, grid: Grid, start: tuple[float, float], goal: tuple[float, float], inflation_m: float,
+              radius_m: float, heading: float | None, time_s: float, iterations: int | None, seed: int,
+              spacing_m: float) -> PlanResult:
+    t0 = time.perf_counter()
+    raw = _grid_search(grid, start, goal, inflation_m)
+    short = _pull_taut(grid, raw)
+    last = short[-1] - short[-2] if len(short) > 1 else np.array([1.0, 0.0])
+    first = short[1] - short[0] if len(short) > 1 else last
+    th0 = float(np.arctan2(first[1], first[0])) if heading is None else float(heading)
+    with _OMPL_LOCK:
+        car = _ompl_car(m, grid, (start[0], start[1], th0), (goal[0], goal[1], float(np.arctan2(last[1], last[0]))),
+                        radius_m, time_s, iterations, seed)
+    if car is None:
+        budget = f"{time_s} s" if iterations is None else f"{iterations} iterations"
+        return PlanResult(resample_path(short, spacing_m), raw, path_length(short),
+                          f"grid (no Reeds-Shepp path of radius {radius_m:.3g} m in {budget}: the car may not "
+                          "follow its corners)", time.perf_counter() - t0)
+    return PlanResult(resample_path(car, spacing_m), car, path_length(car), f"reeds_shepp (radius {radius_m:.3g} m)",
+                      time.perf_counter() - t0)
 
 
 def grid_optimum_m(m: OccupancyMap, inflated: np.ndarray, start: tuple[float, float],
@@ -415,9 +499,11 @@ def pull_taut(m: OccupancyMap, inflated: np.ndarray, path: np.ndarray) -> np.nda
 
 def reference_path(known: OccupancyMap, start: tuple[float, float], goal: tuple[float, float],
                    platform: RobotDescription, *, planner: Planner | str = Planner.rrtstar,
-                   seed: int = 0) -> PlanResult:
+                   seed: int = 0, heading: float | None = None) -> PlanResult:
     """The reference path every command drives: ``planner`` on the map the robot knows, inflated by
     :func:`reference_inflation_m`, with the iteration budget :data:`REFERENCE_ITERATIONS` (so the
-    same call gives the same path under any load)."""
+    same call gives the same path under any load); a car's, from its ``heading``, with arcs no
+    tighter than its turning radius."""
     return plan_path(known, start, goal, planner=planner, seed=seed, inflation_m=reference_inflation_m(platform),
-                     iterations=REFERENCE_ITERATIONS)
+                     iterations=REFERENCE_ITERATIONS, turn_radius_m=platform.geometry.min_turn_radius_m,
+                     heading=heading)

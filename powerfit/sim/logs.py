@@ -28,7 +28,7 @@ import numpy as np
 from powerfit.core.choices import LogFormat
 from powerfit.core.errors import ConfigError
 from powerfit.core.outputs import atomic_path
-from powerfit.core.robot import RobotDescription
+from powerfit.core.robot import Drive, RobotDescription
 from powerfit.sim import sensors
 from powerfit.sim.robot import Simulator
 from powerfit.sim.world import World
@@ -101,8 +101,10 @@ def message_streams(run: SimRun) -> list[Stream]:
     streams.append(Stream("/odom", TOPICS["/odom"], st, lg,
                           {"x": od["x"], "y": od["y"], "qz": qz, "qw": qw, "v": od["v"], "omega": od["omega"]}))
     streams.append(Stream("/tf", TOPICS["/tf"], st, lg, {"x": od["x"], "y": od["y"], "qz": qz, "qw": qw}))
-    streams.append(Stream("/joint_states", TOPICS["/joint_states"], st, st + lat(st.size, 1, 6),
-                          {"pos_l": od["pos_l"], "pos_r": od["pos_r"], "vel_l": od["vel_l"], "vel_r": od["vel_r"]}))
+    joints = Stream("/joint_states", TOPICS["/joint_states"], st, st + lat(st.size, 1, 6),
+                    {"pos_l": od["pos_l"], "pos_r": od["pos_r"], "vel_l": od["vel_l"], "vel_r": od["vel_r"]})
+    if p.geometry.drive is not Drive.ackermann:      # a car's one drive motor: no wheel encoders to publish
+        streams.append(joints)
     bt = sensors.battery_times(p, tr, rng)
     bat = sensors.battery(p, tr, bt, rng)
     st = run.epoch_ns + np.round(bt * 1e9).astype(np.int64)

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from powerfit.core.errors import SimulationError
-from powerfit.core.robot import RobotDescription
+from powerfit.core.robot import Drive, RobotDescription
 from powerfit.sim.power import true_power_w
 from powerfit.sim.world import World
 
@@ -32,13 +32,14 @@ def wheel_targets(p: RobotDescription, v_mps: float, omega_radps: float,
                   voltage_v: float) -> tuple[float, float]:
     """Wheel speed targets (rad/s) for a command, as the firmware computes them.
 
-    The command is clamped to the firmware limits, turned into wheel speeds by thesis
-    eq. 3.5–3.6, and each wheel is clamped to the servo's limit at the present supply voltage
+    The command is clamped to the firmware limits (a car's turn rate also to its speed over its
+    tightest turn's radius: it cannot turn in place), turned into wheel speeds by thesis
+    eq. 3.5–3.6 (a car's driven rear wheels, through its differential), and each wheel is clamped to the servo's limit at the present supply voltage
     (thesis table 3.7) — which is why, at high commands, the robot falls short of them.
     """
     lim, g = p.limits, p.geometry
     v = float(np.clip(v_mps, -lim.v_max_mps, lim.v_max_mps))
-    w = float(np.clip(omega_radps, -lim.omega_max_radps, lim.omega_max_radps))
+    w = float(g.steerable(v, np.clip(omega_radps, -lim.omega_max_radps, lim.omega_max_radps)))  # a car: its turn radius
     wl, wr = g.wheel_speeds(v, w)
     cap = float(lim.wheel_limit(voltage_v))
     return float(np.clip(wl, -cap, cap)), float(np.clip(wr, -cap, cap))
@@ -134,6 +135,7 @@ class Simulator:
             raise SimulationError(f"start ({x}, {y}) is within {params.geometry.robot_radius_m} m of an obstacle")
         self.t_s, self.x, self.y, self.theta = 0.0, float(x), float(y), float(th)
         self.wl = self.wr = 0.0
+        self._curve = 0.0                    # a car's steering: its rear wheels' spread over their sum
         self.phi_l = self.phi_r = 0.0
         if voltage0_v is None:              # the thesis's 12.3 V for a 3S LiPo; 90 % charge for any other pack
             b = params.battery
@@ -159,8 +161,17 @@ class Simulator:
             v_mps = omega_radps = 0.0
         tl, tr = wheel_targets(p, v_mps, omega_radps, self.voltage_v)
         k = np.arange(1, n + 1) * (p.limits.wheel_accel_max_radps2 * dt)
-        wl = self.wl + np.clip(tl - self.wl, -k, k)
-        wr = self.wr + np.clip(tr - self.wr, -k, k)
+        if g.drive is Drive.ackermann:
+            # a car: the drive motor ramps the rear axle's speed, the steering holds the curvature
+            # (each wheel ramping on its own would pivot the car tighter than it can steer)
+            r0, rt = (self.wl + self.wr) / 2, (tl + tr) / 2
+            if abs(rt) > 1e-9:
+                self._curve = (tr - tl) / (tr + tl)          # the rear wheels' spread over their sum
+            axle = r0 + np.clip(rt - r0, -k, k)
+            wl, wr = axle * (1 - self._curve), axle * (1 + self._curve)
+        else:
+            wl = self.wl + np.clip(tl - self.wl, -k, k)
+            wr = self.wr + np.clip(tr - self.wr, -k, k)
         acc_l = np.diff(wl, prepend=self.wl) / dt
         acc_r = np.diff(wr, prepend=self.wr) / dt
         # slip: slowly varying ground-speed error per wheel (odometry does not see it)
