@@ -90,6 +90,10 @@ def lattice_reference(m: OccupancyMap, start: tuple[float, float, float], goal: 
     from powerfit.nav.energy_plan import energy_aware_path
     from powerfit.nav.planning import path_length, pull_taut, resample_path
 
+    if robot.geometry.min_turn_radius_m > 0:
+        raise ConfigError(f"--objective {objective.value}: the lattice's routes turn in place, which the {robot.name} "
+                          f"(a car, turning radius {robot.geometry.min_turn_radius_m:.3g} m) cannot; plan it with "
+                          "--objective shortest (arcs in OMPL's Reeds-Shepp space)")
     if m.terrain is not None and not model_terrains(power) and not isinstance(power, TerrainAware):
         m = dataclasses.replace(m, terrain=None)     # the model prices every ground alike: one floor to it
     inflated = inflate(m, reference_inflation_m(robot))

@@ -72,3 +72,13 @@ def test_nav_plans_arcs_the_car_can_drive_and_drives_them() -> None:
     square = dataclasses.replace(CAR, geometry=dataclasses.replace(CAR.geometry, drive="differential",
                                                                    wheelbase_m=None, steer_max_rad=None))
     assert square.geometry.min_turn_radius_m == 0.0
+
+
+def test_the_energy_lattice_refuses_a_car() -> None:
+    """The lattice's routes turn in place: a car's is planned with the shortest objective instead."""
+    from powerfit.routes import lattice_reference
+    from powerfit.sim import known_map
+
+    with pytest.raises(ConfigError, match=r"f1tenth \(a car, turning radius 0.742 m\) cannot; .*--objective shortest"):
+        lattice_reference(known_map(bundled_world("thesis_config1")), (0.0, 0.0, 0.0), (1.8, 1.8),
+                          lambda *a: 1.0, CAR, v_max_mps=1.0, omega_max_radps=1.0, accel_mps2=1.0)
