@@ -74,6 +74,8 @@ class NavRequest:
     planner: Planner | None = None          # None: RRT* for the thesis profile, the grid search otherwise
     robot: RobotKind = RobotKind.sim
     topics: tuple[str, str, str, str] = ("/odom", "/scan", "/battery_state", "/cmd_vel")
+    #: a battery that is no BatteryState: TOPIC.FIELD of its pack voltage and its discharge current
+    battery_fields: tuple[str, str] | None = None
     twist_stamped: bool = False         # ROS 2: commands as geometry_msgs/TwistStamped
     wait_s: float = 10.0
     seed: int = 0
@@ -160,7 +162,7 @@ def _robot(req: NavRequest, world: Any, start: tuple[float, float, float]) -> Ro
         return SimRobot(Simulator(req.platform, world, start=start, seed=req.seed), seed=req.seed)
     from powerfit.ros.robot import RosTopics
 
-    topics = RosTopics(*req.topics, cmd_vel_stamped=req.twist_stamped)
+    topics = RosTopics(*req.topics, cmd_vel_stamped=req.twist_stamped, battery_fields=req.battery_fields)
     if req.robot is RobotKind.ros1:
         from powerfit.ros.robot import Ros1Robot
 

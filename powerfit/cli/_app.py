@@ -39,6 +39,7 @@ PLACEHOLDERS = {
     "platform": "NAME|FILE", "world": "NAME|FILE", "source": "NAME|FILE", "typestore": "NAME|DIR",
     "start": "X,Y[,TH]", "goal": "X,Y", "target": "COLUMN", "features": "COLUMNS", "operators": "OPS",
     "current_topic": "TOPIC", "odom_topic": "TOPIC", "scan_topic": "TOPIC", "battery_topic": "TOPIC",
+    "battery_voltage": "TOPIC.FIELD", "battery_current": "TOPIC.FIELD",
     "cmd_topic": "TOPIC", "scheduler": "ADDRESS", "configs": "LIST", "params": "FILE", "topic": "ROLE=TOPIC",
     "recipe": "NAME|FILE", "objective": "shortest|energy|time",
 }
@@ -51,7 +52,7 @@ PANELS: dict[str, dict[str, tuple[str, ...]]] = {
             "Robot and power model": ("platform", "model", "no_power", "allow_other_model", "reserve", "learn_terrain"),
             "Controller": ("params", "profile", "mode", "power_weight", "avoid", "solver", "shooting", "jit",
                            "localization", "time_limit", "recover_after", "monitor_margin", "seed"),
-            "ROS": ("robot", "odom_topic", "scan_topic", "battery_topic", "cmd_topic", "twist_stamped", "wait",
+            "ROS": ("robot", "odom_topic", "scan_topic", "battery_topic", "battery_voltage", "battery_current", "cmd_topic", "twist_stamped", "wait",
                     "serve")},
     "ingest": {"Signals": ("platform", "recipe", "topic", "current_topic", "current_raw", "soc", "capacity",
                            "typestore", "recover"),

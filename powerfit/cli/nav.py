@@ -95,6 +95,8 @@ def nav_cmd(
     odom_topic: str = typer.Option("/odom", "--odom-topic", help="ROS robots: odometry topic."),
     scan_topic: str = typer.Option("/scan", "--scan-topic", help="ROS robots: lidar scan topic."),
     battery_topic: str = typer.Option("/battery_state", "--battery-topic", help="ROS robots: battery state topic (voltage, current)."),
+    battery_voltage: str = typer.Option(None, "--battery-voltage", help="ROS robots whose battery is no BatteryState: the pack voltage as TOPIC.FIELD of any message (a Jackal's /status.measured_battery), with --battery-current."),
+    battery_current: str = typer.Option(None, "--battery-current", help="With --battery-voltage: the discharge current (positive while discharging) as TOPIC.FIELD of the same topic (/status.total_current)."),
     cmd_topic: str = typer.Option("/cmd_vel", "--cmd-topic", help="ROS robots: velocity command topic."),
     twist_stamped: bool = typer.Option(False, "--twist-stamped", help="ROS 2 robots: send geometry_msgs/TwistStamped on the command topic (as Jazzy's Nav2 with enable_stamped_cmd_vel) instead of Twist."),
     wait: float = typer.Option(10.0, "--wait", help="ROS robots: seconds to wait for the ROS master and each topic at start."),
@@ -128,6 +130,7 @@ def nav_cmd(
         platform=robot_description, model=model, power_term=not no_power, params=resolved,
         avoid=avoid, robot=robot, localization=localization, planner=planner,
         topics=(odom_topic, scan_topic, battery_topic, cmd_topic), twist_stamped=twist_stamped,
+        battery_fields=_battery_fields(battery_voltage, battery_current),
         wait_s=positive(wait, "--wait", "seconds"),
         seed=seed, reserve=reserve, objective=objective, allow_other_model=allow_other_model, terrain=terrain)
     force = force or is_refusal(output)      # a refusal's folder never blocks the corrected command
@@ -174,6 +177,14 @@ def nav_cmd(
         raise typer.Exit(1)
     if req.robot is RobotKind.sim:
         physics_note(req.platform)
+
+
+def _battery_fields(voltage: str | None, current: str | None) -> tuple[str, str] | None:
+    """--battery-voltage and --battery-current, both or neither."""
+    if (voltage is None) != (current is None):
+        raise ConfigError("--battery-voltage and --battery-current go together: the pack voltage and the discharge "
+                          "current, TOPIC.FIELD of one topic (e.g. /status.measured_battery, /status.total_current)")
+    return None if voltage is None or current is None else (voltage, current)
 
 
 def _report(out: Any, output: Path, req: Any) -> None:

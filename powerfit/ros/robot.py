@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from powerfit.core.errors import ControlError
+from powerfit.core.errors import ConfigError, ControlError
 from powerfit.core.interfaces import Observation, RunTruth, TruthSample
 from powerfit.core.poses import compose, invert
 from powerfit.core.robot import RobotDescription
@@ -74,6 +74,47 @@ class RosTopics:
     battery: str = "/battery_state"
     cmd_vel: str = "/cmd_vel"
     cmd_vel_stamped: bool = False        # geometry_msgs/TwistStamped, as Jazzy's Nav2 sends with enable_stamped_cmd_vel
+    #: a battery that is no BatteryState: TOPIC.FIELD of its pack voltage and of its discharge current
+    #: (positive while discharging), fields of one message of any type (a Jackal's /status)
+    battery_fields: tuple[str, str] | None = None
+
+    def __post_init__(self) -> None:
+        if self.battery_fields is not None:
+            topics = {f.partition(".")[0] for f in self.battery_fields}
+            if len(topics) != 1 or any(not f.partition(".")[2] for f in self.battery_fields):
+                raise ConfigError(f"--battery-voltage {self.battery_fields[0]} and --battery-current "
+                                  f"{self.battery_fields[1]}: fields (TOPIC.FIELD) of one topic, e.g. "
+                                  "/status.measured_battery and /status.total_current")
+            object.__setattr__(self, "battery", topics.pop())
+
+
+def field_of(msg: Any, path: str) -> float:
+    """A message's field at a dotted path, as a number; ``ControlError`` names a path it lacks."""
+    value = msg
+    for part in path.split("."):
+        if not hasattr(value, part):
+            fields = ", ".join(getattr(value, "__slots__", None) or getattr(value, "__dataclass_fields__", {}) or ())
+            raise ControlError(f"battery field {path!r}: the message has no {part!r} (its fields: {fields})")
+        value = getattr(value, part)
+    try:
+        return float(value)
+    except (TypeError, ValueError) as err:
+        raise ControlError(f"battery field {path!r} holds {type(value).__name__}, not a number") from err
+
+
+def ros1_name(msgtype: str) -> str:
+    """``pkg/Type`` as rosbags names it: ``pkg/msg/Type``."""
+    return msgtype.replace("/", "/msg/", 1) if "/msg/" not in msgtype else msgtype
+
+
+def ros1_typestore(msgtype: str, definition: str) -> Any:
+    """A rosbags typestore that knows ``msgtype`` from its full ROS 1 definition (with the
+    definitions of the types it uses, as a publisher sends it)."""
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    store = get_typestore(Stores.ROS1_NOETIC)
+    store.register(get_types_from_msg(definition, ros1_name(msgtype)))
+    return store
 
 
 class RosRobotCore:
@@ -98,6 +139,7 @@ class RosRobotCore:
         self.energy_j = 0.0
         self.sensor_holds = 0             # periods held still for stale odometry or scan
         self._last_bat: tuple[float, float] | None = None
+        self.battery_error: str | None = None    # why the battery's messages could not be read
         self._t0 = 0.0
         self._odom_history: deque[tuple[float, float, float, float]] = deque(maxlen=ODOM_HISTORY)
 
@@ -125,12 +167,30 @@ class RosRobotCore:
         raise NotImplementedError
 
     # -- shared -------------------------------------------------------------------------
+    def _battery(self, msg: Any) -> tuple[float, float]:
+        """(pack voltage, discharge current) of a battery message: a BatteryState's (whose current
+        is negative while discharging, as ROS has it), or the fields the topics name."""
+        fields = self.topics.battery_fields
+        if fields is None:
+            return float(msg.voltage), -float(msg.current)
+        return field_of(msg, fields[0].partition(".")[2]), field_of(msg, fields[1].partition(".")[2])
+
     def _keep(self, key: str) -> Any:
         def callback(msg: Any) -> None:
             with self._lock:
                 if key == "tf":                        # only a map -> odom transform counts
                     self._keep_tf(msg)
                     return
+                if key == "battery":
+                    try:
+                        volt, discharge = self._battery(msg)
+                    except ControlError as err:        # (a callback's error is ROS's to swallow: kept, said when waited)
+                        self.battery_error = str(err)
+                        return
+                    t = self._stamp_s(msg)
+                    if self._last_bat is not None and t > self._last_bat[0]:
+                        self.energy_j += volt * discharge * (t - self._last_bat[0])
+                    self._last_bat = (t, volt * discharge)
                 self._latest[key] = msg
                 self._wall[key] = time.monotonic()
                 if key == "odom":
@@ -138,12 +198,6 @@ class RosRobotCore:
                     self._odom_history.append((self._stamp_s(msg), x, y, yaw))
                 if key == "scan":
                     self._scans += 1
-                if key == "battery":
-                    t = self._stamp_s(msg)
-                    pw = float(msg.voltage) * -float(msg.current)        # ROS: current < 0 while discharging
-                    if self._last_bat is not None and t > self._last_bat[0]:
-                        self.energy_j += pw * (t - self._last_bat[0])
-                    self._last_bat = (t, pw)
         return callback
 
     def _keep_tf(self, msg: Any) -> None:
@@ -166,6 +220,8 @@ class RosRobotCore:
         while time.monotonic() < deadline and not all(k in self._wall for k in need):
             time.sleep(0.02)
         missing = [getattr(self.topics, k) for k in ("odom", "scan", "battery") if k not in self._wall]
+        if "battery" not in self._wall and self.battery_error is not None:
+            raise ControlError(f"{self.topics.battery}: {self.battery_error}")
         if missing:
             raise ControlError(f"no messages on {', '.join(missing)} within {self.wait_s:g} s: {hint}, and are the "
                                "topic names right (--odom-topic, --scan-topic, --battery-topic)?")
@@ -203,7 +259,7 @@ class RosRobotCore:
         ang = sc.angle_min + np.arange(r.size) * sc.angle_increment + syaw
         ok = np.isfinite(r) & (r >= sc.range_min) & (r <= sc.range_max)
         scan_xy = np.column_stack([sx + r[ok] * np.cos(ang[ok]), sy + r[ok] * np.sin(ang[ok])])
-        volt, discharge = float(bat.voltage), -float(bat.current)     # (ROS: discharge negative)
+        volt, discharge = self._battery(bat)
         pack = self.description.battery
         return Observation(self._now() - self._t0, x, y, yaw, od.twist.twist.linear.x, od.twist.twist.angular.z,
                            scan_xy, volt, discharge, pack.soc_at_ocv(float(pack.ocv_under_load(volt, discharge))),
@@ -240,7 +296,10 @@ class Ros1Robot(RosRobotCore):
         self._pub = rospy.Publisher(topics.cmd_vel, Twist, queue_size=1)
         for key, name, kind in (("odom", topics.odom, Odometry), ("scan", topics.scan, LaserScan),
                                 ("battery", topics.battery, BatteryState)):
-            rospy.Subscriber(name, kind, self._keep(key), queue_size=1)
+            if key == "battery" and topics.battery_fields is not None:     # any type, decoded from its definition
+                rospy.Subscriber(name, rospy.AnyMsg, self._decoded(self._keep(key)), queue_size=1)
+            else:
+                rospy.Subscriber(name, kind, self._keep(key), queue_size=1)
         if map_from_tf:
             from tf2_msgs.msg import TFMessage
 
@@ -251,7 +310,26 @@ class Ros1Robot(RosRobotCore):
         return float(self.rospy.get_time())
 
     def _stamp_s(self, msg: Any) -> float:
-        return float(msg.header.stamp.to_sec())
+        stamp = getattr(getattr(msg, "header", None), "stamp", None)
+        if stamp is None:                      # a message without a header: when it arrived
+            return self._now()
+        if hasattr(stamp, "to_sec"):
+            return float(stamp.to_sec())
+        return float(stamp.sec) + float(stamp.nanosec) * 1e-9       # decoded by rosbags
+
+    def _decoded(self, keep: Any) -> Any:
+        """A callback for ``rospy.AnyMsg``: the raw message decoded by rosbags from the definition its
+        publisher sent in the connection header (no Python package of the type is needed)."""
+        stores: dict[str, Any] = {}
+
+        def callback(raw: Any) -> None:
+            header = raw._connection_header
+            msgtype = header["type"]
+            store = stores.get(msgtype)
+            if store is None:
+                store = stores[msgtype] = ros1_typestore(msgtype, header["message_definition"])
+            keep(store.deserialize_ros1(raw._buff, ros1_name(msgtype)))
+        return callback
 
     def _publish(self, v: float, w: float) -> None:
         msg = self._Twist()

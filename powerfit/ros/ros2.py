@@ -180,8 +180,9 @@ class Ros2Robot(RosRobotCore):
         self.ros = Ros2Node.start(node_name)
         node = self.node = self.ros.node
         self._pub = node.create_publisher(TwistStamped if topics.cmd_vel_stamped else Twist, topics.cmd_vel, 10)
+        battery_kind = BatteryState if topics.battery_fields is None else self._published_type(topics.battery)
         for key, name, kind in (("odom", topics.odom, Odometry), ("scan", topics.scan, LaserScan),
-                                ("battery", topics.battery, BatteryState)):
+                                ("battery", topics.battery, battery_kind)):
             node.create_subscription(kind, name, self._keep(key), qos_profile_sensor_data)
         if tf_kind is not None:
             node.create_subscription(tf_kind, "/tf", self._keep("tf"), 20)
@@ -220,11 +221,33 @@ class Ros2Robot(RosRobotCore):
 
         return Telemetry(self.ros)
 
+    def _published_type(self, topic: str) -> Any:
+        """The message class of what ``topic`` carries, for a battery read by its fields: the type its
+        publishers advertise, imported from its Python package (ROS 2 decodes only types it has)."""
+        import importlib
+
+        deadline = time.monotonic() + self.wait_s
+        while time.monotonic() < deadline:
+            types = dict(self.node.get_topic_names_and_types()).get(topic)
+            if types:
+                pkg, _, name = types[0].partition("/msg/")
+                try:
+                    return getattr(importlib.import_module(f"{pkg}.msg"), name)
+                except (ImportError, AttributeError) as err:
+                    raise ConfigError(f"{topic} carries {types[0]}, whose Python package ({pkg}) is not installed "
+                                      "here: install it or source its workspace to read its fields over ROS 2") from err
+            time.sleep(0.05)
+        raise ControlError(f"no publisher of {topic} within {self.wait_s:g} s: is the robot running on this "
+                           "ROS_DOMAIN_ID?")
+
     def _now(self) -> float:
         return float(self.node.get_clock().now().nanoseconds) / 1e9
 
     def _stamp_s(self, msg: Any) -> float:
-        return float(msg.header.stamp.sec + msg.header.stamp.nanosec / 1e9)
+        stamp = getattr(getattr(msg, "header", None), "stamp", None)
+        if stamp is None:                      # a message without a header: when it arrived
+            return self._now()
+        return float(stamp.sec + stamp.nanosec / 1e9)
 
     def _publish(self, v: float, w: float) -> None:
         if not self.ros.context.ok():
