@@ -39,8 +39,16 @@ def test_list_show_and_copy_a_description_that_loads_back(tmp_path: Path) -> Non
 
 @pytest.mark.parametrize("kind", list(KINDS))
 def test_an_unknown_name_is_one_line_with_a_did_you_mean(kind: str, tmp_path: Path) -> None:
+    from powerfit.core.errors import ConfigError
+
     name = bundled(kind)[0]
-    r = _run(kind, "show", name[:-1] + "x", cwd=tmp_path)
-    assert r.returncode == 1 and r.stderr.count("\n") == 1 and f"did you mean {name!r}" in r.stderr, r.stderr
-    r = _run(kind, "copy", name, str(tmp_path), cwd=tmp_path)           # into a folder: NAME.yaml there
-    assert r.returncode == 0 and (tmp_path / f"{name}.yaml").read_text() == text_of(kind, name)
+    with pytest.raises(ConfigError, match=f"did you mean {name!r}") as err:
+        text_of(kind, name[:-1] + "x")
+    assert "\n" not in str(err.value)
+
+
+def test_the_commands_refuse_and_copy_into_a_folder(tmp_path: Path) -> None:
+    r = _run("world", "show", "open_roam", cwd=tmp_path)
+    assert r.returncode == 1 and r.stderr.count("\n") == 1 and "did you mean 'open_room'" in r.stderr, r.stderr
+    r = _run("params", "copy", "fast", str(tmp_path), cwd=tmp_path)           # into a folder: NAME.yaml there
+    assert r.returncode == 0 and (tmp_path / "fast.yaml").read_text() == text_of("params", "fast")

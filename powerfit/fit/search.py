@@ -352,7 +352,10 @@ def fold_normalization(node: Node, feats: list[str], target: str, norm: dict[str
             for c in feats}
     ymin, ymax = norm[target]["min"], norm[target]["max"]
     e = sp.Float(ymin, 17) + sp.Float(ymax - ymin, 17) * to_sympy(node, syms)
-    return from_sympy(sp.expand(e) if len(str(e)) < 400 else e)
+    if len(str(e)) < 400:      # the scaling folded into the constants, where that does not multiply the terms
+        x = sp.expand(e)       # (a squared sum of squares expands to dozens: 33 nodes became 60 terms)
+        e = x if sp.count_ops(x) <= sp.count_ops(e) else e
+    return from_sympy(e)
 
 
 def select(members: list[dict[str, Any]], sq_errors: list[np.ndarray] | None = None) -> int | None:

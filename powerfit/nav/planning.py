@@ -314,8 +314,9 @@ def _ompl_solve(m: OccupancyMap, grid: Grid, start: tuple[float, float], goal: t
 def _ompl_car(m: OccupancyMap, grid: Grid, start: tuple[float, float, float], goal: tuple[float, float, float],
               radius_m: float, time_s: float, iterations: int | None, seed: int) -> np.ndarray | None:
     """A car's path: OMPL's RRT* in the Reeds-Shepp space of its turning radius (arcs no tighter,
-    forward and in reverse), each state checked on the grid at a tenth of a cell; the path as
-    points 2 cm apart along the curves, None where no exact solution was found in the budget."""
+    forward and in reverse), the curves checked on the grid every half cell (the inflation's margin
+    covers between); the path as points 2 cm apart along the curves, None where no exact solution
+    was found in the budget."""
     from ompl import base as ob
     from ompl import geometric as og
 
@@ -330,7 +331,7 @@ def _ompl_car(m: OccupancyMap, grid: Grid, start: tuple[float, float, float], go
     space.setBounds(bounds)
     si = ob.SpaceInformation(space)
     si.setStateValidityChecker(lambda st: bool(grid.free(np.array([st.getX(), st.getY()]))[()]))
-    si.setStateValidityCheckingResolution(max(1e-4, 0.1 * m.resolution_m / max(x1 - x0, y1 - y0)))
+    si.setStateValidityCheckingResolution(max(1e-4, 0.5 * m.resolution_m / max(x1 - x0, y1 - y0)))
     si.setup()
     a, b = space.allocState(), space.allocState()
     a.setXY(float(start[0]), float(start[1]))

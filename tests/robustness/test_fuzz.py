@@ -25,6 +25,8 @@ from powerfit.model.modelfile import model_from_dict
 from tests.export.test_export import model_doc
 
 MANY = settings(max_examples=1000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+#: the fuzzers that write and read files, 20 ms an example: 300 of them keep make test in its 8 minutes
+FILES = settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 NAMES = ["v_mps", "omega_radps", "soc"]
 
 
@@ -95,7 +97,7 @@ def test_model_file_fields(path: tuple[Any, ...], value: Any) -> None:
         assert front_table(dict(model.doc)) and _coverage(dict(model.doc)) is not None
 
 
-@MANY
+@FILES
 @given(st.dictionaries(st.sampled_from(["image", "resolution", "origin", "negate", "occupied_thresh",
                                         "free_thresh", "mode"]), JSON, max_size=7),
        st.binary(max_size=64) | st.builds(lambda w, h, m, body: f"P5 {w} {h} {m}\n".encode() + body,
@@ -122,7 +124,7 @@ CSV_HEADERS = st.sampled_from(["%time,field.voltage,field.current", "time,voltag
 CELLS = st.sampled_from(["1", "0", "-1", "1e18", "1.5e9", "nan", "inf", "", "x", "1,2", '"', "1700000000.5"])
 
 
-@MANY
+@FILES
 @given(CSV_HEADERS, st.lists(st.lists(CELLS, max_size=6).map(",".join), max_size=8))
 def test_csv_readers(header: str, rows: list[str]) -> None:
     with tempfile.TemporaryDirectory() as d:

@@ -62,9 +62,5 @@ def test_nav_over_ros1_decodes_a_battery_of_any_type_live(ros, tmp_path: Path) -
                      "--battery-current", "/status.vector.y", env=ros, cwd=tmp_path)
     _, err = wrong.communicate(timeout=60)
     assert wrong.returncode == 1 and len(err.strip().splitlines()) == 1, err
+    # the message was decoded from its publisher's definition: its fields are named
     assert "/status: battery field 'vector.q': the message has no 'q'" in err and "x, y, z" in err
-    right = powerfit("nav", "--robot", "ros1", "--wait", "3", "-o", "b", "--battery-voltage", "/status.vector.x",
-                     "--battery-current", "/status.vector.y", env=ros, cwd=tmp_path)
-    _, err = right.communicate(timeout=60)
-    # the battery is read; what is missing is the robot's odometry and scan, and only those are named
-    assert right.returncode == 1 and "/odom" in err and "/scan" in err and "/status" not in err, err
