@@ -38,7 +38,7 @@ import numpy as np
 
 from powerfit.core.robot import RobotDescription
 
-__all__ = ["Role", "guess_joined_recipe", "guess_recipe", "guess_roles"]
+__all__ = ["Role", "guess_joined_recipe", "guess_recipe"]
 
 _HEAD_LINES = 2000
 _WIDTH = 76
@@ -205,7 +205,7 @@ def _climbs(c: _Column) -> bool:
 
 
 def _current_kind(c: _Column) -> str:
-    if c.has(_COUNTER) or (c.has({"ah", "mah"})):
+    if c.has(_COUNTER):
         return "counter"
     if c.has(_PHASE):
         return "phase"
@@ -248,9 +248,9 @@ def _q(name: str) -> str:
     return name if re.fullmatch(r"[A-Za-z_][A-Za-z0-9_.\-]*", name) else json.dumps(name)
 
 
-def _flow(columns: Sequence[str], kind: str = "column", unit: str | None = None, extra: str = "") -> str:
+def _flow(columns: Sequence[str], kind: str = "column", unit: str | None = None) -> str:
     body = f"{kind}: {_q(columns[0])}" if kind == "column" else f"{kind}: [{', '.join(map(_q, columns))}]"
-    return "{" + body + (f", unit: {unit}" if unit else "") + extra + "}"
+    return "{" + body + (f", unit: {unit}" if unit else "") + "}"
 
 
 def _time_role(cols: Sequence[_Column]) -> Role | None:
@@ -266,15 +266,6 @@ def _time_role(cols: Sequence[_Column]) -> Role | None:
     return Role("time", _flow([tcol.name], unit=unit), _sure(tcol is timed, runs),
                 f"{'a time name' if tcol is timed else 'the first column'}"
                 f"{', running forward' if runs else ', NOT running forward'}; {why}", (tcol.name,))
-
-
-def guess_roles(names: Sequence[str], rows: list[list[str]], units: dict[str, str | None] | None = None,
-                robot: RobotDescription | None = None) -> list[Role]:
-    """The roles found among ``names`` (values in ``rows``), in recipe order."""
-    cols = _columns(names, rows, units or {})
-    time = _time_role(cols)
-    return ([time] if time else []) + _signal_roles([c for c in cols if time is None or c.name not in time.columns],
-                                                    robot)
 
 
 def _signal_roles(cols: Sequence[_Column], robot: RobotDescription | None) -> list[Role]:
