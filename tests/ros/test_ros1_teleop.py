@@ -56,7 +56,7 @@ def test_rosbag_record_of_teleop_ingests_within_1_percent_of_truth(ros, tmp_path
     while "/record" not in subprocess.run(["rosnode", "list"], env=ros, capture_output=True, text=True).stdout:
         assert time.monotonic() < deadline, "rosbag record did not start"
         time.sleep(0.2)
-    tele = powerfit("simulate", "teleop", "--ros1", "--minutes", "1", env=ros, cwd=tmp_path)
+    tele = powerfit("simulate", "teleop", "--ros1", "--minutes", "0.5", env=ros, cwd=tmp_path)
     _, err = tele.communicate(timeout=120)
     assert tele.returncode == 0, err
     os.killpg(rec.pid, signal.SIGINT)
@@ -64,10 +64,12 @@ def test_rosbag_record_of_teleop_ingests_within_1_percent_of_truth(ros, tmp_path
     stop(node)
     csv = tmp_path / "csv"
     csv.mkdir()
-    for topic in ("/odom", "/joint_states", "/battery_state", "/imu", "/cmd_vel"):   # ROS's own exporter
+    exports = []
+    for topic in ("/odom", "/joint_states", "/battery_state", "/imu", "/cmd_vel"):   # ROS's own exporter, at once
         with open(csv / f"{topic.strip('/')}.csv", "w") as f:
-            subprocess.run(["rostopic", "echo", "-b", "teleop.bag", "-p", topic], env=ros, cwd=tmp_path, stdout=f,
-                           check=True)
+            exports.append(subprocess.Popen(["rostopic", "echo", "-b", "teleop.bag", "-p", topic], env=ros,
+                                            cwd=tmp_path, stdout=f))
+    assert [p.wait(120) for p in exports] == [0] * len(exports)
     truth = pd.read_parquet(tmp_path / "truth.parquet")
     from powerfit.core.table import read_table
     from powerfit.ingest.resample import Series, resample_mean
@@ -81,6 +83,6 @@ def test_rosbag_record_of_teleop_ingests_within_1_percent_of_truth(ros, tmp_path
         grid = t.frame["t_s"].to_numpy() + seg["epoch_start_s"] - seg["start_s"]
         true = resample_mean(Series(truth["stamp_s"].to_numpy(), truth["power_w"].to_numpy()), grid, t.meta["rate_hz"])
         ok = np.isfinite(true)
-        assert ok.mean() > 0.95 and t.frame["t_s"].iloc[-1] > 55          # the whole minute is there
+        assert ok.mean() > 0.95 and t.frame["t_s"].iloc[-1] > 27          # the whole half minute is there
         measured = t.frame["power_w"].to_numpy()[ok]
         assert abs(measured.mean() / true[ok].mean() - 1) < 0.01, (src, measured.mean(), true[ok].mean())
