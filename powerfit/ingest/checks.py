@@ -14,7 +14,7 @@ import pandas as pd
 from powerfit.core import columns as C
 from powerfit.core.robot import RobotDescription
 
-__all__ = ["OVER_LIMIT", "check_clock", "check_power", "robot_warnings"]
+__all__ = ["OVER_LIMIT", "TIME_UNITS_S", "check_clock", "check_power", "max_power_w", "robot_warnings"]
 
 #: how far past a limit a table's motion may go (odometry noise, a limit set a little low)
 OVER_LIMIT = 1.2
@@ -39,7 +39,7 @@ def check_power(frame: pd.DataFrame, where: str) -> None:
 #: a log whose rows share their stamps this many to one has a clock coarser than its rows
 REPEATS_PER_STAMP = 1.5
 #: time units a wrong one is told from, and their seconds
-_UNITS_S = (("ms", 1e-3), ("us", 1e-6), ("ns", 1e-9), ("s", 1.0), ("min", 60.0))
+TIME_UNITS_S = (("ms", 1e-3), ("us", 1e-6), ("ns", 1e-9), ("s", 1.0), ("min", 60.0))
 
 
 def check_clock(t_s: np.ndarray, where: str, unit: str, seconds_per_unit: float, max_gap_s: float,
@@ -69,7 +69,7 @@ def check_clock(t_s: np.ndarray, where: str, unit: str, seconds_per_unit: float,
         warnings.append(f"{say}; rows sharing a stamp were averaged into one")
     elif step > max_gap_s:
         here = seconds_per_unit if seconds_per_unit > 0 else 1.0
-        fits = [(name, step * f / here) for name, f in _UNITS_S
+        fits = [(name, step * f / here) for name, f in TIME_UNITS_S
                 if name != unit and 1e-4 <= step * f / here <= max_gap_s]
         hint = (f"; is it in {fits[0][0]}? (time: {{unit: {fits[0][0]}}} makes the step {fits[0][1]:.3g} s)" if fits
                 else "; check the time column and its unit")

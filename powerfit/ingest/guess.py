@@ -37,6 +37,8 @@ from pathlib import Path
 import numpy as np
 
 from powerfit.core.robot import RobotDescription
+from powerfit.ingest._csv import epoch_unit_scale
+from powerfit.ingest.checks import TIME_UNITS_S
 
 __all__ = ["Role", "guess_joined_recipe", "guess_recipe"]
 
@@ -231,12 +233,8 @@ def _time_unit(c: _Column) -> tuple[str, str]:
         return "ms", "milliseconds by its name"
     if c.has({"ns", "nsec", "nsecs"}):
         return "ns", "nanoseconds by its name"
-    v = c.finite
-    top = float(np.max(np.abs(v))) if v.size else 0.0
-    for unit, floor in (("ns", 1e17), ("us", 1e14), ("ms", 1e11)):
-        if top > floor:
-            return unit, f"epoch {unit} by its magnitude"
-    return "s", "seconds"
+    _, unit = epoch_unit_scale(c.values)     # as the CSV reader tells an epoch clock's unit
+    return (unit, f"epoch {unit} by its magnitude") if unit != "s" else ("s", "seconds")
 
 
 def _sure(name_says: bool, values_say: bool) -> str:
@@ -486,7 +484,7 @@ def guess_joined_recipe(folder: Path, files: Sequence[Path], robot: RobotDescrip
     steps = [float(np.median(np.diff(c.finite))) for m, (_, t, h) in members.items() for c in h.columns
              if c.name == clocks[m] and c.finite.size > 2]
     scale = _time_unit(next(c for c in members[base][2].columns if c.name == clock))
-    tolerance = float(f"{1.5 * max(steps) * dict(_UNITS_S).get(scale[0], 1.0):.2g}") if steps else 0.1
+    tolerance = float(f"{1.5 * max(steps) * dict(TIME_UNITS_S).get(scale[0], 1.0):.2g}") if steps else 0.1
     out = _head_lines(f"the {len(members)} files of {folder.name}", re.sub(r"[^A-Za-z0-9_]", "_", folder.name),
                       platform, members[base][2])
     time = members[base][1]
@@ -501,6 +499,5 @@ def guess_joined_recipe(folder: Path, files: Sequence[Path], robot: RobotDescrip
     return "\n".join(out + _signal_lines(roles, names)) + "\n"
 
 
-_UNITS_S = (("s", 1.0), ("ms", 1e-3), ("us", 1e-6), ("ns", 1e-9))
 def _commented(text: str, indent: str) -> list[str]:
     return textwrap.wrap(text, _WIDTH, initial_indent=f"{indent}# ", subsequent_indent=f"{indent}#   ")

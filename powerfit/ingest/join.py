@@ -141,19 +141,17 @@ def _runs_in(folder: Path, join: Join) -> list[RunFiles]:
     files = {}
     for m in join.members:
         hits = sorted(p for p in folder.glob(m.pattern) if p.is_file())
+        if not hits and m.name == join.base:
+            return []                       # no run here (its folders may hold them)
         if not hits:
-            return [] if m.name == join.base else _missing(folder, m)
+            raise IngestError(f"{folder}: no file matches join.files.{m.name} ({m.pattern}); this run's files: "
+                              f"{', '.join(sorted(p.name for p in folder.iterdir() if p.is_file())[:8]) or 'none'}")
         if len(hits) > 1:
             raise IngestError(f"{folder}: {len(hits)} files match join.files.{m.name} ({m.pattern}: "
                               f"{', '.join(p.name for p in hits[:3])}); make the pattern name one file a run, or "
                               f"pair several runs' files with {KEY}")
         files[m.name] = hits[0]
     return [RunFiles(str(folder), files)]
-
-
-def _missing(folder: Path, m: Member) -> list[RunFiles]:
-    raise IngestError(f"{folder}: no file matches join.files.{m.name} ({m.pattern}); this run's files: "
-                      f"{', '.join(sorted(p.name for p in folder.iterdir() if p.is_file())[:8]) or 'none'}")
 
 
 def find_runs(paths: list[Path], join: Join) -> list[RunFiles]:
@@ -207,13 +205,11 @@ def join_frames(frames: dict[str, pd.DataFrame], times: dict[str, np.ndarray], j
         ts = t[ok][order]
         if ts.size == 0 or m.name not in spans or base not in spans:
             raise IngestError(f"{where}: join.files.{m.name} has no finite time stamps")
-        covered = None
         for c in frames[m.name].columns:
             y = pd.to_numeric(frames[m.name][c], errors="coerce").to_numpy(float)[ok][order]
             out[f"{m.name}.{c}"] = _at(tb, ts, y, join.method, join.tolerance_s)
-            if covered is None:
-                covered = np.isfinite(_at(tb, ts, np.zeros(ts.size), join.method, join.tolerance_s))
-        share = float(np.mean(covered)) if covered is not None and covered.size else 0.0
+        covered = np.isfinite(_at(tb, ts, np.zeros(ts.size), join.method, join.tolerance_s))
+        share = float(np.mean(covered)) if covered.size else 0.0
         if share == 0.0:
             (a0, a1), (b0, b1) = spans[base], spans[m.name]
             raise IngestError(f"{where}: {join.base} spans {a0:.6g}..{a1:.6g} s and {m.name} {b0:.6g}..{b1:.6g} s: no "

@@ -252,6 +252,34 @@ def _seed_ompl(seed: int) -> None:
         ou.setLogLevel(ou.LOG_ERROR)
 
 
+def _map_bounds(m: OccupancyMap) -> Any:
+    """OMPL's bounds of the map's x and y."""
+    from ompl import base as ob
+
+    x0, x1, y0, y1 = m.extent
+    bounds = ob.RealVectorBounds(2)
+    bounds.setLow(0, x0)
+    bounds.setHigh(0, x1)
+    bounds.setLow(1, y0)
+    bounds.setHigh(1, y1)
+    return bounds
+
+
+def _solve_within(pl: Any, time_s: float, iterations: int | None) -> Any:
+    """Run an OMPL planner for ``time_s`` seconds, or for ``iterations`` iterations when given."""
+    from ompl import base as ob
+
+    if iterations is None:
+        return pl.solve(float(time_s))
+    asked = [0]
+
+    def done() -> bool:                   # OMPL asks once per planner iteration: stop after `iterations`
+        asked[0] += 1
+        return asked[0] > iterations
+
+    return pl.solve(ob.PlannerTerminationCondition(done))
+
+
 def _ompl_solve(m: OccupancyMap, grid: Grid, start: tuple[float, float], goal: tuple[float, float],
                 planner: Planner, time_s: float, iterations: int | None,
                 seed: int) -> tuple[np.ndarray | None, Any, float]:
@@ -261,14 +289,8 @@ def _ompl_solve(m: OccupancyMap, grid: Grid, start: tuple[float, float], goal: t
     from ompl import geometric as og
 
     _seed_ompl(seed)
-    x0, x1, y0, y1 = m.extent
     space = ob.RealVectorStateSpace(2)
-    bounds = ob.RealVectorBounds(2)
-    bounds.setLow(0, x0)
-    bounds.setHigh(0, x1)
-    bounds.setLow(1, y0)
-    bounds.setHigh(1, y1)
-    space.setBounds(bounds)
+    space.setBounds(_map_bounds(m))
     si = ob.SpaceInformation(space)
     si.setStateValidityChecker(lambda s: bool(grid.free(np.array([s[0], s[1]]))[()]))
 
@@ -288,16 +310,7 @@ def _ompl_solve(m: OccupancyMap, grid: Grid, start: tuple[float, float], goal: t
     pl.setProblemDefinition(pdef)
     pl.setup()
     t0 = time.perf_counter()
-    if iterations is None:
-        status = pl.solve(float(time_s))
-    else:
-        asked = [0]
-
-        def done() -> bool:               # OMPL asks once per planner iteration: stop after `iterations`
-            asked[0] += 1
-            return asked[0] > iterations
-
-        status = pl.solve(ob.PlannerTerminationCondition(done))
+    status = _solve_within(pl, time_s, iterations)
     solve_s = time.perf_counter() - t0
     raw = None
     try:
@@ -323,12 +336,7 @@ def _ompl_car(m: OccupancyMap, grid: Grid, start: tuple[float, float, float], go
     _seed_ompl(seed)
     x0, x1, y0, y1 = m.extent
     space = ob.ReedsSheppStateSpace(float(radius_m))
-    bounds = ob.RealVectorBounds(2)
-    bounds.setLow(0, x0)
-    bounds.setHigh(0, x1)
-    bounds.setLow(1, y0)
-    bounds.setHigh(1, y1)
-    space.setBounds(bounds)
+    space.setBounds(_map_bounds(m))
     si = ob.SpaceInformation(space)
     si.setStateValidityChecker(lambda st: bool(grid.free(np.array([st.getX(), st.getY()]))[()]))
     si.setStateValidityCheckingResolution(max(1e-4, 0.5 * m.resolution_m / max(x1 - x0, y1 - y0)))
@@ -344,16 +352,7 @@ def _ompl_car(m: OccupancyMap, grid: Grid, start: tuple[float, float, float], go
     pl = og.RRTstar(si)
     pl.setProblemDefinition(pdef)
     pl.setup()
-    if iterations is None:
-        pl.solve(float(time_s))
-    else:
-        asked = [0]
-
-        def done() -> bool:
-            asked[0] += 1
-            return asked[0] > iterations
-
-        pl.solve(ob.PlannerTerminationCondition(done))
+    _solve_within(pl, time_s, iterations)
     out = None
     try:
         if pdef.hasExactSolution():
