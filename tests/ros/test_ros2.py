@@ -121,7 +121,9 @@ def test_goals_from_goal_pose_are_served_one_after_another(ros2, tmp_path: Path)
     before = len(read(tmp_path / "energy.csv"))
     assert powerfit_goal(ros2, tmp_path, "1.0", "0.5").wait(60) == 0
     deadline = time.monotonic() + 60
-    while len(read(tmp_path / "energy.csv")) < before + 5:       # goal 3 is being driven
+    # goal 3 is being driven: preempt it at once (the sender's own start-up takes a second or two,
+    # in which the robot at 4x speed covers most of the way on a busy machine)
+    while len(read(tmp_path / "energy.csv")) < before + 2:
         assert time.monotonic() < deadline and nav.poll() is None, (tmp_path / "serve.err").read_text()
         time.sleep(0.05)
     assert powerfit_goal(ros2, tmp_path, "0.0", "-0.5").wait(60) == 0
