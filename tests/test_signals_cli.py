@@ -176,3 +176,27 @@ def test_a_signal_while_the_executable_imports_is_one_line(tmp_path: Path, signu
         assert p.returncode == 128 + signum and "Traceback" not in err, err
         assert err == "powerfit: error: interrupted before the command started; nothing was written\n", err
         assert not (tmp_path / "run").exists()
+
+
+def test_a_signal_that_surfaces_as_another_error_is_an_interrupt(signal_handlers, capsys) -> None:
+    """A signal inside a C extension's import comes out as "ImportError: initialization failed": the
+    command was interrupted, and says so in one line, not with a traceback."""
+    import os
+
+    import typer
+
+    from powerfit.cli._app import cli_errors
+
+    @cli_errors
+    def command() -> None:
+        try:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(1.0)
+        except KeyboardInterrupt:
+            raise ImportError("initialization failed") from None
+
+    with pytest.raises(typer.Exit) as done:
+        command()
+    assert done.value.exit_code == 128 + signal.SIGTERM
+    err = capsys.readouterr().err
+    assert "interrupted" in err and "Traceback" not in err and err.count("\n") == 1

@@ -241,6 +241,12 @@ def cli_errors(fn: F) -> F:
                     _fail("an input is nested too deeply to read (a JSON, YAML or expression bomb?); check the file")
                 except MemoryError:
                     _fail("out of memory; give smaller inputs (fewer rows, a coarser map resolution)")
+                except Exception:
+                    if not flag.raised:       # a bug: its traceback is what a developer needs
+                        raise
+                    # the signal surfaced through a library as another error (a C extension's import
+                    # interrupted: "ImportError: initialization failed"): the command was interrupted
+                    _interrupted(flag)
                 finally:                  # the command has ended and said how: a later signal changes nothing
                     for s in (signal.SIGINT, signal.SIGTERM):
                         signal.signal(s, signal.SIG_IGN)
